@@ -1,0 +1,206 @@
+//! The closed-loop step of `MODEL.md` §4, in exactly this order:
+//!
+//! 1. measurement y_k = x_k + n_k;
+//! 2. reference r_k, ṙ_k, r̈_k = ref(t_k), analytic;
+//! 3. u_k = clamp(controller(y_k, r_k, ṙ_k, r̈_k, h), −u_max, u_max);
+//! 4. record t_k, x_k, y_k, (r_k, ṙ_k), u_k, s_k;
+//! 5. x_{k+1} = RK4(x_k, u_k, t_k, h).
+//!
+//! t_k = k·h for k = 0 … N−1, N = round(duration/h). Every sample goes to a
+//! caller-provided [`Sink`]: nothing is stored or allocated here.
+
+use crate::controller::{finite3, Controller, Status};
+use crate::error::{positive, Error};
+use crate::params::Params;
+use crate::plant::Plant;
+use crate::rng::Rng;
+use crate::scenario::{RefSample, Scenario};
+use crate::{State, Vec3};
+
+/// Step, duration and seed of one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Step h, s (default 1 ms, 1 kHz).
+    pub dt: f64,
+    /// Duration, s (default 10 s).
+    pub duration: f64,
+    /// Seed of every random source of the run (sensor noise).
+    pub seed: u64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig { dt: 1e-3, duration: 10.0, seed: 0 }
+    }
+}
+
+/// Longest run accepted, in samples (a simulated day at 1 kHz would be 8.6e7).
+pub const MAX_STEPS: usize = 100_000_000;
+
+impl SimConfig {
+    /// dt finite, > 0 and ≤ `max_dt`; duration finite and > 0; at least one
+    /// and at most [`MAX_STEPS`] samples.
+    pub fn validate(&self, max_dt: f64) -> Result<(), Error> {
+        positive("dt", self.dt)?;
+        if self.dt > max_dt {
+            return Err(Error::invalid("dt", "<= the plant's RK4 stability limit", self.dt));
+        }
+        positive("duration", self.duration)?;
+        let n = libm::round(self.duration / self.dt);
+        if n < 1.0 {
+            return Err(Error::invalid("duration", ">= dt/2 (at least one sample)", self.duration));
+        }
+        if n > MAX_STEPS as f64 {
+            return Err(Error::invalid("duration", "<= 1e8 samples of dt", self.duration));
+        }
+        Ok(())
+    }
+
+    /// N = round(duration / dt).
+    pub fn steps(&self) -> usize {
+        libm::round(self.duration / self.dt) as usize
+    }
+}
+
+/// One recorded sample, step 4 of the loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// k.
+    pub k: usize,
+    /// t_k = k·h, s.
+    pub t: f64,
+    /// True state x_k.
+    pub x: State,
+    /// Measurement y_k the controller saw.
+    pub y: State,
+    /// Reference r_k, ṙ_k, r̈_k.
+    pub reference: RefSample,
+    /// Applied (clamped) torque u_k, N·m.
+    pub u: Vec3,
+    /// The controller's status after computing u_k.
+    pub status: Status,
+    /// Per channel: the controller asked for more than the torque limit.
+    pub saturated: [bool; 3],
+}
+
+/// Where samples go.
+pub trait Sink {
+    /// Called once per step, in order.
+    fn record(&mut self, sample: &Sample);
+}
+
+impl<F: FnMut(&Sample)> Sink for F {
+    #[inline]
+    fn record(&mut self, sample: &Sample) {
+        self(sample)
+    }
+}
+
+impl<A: Sink, B: Sink> Sink for (A, B) {
+    #[inline]
+    fn record(&mut self, sample: &Sample) {
+        self.0.record(sample);
+        self.1.record(sample);
+    }
+}
+
+/// A controller flying a plant through a scenario, one step at a time.
+pub struct Simulation<C: Controller, P: Plant> {
+    controller: C,
+    plant: P,
+    scenario: Scenario,
+    config: SimConfig,
+    u_max: Vec3,
+    noise: Rng,
+    steps: usize,
+    k: usize,
+}
+
+impl<C: Controller, P: Plant> Simulation<C, P> {
+    /// Checks everything once, so the loop itself never fails.
+    pub fn new(
+        controller: C,
+        mut plant: P,
+        scenario: Scenario,
+        params: &Params,
+        config: SimConfig,
+    ) -> Result<Self, Error> {
+        params.validate()?;
+        scenario.validate()?;
+        config.validate(plant.max_dt())?;
+        plant.reset(&scenario.x0);
+        Ok(Simulation {
+            controller,
+            plant,
+            scenario,
+            config,
+            u_max: params.u_max,
+            noise: Rng::new(config.seed),
+            steps: config.steps(),
+            k: 0,
+        })
+    }
+
+    /// N, the number of samples of the run.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Samples produced so far.
+    pub fn done(&self) -> usize {
+        self.k
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &P {
+        &self.plant
+    }
+
+    /// The run's configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    /// One loop step; `None` once all N samples are out.
+    #[inline]
+    pub fn step(&mut self) -> Option<Sample> {
+        if self.k >= self.steps {
+            return None;
+        }
+        let h = self.config.dt;
+        let t = self.k as f64 * h;
+        // 1. measurement
+        let x = self.plant.attitude();
+        let y = match &self.scenario.noise {
+            Some(n) => x + n.draw(&mut self.noise),
+            None => x,
+        };
+        // 2. reference
+        let reference = self.scenario.reference.sample(t);
+        // 3. control, clamped to the torque limits
+        let raw = self.controller.update(&y, &reference, h);
+        // A controller never returns a non-finite torque (it holds its last
+        // output instead); zero is the safe value should one ever slip through.
+        let raw = if finite3(&raw) { raw } else { Vec3::zeros() };
+        let u = raw.zip_map(&self.u_max, |v, m| v.clamp(-m, m));
+        let saturated = [raw[0] != u[0], raw[1] != u[1], raw[2] != u[2]];
+        // 4. record (the caller's sink)
+        let sample = Sample { k: self.k, t, x, y, reference, u, status: self.controller.status(), saturated };
+        // 5. integrate
+        self.plant.step(t, &u, h);
+        self.k += 1;
+        Some(sample)
+    }
+
+    /// Runs the remaining steps into `sink`.
+    pub fn run<S: Sink>(&mut self, sink: &mut S) {
+        while let Some(sample) = self.step() {
+            sink.record(&sample);
+        }
+    }
+}

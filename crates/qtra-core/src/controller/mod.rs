@@ -1,0 +1,237 @@
+//! The attitude controllers behind one [`Controller`] trait (`MODEL.md` §5).
+//!
+//! Every law is the equivalent control of eq (19) plus a law-specific
+//! correction, mapped to a torque by Γ⁻¹ (= the nominal inertia tensor):
+//!
+//! ```text
+//! e = y_angle − r,  ė = y_rate − ṙ,  s = c⊙e + ė            eq (15)–(17)
+//! u = Γ⁻¹ (−c⊙ė + r̈ − f(y) − correction)                    eq (19)–(23)
+//! ```
+//!
+//! Shape (after PX4's rate controller and rapier's PID): gains are an
+//! immutable `Copy` struct fixed at construction and validated there; the
+//! mutable state (integrators, adaptive weights) lives beside them; `update`
+//! takes `&mut self` because it advances that state, `status` takes `&self`
+//! because logging must never change the controller. A non-finite input or
+//! result is never committed: the previous output is held and `fault` set.
+
+mod dipid;
+mod smc;
+mod stsmc;
+
+pub use dipid::{Dipid, DipidGains};
+pub use smc::{Smc, SmcGains, SmcSat, SmcSatGains};
+pub use stsmc::{Stsmc, StsmcGains};
+
+use crate::model::{angles, rates, NominalModel};
+use crate::scenario::RefSample;
+use crate::{State, Vec3};
+
+/// What a controller exposes for logging after each `update`.
+/// Quantities a controller does not have are NaN.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Status {
+    /// Sliding variable s, eq (17).
+    pub sliding: Vec3,
+    /// Estimate of ṡ (adaptive controllers).
+    pub sliding_rate: Vec3,
+    /// Adaptive switching factor μ_N, eq (22).
+    pub mu: Vec3,
+    /// Integrator state (DIPID's ∫e, super-twisting's v).
+    pub integrator: Vec3,
+    /// The last `update` saw a non-finite input or result and held its output.
+    pub fault: bool,
+}
+
+impl Status {
+    /// Nothing known yet.
+    pub const EMPTY: Status = Status {
+        sliding: Vec3::new(f64::NAN, f64::NAN, f64::NAN),
+        sliding_rate: Vec3::new(f64::NAN, f64::NAN, f64::NAN),
+        mu: Vec3::new(f64::NAN, f64::NAN, f64::NAN),
+        integrator: Vec3::new(f64::NAN, f64::NAN, f64::NAN),
+        fault: false,
+    };
+}
+
+impl Default for Status {
+    fn default() -> Self {
+        Status::EMPTY
+    }
+}
+
+/// One attitude controller: three channels (roll, pitch, yaw) in, three
+/// torques (N·m) out.
+pub trait Controller {
+    /// The torque command for measurement `y = [φ, φ̇, θ, θ̇, ψ, ψ̇]` and
+    /// reference `r`, with `h` (s) the time since the previous call. The
+    /// caller clamps it to the torque limits (`MODEL.md` §4 step 3).
+    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3;
+    /// Back to the state right after construction.
+    fn reset(&mut self);
+    /// What the last `update` computed, for logging.
+    fn status(&self) -> Status;
+    /// Which law this is.
+    fn kind(&self) -> ControllerKind;
+}
+
+/// Every controller, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ControllerKind {
+    /// Dynamic inversion with PID on the error (the paper's [31]).
+    Dipid,
+    /// Plain SMC with sgn switching, eq (19)–(21).
+    Smc,
+    /// SMC with a boundary layer sat(s/φ).
+    SmcSat,
+    /// Super-twisting SMC (the paper's [30]).
+    Stsmc,
+}
+
+impl ControllerKind {
+    /// Every controller, in the order of `qtra.CONTROLLERS`.
+    pub const ALL: [ControllerKind; 4] =
+        [ControllerKind::Dipid, ControllerKind::Smc, ControllerKind::SmcSat, ControllerKind::Stsmc];
+
+    /// The name used by the Python API and the reports.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Dipid => "dipid",
+            ControllerKind::Smc => "smc",
+            ControllerKind::SmcSat => "smc_sat",
+            ControllerKind::Stsmc => "stsmc",
+        }
+    }
+
+    /// The controller of a name, if it is one.
+    pub fn from_name(name: &str) -> Option<Self> {
+        ControllerKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+/// The sliding surface of eq (15)–(17) and the equivalent control of eq (19)
+/// (as an angular acceleration, with ℜ̂ = 0), shared by every SMC law.
+#[derive(Debug, Clone, Copy)]
+pub struct Surface {
+    /// e = y_angle − r.
+    pub e: Vec3,
+    /// ė = y_rate − ṙ.
+    pub e_dot: Vec3,
+    /// s = c⊙e + ė.
+    pub s: Vec3,
+    /// −c⊙ė + r̈ − f(y): the angular acceleration that holds ṡ = 0.
+    pub v_eq: Vec3,
+}
+
+impl Surface {
+    /// Evaluates the surface at measurement `y`.
+    #[inline]
+    pub fn new(model: &NominalModel, c: &Vec3, y: &State, r: &RefSample) -> Surface {
+        let rate = rates(y);
+        let e = angles(y) - r.r;
+        let e_dot = rate - r.rd;
+        Surface { e, e_dot, s: c.component_mul(&e) + e_dot, v_eq: r.rdd - c.component_mul(&e_dot) - model.f(&rate) }
+    }
+}
+
+/// sgn with sgn(0) = 0 (`MODEL.md` §5).
+#[inline]
+pub fn sgn(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// Element-wise [`sgn`].
+#[inline]
+pub fn sgn3(v: &Vec3) -> Vec3 {
+    v.map(sgn)
+}
+
+/// All three components finite.
+#[inline]
+pub fn finite3(v: &Vec3) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Any of the controllers, picked at run time (the Crazyflie pattern: one
+/// signature, an enum to choose). Dispatch is a `match`, no allocation.
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
+pub enum AnyController {
+    /// See [`Dipid`].
+    Dipid(Dipid),
+    /// See [`Smc`].
+    Smc(Smc),
+    /// See [`SmcSat`].
+    SmcSat(SmcSat),
+    /// See [`Stsmc`].
+    Stsmc(Stsmc),
+}
+
+macro_rules! dispatch {
+    ($self:expr, $c:ident => $body:expr) => {
+        match $self {
+            AnyController::Dipid($c) => $body,
+            AnyController::Smc($c) => $body,
+            AnyController::SmcSat($c) => $body,
+            AnyController::Stsmc($c) => $body,
+        }
+    };
+}
+
+impl Controller for AnyController {
+    #[inline]
+    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
+        dispatch!(self, c => c.update(y, r, h))
+    }
+    fn reset(&mut self) {
+        dispatch!(self, c => c.reset())
+    }
+    fn status(&self) -> Status {
+        dispatch!(self, c => c.status())
+    }
+    fn kind(&self) -> ControllerKind {
+        dispatch!(self, c => c.kind())
+    }
+}
+
+/// The last output and status of a controller, with the hold-on-fault rule
+/// every law shares.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Output {
+    /// Last committed torque, N·m.
+    pub u: Vec3,
+    /// Status of the last update.
+    pub status: Status,
+}
+
+impl Output {
+    /// Zero torque, empty status.
+    pub const START: Output = Output { u: Vec3::new(0.0, 0.0, 0.0), status: Status::EMPTY };
+
+    /// Commits `u` and `status` when `ok` and `u` is finite and returns `u`;
+    /// otherwise keeps the previous torque, flags the fault and returns it.
+    /// The caller commits its own state only when this returns `true` in `.1`.
+    #[inline]
+    pub fn commit(&mut self, ok: bool, u: Vec3, status: Status) -> (Vec3, bool) {
+        if ok && finite3(&u) {
+            self.u = u;
+            self.status = status;
+            (u, true)
+        } else {
+            self.status.fault = true;
+            (self.u, false)
+        }
+    }
+}
+
+/// `y`, `r` and `h` usable by a control law (finite, h > 0).
+#[inline]
+pub fn inputs_ok(y: &State, r: &RefSample, h: f64) -> bool {
+    y.iter().all(|v| v.is_finite()) && finite3(&r.r) && finite3(&r.rd) && finite3(&r.rdd) && h.is_finite() && h > 0.0
+}

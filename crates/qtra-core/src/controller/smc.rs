@@ -1,0 +1,154 @@
+//! Sliding-mode control with the sgn switching law, eq (19)–(21), and its
+//! boundary-layer variant.
+//!
+//! ```text
+//! smc:     u = Γ⁻¹(−c⊙ė + r̈ − f(y) − η⊙sgn(s)),        sgn(0) = 0
+//! smc_sat: u = Γ⁻¹(−c⊙ė + r̈ − f(y) − η⊙sat(s/φ_b)),    sat(z) = clamp(z, −1, 1)
+//! ```
+//!
+//! ℜ̂ = 0 in eq (19): the controller does not know the disturbance. Both laws
+//! are memoryless, so `update` only records the output for logging.
+
+use super::{inputs_ok, sgn3, Controller, ControllerKind, Output, Status, Surface};
+use crate::error::{non_negative_all, positive_all, Error};
+use crate::model::NominalModel;
+use crate::params::Inertia;
+use crate::scenario::RefSample;
+use crate::{State, Vec3};
+
+/// Gains of [`Smc`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SmcGains {
+    /// Surface slope c > 0, eq (17), 1/s.
+    pub c: Vec3,
+    /// Switching gain η ≥ 0, eq (20), rad/s².
+    pub eta: Vec3,
+}
+
+impl SmcGains {
+    /// c > 0, η ≥ 0, all finite.
+    pub fn validate(&self) -> Result<(), Error> {
+        positive_all("c", self.c.as_slice())?;
+        non_negative_all("eta", self.eta.as_slice())
+    }
+}
+
+impl Default for SmcGains {
+    /// Hand-picked: error time constant 0.2 s, η above the Case 3 disturbance
+    /// bound (0.8 rad/s² plus the 10 % inertia mismatch).
+    fn default() -> Self {
+        SmcGains { c: Vec3::repeat(5.0), eta: Vec3::repeat(2.0) }
+    }
+}
+
+/// Gains of [`SmcSat`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SmcSatGains {
+    /// Surface slope c > 0, 1/s.
+    pub c: Vec3,
+    /// Switching gain η ≥ 0, rad/s².
+    pub eta: Vec3,
+    /// Boundary-layer width φ_b > 0 (units of s, rad/s).
+    pub phi: Vec3,
+}
+
+impl SmcSatGains {
+    /// c > 0, η ≥ 0, φ_b > 0, all finite.
+    pub fn validate(&self) -> Result<(), Error> {
+        positive_all("c", self.c.as_slice())?;
+        non_negative_all("eta", self.eta.as_slice())?;
+        positive_all("phi", self.phi.as_slice())
+    }
+}
+
+impl Default for SmcSatGains {
+    /// [`SmcGains::default`] with a boundary layer of 0.02 rad/s.
+    fn default() -> Self {
+        let SmcGains { c, eta } = SmcGains::default();
+        SmcSatGains { c, eta, phi: Vec3::repeat(0.02) }
+    }
+}
+
+/// Plain SMC, eq (19)–(21).
+#[derive(Debug, Clone)]
+pub struct Smc {
+    gains: SmcGains,
+    model: NominalModel,
+    out: Output,
+}
+
+impl Smc {
+    /// A controller on the nominal model of `inertia`, gains validated.
+    pub fn new(gains: SmcGains, inertia: &Inertia) -> Result<Self, Error> {
+        gains.validate()?;
+        inertia.validate()?;
+        Ok(Smc { gains, model: NominalModel::new(*inertia), out: Output::START })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &SmcGains {
+        &self.gains
+    }
+}
+
+impl Controller for Smc {
+    #[inline]
+    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
+        let sf = Surface::new(&self.model, &self.gains.c, y, r);
+        let u = self.model.tensor() * (sf.v_eq - self.gains.eta.component_mul(&sgn3(&sf.s)));
+        let status = Status { sliding: sf.s, ..Status::EMPTY };
+        self.out.commit(inputs_ok(y, r, h), u, status).0
+    }
+    fn reset(&mut self) {
+        self.out = Output::START;
+    }
+    fn status(&self) -> Status {
+        self.out.status
+    }
+    fn kind(&self) -> ControllerKind {
+        ControllerKind::Smc
+    }
+}
+
+/// SMC with a boundary layer: sgn(s) replaced by sat(s/φ_b).
+#[derive(Debug, Clone)]
+pub struct SmcSat {
+    gains: SmcSatGains,
+    model: NominalModel,
+    out: Output,
+}
+
+impl SmcSat {
+    /// A controller on the nominal model of `inertia`, gains validated.
+    pub fn new(gains: SmcSatGains, inertia: &Inertia) -> Result<Self, Error> {
+        gains.validate()?;
+        inertia.validate()?;
+        Ok(SmcSat { gains, model: NominalModel::new(*inertia), out: Output::START })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &SmcSatGains {
+        &self.gains
+    }
+}
+
+impl Controller for SmcSat {
+    #[inline]
+    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
+        let g = &self.gains;
+        let sf = Surface::new(&self.model, &g.c, y, r);
+        let sat = sf.s.component_div(&g.phi).map(|z| z.clamp(-1.0, 1.0));
+        let u = self.model.tensor() * (sf.v_eq - g.eta.component_mul(&sat));
+        let status = Status { sliding: sf.s, ..Status::EMPTY };
+        self.out.commit(inputs_ok(y, r, h), u, status).0
+    }
+    fn reset(&mut self) {
+        self.out = Output::START;
+    }
+    fn status(&self) -> Status {
+        self.out.status
+    }
+    fn kind(&self) -> ControllerKind {
+        ControllerKind::SmcSat
+    }
+}

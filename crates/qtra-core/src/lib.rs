@@ -1,0 +1,71 @@
+//! # qtra-core
+//!
+//! The real-time core of qtra: everything a flight computer would run, with
+//! no heap and no `std` — the QTRA attitude model of eq (9)–(13) (corrected,
+//! see `MODEL.md` §2), fixed-step RK4, the scenarios of Section 4, the
+//! controllers of Section 3 and its baselines, the closed loop and streaming
+//! metrics.
+//!
+//! `cargo build -p qtra-core --no-default-features` builds it as `#![no_std]`
+//! without `alloc`. The `std` feature only adds [`runner`], which collects a
+//! run into arrays for Python and the tests, and `std::error::Error`.
+//!
+//! ```
+//! use qtra_core::prelude::*;
+//!
+//! let params = Params::default();
+//! let scenario = Scenario::new(ScenarioKind::Step);
+//! let controller = SmcSat::new(SmcSatGains::default(), &params.inertia)?;
+//! let plant = NominalPlant::new(&params, &scenario)?;
+//! let config = SimConfig::default();
+//! let mut sim = Simulation::new(controller, plant, scenario, &params, config)?;
+//! let mut metrics = MetricsAccumulator::new(&scenario, config.dt, sim.steps());
+//! sim.run(&mut metrics);
+//! let sse = metrics.finish().get("steady_state_error").unwrap();
+//! assert!(sse.iter().all(|e| *e < 1e-4));
+//! # Ok::<(), qtra_core::Error>(())
+//! ```
+#![no_std]
+#![warn(missing_docs)]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod closed_loop;
+pub mod controller;
+pub mod error;
+pub mod integrate;
+pub mod metrics;
+pub mod model;
+pub mod params;
+pub mod plant;
+pub mod rng;
+#[cfg(feature = "std")]
+pub mod runner;
+pub mod scenario;
+
+pub use error::Error;
+
+/// Per-channel vector (roll, pitch, yaw).
+pub type Vec3 = nalgebra::Vector3<f64>;
+/// 3×3 matrix (inertia, Γ).
+pub type Mat3 = nalgebra::Matrix3<f64>;
+/// The attitude state `[φ, φ̇, θ, θ̇, ψ, ψ̇]` of eq (12).
+pub type State = nalgebra::SVector<f64, 6>;
+
+/// The names most programs need.
+pub mod prelude {
+    pub use crate::closed_loop::{Sample, SimConfig, Simulation, Sink};
+    pub use crate::controller::{
+        AnyController, Controller, ControllerKind, Dipid, DipidGains, Smc, SmcGains, SmcSat, SmcSatGains, Status,
+        Stsmc, StsmcGains,
+    };
+    pub use crate::error::Error;
+    pub use crate::integrate::{rk4_step, Dynamics};
+    pub use crate::metrics::{Metrics, MetricsAccumulator};
+    pub use crate::model::NominalModel;
+    pub use crate::params::{Inertia, Params};
+    pub use crate::plant::{NominalPlant, Plant};
+    pub use crate::scenario::{RefSample, Scenario, ScenarioKind};
+    pub use crate::{Mat3, State, Vec3};
+}

@@ -1,0 +1,129 @@
+//! The nominal QTRA attitude model, eq (9)–(13) as corrected by `MODEL.md` §2.
+//!
+//! ```text
+//! ẍ_rates = f(ω) + Γ·u + ℜ(t),   ω = (p, q, r) = (φ̇, θ̇, ψ̇)
+//! f(ω)    = −I⁻¹ (ω × I ω)
+//! Γ       = I⁻¹                    (eq 13, exactly as printed)
+//! ```
+//!
+//! The paper's eq (9)–(11) have typos, corrected here: eq (10) prints `φ̇φ̇`
+//! where `φ̇ψ̇` (p·r) is meant, and eq (9)/(11) swap inertia products in the
+//! gyroscopic terms (eq (9) has `Izz(Iyy−Ixx)` where the rigid body gives
+//! `Izz(Iyy−Izz) − Ixz²`, eq (11) has `Ixx(Ixx−Iyy)` without the `+Ixz²`).
+//! The rotor terms of eq (9)–(11) are the control torques u of eq (12); the
+//! small-angle assumption of Section 2 identifies Euler rates with body rates.
+
+use crate::integrate::Dynamics;
+use crate::params::Inertia;
+use crate::{Mat3, State, Vec3};
+
+/// f and Γ for one inertia tensor, precomputed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NominalModel {
+    inertia: Inertia,
+    tensor: Mat3,
+    gamma: Mat3,
+}
+
+impl NominalModel {
+    /// The model of an inertia tensor (validate it first: see [`Inertia::validate`]).
+    pub fn new(inertia: Inertia) -> Self {
+        NominalModel { inertia, tensor: inertia.matrix(), gamma: inertia.gamma() }
+    }
+
+    /// The inertia tensor this model was built from.
+    pub fn inertia(&self) -> &Inertia {
+        &self.inertia
+    }
+
+    /// I, kg·m²; also Γ⁻¹, which turns a wanted angular acceleration into a torque.
+    #[inline]
+    pub fn tensor(&self) -> &Mat3 {
+        &self.tensor
+    }
+
+    /// Γ = I⁻¹ of eq (13).
+    #[inline]
+    pub fn gamma(&self) -> &Mat3 {
+        &self.gamma
+    }
+
+    /// f(ω) = −I⁻¹(ω × Iω), the gyroscopic coupling of eq (9)–(11), rad/s².
+    #[inline]
+    pub fn f(&self, omega: &Vec3) -> Vec3 {
+        -(self.gamma * omega.cross(&(self.tensor * omega)))
+    }
+
+    /// f(ω) written out with the Stevens & Lewis constants (`MODEL.md` §2);
+    /// agrees with [`NominalModel::f`] to rounding. Kept as the readable form
+    /// the paper's eq (9)–(11) intend, and as a check on the matrix form.
+    pub fn f_written_out(&self, omega: &Vec3) -> Vec3 {
+        let Inertia { ixx, iyy, izz, ixz } = self.inertia;
+        let (p, q, r) = (omega[0], omega[1], omega[2]);
+        let d = self.inertia.delta();
+        Vec3::new(
+            ((izz * (iyy - izz) - ixz * ixz) * q * r + ixz * (ixx - iyy + izz) * p * q) / d,
+            ((izz - ixx) * p * r - ixz * (p * p - r * r)) / iyy,
+            ((ixx * (ixx - iyy) + ixz * ixz) * p * q - ixz * (ixx - iyy + izz) * q * r) / d,
+        )
+    }
+
+    /// Angular acceleration f(ω) + Γu + ℜ, eq (12).
+    #[inline]
+    pub fn angular_acceleration(&self, omega: &Vec3, u: &Vec3, disturbance: &Vec3) -> Vec3 {
+        self.f(omega) + self.gamma * u + disturbance
+    }
+
+    /// Kinetic energy ½ωᵀIω, J.
+    pub fn kinetic_energy(&self, omega: &Vec3) -> f64 {
+        0.5 * omega.dot(&(self.tensor * omega))
+    }
+
+    /// Angular momentum Iω, N·m·s.
+    pub fn angular_momentum(&self, omega: &Vec3) -> Vec3 {
+        self.tensor * omega
+    }
+}
+
+impl Default for NominalModel {
+    fn default() -> Self {
+        NominalModel::new(Inertia::TABLE1)
+    }
+}
+
+/// Angles of the 6-state `[φ, φ̇, θ, θ̇, ψ, ψ̇]`.
+#[inline]
+pub fn angles(x: &State) -> Vec3 {
+    Vec3::new(x[0], x[2], x[4])
+}
+
+/// Rates of the 6-state `[φ, φ̇, θ, θ̇, ψ, ψ̇]`.
+#[inline]
+pub fn rates(x: &State) -> Vec3 {
+    Vec3::new(x[1], x[3], x[5])
+}
+
+/// The 6-state from angles and rates, interleaved as eq (12) orders it.
+#[inline]
+pub fn interleave(angles: &Vec3, rates: &Vec3) -> State {
+    State::from([angles[0], rates[0], angles[1], rates[1], angles[2], rates[2]])
+}
+
+/// Eq (12) as a [`Dynamics`]: the nominal model driven by a held torque and
+/// a time-varying disturbance ℜ(t) (rad/s²).
+pub struct AttitudeDynamics<'a, F: Fn(f64) -> Vec3> {
+    /// The (plant's) model.
+    pub model: &'a NominalModel,
+    /// ℜ(t), evaluated at the RK4 stage times.
+    pub disturbance: F,
+}
+
+impl<F: Fn(f64) -> Vec3> Dynamics<6> for AttitudeDynamics<'_, F> {
+    type Input = Vec3;
+
+    #[inline]
+    fn derivative(&self, t: f64, x: &State, u: &Vec3) -> State {
+        let acc = self.model.angular_acceleration(&rates(x), u, &(self.disturbance)(t));
+        State::from([x[1], acc[0], x[3], acc[1], x[5], acc[2]])
+    }
+}

@@ -1,0 +1,74 @@
+//! Plants the closed loop can fly: the trait, and the nominal attitude model
+//! of `MODEL.md` §2 as a plant (with Case 3's inertia mismatch and ℜ(t)).
+
+use crate::error::Error;
+use crate::integrate::rk4_step;
+use crate::model::{AttitudeDynamics, NominalModel};
+use crate::params::Params;
+use crate::scenario::Scenario;
+use crate::{State, Vec3};
+
+/// A simulated aircraft: takes a torque command held over a step, reports
+/// its true attitude state.
+pub trait Plant {
+    /// True `[φ, φ̇, θ, θ̇, ψ, ψ̇]` (rad, rad/s; Euler rates).
+    fn attitude(&self) -> State;
+    /// Advances from `t` by `h` with torque command `u` (N·m) held.
+    fn step(&mut self, t: f64, u: &Vec3, h: f64);
+    /// Restarts from attitude state `x0`.
+    fn reset(&mut self, x0: &State);
+    /// The largest step (s) with which RK4 and the discrete controllers stay
+    /// inside their stability region on this plant.
+    fn max_dt(&self) -> f64;
+}
+
+/// The nominal model of eq (12) as the truth: angles and rates integrated by
+/// RK4, driven by u and the scenario's ℜ(t).
+#[derive(Debug, Clone)]
+pub struct NominalPlant {
+    model: NominalModel,
+    scenario: Scenario,
+    x: State,
+}
+
+impl NominalPlant {
+    /// The plant a scenario describes: the aircraft of `params` with the
+    /// scenario's inertia scaling, disturbance and initial state.
+    pub fn new(params: &Params, scenario: &Scenario) -> Result<Self, Error> {
+        params.validate()?;
+        scenario.validate()?;
+        let inertia = params.inertia.scaled_diagonal(scenario.plant_inertia_scale);
+        inertia.validate()?;
+        Ok(NominalPlant { model: NominalModel::new(inertia), scenario: *scenario, x: scenario.x0 })
+    }
+
+    /// The plant's own model (with any mismatch applied).
+    pub fn model(&self) -> &NominalModel {
+        &self.model
+    }
+}
+
+impl Plant for NominalPlant {
+    #[inline]
+    fn attitude(&self) -> State {
+        self.x
+    }
+
+    #[inline]
+    fn step(&mut self, t: f64, u: &Vec3, h: f64) {
+        let scenario = &self.scenario;
+        let dynamics = AttitudeDynamics { model: &self.model, disturbance: |t| scenario.disturbance_at(t) };
+        self.x = rk4_step(&dynamics, t, &self.x, u, h);
+    }
+
+    fn reset(&mut self, x0: &State) {
+        self.x = *x0;
+    }
+
+    /// 20 ms: the plant itself has no stiff mode; the limit is what keeps the
+    /// discrete sliding-mode laws from chattering into instability with the
+    /// shipped gains (c·h ≪ 1).
+    fn max_dt(&self) -> f64 {
+        0.02
+    }
+}

@@ -1,19 +1,8 @@
 //! Prints the `MODEL.md` §7 metrics of every controller on every scenario of
 //! the nominal plant: `cargo run --release --example metrics_table`.
 
-use qtra::core::controller::AnyController;
 use qtra::core::prelude::*;
 use qtra::core::runner::run_metrics;
-
-fn controller(kind: ControllerKind, params: &Params) -> Result<AnyController, Error> {
-    let i = &params.inertia;
-    Ok(match kind {
-        ControllerKind::Dipid => AnyController::Dipid(Dipid::new(DipidGains::default(), i)?),
-        ControllerKind::Smc => AnyController::Smc(Smc::new(SmcGains::default(), i)?),
-        ControllerKind::SmcSat => AnyController::SmcSat(SmcSat::new(SmcSatGains::default(), i)?),
-        ControllerKind::Stsmc => AnyController::Stsmc(Stsmc::new(StsmcGains::default(), i)?),
-    })
-}
 
 fn main() -> Result<(), Error> {
     let params = Params::default();
@@ -38,7 +27,7 @@ fn main() -> Result<(), Error> {
         println!("|---|{}", "---|".repeat(shown.len()));
         for ck in ControllerKind::ALL {
             let plant = NominalPlant::new(&params, &scenario)?;
-            let m = run_metrics(controller(ck, &params)?, plant, &scenario, &params, config)?;
+            let m = run_metrics(AnyGains::default_for(ck).build(&params.inertia)?, plant, &scenario, &params, config)?;
             print!("| {} |", ck.name());
             for name in shown {
                 let v = m.get(name).expect("known metric");

@@ -21,6 +21,23 @@ pub enum Error {
         /// The value that broke it.
         value: f64,
     },
+    /// An array argument of the wrong length: `{arg} must have {expected} values, got {got}`.
+    Shape {
+        /// The argument's name.
+        arg: &'static str,
+        /// The number of values it takes.
+        expected: usize,
+        /// The number given.
+        got: usize,
+    },
+    /// A name that is not one of the choices (a gains key, a controller…);
+    /// the std side, which has the string, adds it to the message.
+    UnknownName {
+        /// What kind of name it was (`"gains key"`).
+        arg: &'static str,
+        /// The valid choices, comma-separated.
+        expected: &'static str,
+    },
     /// A value outside a finite set of choices (an index or a count).
     OutOfRange {
         /// The argument's name.
@@ -46,7 +63,10 @@ impl Error {
     /// The argument this error is about.
     pub fn arg(&self) -> &'static str {
         match self {
-            Error::Invalid { arg, .. } | Error::OutOfRange { arg, .. } => arg,
+            Error::Invalid { arg, .. }
+            | Error::OutOfRange { arg, .. }
+            | Error::Shape { arg, .. }
+            | Error::UnknownName { arg, .. } => arg,
         }
     }
 }
@@ -61,6 +81,8 @@ impl fmt::Display for Error {
                 write!(f, "{arg}[{i}] must be {rule}, got {value}")
             }
             Error::OutOfRange { arg, rule, value } => write!(f, "{arg} must be {rule}, got {value}"),
+            Error::Shape { arg, expected, got } => write!(f, "{arg} must have {expected} values, got {got}"),
+            Error::UnknownName { arg, expected } => write!(f, "unknown {arg}; expected one of: {expected}"),
         }
     }
 }

@@ -16,10 +16,12 @@
 //! result is never committed: the previous output is held and `fault` set.
 
 mod dipid;
+mod gains;
 mod smc;
 mod stsmc;
 
 pub use dipid::{Dipid, DipidGains};
+pub use gains::{keys_of, AnyGains, Key};
 pub use smc::{Smc, SmcGains, SmcSat, SmcSatGains};
 pub use stsmc::{Stsmc, StsmcGains};
 

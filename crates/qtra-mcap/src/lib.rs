@@ -1,1 +1,63 @@
-//! placeholder: filled by its issue
+//! # qtra-mcap
+//!
+//! MCAP telemetry of qtra runs: files that open in [Foxglove] (JSON messages
+//! with JSON Schemas, a `foxglove.FrameTransform` for the 3D panel), survive
+//! a crash up to the last flushed chunk, and read back into the arrays they
+//! were written from.
+//!
+//! | topic | content | when |
+//! |---|---|---|
+//! | `/attitude` | t, true state x_k, measurement y_k, reference [r_k, ṙ_k] | every sample |
+//! | `/control` | u_k, s_k (eq 17), ṡ estimate, μ_N (eq 22), integrator, fault, saturation | every sample |
+//! | `/tf` | `world` → `body` rotation, q = qz(ψ)⊗qy(θ)⊗qx(φ) ([`quat`]) | every sample |
+//! | `/metrics` | the `MODEL.md` §7 metrics per channel | once, at t = N·h |
+//! | metadata `qtra.run` | controller, scenario, plant, dt, duration, seed, gains | at the head |
+//!
+//! Log time = simulation time, round(t_k·10⁹) ns. The message layout and the
+//! encoding of NaN (left out; read back as NaN) are in [`messages`].
+//!
+//! The control loop never touches the log: [`write_run`] logs a finished
+//! [`Trajectory`], and [`StreamSink`] hands samples over a bounded channel
+//! to a writer thread.
+//!
+//! ```
+//! use qtra_core::prelude::*;
+//! use qtra_core::runner;
+//!
+//! let params = Params::default();
+//! let scenario = Scenario::new(ScenarioKind::Step);
+//! let config = SimConfig { duration: 0.5, ..SimConfig::default() };
+//! let gains = AnyGains::default_for(ControllerKind::SmcSat);
+//! let controller = gains.build(&params.inertia)?;
+//! let plant = NominalPlant::new(&params, &scenario)?;
+//! let traj = runner::run(controller, plant, &scenario, &params, config)?;
+//!
+//! let info = qtra_mcap::RunInfo::new("smc_sat", "step", "nominal", &config).with_gains(&gains);
+//! let path = std::env::temp_dir().join("qtra-mcap-doc.mcap");
+//! let stats = qtra_mcap::write_run(&path, &traj, &info)?;
+//! assert_eq!(stats.samples, 500);
+//!
+//! let (back, info_back) = qtra_mcap::read_run(&path)?;
+//! assert_eq!(back.state, traj.state);
+//! assert_eq!(info_back, info);
+//! # std::fs::remove_file(&path).ok();
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! [Foxglove]: https://foxglove.dev
+//! [`Trajectory`]: qtra_core::runner::Trajectory
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod info;
+pub mod messages;
+pub mod quat;
+pub mod reader;
+pub mod stream;
+pub mod writer;
+
+pub use error::LogError;
+pub use info::RunInfo;
+pub use reader::{read_run, read_run_bytes, recover_run, recover_run_bytes, Recovered};
+pub use stream::{Overflow, StreamSink};
+pub use writer::{write_run, write_run_to, write_run_with, LogWriter, WriteStats, WriterOptions};

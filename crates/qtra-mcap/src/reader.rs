@@ -1,0 +1,179 @@
+//! Reading a qtra MCAP log back into a [`Trajectory`] and its [`RunInfo`].
+//!
+//! The reader walks the file from the start (no index needed), decompressing
+//! each chunk in turn, so it reads complete logs and logs cut short alike:
+//! [`read_run`] insists on a complete file (end magic, summary) and says
+//! [`LogError::Truncated`] otherwise; [`recover_run`] returns every sample of
+//! the intact chunks before the break, which is what a crash leaves behind.
+//! Missing numbers (and `null`) read as NaN (see [`crate::messages`]).
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+use mcap::read::{ChunkFlattener, Options};
+use mcap::records::Record;
+use qtra_core::runner::Trajectory;
+
+use crate::error::LogError;
+use crate::info::{RunInfo, METADATA_NAME};
+use crate::messages::{AttitudeMsg, ControlMsg, MetricsMsg, TOPIC_ATTITUDE, TOPIC_CONTROL, TOPIC_METRICS};
+
+/// A log read as far as it goes.
+#[derive(Debug, Clone)]
+pub struct Recovered {
+    /// Every whole sample read.
+    pub trajectory: Trajectory,
+    /// The run's parameters (from the `qtra.run` metadata at the head of the file).
+    pub info: RunInfo,
+    /// The file ended properly (data end, summary, footer and end magic).
+    pub complete: bool,
+    /// Where and why reading stopped early, if it did.
+    pub error: Option<String>,
+}
+
+/// Reads a complete qtra log.
+pub fn read_run(path: impl AsRef<Path>) -> Result<(Trajectory, RunInfo), LogError> {
+    let bytes = read_file(path.as_ref())?;
+    read_run_bytes(&bytes)
+}
+
+/// [`read_run`] on bytes in memory.
+pub fn read_run_bytes(bytes: &[u8]) -> Result<(Trajectory, RunInfo), LogError> {
+    let r = read(bytes, false)?;
+    match (r.complete, r.error) {
+        (true, None) => Ok((r.trajectory, r.info)),
+        (_, reason) => Err(LogError::Truncated {
+            samples: r.trajectory.len(),
+            reason: reason.unwrap_or_else(|| "the file ends before its footer".into()),
+        }),
+    }
+}
+
+/// Reads a log that may have been cut short: every sample up to the first
+/// damaged or missing byte.
+pub fn recover_run(path: impl AsRef<Path>) -> Result<Recovered, LogError> {
+    let bytes = read_file(path.as_ref())?;
+    recover_run_bytes(&bytes)
+}
+
+/// [`recover_run`] on bytes in memory.
+pub fn recover_run_bytes(bytes: &[u8]) -> Result<Recovered, LogError> {
+    read(bytes, true)
+}
+
+fn read_file(path: &Path) -> Result<Vec<u8>, LogError> {
+    std::fs::read(path).map_err(|source| LogError::Open { path: path.to_path_buf(), source })
+}
+
+#[derive(Default)]
+struct Columns {
+    traj: Trajectory,
+    attitude_seq: Vec<u32>,
+    control_seq: Vec<u32>,
+}
+
+fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(LogError::NotMcap { len: bytes.len() });
+    }
+    let options = if lenient { Options::IgnoreEndMagic.into() } else { Default::default() };
+    let records = ChunkFlattener::new_with_options(bytes, options).map_err(LogError::Mcap)?;
+    let mut topics: HashMap<u16, String> = HashMap::new();
+    let mut metadata: Option<BTreeMap<String, String>> = None;
+    let mut cols = Columns::default();
+    let mut complete = false;
+    let mut error = None;
+    for record in records {
+        let record = match record {
+            Ok(r) => r,
+            Err(e) => {
+                error = Some(e.to_string());
+                break;
+            }
+        };
+        match record {
+            Record::Metadata(m) if m.name == METADATA_NAME => metadata = Some(m.metadata),
+            Record::Channel(c) => {
+                topics.insert(c.id, c.topic);
+            }
+            Record::Message { header, data } => {
+                let topic = topics.get(&header.channel_id).map(String::as_str).unwrap_or("");
+                decode(&mut cols, topic, header.sequence, &data)?;
+            }
+            Record::DataEnd(_) => complete = true,
+            _ => {}
+        }
+    }
+    // A lenient read past the data end that met no error is complete too.
+    let complete = complete && error.is_none();
+    let metadata = metadata.ok_or_else(|| match &error {
+        Some(e) if cols.traj.is_empty() => {
+            LogError::Truncated { samples: 0, reason: format!("no qtra.run metadata before the break: {e}") }
+        }
+        _ => LogError::format("metadata", "no qtra.run record: not a log written by qtra"),
+    })?;
+    let info = RunInfo::from_metadata(&metadata)?;
+    let Columns { mut traj, attitude_seq, control_seq } = cols;
+    let n = attitude_seq.len().min(control_seq.len());
+    if attitude_seq[..n] != control_seq[..n] {
+        return Err(LogError::format("/control", "sequence numbers differ from /attitude's"));
+    }
+    if attitude_seq.len() != control_seq.len() {
+        if complete {
+            return Err(LogError::format(
+                "/control",
+                format!("{} messages but /attitude has {}", control_seq.len(), attitude_seq.len()),
+            ));
+        }
+        truncate(&mut traj, n);
+    }
+    Ok(Recovered { trajectory: traj, info, complete, error })
+}
+
+fn decode(cols: &mut Columns, topic: &str, seq: u32, data: &[u8]) -> Result<(), LogError> {
+    let bad = |e: serde_json::Error| LogError::format(topic, format!("message {seq}: {e}"));
+    let t = &mut cols.traj;
+    match topic {
+        TOPIC_ATTITUDE => {
+            let m: AttitudeMsg = serde_json::from_slice(data).map_err(bad)?;
+            t.t.push(m.t);
+            t.state.extend_from_slice(&m.state.to_array());
+            t.measured.extend_from_slice(&m.measured.to_array());
+            t.reference.extend_from_slice(&m.reference.to_array());
+            cols.attitude_seq.push(seq);
+        }
+        TOPIC_CONTROL => {
+            let m: ControlMsg = serde_json::from_slice(data).map_err(bad)?;
+            t.control.extend_from_slice(&m.u.to_array());
+            t.sliding.extend_from_slice(&m.sliding.to_array());
+            t.sliding_rate.extend_from_slice(&m.sliding_rate.to_array());
+            t.mu.extend_from_slice(&m.mu.to_array());
+            t.integrator.extend_from_slice(&m.integrator.to_array());
+            t.fault.push(m.fault);
+            t.saturated.extend_from_slice(&[m.saturated.roll, m.saturated.pitch, m.saturated.yaw]);
+            cols.control_seq.push(seq);
+        }
+        TOPIC_METRICS => {
+            let m: MetricsMsg = serde_json::from_slice(data).map_err(bad)?;
+            t.metrics = Some(m.0);
+        }
+        // `/tf` is derived from the state; unknown topics are someone
+        // else's additions.
+        _ => {}
+    }
+    Ok(())
+}
+
+fn truncate(t: &mut Trajectory, n: usize) {
+    t.t.truncate(n);
+    t.state.truncate(6 * n);
+    t.measured.truncate(6 * n);
+    t.reference.truncate(6 * n);
+    t.control.truncate(3 * n);
+    t.sliding.truncate(3 * n);
+    t.sliding_rate.truncate(3 * n);
+    t.mu.truncate(3 * n);
+    t.integrator.truncate(3 * n);
+    t.fault.truncate(n);
+    t.saturated.truncate(3 * n);
+}

@@ -1,0 +1,127 @@
+//! Log → read back gives the in-memory run, and the file is what Foxglove
+//! expects: one message per sample per topic, log time = simulation time,
+//! `/tf` quaternions that are the logged Euler angles.
+
+mod common;
+
+use std::collections::HashMap;
+
+use common::{assert_same, real_run};
+use mcap::MessageStream;
+use qtra_core::prelude::*;
+use qtra_mcap::messages::{AttitudeMsg, FrameTransform, TOPIC_ATTITUDE, TOPIC_CONTROL, TOPIC_METRICS, TOPIC_TF};
+use qtra_mcap::quat::{matrix_of, matrix_zyx, Quat};
+use qtra_mcap::{read_run, read_run_bytes, write_run, write_run_to, WriterOptions};
+
+#[test]
+fn every_controller_on_every_scenario_reads_back_bit_for_bit() {
+    let dir = std::env::temp_dir().join(format!("qtra-mcap-rt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for kind in ControllerKind::ALL {
+        for sc in ScenarioKind::ALL {
+            let (traj, info) = real_run(kind, sc, 1.5, 7);
+            let path = dir.join(format!("{}-{}.mcap", kind.name(), sc.name()));
+            let stats = write_run(&path, &traj, &info).unwrap();
+            assert_eq!(stats.samples, 1500);
+            assert_eq!(stats.bytes, std::fs::metadata(&path).unwrap().len());
+            let (back, info_back) = read_run(&path).unwrap();
+            assert_same(&traj, &back);
+            assert_eq!(info_back, info);
+            assert!(back.metrics.is_some());
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn nan_status_fields_read_back_as_nan() {
+    // DIPID has no sliding variable: its s, ṡ and μ are NaN in memory.
+    let (traj, info) = real_run(ControllerKind::Dipid, ScenarioKind::Step, 0.2, 0);
+    assert!(traj.sliding.iter().all(|v| v.is_nan()));
+    let (_, bytes) = write_run_to(Vec::new(), &traj, &info, WriterOptions::default()).unwrap();
+    let (back, _) = read_run_bytes(&bytes).unwrap();
+    assert!(back.sliding.iter().all(|v| v.is_nan()));
+    assert_same(&traj, &back);
+}
+
+#[test]
+fn each_topic_has_one_message_per_sample_at_simulation_time() {
+    let (traj, info) = real_run(ControllerKind::SmcSat, ScenarioKind::Tracking, 2.0, 3);
+    let opts = WriterOptions { chunk_bytes: 16 * 1024, ..WriterOptions::default() };
+    let (stats, bytes) = write_run_to(Vec::new(), &traj, &info, opts).unwrap();
+    assert!(stats.chunks > 10, "small chunks expected, got {}", stats.chunks);
+    let n = traj.len();
+    let mut per_topic: HashMap<String, Vec<(u32, u64)>> = HashMap::new();
+    let mut attitude: Vec<AttitudeMsg> = Vec::new();
+    let mut tf = Vec::new();
+    for m in MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        assert_eq!(m.channel.message_encoding, "json");
+        let schema = m.channel.schema.as_ref().unwrap();
+        assert_eq!(schema.encoding, "jsonschema");
+        per_topic.entry(m.channel.topic.clone()).or_default().push((m.sequence, m.log_time));
+        match m.channel.topic.as_str() {
+            TOPIC_ATTITUDE => attitude.push(serde_json::from_slice(&m.data).unwrap()),
+            TOPIC_TF => {
+                assert_eq!(schema.name, "foxglove.FrameTransform");
+                let f: FrameTransform = serde_json::from_slice(&m.data).unwrap();
+                assert_eq!(f.timestamp.to_ns(), m.log_time);
+                tf.push(f.rotation);
+            }
+            _ => {}
+        }
+    }
+    for topic in [TOPIC_ATTITUDE, TOPIC_CONTROL, TOPIC_TF] {
+        let v = &per_topic[topic];
+        assert_eq!(v.len(), n, "{topic}");
+        for (k, (seq, log_time)) in v.iter().enumerate() {
+            assert_eq!(*seq as usize, k, "{topic}");
+            assert_eq!(*log_time, (traj.t[k] * 1e9).round() as u64, "{topic}");
+        }
+    }
+    assert_eq!(per_topic[TOPIC_METRICS].len(), 1);
+    assert_eq!(per_topic[TOPIC_METRICS][0].1, (n as f64 * info.dt * 1e9).round() as u64);
+    // The quaternion is the rotation Rz(ψ)·Ry(θ)·Rx(φ) of the logged angles.
+    let mut max_err: f64 = 0.0;
+    for (a, q) in attitude.iter().zip(&tf) {
+        let r = matrix_zyx(a.state.roll, a.state.pitch, a.state.yaw);
+        let m = matrix_of(&Quat { x: q.x, y: q.y, z: q.z, w: q.w });
+        for i in 0..3 {
+            for j in 0..3 {
+                max_err = max_err.max((r[i][j] - m[i][j]).abs());
+            }
+        }
+        assert!(q.w >= 0.0);
+        assert!((q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w - 1.0).abs() < 1e-12);
+    }
+    assert!(max_err < 1e-12, "{max_err}");
+}
+
+#[test]
+fn schemas_and_channels_are_written_once() {
+    let (traj, info) = real_run(ControllerKind::Smc, ScenarioKind::Step, 1.0, 0);
+    let opts = WriterOptions { chunk_bytes: 8 * 1024, ..WriterOptions::default() };
+    let (_, bytes) = write_run_to(Vec::new(), &traj, &info, opts).unwrap();
+    let mut schemas = 0;
+    let mut channels = 0;
+    let mut in_data = true;
+    for r in mcap::read::ChunkFlattener::new(&bytes).unwrap() {
+        match r.unwrap() {
+            mcap::records::Record::DataEnd(_) => in_data = false,
+            mcap::records::Record::Schema { .. } if in_data => schemas += 1,
+            mcap::records::Record::Channel(_) if in_data => channels += 1,
+            _ => {}
+        }
+    }
+    assert_eq!((schemas, channels), (4, 4));
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    for ci in &summary.chunk_indexes {
+        assert_eq!(ci.compression, "zstd");
+    }
+    let meta = &summary.metadata_indexes;
+    assert_eq!(meta.len(), 1);
+    assert_eq!(meta[0].name, "qtra.run");
+    let m = mcap::read::metadata(&bytes, &meta[0]).unwrap();
+    assert_eq!(m.metadata["controller"], "smc");
+    assert_eq!(m.metadata["gains.c"], serde_json::to_string(info.gain("c").unwrap()).unwrap());
+}

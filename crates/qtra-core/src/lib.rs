@@ -39,6 +39,7 @@ pub mod metrics;
 pub mod model;
 pub mod params;
 pub mod plant;
+pub mod rbf;
 pub mod rng;
 #[cfg(feature = "std")]
 pub mod runner;

@@ -6,14 +6,21 @@
 //! place that knows the names: the bindings set keys from a dict, the tuner
 //! writes particles through the same keys, the reports print them.
 
-use super::{AnyController, ControllerKind, Dipid, DipidGains, Smc, SmcGains, SmcSat, SmcSatGains, Stsmc, StsmcGains};
+use super::{
+    AnyController, Cnnsmc, CnnsmcGains, ControllerKind, Dipid, DipidGains, Smc, SmcGains, SmcSat, SmcSatGains, Stsmc,
+    StsmcGains,
+};
 use crate::error::Error;
 use crate::params::Inertia;
-use crate::Vec3;
 
 /// The parameters of any controller.
+// The RBF variants are a few hundred bytes; boxing them would allocate,
+// which the core never does, and a particle is written into them by value.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(clippy::large_enum_variant)]
 pub enum AnyGains {
+    /// [`CnnsmcGains`].
+    Cnnsmc(CnnsmcGains),
     /// [`DipidGains`].
     Dipid(DipidGains),
     /// [`SmcGains`].
@@ -32,6 +39,7 @@ impl AnyGains {
     /// live std-side and override these).
     pub fn default_for(kind: ControllerKind) -> AnyGains {
         match kind {
+            ControllerKind::Cnnsmc => AnyGains::Cnnsmc(CnnsmcGains::default()),
             ControllerKind::Dipid => AnyGains::Dipid(DipidGains::default()),
             ControllerKind::Smc => AnyGains::Smc(SmcGains::default()),
             ControllerKind::SmcSat => AnyGains::SmcSat(SmcSatGains::default()),
@@ -42,6 +50,7 @@ impl AnyGains {
     /// Which controller these gains are for.
     pub fn kind(&self) -> ControllerKind {
         match self {
+            AnyGains::Cnnsmc(_) => ControllerKind::Cnnsmc,
             AnyGains::Dipid(_) => ControllerKind::Dipid,
             AnyGains::Smc(_) => ControllerKind::Smc,
             AnyGains::SmcSat(_) => ControllerKind::SmcSat,
@@ -57,6 +66,7 @@ impl AnyGains {
     /// The keys as one comma-separated string, for error messages.
     pub fn key_list(&self) -> &'static str {
         match self.kind() {
+            ControllerKind::Cnnsmc => "c, eta, centers, widths, weights, gamma, w_max",
             ControllerKind::Dipid => "kp, ki, kd, i_max",
             ControllerKind::Smc => "c, eta",
             ControllerKind::SmcSat => "c, eta, phi",
@@ -64,59 +74,80 @@ impl AnyGains {
         }
     }
 
-    /// The values of `key`, or `None` for a key this controller lacks.
+    /// The values of `key`, or `None` for a key this controller lacks. The
+    /// RBF arrays come flattened row-major: `centers` as
+    /// `[channel][unit][input]` (3×4×2), `widths` and `weights` as
+    /// `[channel][unit]` (3×4).
     pub fn get(&self, key: &str) -> Option<&[f64]> {
-        let v: &Vec3 = match (self, key) {
-            (AnyGains::Dipid(g), "kp") => &g.kp,
-            (AnyGains::Dipid(g), "ki") => &g.ki,
-            (AnyGains::Dipid(g), "kd") => &g.kd,
-            (AnyGains::Dipid(g), "i_max") => &g.i_max,
-            (AnyGains::Smc(g), "c") => &g.c,
-            (AnyGains::Smc(g), "eta") => &g.eta,
-            (AnyGains::SmcSat(g), "c") => &g.c,
-            (AnyGains::SmcSat(g), "eta") => &g.eta,
-            (AnyGains::SmcSat(g), "phi") => &g.phi,
-            (AnyGains::Stsmc(g), "c") => &g.c,
-            (AnyGains::Stsmc(g), "k1") => &g.k1,
-            (AnyGains::Stsmc(g), "k2") => &g.k2,
+        Some(match (self, key) {
+            (AnyGains::Cnnsmc(g), "c") => g.c.as_slice(),
+            (AnyGains::Cnnsmc(g), "eta") => g.eta.as_slice(),
+            (AnyGains::Cnnsmc(g), "centers") => g.centers.as_flattened().as_flattened(),
+            (AnyGains::Cnnsmc(g), "widths") => g.widths.as_flattened(),
+            (AnyGains::Cnnsmc(g), "weights") => g.weights.as_flattened(),
+            (AnyGains::Cnnsmc(g), "gamma") => g.gamma.as_slice(),
+            (AnyGains::Cnnsmc(g), "w_max") => g.w_max.as_slice(),
+            (AnyGains::Dipid(g), "kp") => g.kp.as_slice(),
+            (AnyGains::Dipid(g), "ki") => g.ki.as_slice(),
+            (AnyGains::Dipid(g), "kd") => g.kd.as_slice(),
+            (AnyGains::Dipid(g), "i_max") => g.i_max.as_slice(),
+            (AnyGains::Smc(g), "c") => g.c.as_slice(),
+            (AnyGains::Smc(g), "eta") => g.eta.as_slice(),
+            (AnyGains::SmcSat(g), "c") => g.c.as_slice(),
+            (AnyGains::SmcSat(g), "eta") => g.eta.as_slice(),
+            (AnyGains::SmcSat(g), "phi") => g.phi.as_slice(),
+            (AnyGains::Stsmc(g), "c") => g.c.as_slice(),
+            (AnyGains::Stsmc(g), "k1") => g.k1.as_slice(),
+            (AnyGains::Stsmc(g), "k2") => g.k2.as_slice(),
             _ => return None,
-        };
-        Some(v.as_slice())
+        })
+    }
+
+    /// The values of `key`, writable.
+    fn get_mut(&mut self, key: &str) -> Option<&mut [f64]> {
+        Some(match (self, key) {
+            (AnyGains::Cnnsmc(g), "c") => g.c.as_mut_slice(),
+            (AnyGains::Cnnsmc(g), "eta") => g.eta.as_mut_slice(),
+            (AnyGains::Cnnsmc(g), "centers") => g.centers.as_flattened_mut().as_flattened_mut(),
+            (AnyGains::Cnnsmc(g), "widths") => g.widths.as_flattened_mut(),
+            (AnyGains::Cnnsmc(g), "weights") => g.weights.as_flattened_mut(),
+            (AnyGains::Cnnsmc(g), "gamma") => g.gamma.as_mut_slice(),
+            (AnyGains::Cnnsmc(g), "w_max") => g.w_max.as_mut_slice(),
+            (AnyGains::Dipid(g), "kp") => g.kp.as_mut_slice(),
+            (AnyGains::Dipid(g), "ki") => g.ki.as_mut_slice(),
+            (AnyGains::Dipid(g), "kd") => g.kd.as_mut_slice(),
+            (AnyGains::Dipid(g), "i_max") => g.i_max.as_mut_slice(),
+            (AnyGains::Smc(g), "c") => g.c.as_mut_slice(),
+            (AnyGains::Smc(g), "eta") => g.eta.as_mut_slice(),
+            (AnyGains::SmcSat(g), "c") => g.c.as_mut_slice(),
+            (AnyGains::SmcSat(g), "eta") => g.eta.as_mut_slice(),
+            (AnyGains::SmcSat(g), "phi") => g.phi.as_mut_slice(),
+            (AnyGains::Stsmc(g), "c") => g.c.as_mut_slice(),
+            (AnyGains::Stsmc(g), "k1") => g.k1.as_mut_slice(),
+            (AnyGains::Stsmc(g), "k2") => g.k2.as_mut_slice(),
+            _ => return None,
+        })
     }
 
     /// Overwrites `key` with `values` (checked for length, not for range:
     /// [`AnyGains::validate`] and the controller constructors do that).
     pub fn set(&mut self, key: &str, values: &[f64]) -> Result<(), Error> {
         let list = self.key_list();
-        let arg = self.keys().iter().find(|(k, _)| *k == key).map(|(k, _)| *k);
-        let Some(arg) = arg else {
+        let Some(&(arg, n)) = self.keys().iter().find(|(k, _)| *k == key) else {
             return Err(Error::UnknownName { arg: "gains key", expected: list });
         };
-        let v: &mut Vec3 = match (self, key) {
-            (AnyGains::Dipid(g), "kp") => &mut g.kp,
-            (AnyGains::Dipid(g), "ki") => &mut g.ki,
-            (AnyGains::Dipid(g), "kd") => &mut g.kd,
-            (AnyGains::Dipid(g), "i_max") => &mut g.i_max,
-            (AnyGains::Smc(g), "c") => &mut g.c,
-            (AnyGains::Smc(g), "eta") => &mut g.eta,
-            (AnyGains::SmcSat(g), "c") => &mut g.c,
-            (AnyGains::SmcSat(g), "eta") => &mut g.eta,
-            (AnyGains::SmcSat(g), "phi") => &mut g.phi,
-            (AnyGains::Stsmc(g), "c") => &mut g.c,
-            (AnyGains::Stsmc(g), "k1") => &mut g.k1,
-            (AnyGains::Stsmc(g), "k2") => &mut g.k2,
-            _ => unreachable!("key list and match agree"),
-        };
-        if values.len() != 3 {
-            return Err(Error::Shape { arg, expected: 3, got: values.len() });
+        if values.len() != n {
+            return Err(Error::Shape { arg, expected: n, got: values.len() });
         }
-        v.copy_from_slice(values);
+        let slot = self.get_mut(key).expect("key list and match agree");
+        slot.copy_from_slice(values);
         Ok(())
     }
 
     /// The controller's own validation.
     pub fn validate(&self) -> Result<(), Error> {
         match self {
+            AnyGains::Cnnsmc(g) => g.validate(),
             AnyGains::Dipid(g) => g.validate(),
             AnyGains::Smc(g) => g.validate(),
             AnyGains::SmcSat(g) => g.validate(),
@@ -127,6 +158,7 @@ impl AnyGains {
     /// The controller with these gains on the nominal model of `inertia`.
     pub fn build(&self, inertia: &Inertia) -> Result<AnyController, Error> {
         Ok(match *self {
+            AnyGains::Cnnsmc(g) => AnyController::Cnnsmc(Cnnsmc::new(g, inertia)?),
             AnyGains::Dipid(g) => AnyController::Dipid(Dipid::new(g, inertia)?),
             AnyGains::Smc(g) => AnyController::Smc(Smc::new(g, inertia)?),
             AnyGains::SmcSat(g) => AnyController::SmcSat(SmcSat::new(g, inertia)?),
@@ -138,6 +170,9 @@ impl AnyGains {
 /// The keys of a controller, in a fixed order.
 pub fn keys_of(kind: ControllerKind) -> &'static [Key] {
     match kind {
+        ControllerKind::Cnnsmc => {
+            &[("c", 3), ("eta", 3), ("centers", 24), ("widths", 12), ("weights", 12), ("gamma", 3), ("w_max", 3)]
+        }
         ControllerKind::Dipid => &[("kp", 3), ("ki", 3), ("kd", 3), ("i_max", 3)],
         ControllerKind::Smc => &[("c", 3), ("eta", 3)],
         ControllerKind::SmcSat => &[("c", 3), ("eta", 3), ("phi", 3)],

@@ -15,11 +15,13 @@
 //! because logging must never change the controller. A non-finite input or
 //! result is never committed: the previous output is held and `fault` set.
 
+mod cnnsmc;
 mod dipid;
 mod gains;
 mod smc;
 mod stsmc;
 
+pub use cnnsmc::{Cnnsmc, CnnsmcGains};
 pub use dipid::{Dipid, DipidGains};
 pub use gains::{keys_of, AnyGains, Key};
 pub use smc::{Smc, SmcGains, SmcSat, SmcSatGains};
@@ -80,6 +82,8 @@ pub trait Controller {
 /// Every controller, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ControllerKind {
+    /// Classical RBF-network SMC: fixed centres and widths, Ẇ = γ·s·h(X).
+    Cnnsmc,
     /// Dynamic inversion with PID on the error (the paper's [31]).
     Dipid,
     /// Plain SMC with sgn switching, eq (19)–(21).
@@ -92,12 +96,18 @@ pub enum ControllerKind {
 
 impl ControllerKind {
     /// Every controller, in the order of `qtra.CONTROLLERS`.
-    pub const ALL: [ControllerKind; 4] =
-        [ControllerKind::Dipid, ControllerKind::Smc, ControllerKind::SmcSat, ControllerKind::Stsmc];
+    pub const ALL: [ControllerKind; 5] = [
+        ControllerKind::Cnnsmc,
+        ControllerKind::Dipid,
+        ControllerKind::Smc,
+        ControllerKind::SmcSat,
+        ControllerKind::Stsmc,
+    ];
 
     /// The name used by the Python API and the reports.
     pub const fn name(self) -> &'static str {
         match self {
+            ControllerKind::Cnnsmc => "cnnsmc",
             ControllerKind::Dipid => "dipid",
             ControllerKind::Smc => "smc",
             ControllerKind::SmcSat => "smc_sat",
@@ -165,6 +175,8 @@ pub fn finite3(v: &Vec3) -> bool {
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)]
 pub enum AnyController {
+    /// See [`Cnnsmc`].
+    Cnnsmc(Cnnsmc),
     /// See [`Dipid`].
     Dipid(Dipid),
     /// See [`Smc`].
@@ -178,6 +190,7 @@ pub enum AnyController {
 macro_rules! dispatch {
     ($self:expr, $c:ident => $body:expr) => {
         match $self {
+            AnyController::Cnnsmc($c) => $body,
             AnyController::Dipid($c) => $body,
             AnyController::Smc($c) => $body,
             AnyController::SmcSat($c) => $body,

@@ -1,0 +1,278 @@
+//! Classical RBF-network sliding-mode control, the paper's CNNSMC baseline
+//! (`MODEL.md` §5): an RBF network with fixed centres and widths whose
+//! weights adapt online by the gradient law Ẇ = γ·s·h(X), no leakage, no
+//! tuning. Its output is the estimate ℜ̂ of the composite disturbance of
+//! eq (12), fed into the equivalent control of eq (19) exactly where the
+//! paper writes ℜ — the usual role of the network in RBF-compensated SMC:
+//!
+//! ```text
+//! X = [e, ė]                      (measured, per channel)
+//! ℜ̂ = Wᵀh(X)                      eq (27), fixed C_j, b_j
+//! u = Γ⁻¹(−c⊙ė + r̈ − f(y) − ℜ̂ − η⊙sgn(s))          eq (19)–(21) with ℜ̂
+//! Ẇ = γ·s·h(X),  projected onto |W_j| ≤ W_max
+//! ```
+//!
+//! Why this law: with ℜ = W*ᵀh + δ, W̃ = W − W* and
+//! V = ½s² + W̃ᵀW̃/(2γ), eq (18) gives ṡ = ℜ − ℜ̂ − η sgn(s) and
+//! V̇ = s·δ − η|s| ≤ 0 whenever η > |δ|: the textbook Lyapunov design.
+//! The network input is the measured error state [e, ė], as in that
+//! literature (ANNSMC's [s, ṡ] needs an ṡ estimate CNNSMC does not have).
+//!
+//! The projection is not in the textbook law; it is what keeps this
+//! baseline from drifting without bound (there is no leakage), so it is a
+//! working controller rather than a strawman. With W_max·H ≤ η the estimate
+//! can never outweigh the switching term. Weights are integrated by explicit
+//! Euler after u is formed and committed only when finite.
+
+use super::{finite3, inputs_ok, sgn, Controller, ControllerKind, Output, Status, Surface};
+use crate::error::{finite_all, non_negative_all, positive_all, Error};
+use crate::model::NominalModel;
+use crate::params::Inertia;
+use crate::rbf::{Rbf, INPUTS};
+use crate::scenario::RefSample;
+use crate::{State, Vec3};
+
+/// Parameters of [`Cnnsmc`], per channel (roll, pitch, yaw); `H` hidden units
+/// (the paper's 4 by default).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CnnsmcGains<const H: usize = 4> {
+    /// Surface slope c > 0, eq (17), 1/s.
+    pub c: Vec3,
+    /// Switching gain η ≥ 0, eq (20), rad/s².
+    pub eta: Vec3,
+    /// Fixed centres C_j in X = [e, ė] (rad, rad/s), `[channel][unit][input]`.
+    pub centers: [[[f64; INPUTS]; H]; 3],
+    /// Fixed widths b_j > 0, `[channel][unit]`.
+    pub widths: [[f64; H]; 3],
+    /// Initial weights W_j (rad/s²), `[channel][unit]`, |W_j| ≤ `w_max`.
+    pub weights: [[f64; H]; 3],
+    /// Adaptation rate γ ≥ 0 of Ẇ = γ·s·h(X), 1/s² per (rad/s).
+    pub gamma: Vec3,
+    /// Projection bound W_max > 0 on each |W_j|, rad/s².
+    pub w_max: Vec3,
+}
+
+impl<const H: usize> CnnsmcGains<H> {
+    /// c > 0, η ≥ 0, centres finite, widths > 0, γ ≥ 0, W_max > 0 and the
+    /// initial weights inside the projection box; all finite.
+    pub fn validate(&self) -> Result<(), Error> {
+        positive_all("c", self.c.as_slice())?;
+        non_negative_all("eta", self.eta.as_slice())?;
+        finite_all("centers", self.centers.as_flattened().as_flattened())?;
+        positive_all("widths", self.widths.as_flattened())?;
+        finite_all("weights", self.weights.as_flattened())?;
+        non_negative_all("gamma", self.gamma.as_slice())?;
+        positive_all("w_max", self.w_max.as_slice())?;
+        for (k, w) in self.weights.iter().enumerate() {
+            for (j, &wj) in w.iter().enumerate() {
+                if wj.abs() > self.w_max[k] {
+                    return Err(Error::invalid_at("weights", k * H + j, "within ±w_max of its channel", wj));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The network of channel `k` (0, 1, 2) with the initial weights.
+    pub fn network(&self, k: usize) -> Rbf<H> {
+        Rbf { centers: self.centers[k], widths: self.widths[k], weights: self.weights[k] }
+    }
+
+    /// Hand-picked layout for any `H`: the centres evenly spaced along the
+    /// diagonal of the operating box |e| ≤ 0.06 rad, |ė| ≤ 0.3 rad/s (the
+    /// four-unit case is its two ends and two interior points), every width
+    /// 0.3, which covers the whole box so that the network acts on every
+    /// state the four cases visit; zero initial weights.
+    pub fn layout(c: Vec3, eta: Vec3, gamma: Vec3, w_max: Vec3) -> Self {
+        let mut centers = [[0.0; INPUTS]; H];
+        for (j, cj) in centers.iter_mut().enumerate() {
+            let t = if H > 1 { 2.0 * j as f64 / (H - 1) as f64 - 1.0 } else { 0.0 };
+            *cj = [0.06 * t, 0.3 * t];
+        }
+        CnnsmcGains { c, eta, centers: [centers; 3], widths: [[0.3; H]; 3], weights: [[0.0; H]; 3], gamma, w_max }
+    }
+}
+
+impl<const H: usize> Default for CnnsmcGains<H> {
+    /// c and η of [`SmcGains::default`](super::SmcGains) (so the baseline
+    /// differs from plain SMC only by the network), γ = 50 (the best of
+    /// 5, 20, 50, 100 on the four cases by settling time and IAE, so the
+    /// baseline is not handicapped), W_max = η/H
+    /// (|ℜ̂| ≤ η), the [`CnnsmcGains::layout`] centres and widths.
+    fn default() -> Self {
+        let eta = Vec3::repeat(2.0);
+        CnnsmcGains::layout(Vec3::repeat(5.0), eta, Vec3::repeat(50.0), eta / H as f64)
+    }
+}
+
+/// Classical RBF-network SMC.
+#[derive(Debug, Clone)]
+pub struct Cnnsmc<const H: usize = 4> {
+    gains: CnnsmcGains<H>,
+    model: NominalModel,
+    /// One network per channel; its weights are the adaptive state.
+    nets: [Rbf<H>; 3],
+    out: Output,
+}
+
+impl<const H: usize> Cnnsmc<H> {
+    /// A controller on the nominal model of `inertia`, gains validated.
+    pub fn new(gains: CnnsmcGains<H>, inertia: &Inertia) -> Result<Self, Error> {
+        gains.validate()?;
+        inertia.validate()?;
+        let nets = [gains.network(0), gains.network(1), gains.network(2)];
+        Ok(Cnnsmc { gains, model: NominalModel::new(*inertia), nets, out: Output::START })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &CnnsmcGains<H> {
+        &self.gains
+    }
+
+    /// The current network of channel `k` (its weights have adapted).
+    pub fn network(&self, k: usize) -> &Rbf<H> {
+        &self.nets[k]
+    }
+}
+
+impl<const H: usize> Controller for Cnnsmc<H> {
+    #[inline]
+    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
+        let g = &self.gains;
+        let sf = Surface::new(&self.model, &g.c, y, r);
+        let mut estimate = Vec3::zeros();
+        let mut next = [[0.0; H]; 3];
+        for k in 0..3 {
+            let net = &self.nets[k];
+            let hid = net.hidden(&[sf.e[k], sf.e_dot[k]]);
+            estimate[k] = net.output_of(&hid);
+            let step = g.gamma[k] * sf.s[k] * h;
+            for j in 0..H {
+                next[k][j] = (net.weights[j] + step * hid[j]).clamp(-g.w_max[k], g.w_max[k]);
+            }
+        }
+        let switching = g.eta.zip_map(&sf.s, |eta, s| eta * sgn(s));
+        let u = self.model.tensor() * (sf.v_eq - estimate - switching);
+        // The disturbance estimate ℜ̂ is logged in the integrator slot.
+        let status = Status { sliding: sf.s, integrator: estimate, ..Status::EMPTY };
+        let ok = inputs_ok(y, r, h) && finite3(&estimate) && next.as_flattened().iter().all(|w| w.is_finite());
+        let (u, committed) = self.out.commit(ok, u, status);
+        if committed {
+            for (net, w) in self.nets.iter_mut().zip(next) {
+                net.weights = w;
+            }
+        }
+        u
+    }
+    fn reset(&mut self) {
+        self.nets = [self.gains.network(0), self.gains.network(1), self.gains.network(2)];
+        self.out = Output::START;
+    }
+    fn status(&self) -> Status {
+        self.out.status
+    }
+    fn kind(&self) -> ControllerKind {
+        ControllerKind::Cnnsmc
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::interleave;
+
+    fn controller() -> Cnnsmc {
+        Cnnsmc::new(CnnsmcGains::<4>::default(), &Inertia::default()).unwrap()
+    }
+
+    fn at(angles: Vec3, rates: Vec3) -> State {
+        interleave(&angles, &rates)
+    }
+
+    #[test]
+    fn all_zero_state_and_reference_give_zero_torque_and_keep_weights() {
+        let mut c = controller();
+        let u = c.update(&State::zeros(), &RefSample::default(), 1e-3);
+        assert_eq!(u, Vec3::zeros());
+        for k in 0..3 {
+            assert_eq!(c.network(k).weights, [0.0; 4]);
+        }
+        assert_eq!(c.status().sliding, Vec3::zeros());
+        assert!(!c.status().fault);
+    }
+
+    #[test]
+    fn positive_sliding_raises_the_disturbance_estimate() {
+        let mut c = controller();
+        let y = at(Vec3::repeat(0.01), Vec3::zeros());
+        c.update(&y, &RefSample::default(), 1e-3);
+        let before = c.status().integrator;
+        c.update(&y, &RefSample::default(), 1e-3);
+        let after = c.status().integrator;
+        for k in 0..3 {
+            assert!(after[k] > before[k], "channel {k}: {} -> {}", before[k], after[k]);
+        }
+    }
+
+    #[test]
+    fn weights_never_leave_the_projection_box() {
+        let mut c = controller();
+        // Inside the centres' box, so that the network keeps learning.
+        let y = at(Vec3::new(0.05, -0.05, 0.03), Vec3::new(0.2, -0.2, 0.1));
+        for _ in 0..100_000 {
+            c.update(&y, &RefSample::default(), 1e-3);
+        }
+        for k in 0..3 {
+            let w_max = c.gains().w_max[k];
+            assert!(c.network(k).weights.iter().all(|w| w.abs() <= w_max));
+            // Saturated in the direction of s.
+            assert!(c.network(k).weights.iter().any(|w| w.abs() == w_max));
+        }
+    }
+
+    #[test]
+    fn non_finite_measurement_holds_torque_and_weights() {
+        let mut c = controller();
+        let y = at(Vec3::repeat(0.02), Vec3::zeros());
+        let u0 = c.update(&y, &RefSample::default(), 1e-3);
+        let w0 = c.network(0).weights;
+        let mut bad = y;
+        bad[1] = f64::NAN;
+        let u1 = c.update(&bad, &RefSample::default(), 1e-3);
+        assert_eq!(u0, u1);
+        assert_eq!(c.network(0).weights, w0);
+        assert!(c.status().fault);
+    }
+
+    #[test]
+    fn reset_restores_the_initial_weights() {
+        let mut g = CnnsmcGains::<4>::default();
+        g.weights[1] = [0.1, -0.1, 0.2, 0.0];
+        let mut c = Cnnsmc::new(g, &Inertia::default()).unwrap();
+        for _ in 0..100 {
+            c.update(&at(Vec3::repeat(0.05), Vec3::zeros()), &RefSample::default(), 1e-3);
+        }
+        assert_ne!(c.network(1).weights, g.weights[1]);
+        c.reset();
+        assert_eq!(c.network(1).weights, g.weights[1]);
+        assert!(c.status().sliding.iter().all(|s| s.is_nan()) && !c.status().fault);
+    }
+
+    #[test]
+    fn initial_weight_outside_the_box_is_refused() {
+        let mut g = CnnsmcGains::<4>::default();
+        g.weights[2][3] = 1.0;
+        let e = Cnnsmc::new(g, &Inertia::default()).unwrap_err();
+        assert_eq!(e, Error::invalid_at("weights", 11, "within ±w_max of its channel", 1.0));
+        let mut g = CnnsmcGains::<4>::default();
+        g.widths[0][0] = -1.0;
+        assert_eq!(Cnnsmc::new(g, &Inertia::default()).unwrap_err().arg(), "widths");
+    }
+
+    #[test]
+    fn sixty_four_unit_network_builds_and_runs() {
+        let mut c = Cnnsmc::<64>::new(CnnsmcGains::default(), &Inertia::default()).unwrap();
+        let u = c.update(&at(Vec3::repeat(0.01), Vec3::zeros()), &RefSample::default(), 1e-3);
+        assert!(finite3(&u));
+    }
+}

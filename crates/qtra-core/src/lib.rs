@@ -58,8 +58,8 @@ pub type State = nalgebra::SVector<f64, 6>;
 pub mod prelude {
     pub use crate::closed_loop::{Sample, SimConfig, Simulation, Sink};
     pub use crate::controller::{
-        AnyController, AnyGains, Cnnsmc, CnnsmcGains, Controller, ControllerKind, Dipid, DipidGains, Smc, SmcGains,
-        SmcSat, SmcSatGains, Status, Stsmc, StsmcGains,
+        Annsmc, AnnsmcGains, AnyController, AnyGains, Cnnsmc, CnnsmcGains, Controller, ControllerKind, Dipid,
+        DipidGains, Smc, SmcGains, SmcSat, SmcSatGains, Status, Stsmc, StsmcGains,
     };
     pub use crate::error::Error;
     pub use crate::integrate::{rk4_step, Dynamics};

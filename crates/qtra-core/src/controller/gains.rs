@@ -7,8 +7,8 @@
 //! writes particles through the same keys, the reports print them.
 
 use super::{
-    AnyController, Cnnsmc, CnnsmcGains, ControllerKind, Dipid, DipidGains, Smc, SmcGains, SmcSat, SmcSatGains, Stsmc,
-    StsmcGains,
+    Annsmc, AnnsmcGains, AnyController, Cnnsmc, CnnsmcGains, ControllerKind, Dipid, DipidGains, Smc, SmcGains, SmcSat,
+    SmcSatGains, Stsmc, StsmcGains,
 };
 use crate::error::Error;
 use crate::params::Inertia;
@@ -19,6 +19,8 @@ use crate::params::Inertia;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[allow(clippy::large_enum_variant)]
 pub enum AnyGains {
+    /// [`AnnsmcGains`].
+    Annsmc(AnnsmcGains),
     /// [`CnnsmcGains`].
     Cnnsmc(CnnsmcGains),
     /// [`DipidGains`].
@@ -39,6 +41,7 @@ impl AnyGains {
     /// live std-side and override these).
     pub fn default_for(kind: ControllerKind) -> AnyGains {
         match kind {
+            ControllerKind::Annsmc => AnyGains::Annsmc(AnnsmcGains::default()),
             ControllerKind::Cnnsmc => AnyGains::Cnnsmc(CnnsmcGains::default()),
             ControllerKind::Dipid => AnyGains::Dipid(DipidGains::default()),
             ControllerKind::Smc => AnyGains::Smc(SmcGains::default()),
@@ -50,6 +53,7 @@ impl AnyGains {
     /// Which controller these gains are for.
     pub fn kind(&self) -> ControllerKind {
         match self {
+            AnyGains::Annsmc(_) => ControllerKind::Annsmc,
             AnyGains::Cnnsmc(_) => ControllerKind::Cnnsmc,
             AnyGains::Dipid(_) => ControllerKind::Dipid,
             AnyGains::Smc(_) => ControllerKind::Smc,
@@ -66,6 +70,9 @@ impl AnyGains {
     /// The keys as one comma-separated string, for error messages.
     pub fn key_list(&self) -> &'static str {
         match self.kind() {
+            ControllerKind::Annsmc => {
+                "c, eta, centers, widths, weights, gamma, kappa, margin, lambda, w_max, mu_max, tau_s"
+            }
             ControllerKind::Cnnsmc => "c, eta, centers, widths, weights, gamma, w_max",
             ControllerKind::Dipid => "kp, ki, kd, i_max",
             ControllerKind::Smc => "c, eta",
@@ -80,6 +87,18 @@ impl AnyGains {
     /// `[channel][unit]` (3×4).
     pub fn get(&self, key: &str) -> Option<&[f64]> {
         Some(match (self, key) {
+            (AnyGains::Annsmc(g), "c") => g.c.as_slice(),
+            (AnyGains::Annsmc(g), "eta") => g.eta.as_slice(),
+            (AnyGains::Annsmc(g), "centers") => g.centers.as_flattened().as_flattened(),
+            (AnyGains::Annsmc(g), "widths") => g.widths.as_flattened(),
+            (AnyGains::Annsmc(g), "weights") => g.weights.as_flattened(),
+            (AnyGains::Annsmc(g), "gamma") => g.gamma.as_slice(),
+            (AnyGains::Annsmc(g), "kappa") => g.kappa.as_slice(),
+            (AnyGains::Annsmc(g), "margin") => g.margin.as_slice(),
+            (AnyGains::Annsmc(g), "lambda") => g.lambda.as_slice(),
+            (AnyGains::Annsmc(g), "w_max") => g.w_max.as_slice(),
+            (AnyGains::Annsmc(g), "mu_max") => g.mu_max.as_slice(),
+            (AnyGains::Annsmc(g), "tau_s") => g.tau_s.as_slice(),
             (AnyGains::Cnnsmc(g), "c") => g.c.as_slice(),
             (AnyGains::Cnnsmc(g), "eta") => g.eta.as_slice(),
             (AnyGains::Cnnsmc(g), "centers") => g.centers.as_flattened().as_flattened(),
@@ -106,6 +125,18 @@ impl AnyGains {
     /// The values of `key`, writable.
     fn get_mut(&mut self, key: &str) -> Option<&mut [f64]> {
         Some(match (self, key) {
+            (AnyGains::Annsmc(g), "c") => g.c.as_mut_slice(),
+            (AnyGains::Annsmc(g), "eta") => g.eta.as_mut_slice(),
+            (AnyGains::Annsmc(g), "centers") => g.centers.as_flattened_mut().as_flattened_mut(),
+            (AnyGains::Annsmc(g), "widths") => g.widths.as_flattened_mut(),
+            (AnyGains::Annsmc(g), "weights") => g.weights.as_flattened_mut(),
+            (AnyGains::Annsmc(g), "gamma") => g.gamma.as_mut_slice(),
+            (AnyGains::Annsmc(g), "kappa") => g.kappa.as_mut_slice(),
+            (AnyGains::Annsmc(g), "margin") => g.margin.as_mut_slice(),
+            (AnyGains::Annsmc(g), "lambda") => g.lambda.as_mut_slice(),
+            (AnyGains::Annsmc(g), "w_max") => g.w_max.as_mut_slice(),
+            (AnyGains::Annsmc(g), "mu_max") => g.mu_max.as_mut_slice(),
+            (AnyGains::Annsmc(g), "tau_s") => g.tau_s.as_mut_slice(),
             (AnyGains::Cnnsmc(g), "c") => g.c.as_mut_slice(),
             (AnyGains::Cnnsmc(g), "eta") => g.eta.as_mut_slice(),
             (AnyGains::Cnnsmc(g), "centers") => g.centers.as_flattened_mut().as_flattened_mut(),
@@ -147,6 +178,7 @@ impl AnyGains {
     /// The controller's own validation.
     pub fn validate(&self) -> Result<(), Error> {
         match self {
+            AnyGains::Annsmc(g) => g.validate(),
             AnyGains::Cnnsmc(g) => g.validate(),
             AnyGains::Dipid(g) => g.validate(),
             AnyGains::Smc(g) => g.validate(),
@@ -158,6 +190,7 @@ impl AnyGains {
     /// The controller with these gains on the nominal model of `inertia`.
     pub fn build(&self, inertia: &Inertia) -> Result<AnyController, Error> {
         Ok(match *self {
+            AnyGains::Annsmc(g) => AnyController::Annsmc(Annsmc::new(g, inertia)?),
             AnyGains::Cnnsmc(g) => AnyController::Cnnsmc(Cnnsmc::new(g, inertia)?),
             AnyGains::Dipid(g) => AnyController::Dipid(Dipid::new(g, inertia)?),
             AnyGains::Smc(g) => AnyController::Smc(Smc::new(g, inertia)?),
@@ -170,6 +203,20 @@ impl AnyGains {
 /// The keys of a controller, in a fixed order.
 pub fn keys_of(kind: ControllerKind) -> &'static [Key] {
     match kind {
+        ControllerKind::Annsmc => &[
+            ("c", 3),
+            ("eta", 3),
+            ("centers", 24),
+            ("widths", 12),
+            ("weights", 12),
+            ("gamma", 3),
+            ("kappa", 3),
+            ("margin", 3),
+            ("lambda", 3),
+            ("w_max", 3),
+            ("mu_max", 3),
+            ("tau_s", 3),
+        ],
         ControllerKind::Cnnsmc => {
             &[("c", 3), ("eta", 3), ("centers", 24), ("widths", 12), ("weights", 12), ("gamma", 3), ("w_max", 3)]
         }

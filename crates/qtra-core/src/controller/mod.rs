@@ -15,12 +15,14 @@
 //! because logging must never change the controller. A non-finite input or
 //! result is never committed: the previous output is held and `fault` set.
 
+mod annsmc;
 mod cnnsmc;
 mod dipid;
 mod gains;
 mod smc;
 mod stsmc;
 
+pub use annsmc::{Annsmc, AnnsmcGains};
 pub use cnnsmc::{Cnnsmc, CnnsmcGains};
 pub use dipid::{Dipid, DipidGains};
 pub use gains::{keys_of, AnyGains, Key};
@@ -82,6 +84,8 @@ pub trait Controller {
 /// Every controller, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ControllerKind {
+    /// The paper's adaptive RBF-network SMC, eq (22)–(23).
+    Annsmc,
     /// Classical RBF-network SMC: fixed centres and widths, Ẇ = γ·s·h(X).
     Cnnsmc,
     /// Dynamic inversion with PID on the error (the paper's [31]).
@@ -96,7 +100,8 @@ pub enum ControllerKind {
 
 impl ControllerKind {
     /// Every controller, in the order of `qtra.CONTROLLERS`.
-    pub const ALL: [ControllerKind; 5] = [
+    pub const ALL: [ControllerKind; 6] = [
+        ControllerKind::Annsmc,
         ControllerKind::Cnnsmc,
         ControllerKind::Dipid,
         ControllerKind::Smc,
@@ -107,6 +112,7 @@ impl ControllerKind {
     /// The name used by the Python API and the reports.
     pub const fn name(self) -> &'static str {
         match self {
+            ControllerKind::Annsmc => "annsmc",
             ControllerKind::Cnnsmc => "cnnsmc",
             ControllerKind::Dipid => "dipid",
             ControllerKind::Smc => "smc",
@@ -175,6 +181,8 @@ pub fn finite3(v: &Vec3) -> bool {
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)]
 pub enum AnyController {
+    /// See [`Annsmc`].
+    Annsmc(Annsmc),
     /// See [`Cnnsmc`].
     Cnnsmc(Cnnsmc),
     /// See [`Dipid`].
@@ -190,6 +198,7 @@ pub enum AnyController {
 macro_rules! dispatch {
     ($self:expr, $c:ident => $body:expr) => {
         match $self {
+            AnyController::Annsmc($c) => $body,
             AnyController::Cnnsmc($c) => $body,
             AnyController::Dipid($c) => $body,
             AnyController::Smc($c) => $body,

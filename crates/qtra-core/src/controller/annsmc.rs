@@ -1,0 +1,414 @@
+//! The paper's adaptive neural-network sliding-mode controller (ANNSMC),
+//! eq (22)–(23) with μ_N from one RBF network per channel, eq (27)
+//! (`MODEL.md` §5).
+//!
+//! ```text
+//! u   = Γ⁻¹(−c⊙ė + r̈ − f(y) − μ_N⊙η⊙sgn(s))                    eq (23), ℜ̂ = 0
+//! μ_N = clamp(Wᵀh(X), 0, μ_max),   X = [s, ṡ̂]                  eq (22), (27)
+//! ```
+//!
+//! **ṡ estimate.** ṡ is not measured. This controller uses a first-order
+//! filtered difference of s, ṡ̂ ← ṡ̂ + α((s_k − s_{k−1})/h − ṡ̂) with
+//! α = h/(τ_s + h): it needs no model, so it sees everything that moves s
+//! (disturbance, inertia mismatch, torque saturation, the discretisation),
+//! which is exactly what the switching gain has to learn. A model
+//! prediction would be blind to all of them: under eq (23) the model says
+//! ṡ = −μ_N·η·sgn(s), with ℜ = 0. The filter matters because of Case 2's
+//! sensor noise: σ = 3.3e-3 on angle and rate gives σ_s = σ·√(c² + 1) ≈
+//! 1.7e-2 on s (c = 5), so the raw difference carries ≈ √2·σ_s/h ≈ 24 rad/s²
+//! of noise at 1 kHz, ten times η; the filter brings it to ≈ σ_s/τ_s, 0.3
+//! with the default τ_s = 50 ms. Measured (`nn_annsmc` tests, report): with
+//! τ_s = 0 the noisy X leaves the centres, μ_N collapses and the noise-case
+//! RMS error grows ~100-fold.
+//!
+//! **Leakage by the approximation error** (the default reading of
+//! `MODEL.md` §5). Under eq (23), eq (18) gives ṡ = ℜ − μ_N·η·sgn(s), so
+//! the disturbance the switching term must dominate is observable as the
+//! residual ℜ̃ = ṡ + μ_N·η·sgn(s). Discretely, the difference s_k − s_{k−1}
+//! was produced by the switching command of step k−1, so
+//!
+//! ```text
+//! ℜ̃_k ← ℜ̃_{k−1} + α((s_k − s_{k−1})/h + μ_{N,k−1}·η·sgn(s_{k−1}) − ℜ̃_{k−1})
+//! ```
+//!
+//! with the *same* filter as ṡ̂: filtering ṡ but not the switching term
+//! would leave ±μ_N·η of raw switching in ℜ̃ and μ_N would ratchet itself
+//! up to μ_max. Then
+//!
+//! ```text
+//! μ* = min((|ℜ̃| + λ|s|)/η + margin, μ_max)        ideal factor
+//! ε  = μ* − μ_N                                   approximation error (eq 28's residual)
+//! Ẇ  = γ(ε·h(X) − κ|ε|·W),  W projected onto [0, W_max]
+//! ```
+//!
+//! λ = 0 is exactly `MODEL.md`'s default. λ > 0 (the shipped default) is
+//! the project's documented extension: it asks the ideal factor for a
+//! proportional reaching rate λ|s| on top of the disturbance bound (the
+//! constant-plus-proportional reaching law of Gao & Hung), so the network
+//! learns "large gain far from the surface, small gain on it" — fast
+//! reaching without the fixed large η that makes SMC chatter. On the surface
+//! λ|s| ≈ 0 and the two readings coincide. The `nn_annsmc` tests and the
+//! report measure both.
+//!
+//! The leakage κ|ε|W is Narendra's e-modification: it vanishes when the
+//! network is exact and otherwise pulls the weights back, bounding them
+//! (at a fixed X, Wᵀh ≤ ‖h‖²/κ) independently of the projection.
+//!
+//! **Projection.** W_j ∈ [0, W_max] and h_j > 0 give μ_N ≥ 0 at every step,
+//! the condition eq (26) needs for V̇ = −μ_N·η·|s| ≤ 0; the output clamp
+//! gives μ_N ≤ μ_max, and since μ* is capped at μ_max too, ε ≤ 0 while the
+//! clamp binds: the weights can only come down then (no windup). Weights, filters and the previous s are committed only
+//! when everything is finite (the [`Output::commit`] pattern).
+//!
+//! All parameters, including the M-CBDCS-tuned centres, widths and initial
+//! weights (Section 3.2.1), live in one validated `Copy` struct
+//! [`AnnsmcGains`], so a tuner can write a particle straight into it.
+
+use super::{inputs_ok, sgn, Controller, ControllerKind, Output, Status, Surface};
+use crate::error::{finite_all, non_negative_all, positive_all, Error};
+use crate::model::NominalModel;
+use crate::params::Inertia;
+use crate::rbf::{Rbf, INPUTS};
+use crate::scenario::RefSample;
+use crate::{State, Vec3};
+
+/// Parameters of [`Annsmc`], per channel (roll, pitch, yaw); `H` hidden
+/// units (the paper's 4 by default).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnnsmcGains<const H: usize = 4> {
+    /// Surface slope c > 0, eq (17), 1/s.
+    pub c: Vec3,
+    /// Switching gain η > 0 of eq (22), rad/s² (μ_N scales it).
+    pub eta: Vec3,
+    /// Centres C_j in X = [s, ṡ] (rad/s, rad/s²), `[channel][unit][input]`.
+    pub centers: [[[f64; INPUTS]; H]; 3],
+    /// Widths b_j > 0, `[channel][unit]`.
+    pub widths: [[f64; H]; 3],
+    /// Initial weights W_j ∈ [0, W_max], `[channel][unit]`.
+    pub weights: [[f64; H]; 3],
+    /// Adaptation rate γ ≥ 0, 1/s.
+    pub gamma: Vec3,
+    /// Leakage coefficient κ ≥ 0 of the e-modification term.
+    pub kappa: Vec3,
+    /// Margin ≥ 0 of the ideal factor μ* over |ℜ̃|/η (dimensionless).
+    pub margin: Vec3,
+    /// Proportional reaching rate λ ≥ 0 in μ*, 1/s (0 = `MODEL.md` default).
+    pub lambda: Vec3,
+    /// Projection bound W_max > 0 of every weight.
+    pub w_max: Vec3,
+    /// Upper bound μ_max > 0 of μ_N.
+    pub mu_max: Vec3,
+    /// Time constant τ_s ≥ 0 of the ṡ filter, s (0 = raw difference).
+    pub tau_s: Vec3,
+}
+
+impl<const H: usize> AnnsmcGains<H> {
+    /// c, η, widths, W_max, μ_max > 0; γ, κ, margin, λ, τ_s ≥ 0; centres
+    /// finite; initial weights in [0, W_max]; all finite.
+    pub fn validate(&self) -> Result<(), Error> {
+        positive_all("c", self.c.as_slice())?;
+        positive_all("eta", self.eta.as_slice())?;
+        finite_all("centers", self.centers.as_flattened().as_flattened())?;
+        positive_all("widths", self.widths.as_flattened())?;
+        non_negative_all("weights", self.weights.as_flattened())?;
+        non_negative_all("gamma", self.gamma.as_slice())?;
+        non_negative_all("kappa", self.kappa.as_slice())?;
+        non_negative_all("margin", self.margin.as_slice())?;
+        non_negative_all("lambda", self.lambda.as_slice())?;
+        positive_all("w_max", self.w_max.as_slice())?;
+        positive_all("mu_max", self.mu_max.as_slice())?;
+        non_negative_all("tau_s", self.tau_s.as_slice())?;
+        for (k, w) in self.weights.iter().enumerate() {
+            for (j, &wj) in w.iter().enumerate() {
+                if wj > self.w_max[k] {
+                    return Err(Error::invalid_at("weights", k * H + j, "<= w_max of its channel", wj));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The network of channel `k` (0, 1, 2) with the initial weights.
+    pub fn network(&self, k: usize) -> Rbf<H> {
+        Rbf { centers: self.centers[k], widths: self.widths[k], weights: self.weights[k] }
+    }
+}
+
+impl<const H: usize> Default for AnnsmcGains<H> {
+    /// Hand-picked (a tuner ships better sets). c and η are
+    /// [`SmcGains::default`](super::SmcGains)'s, so that the chattering
+    /// comparison with plain SMC is at equal c and η. The centres lie evenly
+    /// along the reaching diagonal from (s, ṡ) = (0.3, −2) to (−0.3, 2)
+    /// (during reaching ṡ has the opposite sign of s and |ṡ| ≈ μ_N·η; in
+    /// sliding X ≈ 0, between the two middle units), widths 0.7, initial
+    /// weights 1 (μ_N ≈ 1.2 everywhere at the start: SMC-like),
+    /// γ, κ, margin, λ, τ_s as in the module docs' discussion.
+    fn default() -> Self {
+        let mut centers = [[0.0; INPUTS]; H];
+        for (j, cj) in centers.iter_mut().enumerate() {
+            let t = if H > 1 { 2.0 * j as f64 / (H - 1) as f64 - 1.0 } else { 0.0 };
+            *cj = [-0.3 * t, 2.0 * t];
+        }
+        AnnsmcGains {
+            c: Vec3::repeat(5.0),
+            eta: Vec3::repeat(2.0),
+            centers: [centers; 3],
+            widths: [[0.7; H]; 3],
+            weights: [[1.0; H]; 3],
+            gamma: Vec3::repeat(20.0),
+            kappa: Vec3::repeat(0.1),
+            margin: Vec3::repeat(0.1),
+            lambda: Vec3::repeat(10.0),
+            w_max: Vec3::repeat(3.0),
+            mu_max: Vec3::repeat(3.0),
+            tau_s: Vec3::repeat(0.05),
+        }
+    }
+}
+
+/// What ANNSMC remembers between steps, per channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Memory {
+    /// s_{k−1}; NaN before the first committed step.
+    s_prev: Vec3,
+    /// μ_{N,k−1}·η·sgn(s_{k−1}), the switching acceleration last commanded.
+    switching_prev: Vec3,
+    /// Filtered ṡ estimate, rad/s².
+    s_dot: Vec3,
+    /// Filtered residual ℜ̃, rad/s².
+    residual: Vec3,
+}
+
+impl Memory {
+    const START: Memory = Memory {
+        s_prev: Vec3::new(f64::NAN, f64::NAN, f64::NAN),
+        switching_prev: Vec3::new(0.0, 0.0, 0.0),
+        s_dot: Vec3::new(0.0, 0.0, 0.0),
+        residual: Vec3::new(0.0, 0.0, 0.0),
+    };
+}
+
+/// Adaptive neural-network SMC.
+#[derive(Debug, Clone)]
+pub struct Annsmc<const H: usize = 4> {
+    gains: AnnsmcGains<H>,
+    model: NominalModel,
+    /// One network per channel; its weights are the adaptive state.
+    nets: [Rbf<H>; 3],
+    memory: Memory,
+    out: Output,
+}
+
+impl<const H: usize> Annsmc<H> {
+    /// A controller on the nominal model of `inertia`, gains validated.
+    pub fn new(gains: AnnsmcGains<H>, inertia: &Inertia) -> Result<Self, Error> {
+        gains.validate()?;
+        inertia.validate()?;
+        let nets = [gains.network(0), gains.network(1), gains.network(2)];
+        Ok(Annsmc { gains, model: NominalModel::new(*inertia), nets, memory: Memory::START, out: Output::START })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &AnnsmcGains<H> {
+        &self.gains
+    }
+
+    /// The current network of channel `k` (its weights have adapted).
+    pub fn network(&self, k: usize) -> &Rbf<H> {
+        &self.nets[k]
+    }
+
+    /// The filtered residual ℜ̃ (rad/s²): the composite disturbance as the
+    /// switching term sees it.
+    pub fn residual(&self) -> Vec3 {
+        self.memory.residual
+    }
+}
+
+impl<const H: usize> Controller for Annsmc<H> {
+    #[inline]
+    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
+        let g = &self.gains;
+        let m = &self.memory;
+        let sf = Surface::new(&self.model, &g.c, y, r);
+        let mut next = *m;
+        let mut weights = [[0.0; H]; 3];
+        let mut mu = Vec3::zeros();
+        let mut switching = Vec3::zeros();
+        for k in 0..3 {
+            let s = sf.s[k];
+            let eta = g.eta[k];
+            // ṡ̂ and ℜ̃ through one first-order filter (module docs).
+            if m.s_prev[k].is_finite() {
+                let alpha = h / (g.tau_s[k] + h);
+                let ds = (s - m.s_prev[k]) / h;
+                next.s_dot[k] = m.s_dot[k] + alpha * (ds - m.s_dot[k]);
+                next.residual[k] = m.residual[k] + alpha * (ds + m.switching_prev[k] - m.residual[k]);
+            }
+            let net = &self.nets[k];
+            let hid = net.hidden(&[s, next.s_dot[k]]);
+            let raw = net.output_of(&hid);
+            let mu_max = g.mu_max[k];
+            mu[k] = raw.clamp(0.0, mu_max);
+            switching[k] = mu[k] * eta * sgn(s);
+            // Online adaptation with the approximation error as leakage.
+            let ideal = ((next.residual[k].abs() + g.lambda[k] * s.abs()) / eta + g.margin[k]).min(mu_max);
+            let err = ideal - mu[k];
+            let leak = g.kappa[k] * err.abs();
+            let w_max = g.w_max[k];
+            for j in 0..H {
+                let w = net.weights[j];
+                weights[k][j] = (w + h * g.gamma[k] * (err * hid[j] - leak * w)).clamp(0.0, w_max);
+            }
+        }
+        next.s_prev = sf.s;
+        next.switching_prev = switching;
+        let u = self.model.tensor() * (sf.v_eq - switching);
+        let status = Status { sliding: sf.s, sliding_rate: next.s_dot, mu, ..Status::EMPTY };
+        let ok = inputs_ok(y, r, h)
+            && [next.s_dot, next.residual, switching].iter().all(|v| v.iter().all(|x| x.is_finite()))
+            && weights.as_flattened().iter().all(|w| w.is_finite());
+        let (u, committed) = self.out.commit(ok, u, status);
+        if committed {
+            self.memory = next;
+            for (net, w) in self.nets.iter_mut().zip(weights) {
+                net.weights = w;
+            }
+        }
+        u
+    }
+    fn reset(&mut self) {
+        self.nets = [self.gains.network(0), self.gains.network(1), self.gains.network(2)];
+        self.memory = Memory::START;
+        self.out = Output::START;
+    }
+    fn status(&self) -> Status {
+        self.out.status
+    }
+    fn kind(&self) -> ControllerKind {
+        ControllerKind::Annsmc
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::interleave;
+
+    fn controller() -> Annsmc {
+        Annsmc::new(AnnsmcGains::<4>::default(), &Inertia::default()).unwrap()
+    }
+
+    fn at(angles: Vec3, rates: Vec3) -> State {
+        interleave(&angles, &rates)
+    }
+
+    #[test]
+    fn all_zero_state_and_reference_give_zero_torque_and_positive_mu() {
+        let mut c = controller();
+        let u = c.update(&State::zeros(), &RefSample::default(), 1e-3);
+        assert_eq!(u, Vec3::zeros());
+        let st = c.status();
+        assert_eq!(st.sliding, Vec3::zeros());
+        assert_eq!(st.sliding_rate, Vec3::zeros());
+        let expected = c.gains().network(0).output(&[0.0, 0.0]);
+        assert!(st.mu.iter().all(|m| (m - expected).abs() < 1e-15 && *m > 0.0));
+        assert!(!st.fault);
+    }
+
+    #[test]
+    fn sliding_rate_is_the_filtered_difference_of_s() {
+        // τ_s = 0: α = 1, the raw difference.
+        let g = AnnsmcGains::<4> { tau_s: Vec3::zeros(), ..Default::default() };
+        let mut c = Annsmc::new(g, &Inertia::default()).unwrap();
+        let h = 1e-3;
+        c.update(&at(Vec3::zeros(), Vec3::repeat(0.10)), &RefSample::default(), h);
+        c.update(&at(Vec3::zeros(), Vec3::repeat(0.11)), &RefSample::default(), h);
+        // s = ė here, so ṡ = 0.01 / h = 10.
+        assert!(c.status().sliding_rate.iter().all(|v| (v - 10.0).abs() < 1e-9));
+    }
+
+    #[test]
+    fn residual_recovers_the_switching_the_plant_did_not_feel() {
+        // With s frozen, the plant evidently cancelled the commanded switching
+        // acceleration: ℜ̃ must converge to μ_N·η (the disturbance needed).
+        let mut c = controller();
+        let y = at(Vec3::repeat(0.01), Vec3::zeros());
+        for _ in 0..2000 {
+            c.update(&y, &RefSample::default(), 1e-3);
+        }
+        let st = c.status();
+        let mu_eta = st.mu.component_mul(&c.gains().eta);
+        for k in 0..3 {
+            assert!((c.residual()[k] - mu_eta[k]).abs() < 0.05 * mu_eta[k], "{} vs {}", c.residual()[k], mu_eta[k]);
+            // …and μ_N has grown to cover it: |ℜ̃|/η + margin above its start.
+            assert!(st.mu[k] > 1.0);
+        }
+    }
+
+    #[test]
+    fn non_finite_measurement_holds_torque_weights_and_filters() {
+        let mut c = controller();
+        let y = at(Vec3::repeat(0.02), Vec3::repeat(0.01));
+        let u0 = c.update(&y, &RefSample::default(), 1e-3);
+        let w0 = c.network(2).weights;
+        let m0 = c.memory;
+        let mut bad = y;
+        bad[4] = f64::INFINITY;
+        assert_eq!(c.update(&bad, &RefSample::default(), 1e-3), u0);
+        assert_eq!(c.network(2).weights, w0);
+        assert_eq!(c.memory.residual, m0.residual);
+        assert!(c.status().fault);
+        assert_eq!(c.update(&y, &RefSample::default(), f64::NAN), u0);
+    }
+
+    #[test]
+    fn reset_restores_weights_and_forgets_the_filters() {
+        let mut c = controller();
+        for k in 0..500 {
+            c.update(&at(Vec3::repeat(0.01 * k as f64), Vec3::zeros()), &RefSample::default(), 1e-3);
+        }
+        assert_ne!(c.network(0).weights, c.gains().weights[0]);
+        c.reset();
+        assert_eq!(c.network(0).weights, c.gains().weights[0]);
+        assert!(c.memory.s_prev.iter().all(|s| s.is_nan()));
+        assert_eq!(c.memory.residual, Vec3::zeros());
+    }
+
+    #[test]
+    fn invalid_gains_are_refused_by_name() {
+        let mut g = AnnsmcGains::<4>::default();
+        g.eta[1] = 0.0;
+        assert_eq!(
+            Annsmc::new(g, &Inertia::default()).unwrap_err(),
+            Error::invalid_at("eta", 1, "finite and > 0", 0.0)
+        );
+        let mut g = AnnsmcGains::<4>::default();
+        g.weights[1][2] = -0.1;
+        assert_eq!(
+            Annsmc::new(g, &Inertia::default()).unwrap_err(),
+            Error::invalid_at("weights", 6, "finite and >= 0", -0.1)
+        );
+        let mut g = AnnsmcGains::<4>::default();
+        g.weights[2][0] = 5.0;
+        assert_eq!(
+            Annsmc::new(g, &Inertia::default()).unwrap_err(),
+            Error::invalid_at("weights", 8, "<= w_max of its channel", 5.0)
+        );
+        let mut g = AnnsmcGains::<4>::default();
+        g.tau_s[0] = f64::NAN;
+        assert_eq!(Annsmc::new(g, &Inertia::default()).unwrap_err().arg(), "tau_s");
+    }
+
+    #[test]
+    fn sixty_four_unit_network_builds_and_keeps_mu_bounded() {
+        let mut c = Annsmc::<64>::new(AnnsmcGains::default(), &Inertia::default()).unwrap();
+        for k in 0..1000 {
+            let u =
+                c.update(&at(Vec3::repeat(0.05 * (k as f64 * 0.01).sin()), Vec3::zeros()), &RefSample::default(), 1e-3);
+            assert!(u.iter().all(|v| v.is_finite()));
+            let mu = c.status().mu;
+            assert!(mu.iter().zip(c.gains().mu_max.iter()).all(|(m, mx)| *m >= 0.0 && m <= mx));
+        }
+    }
+}

@@ -45,6 +45,8 @@ pub mod runner;
 pub mod scenario;
 
 pub use error::Error;
+/// The linear-algebra crate of the public types, re-exported so users need no version match.
+pub use nalgebra;
 
 /// Per-channel vector (roll, pitch, yaw).
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -1,6 +1,6 @@
 //! The closed-loop step of `MODEL.md` §4, in exactly this order:
 //!
-//! 1. measurement y_k = x_k + n_k;
+//! 1. measurement y_k = x_k + n_k (then any injected sensor fault);
 //! 2. reference r_k, ṙ_k, r̈_k = ref(t_k), analytic;
 //! 3. u_k = clamp(controller(y_k, r_k, ṙ_k, r̈_k, h), −u_max, u_max);
 //! 4. record t_k, x_k, y_k, (r_k, ṙ_k), u_k, s_k;
@@ -176,10 +176,13 @@ impl<C: Controller, P: Plant> Simulation<C, P> {
         let t = self.k as f64 * h;
         // 1. measurement
         let x = self.plant.attitude();
-        let y = match &self.scenario.noise {
+        let mut y = match &self.scenario.noise {
             Some(n) => x + n.draw(&mut self.noise),
             None => x,
         };
+        if let Some(fault) = &self.scenario.sensor_fault {
+            fault.apply(t, &mut y);
+        }
         // 2. reference
         let reference = self.scenario.reference.sample(t);
         // 3. control, clamped to the torque limits

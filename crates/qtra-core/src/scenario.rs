@@ -172,6 +172,42 @@ impl Disturbance {
     }
 }
 
+/// What a faulty sensor delivers while the fault is active.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SensorFaultKind {
+    /// One component of the measurement (0..6) reads NaN (a corrupt gyro axis).
+    Nan {
+        /// The component of `[φ, φ̇, θ, θ̇, ψ, ψ̇]`.
+        component: usize,
+    },
+    /// The whole measurement is missing (recorded as NaN in every component).
+    Dropout,
+}
+
+/// A sensor fault active for `start ≤ t < end` (s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorFault {
+    /// What the sensor delivers.
+    pub kind: SensorFaultKind,
+    /// First faulty instant, s.
+    pub start: f64,
+    /// First healthy instant again, s.
+    pub end: f64,
+}
+
+impl SensorFault {
+    /// The measurement `y` as the faulty sensor delivers it at `t`.
+    #[inline]
+    pub fn apply(&self, t: f64, y: &mut State) {
+        if t >= self.start && t < self.end {
+            match self.kind {
+                SensorFaultKind::Nan { component } => y[component] = f64::NAN,
+                SensorFaultKind::Dropout => y.fill(f64::NAN),
+            }
+        }
+    }
+}
+
 /// One simulated situation: reference, noise, disturbance, plant mismatch.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scenario {
@@ -188,6 +224,8 @@ pub struct Scenario {
     pub plant_inertia_scale: f64,
     /// Initial state x_0.
     pub x0: State,
+    /// A sensor fault, if any (fault injection, beyond the paper).
+    pub sensor_fault: Option<SensorFault>,
 }
 
 /// Degrees to radians, element-wise.
@@ -205,6 +243,7 @@ impl Scenario {
             disturbance: None,
             plant_inertia_scale: 1.0,
             x0: State::zeros(),
+            sensor_fault: None,
         };
         match kind {
             ScenarioKind::Step => step,
@@ -255,6 +294,21 @@ impl Scenario {
             crate::error::finite("disturbance.t_b", d.t_b)?;
         }
         positive("plant_inertia_scale", self.plant_inertia_scale)?;
+        if let Some(f) = &self.sensor_fault {
+            if let SensorFaultKind::Nan { component } = f.kind {
+                if component >= 6 {
+                    return Err(Error::OutOfRange {
+                        arg: "sensor_fault.component",
+                        rule: "in 0..6",
+                        value: component as i64,
+                    });
+                }
+            }
+            crate::error::finite("sensor_fault.start", f.start)?;
+            if f.end.is_nan() || f.end < f.start {
+                return Err(Error::invalid("sensor_fault.end", ">= sensor_fault.start", f.end));
+            }
+        }
         finite_all("x0", self.x0.as_slice())
     }
 }

@@ -202,31 +202,49 @@ impl Controller for AnyController {
     }
 }
 
-/// The last output and status of a controller, with the hold-on-fault rule
-/// every law shares.
+/// How many consecutive faulty updates hold the last torque before the
+/// output drops to zero.
+///
+/// A brief fault (a dropped sample) is best bridged by the last torque, the
+/// best guess of what is still needed. Driving on blind for longer would
+/// keep accelerating the body; zero torque instead leaves its rates where
+/// they were until the sensor is back. 20 steps = 20 ms at 1 kHz.
+pub const HOLD_STEPS: u32 = 20;
+
+/// The last output and status of a controller, with the fault rule every law
+/// shares: a non-finite input or result is never committed into state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Output {
     /// Last committed torque, N·m.
     pub u: Vec3,
     /// Status of the last update.
     pub status: Status,
+    /// Consecutive faulty updates so far.
+    pub faulty_steps: u32,
 }
 
 impl Output {
     /// Zero torque, empty status.
-    pub const START: Output = Output { u: Vec3::new(0.0, 0.0, 0.0), status: Status::EMPTY };
+    pub const START: Output = Output { u: Vec3::new(0.0, 0.0, 0.0), status: Status::EMPTY, faulty_steps: 0 };
 
     /// Commits `u` and `status` when `ok` and `u` is finite and returns `u`;
-    /// otherwise keeps the previous torque, flags the fault and returns it.
-    /// The caller commits its own state only when this returns `true` in `.1`.
+    /// otherwise flags the fault and returns the held torque (zero after
+    /// [`HOLD_STEPS`] faulty updates in a row). The caller commits its own
+    /// state (integrators, weights) only when `.1` is `true`, so adaptation
+    /// and integration freeze for the length of the fault.
     #[inline]
     pub fn commit(&mut self, ok: bool, u: Vec3, status: Status) -> (Vec3, bool) {
         if ok && finite3(&u) {
             self.u = u;
             self.status = status;
+            self.faulty_steps = 0;
             (u, true)
         } else {
             self.status.fault = true;
+            self.faulty_steps = self.faulty_steps.saturating_add(1);
+            if self.faulty_steps > HOLD_STEPS {
+                self.u = Vec3::zeros();
+            }
             (self.u, false)
         }
     }

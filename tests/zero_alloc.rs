@@ -71,3 +71,41 @@ fn counter_sees_allocations() {
     drop(v);
     assert!(allocations() > before);
 }
+
+/// Soak: one simulated hour at 1 kHz (3.6 million steps) per controller on
+/// the noisy, disturbed case: states finite, integrators and adaptive
+/// quantities bounded, the attitude still held, zero allocations.
+#[test]
+fn one_hour_soak_per_controller() {
+    let params = Params::default();
+    let mut scenario = Scenario::new(ScenarioKind::Disturbance);
+    scenario.noise = Scenario::new(ScenarioKind::Noise).noise;
+    let config = SimConfig { duration: 3600.0, seed: 11, ..SimConfig::default() };
+    for kind in ControllerKind::ALL {
+        let controller = AnyGains::default_for(kind).build(&params.inertia).unwrap();
+        let plant = NominalPlant::new(&params, &scenario).unwrap();
+        let mut sim = Simulation::new(controller, plant, scenario, &params, config).unwrap();
+        assert_eq!(sim.steps(), 3_600_000);
+        let (mut finite, mut worst_late_error, mut worst_status) = (true, 0.0f64, 0.0f64);
+        let before = allocations();
+        sim.run(&mut |s: &Sample| {
+            finite &= s.x.iter().all(|v| v.is_finite()) && s.u.iter().all(|v| v.is_finite());
+            let st = &s.status;
+            for v in st.integrator.iter().chain(st.mu.iter()).chain(st.sliding.iter()) {
+                if v.is_finite() {
+                    worst_status = worst_status.max(v.abs());
+                }
+            }
+            if s.t > 10.0 {
+                for ch in 0..3 {
+                    worst_late_error = worst_late_error.max((s.x[2 * ch] - s.reference.r[ch]).abs());
+                }
+            }
+        });
+        assert_eq!(allocations() - before, 0, "{} allocated during the soak", kind.name());
+        assert!(finite, "{}: non-finite state or torque", kind.name());
+        assert!(worst_status < 1e3, "{}: status grew to {worst_status}", kind.name());
+        // Within 1° of the reference for the whole hour after the transient.
+        assert!(worst_late_error < 1f64.to_radians(), "{}: error {worst_late_error} rad", kind.name());
+    }
+}

@@ -1,1 +1,124 @@
-//! placeholder: filled by its issue
+//! # qtra-tune
+//!
+//! The optimizers of qtra and the tuning of its controllers (Section 3.2.1 of
+//! the paper, `MODEL.md` §8):
+//!
+//! - [`problem`] / [`solver`]: a small argmin-shaped framework — a box-bounded
+//!   [`Problem`], [`Solver`]s with `init` + `next_iter` on a shared
+//!   [`State`], an exact evaluation [`Budget`], a seed, [`Observer`]s for
+//!   progress and a history;
+//! - [`mcbdcs`]: M-CBDCS, the multi-community bidirectional-drive swarm, each
+//!   community a rayon task between synchronisations;
+//! - [`pso`]: the single-swarm global-best PSO baseline;
+//! - [`functions`]: sphere, Rosenbrock, Rastrigin, Ackley, Griewank;
+//! - [`tuning`]: every controller's gains as a parameter vector, the
+//!   closed-loop cost and the eq (28) supervised fitness;
+//! - [`shipped`]: the tuned parameter sets of `data/tuned.json`, the
+//!   defaults of every front end.
+//!
+//! Same seed, same result, whatever the number of threads:
+//!
+//! ```
+//! use qtra_tune::{minimize, functions::TestFunction, Budget, Method};
+//!
+//! let p = TestFunction::Sphere.problem(5)?;
+//! let a = minimize(&p, Method::default(), Budget::evaluations(2000), 7, Some(1))?;
+//! let b = minimize(&p, Method::default(), Budget::evaluations(2000), 7, Some(2))?;
+//! assert_eq!(a.fun.to_bits(), b.fun.to_bits());
+//! assert_eq!(a.evaluations, 2000);
+//! # Ok::<(), qtra_core::Error>(())
+//! ```
+#![warn(missing_docs)]
+
+pub mod functions;
+pub mod mcbdcs;
+pub mod problem;
+pub mod pso;
+pub mod solver;
+mod swarm;
+
+pub use mcbdcs::{Mcbdcs, McbdcsSettings};
+pub use problem::{Bounds, FnProblem, Problem};
+pub use pso::{Pso, PsoSettings};
+pub use solver::{Budget, Executor, Observer, OptResult, Progress, ProgressLine, Record, Solver, State, Termination};
+pub use swarm::Motion;
+
+use qtra_core::Error;
+
+/// Which optimizer, with its settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// M-CBDCS.
+    Mcbdcs(McbdcsSettings),
+    /// Global-best PSO.
+    Pso(PsoSettings),
+}
+
+impl Default for Method {
+    /// M-CBDCS with its defaults.
+    fn default() -> Self {
+        Method::Mcbdcs(McbdcsSettings::default())
+    }
+}
+
+impl Method {
+    /// `"mcbdcs"` or `"pso"` with default settings.
+    pub fn from_name(name: &str) -> Result<Self, Error> {
+        match name {
+            "mcbdcs" => Ok(Method::Mcbdcs(McbdcsSettings::default())),
+            "pso" => Ok(Method::Pso(PsoSettings::default())),
+            _ => Err(Error::UnknownName { arg: "method", expected: "mcbdcs, pso" }),
+        }
+    }
+
+    /// The method's name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Mcbdcs(_) => "mcbdcs",
+            Method::Pso(_) => "pso",
+        }
+    }
+
+    /// Number of particles.
+    pub fn particles(&self) -> usize {
+        match self {
+            Method::Mcbdcs(s) => s.particles,
+            Method::Pso(s) => s.particles,
+        }
+    }
+}
+
+/// Minimises `problem` with `method` under `budget` from `seed`, on a
+/// dedicated pool of `threads` threads (`None`: the current rayon pool).
+pub fn minimize<P: Problem + ?Sized>(
+    problem: &P,
+    method: Method,
+    budget: Budget,
+    seed: u64,
+    threads: Option<usize>,
+) -> Result<OptResult, Error> {
+    minimize_observed(problem, method, budget, seed, threads, Vec::new())
+}
+
+/// [`minimize`] with observers.
+pub fn minimize_observed<'a, P: Problem + ?Sized>(
+    problem: &'a P,
+    method: Method,
+    budget: Budget,
+    seed: u64,
+    threads: Option<usize>,
+    observers: Vec<Box<dyn Observer + 'a>>,
+) -> Result<OptResult, Error> {
+    fn go<'a, P: Problem + ?Sized, S: Solver>(
+        e: Executor<'a, P, S>,
+        observers: Vec<Box<dyn Observer + 'a>>,
+    ) -> Result<OptResult, Error> {
+        observers.into_iter().fold(e, |e, o| e.observe_boxed(o)).run()
+    }
+    match method {
+        Method::Mcbdcs(s) => {
+            go(Executor::new(problem, Mcbdcs::new(s)).budget(budget).seed(seed).threads(threads), observers)
+        }
+        Method::Pso(s) => go(Executor::new(problem, Pso::new(s)).budget(budget).seed(seed).threads(threads), observers),
+    }
+}

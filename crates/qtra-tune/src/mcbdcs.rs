@@ -1,0 +1,485 @@
+//! M-CBDCS — multi-community bidirectional-drive collaborative search, the
+//! project's reading (`MODEL.md` §8) of Section 3.2.1 of the paper.
+//!
+//! The algorithm's own paper is not available; Steps 1–11 of Section 3.2.1
+//! fix its shape, and the rules below fill it in as a multi-population
+//! particle swarm close to DMS-PSO-EL (Liang & Suganthan). Every rule and
+//! default, by the step it implements:
+//!
+//! - **Step 1 (initialisation).** n particles (default 40), q communities
+//!   (default 4), iteration/evaluation budget, acceleration coefficients
+//!   c1 = c2 = 1.494 and an inertia w that falls linearly from
+//!   `w_start` = 0.7 to `w_end` = 0.4 over the budget (the share of the
+//!   evaluation or iteration budget spent, whichever is larger), v_max half
+//!   the box width.
+//! - **Step 2 (communities).** Each community gets int(n/q) particles; the
+//!   n mod q remaining ones are dealt, one each, to distinct communities drawn
+//!   at random (coordinator stream). Community k draws every one of its random
+//!   numbers from its own stream `Rng::stream(seed, k)`; the coordinator uses
+//!   `Rng::stream(seed, q)`. Positions start uniform in the box.
+//! - **Step 3 (fitness).** Every particle's cost through [`Problem::bulk_cost`]
+//!   — eq (28) or a closed-loop cost ([`crate::tuning`]). A non-finite cost
+//!   ranks worst and never becomes a personal, community or global best.
+//! - **Step 4 (classification).** A community's fitness is its best personal
+//!   best. Communities are ranked by it; the best m = max(1,
+//!   round(`decision_threshold`·q)) are model communities (MC), the rest
+//!   common communities (CC) (default threshold 0.5: the better half). This
+//!   happens once, after the initial evaluation; afterwards membership only
+//!   changes by the drive rules of Step 5, so there are always m MCs.
+//! - **Step 5 (bidirectional drive).** Particles move by the inertia PSO rule
+//!   of [`crate::swarm`]. An MC particle's social attractor is the elite: the
+//!   best of all MC bests as snapshot at the last synchronisation, or its own
+//!   community best once that is better (exploitation; with `elite = false`
+//!   only the community best — measured worse on every test function). A CC
+//!   particle picks one MC exemplar per move (a
+//!   community best of a uniformly drawn MC, as snapshot at the last
+//!   synchronisation) and, per dimension with probability P_m
+//!   (`learning_factor`, default 0.3), takes the exemplar's coordinate as its
+//!   social attractor instead of its own community best — the drive MC → CC.
+//!   Drive CC → MC at every synchronisation: if the best CC is strictly better
+//!   than the worst MC, the CC is promoted into the MC set and the worst MC is
+//!   abandoned: it becomes a CC re-seeded uniformly in the box (fresh
+//!   particles, velocities, memories; its old best survives in the global
+//!   record).
+//! - **Asynchronous parallel evolution.** Between synchronisations each
+//!   community evolves `sync_interval` iterations (K, default 5) as its own
+//!   rayon task, seeing no other community: communities communicate only at
+//!   synchronisations, and a task's work depends only on its own state and
+//!   stream, so the result is bit-identical for any thread count. A
+//!   community's particles are evaluated in one `bulk_cost` per iteration,
+//!   which may itself go parallel (nested rayon), so 4 communities still keep
+//!   any number of cores busy.
+//! - **Step 6 (global best).** After each synchronisation's promotion the
+//!   global best is the best of the MC bests. Any CC best better than the
+//!   global best is necessarily better than the worst MC and so is promoted
+//!   first: the global record equals the best cost ever evaluated, and the
+//!   per-iteration history is the running minimum over all communities.
+//! - **Step 7 (termination).** The [`crate::solver::Budget`]: iterations,
+//!   evaluations (exact: the last synchronisation window is shortened and
+//!   its evaluations dealt out to the communities in proportion to their
+//!   sizes), stagnation (checked at synchronisations), target.
+//! - **Step 8.** [`crate::solver::OptResult::x`] holds the best parameters.
+//! - **Steps 9–11** (the network's online adaptation from them) are the
+//!   controller's own business in `qtra-core` (annsmc's leakage-driven
+//!   weight law), not the optimizer's: the tuned parameters are its starting
+//!   point ([`crate::tuning`]).
+
+use qtra_core::rng::Rng;
+use qtra_core::Error;
+use rayon::prelude::*;
+
+use crate::problem::{better, Bounds, Problem};
+use crate::solver::{Solver, State};
+use crate::swarm::{Motion, Swarm};
+
+/// Settings of [`Mcbdcs`], with the defaults of the module docs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct McbdcsSettings {
+    /// Total particles n (default 40).
+    pub particles: usize,
+    /// Communities q (default 4), 1 ≤ q ≤ n.
+    pub communities: usize,
+    /// Iterations K each community runs between synchronisations (default 5).
+    pub sync_interval: usize,
+    /// Share of communities classified as model communities, in (0, 1]
+    /// (default 0.5).
+    pub decision_threshold: f64,
+    /// P_m, the per-dimension probability that a CC particle learns from its
+    /// MC exemplar, in [0, 1] (default 0.3).
+    pub learning_factor: f64,
+    /// Inertia at the start of the budget (default 0.9).
+    pub w_start: f64,
+    /// Inertia at the end of the budget (default 0.4).
+    pub w_end: f64,
+    /// Cognitive coefficient c1 (default 1.494).
+    pub c1: f64,
+    /// Social coefficient c2 (default 1.494).
+    pub c2: f64,
+    /// v_max as a fraction of the box width (default 0.5).
+    pub vmax_fraction: f64,
+    /// MC particles follow the best of all MCs (as snapshot at the last
+    /// synchronisation, or their own community best when that is better).
+    pub elite: bool,
+    /// Abandoned communities are re-seeded around the MC bests instead of
+    /// uniformly in the box.
+    pub reseed_near_elite: bool,
+    /// Abandoned communities are re-seeded (else they only change class).
+    pub reseed: bool,
+}
+
+impl Default for McbdcsSettings {
+    fn default() -> Self {
+        McbdcsSettings {
+            particles: 40,
+            communities: 4,
+            sync_interval: 5,
+            decision_threshold: 0.5,
+            learning_factor: 0.3,
+            w_start: 0.7,
+            w_end: 0.4,
+            c1: 1.494,
+            c2: 1.494,
+            vmax_fraction: 0.5,
+            elite: true,
+            reseed_near_elite: false,
+            reseed: true,
+        }
+    }
+}
+
+impl McbdcsSettings {
+    /// particles ≥ 1, 1 ≤ communities ≤ particles, sync_interval ≥ 1,
+    /// decision_threshold in (0, 1], learning_factor in [0, 1], inertias
+    /// finite, c1, c2 ≥ 0, vmax_fraction > 0.
+    pub fn validate(&self) -> Result<(), Error> {
+        if self.particles == 0 {
+            return Err(Error::OutOfRange { arg: "particles", rule: ">= 1", value: 0 });
+        }
+        if self.communities == 0 {
+            return Err(Error::OutOfRange { arg: "communities", rule: ">= 1", value: 0 });
+        }
+        if self.communities > self.particles {
+            return Err(Error::OutOfRange { arg: "communities", rule: "<= particles", value: self.communities as i64 });
+        }
+        if self.sync_interval == 0 {
+            return Err(Error::OutOfRange { arg: "sync_interval", rule: ">= 1", value: 0 });
+        }
+        let t = self.decision_threshold;
+        if !(t.is_finite() && t > 0.0 && t <= 1.0) {
+            return Err(Error::invalid("decision_threshold", "in (0, 1]", t));
+        }
+        let p = self.learning_factor;
+        if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
+            return Err(Error::invalid("learning_factor", "in [0, 1]", p));
+        }
+        qtra_core::error::finite("w_start", self.w_start)?;
+        qtra_core::error::finite("w_end", self.w_end)?;
+        qtra_core::error::non_negative("c1", self.c1)?;
+        qtra_core::error::non_negative("c2", self.c2)?;
+        qtra_core::error::positive("vmax_fraction", self.vmax_fraction)
+    }
+
+    /// m, the number of model communities.
+    pub fn model_communities(&self) -> usize {
+        ((self.decision_threshold * self.communities as f64).round() as usize).clamp(1, self.communities)
+    }
+}
+
+/// The two classes of Step 4.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Class {
+    /// Model community: exploits its own best.
+    Model,
+    /// Common community: learns from MC exemplars with P_m.
+    Common,
+}
+
+#[derive(Debug, Clone)]
+struct Community {
+    swarm: Swarm,
+    rng: Rng,
+    class: Class,
+    /// Not evaluated since (re-)seeding: its first iteration is the evaluation.
+    fresh: bool,
+    /// MC bests as snapshot at the last synchronisation (CCs only).
+    exemplars: Vec<Vec<f64>>,
+    /// The global best (best MC best) at the last synchronisation.
+    elite: Option<(Vec<f64>, f64)>,
+}
+
+/// What one community did in one window.
+struct Window {
+    /// Evaluations spent in each iteration of the window.
+    evals: Vec<usize>,
+    /// The community's best after each iteration.
+    best: Vec<f64>,
+}
+
+impl Community {
+    /// Runs `inertia.len()` iterations spending at most `allowance`
+    /// evaluations; reads and writes nothing but its own state.
+    fn evolve<P: Problem + ?Sized>(
+        &mut self,
+        problem: &P,
+        s: &McbdcsSettings,
+        inertia: &[f64],
+        allowance: usize,
+    ) -> Window {
+        let bounds: &Bounds = problem.bounds();
+        let mut left = allowance;
+        let mut w = Window { evals: Vec::with_capacity(inertia.len()), best: Vec::with_capacity(inertia.len()) };
+        for &wt in inertia {
+            if self.fresh {
+                self.fresh = false;
+            } else {
+                let m = Motion { w: wt, c1: s.c1, c2: s.c2, vmax_fraction: s.vmax_fraction };
+                let l = self.swarm.best_x().to_vec();
+                let g = match &self.elite {
+                    Some((x, f)) if s.elite && better(*f, self.swarm.best_f()) => x.clone(),
+                    _ => l.clone(),
+                };
+                for i in 0..self.swarm.len() {
+                    match self.class {
+                        Class::Model => self.swarm.move_particle(i, &m, bounds, &mut self.rng, |d, _| g[d]),
+                        Class::Common if self.exemplars.is_empty() => {
+                            self.swarm.move_particle(i, &m, bounds, &mut self.rng, |d, _| l[d])
+                        }
+                        Class::Common => {
+                            let e = &self.exemplars[self.rng.below(self.exemplars.len())];
+                            let pm = s.learning_factor;
+                            self.swarm.move_particle(i, &m, bounds, &mut self.rng, |d, rng| {
+                                if rng.uniform() < pm {
+                                    e[d]
+                                } else {
+                                    l[d]
+                                }
+                            })
+                        }
+                    }
+                }
+            }
+            let n = self.swarm.evaluate(problem, left);
+            left -= n;
+            w.evals.push(n);
+            w.best.push(self.swarm.best_f());
+        }
+        w
+    }
+}
+
+/// The M-CBDCS solver.
+#[derive(Debug, Clone)]
+pub struct Mcbdcs {
+    settings: McbdcsSettings,
+    communities: Vec<Community>,
+    coordinator: Rng,
+}
+
+impl Mcbdcs {
+    /// An M-CBDCS with `settings` (checked in [`Solver::init`]).
+    pub fn new(settings: McbdcsSettings) -> Self {
+        Mcbdcs { settings, communities: Vec::new(), coordinator: Rng::new(0) }
+    }
+
+    /// The class of each community (after `init`).
+    pub fn classes(&self) -> Vec<Class> {
+        self.communities.iter().map(|c| c.class).collect()
+    }
+
+    /// The size of each community (after `init`).
+    pub fn sizes(&self) -> Vec<usize> {
+        self.communities.iter().map(|c| c.swarm.len()).collect()
+    }
+
+    /// Inertia after `progress` ∈ [0, 1] of the budget.
+    fn inertia(&self, progress: f64) -> f64 {
+        let s = &self.settings;
+        s.w_start + (s.w_end - s.w_start) * progress.clamp(0.0, 1.0)
+    }
+
+    /// Drive MC → CC: every CC gets a snapshot of the MC bests.
+    fn share_exemplars(&mut self) {
+        let mc: Vec<Vec<f64>> = self
+            .communities
+            .iter()
+            .filter(|c| c.class == Class::Model && c.swarm.best.is_some())
+            .map(|c| c.swarm.best_x().to_vec())
+            .collect();
+        let elite = self
+            .communities
+            .iter()
+            .filter(|c| c.class == Class::Model && c.swarm.best.is_some())
+            .min_by(|a, b| rank(a).total_cmp(&rank(b)))
+            .map(|c| (c.swarm.best_x().to_vec(), c.swarm.best_f()));
+        for c in self.communities.iter_mut() {
+            c.elite.clone_from(&elite);
+            if c.class == Class::Common {
+                c.exemplars.clone_from(&mc);
+            } else {
+                c.exemplars.clear();
+            }
+        }
+    }
+
+    /// One window of `k` iterations with a total of `budget` evaluations.
+    fn window<P: Problem + ?Sized>(&mut self, problem: &P, k: usize, budget: usize, state: &State) -> Vec<Window> {
+        let n = self.settings.particles;
+        // The inertia of each iteration, from the share of the budget spent by then.
+        let inertia: Vec<f64> = (0..k)
+            .map(|j| {
+                let b = state.budget();
+                let e = (state.evaluations + j * n) as f64 / b.evaluations as f64;
+                let i =
+                    if b.iterations == usize::MAX { 0.0 } else { (state.iteration + j) as f64 / b.iterations as f64 };
+                self.inertia(e.max(i))
+            })
+            .collect();
+        // Evaluations dealt out in proportion to community size, any rest in index order.
+        let sizes = self.sizes();
+        let want: usize = sizes.iter().map(|s| s * k).sum();
+        let allowance: Vec<usize> = if budget >= want {
+            sizes.iter().map(|s| s * k).collect()
+        } else {
+            let mut a: Vec<usize> = sizes.iter().map(|s| budget * s / n).collect();
+            let mut rest = budget - a.iter().sum::<usize>();
+            for (ai, s) in a.iter_mut().zip(&sizes) {
+                let extra = rest.min(s * k - *ai);
+                *ai += extra;
+                rest -= extra;
+            }
+            a
+        };
+        let s = self.settings;
+        self.communities
+            .par_iter_mut()
+            .zip(allowance.par_iter())
+            .with_max_len(1)
+            .map(|(c, &a)| c.evolve(problem, &s, &inertia, a))
+            .collect()
+    }
+
+    /// Drive CC → MC: the best CC replaces the worst MC if strictly better;
+    /// the abandoned MC is re-seeded as a CC.
+    fn promote(&mut self, bounds: &Bounds) {
+        let best_cc = self
+            .communities
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.class == Class::Common)
+            .min_by(|a, b| rank(a.1).total_cmp(&rank(b.1)))
+            .map(|(i, _)| i);
+        let worst_mc = self
+            .communities
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.class == Class::Model)
+            // Ties go to the higher index, so the choice is a pure function of the fitnesses.
+            .max_by(|a, b| rank(a.1).total_cmp(&rank(b.1)))
+            .map(|(i, _)| i);
+        if let (Some(b), Some(w)) = (best_cc, worst_mc) {
+            if better(self.communities[b].swarm.best_f(), self.communities[w].swarm.best_f()) {
+                self.communities[b].class = Class::Model;
+                self.communities[b].exemplars.clear();
+                let c = &mut self.communities[w];
+                c.class = Class::Common;
+                if !self.settings.reseed {
+                    return;
+                }
+                let size = c.swarm.len();
+                c.swarm = Swarm::random(size, bounds, &mut c.rng);
+                if self.settings.reseed_near_elite {
+                    let mc: Vec<Vec<f64>> = self
+                        .communities
+                        .iter()
+                        .filter(|c| c.class == Class::Model && c.swarm.best.is_some())
+                        .map(|c| c.swarm.best_x().to_vec())
+                        .collect();
+                    let c = &mut self.communities[w];
+                    if !mc.is_empty() {
+                        for i in 0..size {
+                            let a = &mc[c.rng.below(mc.len())];
+                            let b = &mc[c.rng.below(mc.len())];
+                            for d in 0..bounds.dim() {
+                                let sd = (a[d] - b[d]).abs().max(1e-3 * (bounds.hi()[d] - bounds.lo()[d]));
+                                let x = a[d] + sd * c.rng.normal();
+                                c.swarm.x[i][d] = x.clamp(bounds.lo()[d], bounds.hi()[d]);
+                            }
+                            c.swarm.p[i].clone_from(&c.swarm.x[i]);
+                        }
+                    }
+                }
+                let c = &mut self.communities[w];
+                c.fresh = true;
+            }
+        }
+    }
+}
+
+fn rank(c: &Community) -> f64 {
+    crate::problem::rank_key(c.swarm.best_f())
+}
+
+impl Default for Mcbdcs {
+    fn default() -> Self {
+        Mcbdcs::new(McbdcsSettings::default())
+    }
+}
+
+impl Solver for Mcbdcs {
+    fn name(&self) -> &'static str {
+        "mcbdcs"
+    }
+
+    fn init<P: Problem + ?Sized>(&mut self, problem: &P, state: &mut State) -> Result<(), Error> {
+        let s = self.settings;
+        s.validate()?;
+        let q = s.communities;
+        let seed = state.seed();
+        self.coordinator = Rng::stream(seed, q as u64);
+        // Step 2: int(n/q) each, the remainder to distinct random communities.
+        let mut sizes = vec![s.particles / q; q];
+        let mut order: Vec<usize> = (0..q).collect();
+        for i in (1..q).rev() {
+            order.swap(i, self.coordinator.below(i + 1));
+        }
+        for &k in order.iter().take(s.particles % q) {
+            sizes[k] += 1;
+        }
+        self.communities = sizes
+            .iter()
+            .enumerate()
+            .map(|(k, &size)| {
+                let mut rng = Rng::stream(seed, k as u64);
+                let swarm = Swarm::random(size, problem.bounds(), &mut rng);
+                Community { swarm, rng, class: Class::Common, fresh: true, exemplars: Vec::new(), elite: None }
+            })
+            .collect();
+        // Step 3: the initial evaluation is iteration 0.
+        let budget = state.remaining_evaluations();
+        let windows = self.window(problem, 1, budget, state);
+        let evals: usize = windows.iter().map(|w| w.evals[0]).sum();
+        for c in &self.communities {
+            if c.swarm.best.is_some() {
+                state.offer(c.swarm.best_x(), c.swarm.best_f());
+            }
+        }
+        state.end_iteration(evals, state.best_f);
+        // Step 4: the best m communities are MCs (ties to the lower index).
+        let mut ranked: Vec<usize> = (0..q).collect();
+        ranked.sort_by(|&a, &b| rank(&self.communities[a]).total_cmp(&rank(&self.communities[b])).then(a.cmp(&b)));
+        for &k in ranked.iter().take(s.model_communities()) {
+            self.communities[k].class = Class::Model;
+        }
+        self.share_exemplars();
+        Ok(())
+    }
+
+    fn next_iter<P: Problem + ?Sized>(&mut self, problem: &P, state: &mut State) {
+        let n = self.settings.particles;
+        let remaining = state.remaining_evaluations();
+        // The window: K iterations, fewer if the budget ends inside it.
+        let k = self.settings.sync_interval.min(state.remaining_iterations()).min(remaining.div_ceil(n)).max(1);
+        let windows = self.window(problem, k, remaining, state);
+        // Step 6 and the history: the running best over all communities.
+        let mut best = state.best_f;
+        for j in 0..k {
+            let evals: usize = windows.iter().map(|w| w.evals[j]).sum();
+            for w in &windows {
+                if better(w.best[j], best) {
+                    best = w.best[j];
+                }
+            }
+            state.end_iteration(evals, best);
+        }
+        // Step 5's CC → MC drive, then Step 6 from the MCs.
+        self.promote(problem.bounds());
+        for c in self.communities.iter().filter(|c| c.class == Class::Model) {
+            if c.swarm.best.is_some() {
+                state.offer(c.swarm.best_x(), c.swarm.best_f());
+            }
+        }
+        debug_assert!(state.best_f.to_bits() == best.to_bits() || !best.is_finite());
+        // Step 5's MC → CC drive for the next window.
+        self.share_exemplars();
+    }
+}

@@ -8,11 +8,17 @@
 //!
 //! t_k = k·h for k = 0 … N−1, N = round(duration/h). Every sample goes to a
 //! caller-provided [`Sink`]: nothing is stored or allocated here.
+//!
+//! After step 5 a plant with actuators (the rigid body) reports that step's
+//! allocation; its record goes into the sample, and the channels where the
+//! torque was clamped or not delivered by the allocation are fed back to the
+//! controller's anti-windup ([`Controller::set_saturation`], PX4's
+//! saturation-status feedback), which acts from the next update.
 
 use crate::controller::{finite3, Controller, Status};
 use crate::error::{positive, Error};
 use crate::params::Params;
-use crate::plant::Plant;
+use crate::plant::{Actuators, Plant};
 use crate::rng::Rng;
 use crate::scenario::{RefSample, Scenario};
 use crate::{State, Vec3};
@@ -81,6 +87,26 @@ pub struct Sample {
     pub status: Status,
     /// Per channel: the controller asked for more than the torque limit.
     pub saturated: [bool; 3],
+    /// The plant's actuator record of this step (rotor speeds, tilts,
+    /// allocation status, undelivered wrench); `None` for the nominal plant.
+    pub actuators: Option<Actuators>,
+}
+
+/// Per channel, whether the torque reaching the aircraft fell short of the
+/// command upward (`.0`) or downward (`.1`): clamped by the torque limit, or
+/// not delivered by the allocation (undelivered beyond 1e-6 of the wrench).
+pub fn saturation(raw: &Vec3, u: &Vec3, actuators: Option<&Actuators>) -> ([bool; 3], [bool; 3]) {
+    let mut upper = [raw[0] > u[0], raw[1] > u[1], raw[2] > u[2]];
+    let mut lower = [raw[0] < u[0], raw[1] < u[1], raw[2] < u[2]];
+    if let Some(a) = actuators {
+        let scale = a.wrench.iter().fold(1.0_f64, |m, w| m.max(w.abs()));
+        for k in 0..3 {
+            let short = a.undelivered[k + 1];
+            upper[k] |= short > 1e-6 * scale;
+            lower[k] |= short < -1e-6 * scale;
+        }
+    }
+    (upper, lower)
 }
 
 /// Where samples go.
@@ -190,9 +216,13 @@ impl<C: Controller, P: Plant> Simulation<C, P> {
         let u = raw.zip_map(&self.u_max, |v, m| v.clamp(-m, m));
         let saturated = [raw[0] != u[0], raw[1] != u[1], raw[2] != u[2]];
         // 4. record (the caller's sink)
-        let sample = Sample { k: self.k, t, x, y, reference, u, status: self.controller.status(), saturated };
+        let mut sample =
+            Sample { k: self.k, t, x, y, reference, u, status: self.controller.status(), saturated, actuators: None };
         // 5. integrate
         self.plant.step(t, &u, h);
+        sample.actuators = self.plant.actuators();
+        let (upper, lower) = saturation(&raw, &u, sample.actuators.as_ref());
+        self.controller.set_saturation(upper, lower);
         self.k += 1;
         Some(sample)
     }

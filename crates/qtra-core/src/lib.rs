@@ -31,6 +31,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod allocation;
 pub mod closed_loop;
 pub mod controller;
 pub mod error;
@@ -55,6 +56,7 @@ pub type State = nalgebra::SVector<f64, 6>;
 
 /// The names most programs need.
 pub mod prelude {
+    pub use crate::allocation::{AllocStatus, Allocation, Effectiveness, FastAllocator, Limits, Wrench};
     pub use crate::closed_loop::{Sample, SimConfig, Simulation, Sink};
     pub use crate::controller::{
         AnyController, AnyGains, Controller, ControllerKind, Dipid, DipidGains, Smc, SmcGains, SmcSat, SmcSatGains,
@@ -65,7 +67,7 @@ pub mod prelude {
     pub use crate::metrics::{Metrics, MetricsAccumulator};
     pub use crate::model::NominalModel;
     pub use crate::params::{Inertia, Params};
-    pub use crate::plant::{NominalPlant, Plant};
+    pub use crate::plant::{Actuators, AnyPlant, NominalPlant, Plant, PlantKind, RigidBodyPlant};
     pub use crate::scenario::{RefSample, Scenario, ScenarioKind};
     pub use crate::{Mat3, State, Vec3};
 }

@@ -6,6 +6,7 @@
 
 use std::vec::Vec;
 
+use crate::allocation::AllocStatus;
 use crate::closed_loop::{Sample, SimConfig, Simulation, Sink};
 use crate::controller::Controller;
 use crate::error::Error;
@@ -39,6 +40,19 @@ pub struct Trajectory {
     pub fault: Vec<bool>,
     /// Per-channel saturation flags, (N, 3).
     pub saturated: Vec<bool>,
+    /// Rotor speeds at each step's start, rad/s, (N, 4); empty for plants
+    /// without actuators (also the five fields below).
+    pub rotor_speed: Vec<f64>,
+    /// Tilts at each step's start, rad, (N, 4).
+    pub tilt: Vec<f64>,
+    /// Commanded rotor speeds, rad/s, (N, 4).
+    pub rotor_speed_cmd: Vec<f64>,
+    /// Commanded tilts, rad, (N, 4).
+    pub tilt_cmd: Vec<f64>,
+    /// Wrench [Fz, Mx, My, Mz] the allocation could not deliver, (N, 4).
+    pub undelivered: Vec<f64>,
+    /// Allocation status per sample, (N,).
+    pub allocation_status: Vec<AllocStatus>,
     /// `MODEL.md` §7 metrics of the run.
     pub metrics: Option<Metrics>,
 }
@@ -58,6 +72,13 @@ impl Trajectory {
             integrator: Vec::with_capacity(3 * n),
             fault: Vec::with_capacity(n),
             saturated: Vec::with_capacity(3 * n),
+            // Reserved at the first sample that has them.
+            rotor_speed: Vec::new(),
+            tilt: Vec::new(),
+            rotor_speed_cmd: Vec::new(),
+            tilt_cmd: Vec::new(),
+            undelivered: Vec::new(),
+            allocation_status: Vec::new(),
             metrics: None,
         }
     }
@@ -87,6 +108,28 @@ impl Sink for Trajectory {
         self.integrator.extend_from_slice(s.status.integrator.as_slice());
         self.fault.push(s.status.fault);
         self.saturated.extend_from_slice(&s.saturated);
+        if let Some(a) = &s.actuators {
+            if self.allocation_status.capacity() == 0 {
+                // Once, at the first actuator sample: room for the whole run.
+                let n = self.t.capacity().max(1);
+                for v in [
+                    &mut self.rotor_speed,
+                    &mut self.tilt,
+                    &mut self.rotor_speed_cmd,
+                    &mut self.tilt_cmd,
+                    &mut self.undelivered,
+                ] {
+                    v.reserve(4 * n);
+                }
+                self.allocation_status.reserve(n);
+            }
+            self.rotor_speed.extend_from_slice(&a.rotor_speed);
+            self.tilt.extend_from_slice(&a.tilt);
+            self.rotor_speed_cmd.extend_from_slice(&a.rotor_speed_cmd);
+            self.tilt_cmd.extend_from_slice(&a.tilt_cmd);
+            self.undelivered.extend_from_slice(&a.undelivered);
+            self.allocation_status.push(a.status);
+        }
     }
 }
 

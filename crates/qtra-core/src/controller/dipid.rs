@@ -7,7 +7,11 @@
 //!
 //! The clamp is the anti-windup: with the defaults it never binds in the four
 //! cases (|I| stays below 0.05 rad·s), so it only matters under saturation
-//! or faults.
+//! or faults. Beside it, conditional integration from the saturation feedback
+//! ([`Controller::set_saturation`]): on a channel whose torque fell short
+//! upward, I is not let fall (a smaller I raises u), and on one short
+//! downward not let rise. Γ⁻¹ is diagonal up to I_xz, so the channel's sign
+//! is what counts.
 
 use super::{finite3, inputs_ok, Controller, ControllerKind, Output, Status};
 use crate::error::{non_negative_all, positive_all, Error};
@@ -54,6 +58,8 @@ pub struct Dipid {
     model: NominalModel,
     /// ∫e dt, rad·s.
     integral: Vec3,
+    /// Saturation feedback of the last step: (upper, lower) per channel.
+    saturation: ([bool; 3], [bool; 3]),
     out: Output,
 }
 
@@ -62,7 +68,13 @@ impl Dipid {
     pub fn new(gains: DipidGains, inertia: &Inertia) -> Result<Self, Error> {
         gains.validate()?;
         inertia.validate()?;
-        Ok(Dipid { gains, model: NominalModel::new(*inertia), integral: Vec3::zeros(), out: Output::START })
+        Ok(Dipid {
+            gains,
+            model: NominalModel::new(*inertia),
+            integral: Vec3::zeros(),
+            saturation: ([false; 3], [false; 3]),
+            out: Output::START,
+        })
     }
 
     /// The gains.
@@ -78,7 +90,17 @@ impl Controller for Dipid {
         let rate = rates(y);
         let e = angles(y) - r.r;
         let e_dot = rate - r.rd;
-        let integral = (self.integral + e * h).zip_map(&g.i_max, |i, m| i.clamp(-m, m));
+        let (upper, lower) = self.saturation;
+        let step = Vec3::from_fn(|k, _| {
+            let di = e[k] * h;
+            // u_k grows as I_k falls (u = Γ⁻¹(… − k_i I)).
+            if (upper[k] && di < 0.0) || (lower[k] && di > 0.0) {
+                0.0
+            } else {
+                di
+            }
+        });
+        let integral = (self.integral + step).zip_map(&g.i_max, |i, m| i.clamp(-m, m));
         let v = r.rdd
             - self.model.f(&rate)
             - g.kp.component_mul(&e)
@@ -94,6 +116,7 @@ impl Controller for Dipid {
     }
     fn reset(&mut self) {
         self.integral = Vec3::zeros();
+        self.saturation = ([false; 3], [false; 3]);
         self.out = Output::START;
     }
     fn status(&self) -> Status {
@@ -101,5 +124,8 @@ impl Controller for Dipid {
     }
     fn kind(&self) -> ControllerKind {
         ControllerKind::Dipid
+    }
+    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
+        self.saturation = (upper, lower);
     }
 }

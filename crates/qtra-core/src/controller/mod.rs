@@ -75,6 +75,15 @@ pub trait Controller {
     fn status(&self) -> Status;
     /// Which law this is.
     fn kind(&self) -> ControllerKind;
+    /// Anti-windup feedback, after each step (PX4's saturation status): per
+    /// channel, the torque that reached the aircraft fell short of the
+    /// command upward (`upper`) or downward (`lower`), by the torque limit or
+    /// the allocation. Laws with an integrator stop integrating in the
+    /// direction that would push further into the limit. Default: ignored
+    /// (memoryless laws).
+    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
+        let _ = (upper, lower);
+    }
 }
 
 /// Every controller, by name.
@@ -199,6 +208,9 @@ impl Controller for AnyController {
     }
     fn kind(&self) -> ControllerKind {
         dispatch!(self, c => c.kind())
+    }
+    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
+        dispatch!(self, c => c.set_saturation(upper, lower))
     }
 }
 

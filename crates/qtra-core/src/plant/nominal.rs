@@ -1,26 +1,14 @@
-//! Plants the closed loop can fly: the trait, and the nominal attitude model
-//! of `MODEL.md` §2 as a plant (with Case 3's inertia mismatch and ℜ(t)).
+//! The nominal attitude model of `MODEL.md` §2 as a plant (with Case 3's
+//! inertia mismatch and ℜ(t)): the torque command acts directly.
 
 use crate::error::Error;
 use crate::integrate::rk4_step;
 use crate::model::{AttitudeDynamics, NominalModel};
 use crate::params::Params;
 use crate::scenario::Scenario;
-use crate::{State, Vec3};
 
-/// A simulated aircraft: takes a torque command held over a step, reports
-/// its true attitude state.
-pub trait Plant {
-    /// True `[φ, φ̇, θ, θ̇, ψ, ψ̇]` (rad, rad/s; Euler rates).
-    fn attitude(&self) -> State;
-    /// Advances from `t` by `h` with torque command `u` (N·m) held.
-    fn step(&mut self, t: f64, u: &Vec3, h: f64);
-    /// Restarts from attitude state `x0`.
-    fn reset(&mut self, x0: &State);
-    /// The largest step (s) with which RK4 and the discrete controllers stay
-    /// inside their stability region on this plant.
-    fn max_dt(&self) -> f64;
-}
+use super::Plant;
+use crate::{State, Vec3};
 
 /// The nominal model of eq (12) as the truth: angles and rates integrated by
 /// RK4, driven by u and the scenario's ℜ(t).

@@ -1,0 +1,672 @@
+//! Control allocation of the tilt-rotor: from a wanted wrench to four thrusts
+//! and four tilts (`MODEL.md` §3), and the real-time allocator.
+//!
+//! # Rotor geometry (project choice, eq (3) generalised to one tilt per rotor)
+//!
+//! Body frame X^b forward, Y^b left, Z^b up (`MODEL.md` §1). Rotor i sits in
+//! the plane of the centre of mass at
+//!
+//! ```text
+//! (x_i, y_i, 0) = (−σy_i·L_y, σx_i·L_x, 0)
+//! σx = [+1, −1, −1, +1]   (roll lever sign: rotors 0, 3 on the left)
+//! σy = [+1, +1, −1, −1]   (pitch lever sign: rotors 0, 1 aft)
+//! s  = [+1, −1, +1, −1]   (spin: +1 counter-clockwise about the rotor axis)
+//! ```
+//!
+//! so rotor 0 is aft-left, 1 aft-right, 2 forward-right, 3 forward-left, and
+//! the diagonal pairs (0, 2) and (1, 3) spin the same way. Tilt γ_i turns
+//! rotor i about the body Y axis; γ_i > 0 tilts its thrust aft, axis
+//! a_i = (−sin γ_i, 0, cos γ_i). This sign makes eq (3)'s rows hold as printed.
+//!
+//! # Effectiveness
+//!
+//! With the per-rotor vertical and horizontal components
+//! X_i = T_i cos γ_i, Y_i = T_i sin γ_i, and κ = k_Q/k_T (m) the reaction
+//! torque ratio, the wrench is linear in v = [X_0..X_3, Y_0..Y_3]:
+//!
+//! ```text
+//! Fz = Σ X_i
+//! Mx = Σ σx_i L_x X_i + s_i κ Y_i        eq (3) row 1, + reaction torque
+//! My = Σ σy_i L_y X_i                    eq (3) row 2
+//! Mz = Σ σx_i L_z Y_i − s_i κ X_i        eq (3) row 3, + reaction torque
+//! Fx = −Σ Y_i  = 0                       net horizontal force, kept at zero
+//! ```
+//!
+//! (the reaction torque −s_i·k_Q·ω_i²·a_i is what the spinning rotor puts on the
+//! body; the paper's separate yaw arm L_z is kept, it equals L_x by default,
+//! where the row is exactly r_i × F_i). Rotor gyroscopic and spin-up torques
+//! are not modelled.
+//!
+//! # Limits, per rotor
+//!
+//! ```text
+//! ‖(X_i, Y_i)‖ ≤ T_max       second-order cone (T ≤ k_T·ω_max²)
+//! X_i ≥ T_min                 (T ≥ k_T·ω_min²)
+//! |Y_i| ≤ tan(γ_max)·X_i      (|γ| ≤ γ_max)
+//! ```
+//!
+//! Each rotor's feasible set is convex, so along any line the feasible
+//! parameters form an interval with closed-form ends; the allocator is built on
+//! that.
+//!
+//! # The fast allocator (no heap, the real-time path)
+//!
+//! 1. Weighted pseudo-inverse about a preferred point v_p (every working rotor
+//!    at X = (T_min + T_max)/2, no tilt): v = v_p + G(w − B v_p), G = Bᵀ(BBᵀ)⁻¹.
+//!    If v is inside every limit it is returned: the wrench is delivered
+//!    exactly (status [`AllocStatus::Solved`]).
+//! 2. Otherwise sequential priority desaturation, as PX4's
+//!    `ControlAllocationSequentialDesaturation` orders it: starting from v_p
+//!    (always feasible), move towards the wanted roll and pitch torques
+//!    (keeping Fx = 0, Fz and Mz free), then towards the wanted Fz (keeping
+//!    roll, pitch), then towards the wanted Mz (keeping all the others). Each
+//!    move goes as far along its direction as the limits allow (the interval
+//!    end above); when a rotor blocks it, that rotor is frozen and the rest of
+//!    the move is redistributed over the others (the redistributed
+//!    pseudo-inverse). Every point visited is feasible, so no limit is ever
+//!    exceeded; the wrench not delivered is reported.
+
+use nalgebra::{SMatrix, SVector, Vector4};
+
+use crate::error::{finite_all, Error};
+use crate::params::Params;
+use crate::Vec3;
+
+/// Number of rotors (and of tilt servos).
+pub const ROTORS: usize = 4;
+/// Allocation variables v = [X_0..X_3, Y_0..Y_3].
+pub const VARS: usize = 2 * ROTORS;
+/// Wrench rows of the effectiveness: [Fz, Mx, My, Mz, Fx].
+pub const ROWS: usize = 5;
+
+/// A wanted or achieved wrench [Fz, Mx, My, Mz] (N, N·m, N·m, N·m).
+pub type Wrench = Vector4<f64>;
+/// The allocation variables [X_0..X_3, Y_0..Y_3], N.
+pub type Vars = SVector<f64, VARS>;
+/// The effectiveness matrix B, rows [Fz, Mx, My, Mz, Fx], columns [X, Y].
+pub type EffMatrix = SMatrix<f64, ROWS, VARS>;
+
+/// Roll lever sign σx of each rotor (module docs).
+pub const ROLL_SIGN: [f64; ROTORS] = [1.0, -1.0, -1.0, 1.0];
+/// Pitch lever sign σy of each rotor.
+pub const PITCH_SIGN: [f64; ROTORS] = [1.0, 1.0, -1.0, -1.0];
+/// Spin direction s of each rotor, +1 counter-clockwise about its axis.
+pub const SPIN: [f64; ROTORS] = [1.0, -1.0, 1.0, -1.0];
+
+/// Index of row Fx (the net horizontal force, always wanted zero).
+const FX: usize = 4;
+
+/// Rotor geometry and the effectiveness matrix it gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Effectiveness {
+    /// Arms L_x, L_y, L_z of eq (3), m.
+    pub arm: Vec3,
+    /// κ = k_Q/k_T, the reaction torque per newton of thrust, m.
+    pub torque_ratio: f64,
+    matrix: EffMatrix,
+}
+
+impl Effectiveness {
+    /// The geometry of the module docs with arms `arm` (m) and reaction torque
+    /// ratio κ = k_Q/k_T (m).
+    pub fn new(arm: Vec3, torque_ratio: f64) -> Result<Self, Error> {
+        crate::error::positive_all("arm", arm.as_slice())?;
+        crate::error::non_negative("torque_ratio", torque_ratio)?;
+        let mut b = EffMatrix::zeros();
+        for i in 0..ROTORS {
+            let (x, y) = (i, ROTORS + i);
+            b[(0, x)] = 1.0;
+            b[(1, x)] = ROLL_SIGN[i] * arm[0];
+            b[(1, y)] = SPIN[i] * torque_ratio;
+            b[(2, x)] = PITCH_SIGN[i] * arm[1];
+            b[(3, x)] = -SPIN[i] * torque_ratio;
+            b[(3, y)] = ROLL_SIGN[i] * arm[2];
+            b[(FX, y)] = -1.0;
+        }
+        Ok(Effectiveness { arm, torque_ratio, matrix: b })
+    }
+
+    /// The aircraft of `params`: its arms and k_Q/k_T.
+    pub fn from_params(params: &Params) -> Result<Self, Error> {
+        params.validate()?;
+        Effectiveness::new(params.arm, params.k_torque / params.k_thrust)
+    }
+
+    /// B, rows [Fz, Mx, My, Mz, Fx], columns [X_0..X_3, Y_0..Y_3].
+    #[inline]
+    pub fn matrix(&self) -> &EffMatrix {
+        &self.matrix
+    }
+
+    /// The wrench [Fz, Mx, My, Mz] of `v` (the Fx row is left out: see
+    /// [`Effectiveness::horizontal_force`]).
+    #[inline]
+    pub fn wrench(&self, v: &Vars) -> Wrench {
+        let full = self.matrix * v;
+        Wrench::new(full[0], full[1], full[2], full[3])
+    }
+
+    /// Fx = −Σ Y_i, N.
+    #[inline]
+    pub fn horizontal_force(&self, v: &Vars) -> f64 {
+        -(v[4] + v[5] + v[6] + v[7])
+    }
+
+    /// Rotor i's position in the body frame, m.
+    pub fn position(&self, i: usize) -> Vec3 {
+        Vec3::new(-PITCH_SIGN[i] * self.arm[1], ROLL_SIGN[i] * self.arm[0], 0.0)
+    }
+}
+
+/// The actuator limits of every rotor, as thrust components.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Lower bound on X_i (and so on T_i), N.
+    pub t_min: f64,
+    /// Upper bound on ‖(X_i, Y_i)‖ = T_i, N.
+    pub t_max: f64,
+    /// Tilt limit γ_max, rad.
+    pub tilt_max: f64,
+    tan_tilt: f64,
+}
+
+impl Limits {
+    /// Validated limits: 0 ≤ t_min < t_max finite, 0 < tilt_max < π/2.
+    pub fn new(t_min: f64, t_max: f64, tilt_max: f64) -> Result<Self, Error> {
+        crate::error::non_negative("limits.t_min", t_min)?;
+        crate::error::positive("limits.t_max", t_max)?;
+        if t_min >= t_max {
+            return Err(Error::invalid("limits.t_min", "< limits.t_max", t_min));
+        }
+        crate::error::positive("limits.tilt_max", tilt_max)?;
+        if tilt_max >= core::f64::consts::FRAC_PI_2 {
+            return Err(Error::invalid("limits.tilt_max", "< pi/2 rad", tilt_max));
+        }
+        Ok(Limits { t_min, t_max, tilt_max, tan_tilt: libm::tan(tilt_max) })
+    }
+
+    /// The rotors of `params`: T = k_T·ω² over the speed range, ±γ_max.
+    pub fn from_params(params: &Params) -> Result<Self, Error> {
+        params.validate()?;
+        let k = params.k_thrust;
+        Limits::new(
+            k * params.rotor_speed_min * params.rotor_speed_min,
+            k * params.rotor_speed_max * params.rotor_speed_max,
+            params.tilt_max,
+        )
+    }
+
+    /// tan γ_max.
+    #[inline]
+    pub fn tan_tilt(&self) -> f64 {
+        self.tan_tilt
+    }
+
+    /// How far (X, Y) is outside this rotor's limits, N (0 inside).
+    #[inline]
+    pub fn violation(&self, x: f64, y: f64) -> f64 {
+        let a = self.t_min - x;
+        let b = libm::fabs(y) - self.tan_tilt * x;
+        let c = libm::sqrt(x * x + y * y) - self.t_max;
+        a.max(b).max(c).max(0.0)
+    }
+
+    /// The largest β ∈ [0, 1] keeping (X, Y) + β(dX, dY) inside the limits,
+    /// for a start inside them (a start outside by rounding gives 0 unless the
+    /// move heads back in).
+    #[inline]
+    fn max_step(&self, x: f64, y: f64, dx: f64, dy: f64) -> f64 {
+        let t = self.tan_tilt;
+        let mut beta = 1.0_f64;
+        // g + β·h ≥ 0 for the three half-planes.
+        for (g, h) in [(x - self.t_min, dx), (t * x - y, t * dx - dy), (t * x + y, t * dx + dy)] {
+            if h < 0.0 {
+                beta = beta.min((-g / h).max(0.0));
+            }
+        }
+        // (x + β dx)² + (y + β dy)² ≤ T²: a β² + 2 b β + c ≤ 0.
+        let a = dx * dx + dy * dy;
+        if a > 0.0 {
+            let b = x * dx + y * dy;
+            let c = x * x + y * y - self.t_max * self.t_max;
+            let disc = b * b - a * c;
+            let root = if disc < 0.0 {
+                0.0
+            } else {
+                let sq = libm::sqrt(disc);
+                // The larger root, in the form that does not cancel.
+                if b <= 0.0 {
+                    (-b + sq) / a
+                } else {
+                    -c / (b + sq)
+                }
+            };
+            beta = beta.min(root.max(0.0));
+        }
+        beta
+    }
+}
+
+/// How an allocation ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum AllocStatus {
+    /// The wanted wrench is delivered (the SOCP: its optimum, with the wrench
+    /// met to the effort term's bias).
+    Solved,
+    /// A limit stopped part of the wrench: see the undelivered wrench.
+    Saturated,
+    /// The constrained solver failed or was refused; the fast allocator's
+    /// answer is returned instead.
+    Fallback,
+}
+
+impl AllocStatus {
+    /// The name used by the Python API and the logs.
+    pub const fn name(self) -> &'static str {
+        match self {
+            AllocStatus::Solved => "solved",
+            AllocStatus::Saturated => "saturated",
+            AllocStatus::Fallback => "fallback",
+        }
+    }
+}
+
+/// The outcome of one allocation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Allocation {
+    /// The allocation variables [X_0..X_3, Y_0..Y_3], N.
+    pub v: Vars,
+    /// Wrench [Fz, Mx, My, Mz] produced by `v`.
+    pub achieved: Wrench,
+    /// Wanted minus achieved.
+    pub undelivered: Wrench,
+    /// How it ended.
+    pub status: AllocStatus,
+}
+
+impl Allocation {
+    /// Thrust T_i = ‖(X_i, Y_i)‖ of each rotor, N.
+    pub fn thrusts(&self) -> [f64; ROTORS] {
+        core::array::from_fn(|i| libm::hypot(self.v[i], self.v[ROTORS + i]))
+    }
+
+    /// Tilt γ_i = atan2(Y_i, X_i) of each rotor, rad (0 for a stopped rotor).
+    pub fn tilts(&self) -> [f64; ROTORS] {
+        core::array::from_fn(|i| {
+            let (x, y) = (self.v[i], self.v[ROTORS + i]);
+            if x == 0.0 && y == 0.0 {
+                0.0
+            } else {
+                libm::atan2(y, x)
+            }
+        })
+    }
+}
+
+/// Checks a wanted wrench: four finite numbers.
+pub fn check_wrench(wrench: &Wrench) -> Result<(), Error> {
+    finite_all("wrench", wrench.as_slice())
+}
+
+/// Checks a failed-rotor index.
+pub fn check_failed(failed: Option<usize>) -> Result<(), Error> {
+    match failed {
+        Some(i) if i >= ROTORS => {
+            Err(Error::OutOfRange { arg: "failed_rotor", rule: "a rotor index 0-3", value: i as i64 })
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The weighted pseudo-inverse with priority desaturation. `Copy`, no heap:
+/// everything is precomputed at construction (and on [`FastAllocator::set_failed`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FastAllocator {
+    eff: Effectiveness,
+    limits: Limits,
+    failed: Option<usize>,
+    /// B with the failed rotor's columns zeroed.
+    b: EffMatrix,
+    /// Preferred point v_p.
+    preferred: Vars,
+    /// Pseudo-inverse of all five rows.
+    g_all: SMatrix<f64, VARS, ROWS>,
+}
+
+/// The three desaturation moves, in priority order: (rows driven towards the
+/// wanted wrench, rows constrained = driven or held where they are). Rows in
+/// neither are free to change (they are dealt with by a later move).
+const MOVES: [([bool; ROWS], [bool; ROWS]); 3] = [
+    // roll & pitch, Fx held at zero; Fz and Mz free
+    ([false, true, true, false, false], [false, true, true, false, true]),
+    // Fz; roll, pitch and Fx held; Mz free
+    ([true, false, false, false, false], [true, true, true, false, true]),
+    // Mz; everything else held
+    ([false, false, false, true, false], [true, true, true, true, true]),
+];
+
+impl FastAllocator {
+    /// An allocator for the effectiveness and limits given, with rotor
+    /// `failed` (if any) removed from the effectiveness.
+    pub fn new(eff: Effectiveness, limits: Limits, failed: Option<usize>) -> Result<Self, Error> {
+        check_failed(failed)?;
+        let mut a = FastAllocator {
+            eff,
+            limits,
+            failed: None,
+            b: *eff.matrix(),
+            preferred: Vars::zeros(),
+            g_all: SMatrix::zeros(),
+        };
+        a.set_failed(failed)?;
+        Ok(a)
+    }
+
+    /// The aircraft of `params`, all rotors working.
+    pub fn from_params(params: &Params) -> Result<Self, Error> {
+        FastAllocator::new(Effectiveness::from_params(params)?, Limits::from_params(params)?, None)
+    }
+
+    /// Removes rotor `failed` from the effectiveness (or restores all four).
+    pub fn set_failed(&mut self, failed: Option<usize>) -> Result<(), Error> {
+        check_failed(failed)?;
+        self.failed = failed;
+        self.b = *self.eff.matrix();
+        let x_mid = 0.5 * (self.limits.t_min + self.limits.t_max);
+        self.preferred = Vars::zeros();
+        for i in 0..ROTORS {
+            if Some(i) == failed {
+                self.b.column_mut(i).fill(0.0);
+                self.b.column_mut(ROTORS + i).fill(0.0);
+            } else {
+                self.preferred[i] = x_mid;
+            }
+        }
+        let active = self.active_mask();
+        self.g_all = pinv(&self.b, &[true; ROWS], &active, false).ok_or(Error::invalid(
+            "effectiveness",
+            "of full row rank",
+            f64::NAN,
+        ))?;
+        // The pseudo-inverse must really invert B (full row rank).
+        let check = self.b * self.g_all - SMatrix::<f64, ROWS, ROWS>::identity();
+        if check.amax().is_nan() || check.amax() > 1e-9 {
+            return Err(Error::invalid("effectiveness", "of full row rank", check.amax()));
+        }
+        Ok(())
+    }
+
+    /// The failed rotor, if any.
+    pub fn failed(&self) -> Option<usize> {
+        self.failed
+    }
+
+    /// The effectiveness (all rotors).
+    pub fn effectiveness(&self) -> &Effectiveness {
+        &self.eff
+    }
+
+    /// The limits.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// The preferred point v_p (and the desaturation's feasible start).
+    pub fn preferred(&self) -> &Vars {
+        &self.preferred
+    }
+
+    /// B with the failed rotor removed.
+    pub fn matrix(&self) -> &EffMatrix {
+        &self.b
+    }
+
+    fn active_mask(&self) -> [bool; ROTORS] {
+        core::array::from_fn(|i| Some(i) != self.failed)
+    }
+
+    /// The largest violation of any limit by `v` over the working rotors
+    /// (and the failed rotor's distance from zero thrust), N.
+    pub fn violation(&self, v: &Vars) -> f64 {
+        let mut worst = 0.0_f64;
+        for i in 0..ROTORS {
+            let (x, y) = (v[i], v[ROTORS + i]);
+            let vi =
+                if Some(i) == self.failed { libm::fabs(x).max(libm::fabs(y)) } else { self.limits.violation(x, y) };
+            worst = worst.max(vi);
+        }
+        worst.max(libm::fabs(self.eff.horizontal_force(v)))
+    }
+
+    /// Allocates `wrench` = [Fz, Mx, My, Mz]. Fails only on a non-finite wrench.
+    #[inline]
+    pub fn allocate(&self, wrench: &Wrench) -> Result<Allocation, Error> {
+        check_wrench(wrench)?;
+        let want = SVector::<f64, ROWS>::new(wrench[0], wrench[1], wrench[2], wrench[3], 0.0);
+        // 1. the pseudo-inverse solution, exact when inside the limits
+        let v = self.preferred + self.g_all * (want - self.b * self.preferred);
+        if self.inside(&v) {
+            return Ok(self.finish(v, wrench));
+        }
+        // 2. sequential desaturation from the feasible preferred point
+        let mut v = self.preferred;
+        for (driven, rows) in &MOVES {
+            self.desaturating_move(&mut v, &want, driven, rows);
+        }
+        Ok(self.finish(v, wrench))
+    }
+
+    fn inside(&self, v: &Vars) -> bool {
+        (0..ROTORS).all(|i| Some(i) == self.failed || self.limits.violation(v[i], v[ROTORS + i]) == 0.0)
+    }
+
+    fn finish(&self, v: Vars, wrench: &Wrench) -> Allocation {
+        let achieved = self.eff.wrench(&v);
+        let undelivered = wrench - achieved;
+        // Rounding leaves ~1e-12 of any exact solution: anything above a
+        // micro-newton (-metre) is a real shortfall.
+        let tol = 1e-6 * (1.0 + wrench.amax());
+        let status = if undelivered.amax() <= tol { AllocStatus::Solved } else { AllocStatus::Saturated };
+        Allocation { v, achieved, undelivered, status }
+    }
+
+    /// Moves `v` towards `want` on the rows `driven`, holding the other rows of
+    /// `rows` where they are (rows outside `rows` are free). Stays feasible.
+    fn desaturating_move(&self, v: &mut Vars, want: &SVector<f64, ROWS>, driven: &[bool; ROWS], rows: &[bool; ROWS]) {
+        let mut active = self.active_mask();
+        for _ in 0..ROTORS {
+            let cur = self.b * *v;
+            let delta = SVector::<f64, ROWS>::from_fn(|r, _| if driven[r] { want[r] - cur[r] } else { 0.0 });
+            if delta.amax() <= 1e-12 * (1.0 + want.amax()) {
+                return;
+            }
+            // Exact first; damped when frozen rotors made the rows dependent.
+            // If neither reaches Δ, this move has gone as far as it can.
+            let Some(d) =
+                self.direction(rows, &active, &delta, false).or_else(|| self.direction(rows, &active, &delta, true))
+            else {
+                return;
+            };
+            let mut beta = 1.0_f64;
+            let mut blocking = None;
+            for i in 0..ROTORS {
+                if !active[i] {
+                    continue;
+                }
+                let bi = self.limits.max_step(v[i], v[ROTORS + i], d[i], d[ROTORS + i]);
+                if bi < beta {
+                    beta = bi;
+                    blocking = Some(i);
+                }
+            }
+            *v += d * beta;
+            match blocking {
+                None => return,
+                Some(i) => active[i] = false,
+            }
+        }
+    }
+}
+
+impl FastAllocator {
+    /// The move G Δ if it meets Δ on `rows` (to 1e-9 of its size).
+    fn direction(
+        &self,
+        rows: &[bool; ROWS],
+        active: &[bool; ROTORS],
+        delta: &SVector<f64, ROWS>,
+        damped: bool,
+    ) -> Option<Vars> {
+        let d = pinv(&self.b, rows, active, damped)? * delta;
+        let reached = self.b * d - delta;
+        let miss = (0..ROWS).filter(|&r| rows[r]).fold(0.0_f64, |m, r| m.max(libm::fabs(reached[r])));
+        (miss <= 1e-9 * (1.0 + delta.amax())).then_some(d)
+    }
+}
+
+/// Weight of the horizontal components Y in the pseudo-inverse, relative to
+/// X. Tilting is the yaw lever (arm L_z); its only other effect, the reaction
+/// torque of a tilted rotor on roll (κ ≈ 0.017 m), is weak, and an unweighted
+/// minimum-norm solution would spend tilt range on it. 10 keeps yaw on the tilts
+/// (the X route to yaw, via κ, costs ~15× more) and roll and pitch on thrust.
+pub const TILT_WEIGHT: f64 = 10.0;
+
+/// G = W⁻¹B_mᵀ(B_m W⁻¹B_mᵀ + λI)⁻¹ for the rows `rows` and the rotors
+/// `active` of `b` (other rows and columns zeroed), W = diag(1, …, TILT_WEIGHT, …):
+/// G Δ is the weighted minimum-norm v with (B v)_rows = Δ_rows whenever Δ is
+/// reachable. With `damped` (λ = 1e-12 of the scale, else 0) it also works
+/// when the rows are dependent (frozen rotors), at ~1e-11 of exactness.
+/// Callers check that B G Δ meets Δ.
+// Masks and matrix rows share one index: a range loop says that best.
+#[allow(clippy::needless_range_loop)]
+fn pinv(b: &EffMatrix, rows: &[bool; ROWS], active: &[bool; ROTORS], damped: bool) -> Option<SMatrix<f64, VARS, ROWS>> {
+    let mut bm = *b;
+    for r in 0..ROWS {
+        if !rows[r] {
+            bm.row_mut(r).fill(0.0);
+        }
+    }
+    for i in 0..ROTORS {
+        if !active[i] {
+            bm.column_mut(i).fill(0.0);
+            bm.column_mut(ROTORS + i).fill(0.0);
+        }
+    }
+    let mut bw = bm.transpose();
+    for i in 0..ROTORS {
+        bw.row_mut(ROTORS + i).scale_mut(1.0 / TILT_WEIGHT);
+    }
+    let mut m = bm * bw;
+    let lambda = if damped { 1e-12 * (1.0 + m.diagonal().amax()) } else { 0.0 };
+    for r in 0..ROWS {
+        m[(r, r)] += if rows[r] { lambda } else { 1.0 };
+    }
+    let chol = m.cholesky()?;
+    Some(bw * chol.inverse())
+}
+
+/// Commanded rotor speeds (rad/s) and tilts (rad) of an allocation, for
+/// thrust coefficient `k_thrust`; the speeds are clamped to `[w_min, w_max]`
+/// (they are inside already unless the rotor is failed, which gets 0).
+pub fn actuator_commands(
+    alloc: &Allocation,
+    k_thrust: f64,
+    speed_range: (f64, f64),
+    failed: Option<usize>,
+) -> ([f64; ROTORS], [f64; ROTORS]) {
+    let t = alloc.thrusts();
+    let g = alloc.tilts();
+    let speeds = core::array::from_fn(|i| {
+        if Some(i) == failed {
+            0.0
+        } else {
+            libm::sqrt(t[i] / k_thrust).clamp(speed_range.0, speed_range.1)
+        }
+    });
+    (speeds, g)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HOVER: f64 = 6.25 * 9.81;
+
+    fn fast(failed: Option<usize>) -> FastAllocator {
+        let mut a = FastAllocator::from_params(&Params::default()).unwrap();
+        a.set_failed(failed).unwrap();
+        a
+    }
+
+    #[test]
+    fn zero_wrench_is_refused_nowhere_and_stays_inside() {
+        let a = fast(None);
+        let r = a.allocate(&Wrench::zeros()).unwrap();
+        // Fz = 0 is below 4·T_min: not deliverable, but inside every limit.
+        assert_eq!(r.status, AllocStatus::Saturated);
+        assert!(a.violation(&r.v) <= 1e-12);
+    }
+
+    #[test]
+    fn hover_is_four_equal_untilted_thrusts() {
+        let r = fast(None).allocate(&Wrench::new(HOVER, 0.0, 0.0, 0.0)).unwrap();
+        assert_eq!(r.status, AllocStatus::Solved);
+        for i in 0..ROTORS {
+            assert!((r.thrusts()[i] - HOVER / 4.0).abs() < 1e-9);
+            assert!(r.tilts()[i].abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn effectiveness_rows_follow_eq_3_and_the_geometry() {
+        let eff = Effectiveness::from_params(&Params::default()).unwrap();
+        for i in 0..ROTORS {
+            // r_i × F_i for F_i = (−Y, 0, X) gives Mx = y X, My = −x X, Mz = y Y.
+            let r = eff.position(i);
+            let mut v = Vars::zeros();
+            v[i] = 1.0;
+            let w = eff.wrench(&v);
+            assert!((w[1] - r[1]).abs() < 1e-15 && (w[2] + r[0]).abs() < 1e-15);
+            let mut v = Vars::zeros();
+            v[ROTORS + i] = 1.0;
+            let w = eff.wrench(&v);
+            assert!((w[3] - r[1]).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn pitch_and_roll_limited_by_rotor_failure_are_reported_undelivered() {
+        let a = fast(Some(0));
+        let r = a.allocate(&Wrench::new(HOVER, 0.0, 0.0, 0.0)).unwrap();
+        // With rotor 0 out, Mx + My = −2 L X_2 + κ(tilt terms) ≤ ≈ −2 L T_min:
+        // zero roll and pitch torque is ≈ 0.16 N·m per axis out of reach (the
+        // tilted rotors' reaction torque wins back a little of it).
+        assert_eq!(r.status, AllocStatus::Saturated);
+        let lx = 0.4;
+        let t_min = 4.0e-5 * 100.0 * 100.0;
+        for axis in [1, 2] {
+            let short = r.undelivered[axis];
+            assert!(short > 0.95 * lx * t_min && short <= lx * t_min + 1e-9, "{short}");
+        }
+        assert!(r.undelivered[0].abs() < 1e-9 && r.undelivered[3].abs() < 1e-9);
+        assert_eq!(r.v[0], 0.0);
+        assert_eq!(r.v[ROTORS], 0.0);
+    }
+
+    #[test]
+    fn nan_wrench_and_bad_failed_rotor_are_typed_errors() {
+        let a = fast(None);
+        let e = a.allocate(&Wrench::new(HOVER, f64::NAN, 0.0, 0.0)).unwrap_err();
+        assert!(matches!(e, Error::Invalid { arg: "wrench", index: Some(1), .. }));
+        let e = FastAllocator::from_params(&Params::default()).unwrap().set_failed(Some(4)).unwrap_err();
+        assert!(matches!(e, Error::OutOfRange { arg: "failed_rotor", value: 4, .. }));
+    }
+
+    #[test]
+    fn limits_with_min_above_max_are_refused() {
+        let e = Limits::new(5.0, 1.0, 0.2).unwrap_err();
+        assert_eq!(e.arg(), "limits.t_min");
+        assert!(Limits::new(0.0, 1.0, 1.6).is_err());
+        assert!(Limits::new(f64::NAN, 1.0, 0.2).is_err());
+    }
+}

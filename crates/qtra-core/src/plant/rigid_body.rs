@@ -1,0 +1,415 @@
+//! The rigid-body tilt-rotor plant of `MODEL.md` §3: what the paper's
+//! small-angle model of eq (9)–(13) linearises away, as the truth the
+//! controllers face.
+//!
+//! State (14): Euler angles (φ, θ, ψ), body rates ω = (p, q, r), rotor
+//! speeds ω_1..ω_4, tilts γ_1..γ_4.
+//!
+//! ```text
+//! φ̇ = p + (q sinφ + r cosφ) tanθ                       Euler kinematics
+//! θ̇ = q cosφ − r sinφ
+//! ψ̇ = (q sinφ + r cosφ) / cosθ
+//! ω̇ = I⁻¹(τ − ω × Iω) + d(t)                           eq (5)–(8), full tensor
+//! τ = rows Mx, My, Mz of B·v,  v = [T_i cosγ_i; T_i sinγ_i],  T_i = k_T ω_i²
+//! ω̇_i = (ω_i,cmd − ω_i) / τ_motor                       motor lag
+//! γ̇_i = clamp((γ_i,cmd − γ_i) / τ_servo, ±γ̇_max)        servo lag, rate limit
+//! ```
+//!
+//! B is the effectiveness of [`crate::allocation`] (rotor geometry, eq (3)
+//! with one tilt per rotor, reaction torque k_Q ω² about each tilted axis).
+//! d(t) is the scenario's disturbance (rad/s²) and I the scenario's scaled
+//! inertia, as for the nominal plant.
+//!
+//! Each step holds the controller's torque u and turns it into actuator
+//! commands through the fast allocator (the real-time path) with the wrench
+//! [Fz, u_1, u_2, u_3], Fz = m·g / (cosφ·cosθ) (altitude hold: the vertical
+//! component of the thrust balances gravity; cosφ·cosθ is floored at 0.5).
+//! The commands are inside the limits, so speed and angle limits hold; the
+//! servo rate limit acts in the dynamics. Translation is not simulated: the
+//! plant is the attitude of a hovering aircraft, and the allocation keeps the
+//! net horizontal force at zero. Rotor gyroscopic and spin-up torques are left
+//! out.
+//!
+//! A failed rotor (see [`RigidBodyPlant::fail_rotor`]) produces no thrust
+//! from then on; the allocator is told and redistributes over the other three.
+
+use nalgebra::SVector;
+
+use crate::allocation::{actuator_commands, Effectiveness, FastAllocator, Vars, Wrench, ROTORS};
+use crate::error::Error;
+use crate::integrate::{rk4_step, Dynamics};
+use crate::model::{interleave, NominalModel};
+use crate::params::Params;
+use crate::scenario::Scenario;
+use crate::{State, Vec3};
+
+use super::{Actuators, Plant};
+
+/// The 14-state [φ, θ, ψ, p, q, r, ω_1..ω_4, γ_1..γ_4].
+pub type RigidBodyState = SVector<f64, 14>;
+/// Actuator commands held over a step: [ω_cmd (rad/s) ×4, γ_cmd (rad) ×4].
+pub type Commands = SVector<f64, 8>;
+
+const SPEED: usize = 6;
+const TILT: usize = 10;
+
+/// Euler rates (φ̇, θ̇, ψ̇) from body rates ω at angles φ, θ. cosθ is kept
+/// away from 0 (the kinematics' singularity, far from any case here).
+#[inline]
+pub fn euler_rates(phi: f64, theta: f64, omega: &Vec3) -> Vec3 {
+    let (sp, cp) = libm::sincos(phi);
+    let ct = guard_cos(libm::cos(theta));
+    let tt = libm::sin(theta) / ct;
+    let (p, q, r) = (omega[0], omega[1], omega[2]);
+    let a = q * sp + r * cp;
+    Vec3::new(p + a * tt, q * cp - r * sp, a / ct)
+}
+
+/// Body rates ω from Euler rates: the inverse of [`euler_rates`].
+#[inline]
+pub fn body_rates(phi: f64, theta: f64, rates: &Vec3) -> Vec3 {
+    let (sp, cp) = libm::sincos(phi);
+    let (st, ct) = libm::sincos(theta);
+    let (pd, td, yd) = (rates[0], rates[1], rates[2]);
+    Vec3::new(pd - yd * st, td * cp + yd * sp * ct, -td * sp + yd * cp * ct)
+}
+
+#[inline]
+fn guard_cos(c: f64) -> f64 {
+    if libm::fabs(c) < 1e-6 {
+        if c < 0.0 {
+            -1e-6
+        } else {
+            1e-6
+        }
+    } else {
+        c
+    }
+}
+
+/// ẋ of the rigid body and its actuators, for [`rk4_step`].
+pub struct RigidBodyDynamics<'a, F: Fn(f64) -> Vec3> {
+    /// The plant's inertia (with any mismatch), as f and Γ.
+    pub model: &'a NominalModel,
+    /// Rotor geometry.
+    pub eff: &'a Effectiveness,
+    /// k_T, N/(rad/s)².
+    pub k_thrust: f64,
+    /// Motor time constant, s.
+    pub motor_tau: f64,
+    /// Servo time constant, s.
+    pub servo_tau: f64,
+    /// Servo rate limit, rad/s.
+    pub tilt_rate_max: f64,
+    /// A rotor that produces no thrust.
+    pub failed: Option<usize>,
+    /// d(t), rad/s², at the RK4 stage times.
+    pub disturbance: F,
+}
+
+impl<F: Fn(f64) -> Vec3> RigidBodyDynamics<'_, F> {
+    /// The thrust components v = [X; Y] of state `x`.
+    #[inline]
+    pub fn thrust_components(&self, x: &RigidBodyState) -> Vars {
+        let mut v = Vars::zeros();
+        for i in 0..ROTORS {
+            if Some(i) == self.failed {
+                continue;
+            }
+            let w = x[SPEED + i];
+            let t = self.k_thrust * w * w;
+            let (s, c) = libm::sincos(x[TILT + i]);
+            v[i] = t * c;
+            v[ROTORS + i] = t * s;
+        }
+        v
+    }
+}
+
+impl<F: Fn(f64) -> Vec3> Dynamics<14> for RigidBodyDynamics<'_, F> {
+    type Input = Commands;
+
+    #[inline]
+    fn derivative(&self, t: f64, x: &RigidBodyState, cmd: &Commands) -> RigidBodyState {
+        let omega = Vec3::new(x[3], x[4], x[5]);
+        let angles = euler_rates(x[0], x[1], &omega);
+        let w = self.eff.wrench(&self.thrust_components(x));
+        let torque = Vec3::new(w[1], w[2], w[3]);
+        let acc = self.model.angular_acceleration(&omega, &torque, &(self.disturbance)(t));
+        let mut dx = RigidBodyState::zeros();
+        dx[0] = angles[0];
+        dx[1] = angles[1];
+        dx[2] = angles[2];
+        dx[3] = acc[0];
+        dx[4] = acc[1];
+        dx[5] = acc[2];
+        for i in 0..ROTORS {
+            dx[SPEED + i] = (cmd[i] - x[SPEED + i]) / self.motor_tau;
+            let rate = (cmd[ROTORS + i] - x[TILT + i]) / self.servo_tau;
+            dx[TILT + i] = rate.clamp(-self.tilt_rate_max, self.tilt_rate_max);
+        }
+        dx
+    }
+}
+
+/// The rigid-body tilt-rotor as a [`Plant`].
+#[derive(Debug, Clone)]
+pub struct RigidBodyPlant {
+    params: Params,
+    model: NominalModel,
+    eff: Effectiveness,
+    allocator: FastAllocator,
+    scenario: Scenario,
+    failed: Option<usize>,
+    x: RigidBodyState,
+    cmd: Commands,
+    last: Option<Actuators>,
+}
+
+impl RigidBodyPlant {
+    /// The aircraft of `params` in `scenario`: the scenario's inertia scaling,
+    /// disturbance and initial state; actuators start at the hover trim.
+    pub fn new(params: &Params, scenario: &Scenario) -> Result<Self, Error> {
+        params.validate()?;
+        scenario.validate()?;
+        let inertia = params.inertia.scaled_diagonal(scenario.plant_inertia_scale);
+        inertia.validate()?;
+        let allocator = FastAllocator::from_params(params)?;
+        let mut plant = RigidBodyPlant {
+            params: *params,
+            model: NominalModel::new(inertia),
+            eff: *allocator.effectiveness(),
+            allocator,
+            scenario: *scenario,
+            failed: None,
+            x: RigidBodyState::zeros(),
+            cmd: Commands::zeros(),
+            last: None,
+        };
+        plant.reset(&scenario.x0);
+        Ok(plant)
+    }
+
+    /// Rotor `failed` stops producing thrust from now on (or, with `None`,
+    /// all four work again); the allocator is told and redistributes.
+    pub fn fail_rotor(&mut self, failed: Option<usize>) -> Result<(), Error> {
+        self.allocator.set_failed(failed)?;
+        self.failed = failed;
+        Ok(())
+    }
+
+    /// The failed rotor, if any.
+    pub fn failed(&self) -> Option<usize> {
+        self.failed
+    }
+
+    /// The full 14-state.
+    pub fn state(&self) -> &RigidBodyState {
+        &self.x
+    }
+
+    /// The plant's own inertia model (with any mismatch).
+    pub fn model(&self) -> &NominalModel {
+        &self.model
+    }
+
+    /// The allocator of the real-time path.
+    pub fn allocator(&self) -> &FastAllocator {
+        &self.allocator
+    }
+
+    /// Body rates ω = (p, q, r), rad/s.
+    pub fn body_rates(&self) -> Vec3 {
+        Vec3::new(self.x[3], self.x[4], self.x[5])
+    }
+
+    /// Rotor speeds, rad/s.
+    pub fn rotor_speeds(&self) -> [f64; ROTORS] {
+        core::array::from_fn(|i| self.x[SPEED + i])
+    }
+
+    /// Tilts, rad.
+    pub fn tilts(&self) -> [f64; ROTORS] {
+        core::array::from_fn(|i| self.x[TILT + i])
+    }
+
+    /// The wrench [Fz, Mx, My, Mz] the actuators produce now.
+    pub fn wrench(&self) -> Wrench {
+        self.eff.wrench(&self.dynamics().thrust_components(&self.x))
+    }
+
+    /// The collective thrust that holds altitude at the current attitude, N.
+    pub fn hover_thrust(&self) -> f64 {
+        let c = (libm::cos(self.x[0]) * libm::cos(self.x[1])).max(0.5);
+        self.params.mass * self.params.g / c
+    }
+
+    fn dynamics(&self) -> RigidBodyDynamics<'_, impl Fn(f64) -> Vec3 + '_> {
+        let scenario = &self.scenario;
+        RigidBodyDynamics {
+            model: &self.model,
+            eff: &self.eff,
+            k_thrust: self.params.k_thrust,
+            motor_tau: self.params.motor_tau,
+            servo_tau: self.params.servo_tau,
+            tilt_rate_max: self.params.tilt_rate_max,
+            failed: self.failed,
+            disturbance: move |t| scenario.disturbance_at(t),
+        }
+    }
+
+    /// Allocates wrench [Fz, u]; on success the commands change, on a
+    /// non-finite u they are held.
+    fn allocate(&mut self, u: &Vec3) -> Option<Actuators> {
+        let wrench = Wrench::new(self.hover_thrust(), u[0], u[1], u[2]);
+        let alloc = self.allocator.allocate(&wrench).ok()?;
+        let p = &self.params;
+        let (speeds, tilts) =
+            actuator_commands(&alloc, p.k_thrust, (p.rotor_speed_min, p.rotor_speed_max), self.failed);
+        for i in 0..ROTORS {
+            self.cmd[i] = speeds[i];
+            self.cmd[ROTORS + i] = tilts[i];
+        }
+        Some(Actuators {
+            rotor_speed: self.rotor_speeds(),
+            tilt: self.tilts(),
+            rotor_speed_cmd: speeds,
+            tilt_cmd: tilts,
+            wrench: wrench.into(),
+            undelivered: alloc.undelivered.into(),
+            status: alloc.status,
+        })
+    }
+}
+
+impl Plant for RigidBodyPlant {
+    #[inline]
+    fn attitude(&self) -> State {
+        let rates = euler_rates(self.x[0], self.x[1], &self.body_rates());
+        interleave(&Vec3::new(self.x[0], self.x[1], self.x[2]), &rates)
+    }
+
+    #[inline]
+    fn step(&mut self, t: f64, u: &Vec3, h: f64) {
+        self.last = self.allocate(u).or(self.last);
+        let x = rk4_step(&self.dynamics(), t, &self.x, &self.cmd, h);
+        self.x = x;
+    }
+
+    /// Attitude from `x0` (Euler rates turned into body rates), actuators at
+    /// the hover trim of that attitude.
+    fn reset(&mut self, x0: &State) {
+        let (phi, theta, psi) = (x0[0], x0[2], x0[4]);
+        let omega = body_rates(phi, theta, &Vec3::new(x0[1], x0[3], x0[5]));
+        self.x = RigidBodyState::zeros();
+        self.x[0] = phi;
+        self.x[1] = theta;
+        self.x[2] = psi;
+        self.x[3] = omega[0];
+        self.x[4] = omega[1];
+        self.x[5] = omega[2];
+        self.cmd = Commands::zeros();
+        let _ = self.allocate(&Vec3::zeros());
+        for i in 0..ROTORS {
+            self.x[SPEED + i] = self.cmd[i];
+            self.x[TILT + i] = self.cmd[ROTORS + i];
+        }
+        self.last = None;
+    }
+
+    /// Half the faster actuator time constant (10 ms with the defaults, under
+    /// the nominal plant's 20 ms): RK4 on the lag ẋ = −x/τ is stable to
+    /// h = 2.78τ, but the held commands and the servo rate limit are only
+    /// resolved with h ≤ τ/2.
+    fn max_dt(&self) -> f64 {
+        (0.5 * self.params.motor_tau.min(self.params.servo_tau)).min(0.02)
+    }
+
+    fn actuators(&self) -> Option<Actuators> {
+        self.last
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::ScenarioKind;
+    use proptest::prelude::*;
+
+    fn plant() -> RigidBodyPlant {
+        RigidBodyPlant::new(&Params::default(), &Scenario::new(ScenarioKind::Step)).unwrap()
+    }
+
+    #[test]
+    fn at_rest_with_zero_torque_it_stays_at_rest() {
+        let mut p = plant();
+        for k in 0..2000 {
+            p.step(k as f64 * 1e-3, &Vec3::zeros(), 1e-3);
+        }
+        assert!(p.attitude().amax() < 1e-12, "{:?}", p.attitude());
+    }
+
+    #[test]
+    fn hover_trim_balances_gravity_and_torque() {
+        let p = plant();
+        let w = p.wrench();
+        assert!((w[0] - 6.25 * 9.81).abs() < 1e-9);
+        assert!(w.fixed_rows::<3>(1).amax() < 1e-12);
+    }
+
+    #[test]
+    fn a_roll_torque_reaches_the_body_after_the_motor_lag() {
+        let mut p = plant();
+        let u = Vec3::new(2.0, 0.0, 0.0);
+        for k in 0..200 {
+            p.step(k as f64 * 1e-3, &u, 1e-3);
+        }
+        // After 10 motor time constants the produced torque equals the command.
+        let w = p.wrench();
+        assert!((w[1] - 2.0).abs() < 1e-3, "{w:?}");
+        assert!(p.attitude()[1] > 0.0);
+    }
+
+    #[test]
+    fn a_failed_rotor_makes_no_thrust_and_the_others_take_over() {
+        let mut p = plant();
+        p.fail_rotor(Some(0)).unwrap();
+        for k in 0..500 {
+            p.step(k as f64 * 1e-3, &Vec3::new(-0.5, -0.5, 0.0), 1e-3);
+        }
+        let w = p.wrench();
+        // Deliverable (Mx + My ≤ −0.32 N·m): hover and the torque are met.
+        // (the attitude moves, and Fz follows it through the motor lag)
+        assert!((w[0] - p.hover_thrust()).abs() < 0.05, "{w:?}");
+        assert!((w[1] + 0.5).abs() < 1e-3 && (w[2] + 0.5).abs() < 1e-3, "{w:?}");
+        assert_eq!(p.actuators().unwrap().rotor_speed_cmd[0], 0.0);
+        assert!(p.fail_rotor(Some(7)).is_err());
+    }
+
+    #[test]
+    fn max_dt_resolves_the_actuator_lags() {
+        assert_eq!(plant().max_dt(), 0.01);
+    }
+
+    proptest! {
+        #[test]
+        fn euler_and_body_rates_round_trip(
+            phi in -1.2f64..1.2, theta in -1.2f64..1.2,
+            p in -3.0f64..3.0, q in -3.0f64..3.0, r in -3.0f64..3.0,
+        ) {
+            let w = Vec3::new(p, q, r);
+            let back = body_rates(phi, theta, &euler_rates(phi, theta, &w));
+            prop_assert!((back - w).amax() < 1e-9 * (1.0 + w.amax()));
+        }
+
+        #[test]
+        fn reset_reproduces_the_attitude_state(
+            x in proptest::array::uniform6(-0.5f64..0.5),
+        ) {
+            let mut pl = plant();
+            let x0 = State::from(x);
+            pl.reset(&x0);
+            prop_assert!((pl.attitude() - x0).amax() < 1e-12);
+        }
+    }
+}

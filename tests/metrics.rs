@@ -23,6 +23,7 @@ fn feed(a: f64, h: f64, n: usize, x: impl Fn(f64) -> f64, u: impl Fn(usize) -> f
             u: Vec3::repeat(u(k)),
             status: Status::EMPTY,
             saturated: [k % 4 == 0, false, false],
+            actuators: None,
         };
         acc.record(&sample);
     }

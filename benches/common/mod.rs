@@ -1,0 +1,96 @@
+//! Shared by the harness-less bench binaries: where results go, a counting
+//! allocator, and the simulation every bench builds the same way.
+
+#![allow(dead_code)] // each bench binary uses a different subset
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use qtra::core::prelude::*;
+
+/// `$QTRA_BENCH_OUT`, else `target/qtra-bench` of the workspace; created.
+pub fn out_dir() -> PathBuf {
+    let dir = std::env::var_os("QTRA_BENCH_OUT")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target").join("qtra-bench"));
+    std::fs::create_dir_all(&dir).expect("create the bench output directory");
+    dir
+}
+
+/// Writes `value` as pretty JSON to `out_dir()/name` and says where.
+pub fn write_json(name: &str, value: &serde_json::Value) {
+    let path = out_dir().join(name);
+    std::fs::write(&path, serde_json::to_string_pretty(value).unwrap() + "\n").expect("write bench JSON");
+    println!("wrote {}", path.display());
+}
+
+/// `--quick` on the command line (after `cargo bench --bench x --`): fewer
+/// steps, for a smoke run; `cargo bench` itself passes `--bench`, ignored.
+pub fn quick() -> bool {
+    std::env::args().any(|a| a == "--quick")
+}
+
+/// Counts every allocation and reallocation of the process, so a bench can
+/// state that its timed loop allocated nothing.
+pub struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+/// Allocations so far.
+pub fn allocations() -> usize {
+    ALLOCATIONS.load(Ordering::Relaxed)
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+/// The shipped controller of `kind` on the nominal plant of `scenario`, 1 kHz.
+pub fn simulation(kind: ControllerKind, scenario: Scenario, duration: f64) -> Simulation<AnyController, NominalPlant> {
+    let params = Params::default();
+    let controller = AnyGains::default_for(kind).build(&params.inertia).unwrap();
+    let plant = NominalPlant::new(&params, &scenario).unwrap();
+    Simulation::new(controller, plant, scenario, &params, SimConfig { duration, ..SimConfig::default() }).unwrap()
+}
+
+/// `lscpu`'s model name and the core count, for the result files.
+pub fn machine() -> serde_json::Value {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_default();
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    serde_json::json!({ "cpu": cpu, "cores": cores, "loadavg_at_start": load.trim() })
+}
+
+/// The scheduling policy of this process (`/proc/self/stat` field 41):
+/// `"other"` (the default time-sharing one), `"fifo"`, `"rr"`, ….
+pub fn sched_policy() -> &'static str {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the parenthesised command name; policy is field 41 overall.
+    let rest = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
+    match rest.split_whitespace().nth(38).and_then(|p| p.parse::<u32>().ok()) {
+        Some(0) => "other",
+        Some(1) => "fifo",
+        Some(2) => "rr",
+        Some(3) => "batch",
+        Some(5) => "idle",
+        _ => "unknown",
+    }
+}

@@ -15,11 +15,15 @@
 //! because logging must never change the controller. A non-finite input or
 //! result is never committed: the previous output is held and `fault` set.
 
+mod annsmc;
+mod cnnsmc;
 mod dipid;
 mod gains;
 mod smc;
 mod stsmc;
 
+pub use annsmc::{Annsmc, AnnsmcGains};
+pub use cnnsmc::{Cnnsmc, CnnsmcGains};
 pub use dipid::{Dipid, DipidGains};
 pub use gains::{keys_of, AnyGains, Key};
 pub use smc::{Smc, SmcGains, SmcSat, SmcSatGains};
@@ -75,11 +79,24 @@ pub trait Controller {
     fn status(&self) -> Status;
     /// Which law this is.
     fn kind(&self) -> ControllerKind;
+    /// Anti-windup feedback, after each step (PX4's saturation status): per
+    /// channel, the torque that reached the aircraft fell short of the
+    /// command upward (`upper`) or downward (`lower`), by the torque limit or
+    /// the allocation. Laws with an integrator stop integrating in the
+    /// direction that would push further into the limit. Default: ignored
+    /// (memoryless laws).
+    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
+        let _ = (upper, lower);
+    }
 }
 
 /// Every controller, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ControllerKind {
+    /// The paper's adaptive RBF-network SMC, eq (22)–(23).
+    Annsmc,
+    /// Classical RBF-network SMC: fixed centres and widths, Ẇ = γ·s·h(X).
+    Cnnsmc,
     /// Dynamic inversion with PID on the error (the paper's [31]).
     Dipid,
     /// Plain SMC with sgn switching, eq (19)–(21).
@@ -92,12 +109,20 @@ pub enum ControllerKind {
 
 impl ControllerKind {
     /// Every controller, in the order of `qtra.CONTROLLERS`.
-    pub const ALL: [ControllerKind; 4] =
-        [ControllerKind::Dipid, ControllerKind::Smc, ControllerKind::SmcSat, ControllerKind::Stsmc];
+    pub const ALL: [ControllerKind; 6] = [
+        ControllerKind::Annsmc,
+        ControllerKind::Cnnsmc,
+        ControllerKind::Dipid,
+        ControllerKind::Smc,
+        ControllerKind::SmcSat,
+        ControllerKind::Stsmc,
+    ];
 
     /// The name used by the Python API and the reports.
     pub const fn name(self) -> &'static str {
         match self {
+            ControllerKind::Annsmc => "annsmc",
+            ControllerKind::Cnnsmc => "cnnsmc",
             ControllerKind::Dipid => "dipid",
             ControllerKind::Smc => "smc",
             ControllerKind::SmcSat => "smc_sat",
@@ -165,6 +190,10 @@ pub fn finite3(v: &Vec3) -> bool {
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)]
 pub enum AnyController {
+    /// See [`Annsmc`].
+    Annsmc(Annsmc),
+    /// See [`Cnnsmc`].
+    Cnnsmc(Cnnsmc),
     /// See [`Dipid`].
     Dipid(Dipid),
     /// See [`Smc`].
@@ -178,6 +207,8 @@ pub enum AnyController {
 macro_rules! dispatch {
     ($self:expr, $c:ident => $body:expr) => {
         match $self {
+            AnyController::Annsmc($c) => $body,
+            AnyController::Cnnsmc($c) => $body,
             AnyController::Dipid($c) => $body,
             AnyController::Smc($c) => $body,
             AnyController::SmcSat($c) => $body,
@@ -199,6 +230,9 @@ impl Controller for AnyController {
     }
     fn kind(&self) -> ControllerKind {
         dispatch!(self, c => c.kind())
+    }
+    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
+        dispatch!(self, c => c.set_saturation(upper, lower))
     }
 }
 

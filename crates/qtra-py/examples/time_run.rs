@@ -1,0 +1,45 @@
+//! The Rust side of the "Python costs at most 1.2× Rust" bar: the exact run
+//! that `qtra.simulate(controller, scenario)` performs — shipped gains,
+//! nominal plant, 10 s at 1 kHz, every sample recorded plus the metrics —
+//! timed with `Instant`, best of R repetitions (the minimum is the least
+//! noisy estimate on a shared machine). `python/examples/bench_simulate.py`
+//! is its mirror.
+//!
+//! ```text
+//! cargo run --release -p qtra-py --example time_run -- [controller] [scenario] [repetitions]
+//! ```
+
+use std::time::Instant;
+
+use qtra_core::prelude::*;
+use qtra_core::runner::run;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let controller = args.get(1).map(String::as_str).unwrap_or("smc_sat");
+    let scenario = args.get(2).map(String::as_str).unwrap_or("step");
+    let reps: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(50);
+    let kind = ControllerKind::from_name(controller).ok_or("unknown controller")?;
+    let scenario = Scenario::by_name(scenario).ok_or("unknown scenario")?;
+    let params = Params::default();
+    let config = SimConfig::default();
+    let mut times = Vec::with_capacity(reps);
+    let mut checksum = 0.0;
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        let gains = AnyGains::default_for(kind);
+        let traj =
+            run(gains.build(&params.inertia)?, NominalPlant::new(&params, &scenario)?, &scenario, &params, config)?;
+        times.push(t0.elapsed().as_secs_f64());
+        checksum += traj.state[traj.state.len() - 6];
+        drop(traj);
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "rust runner::run {controller}/{:?} 10 s @ 1 kHz: best {:.3} ms, median {:.3} ms over {reps} (checksum {checksum:.6e})",
+        scenario.kind,
+        times[0] * 1e3,
+        times[reps / 2] * 1e3
+    );
+    Ok(())
+}

@@ -1,0 +1,230 @@
+//! `simulate_many`: many closed-loop runs of one controller on one scenario,
+//! differing in noise seed and plant inertia scale, in parallel on rayon with
+//! the GIL released. Each run streams into the core's
+//! [`MetricsAccumulator`] and records no arrays, so a Monte-Carlo study of
+//! thousands of runs costs memory only for its M×3 results.
+//!
+//! Fork safety: each call builds its own rayon pool and drops it on return,
+//! instead of using rayon's global pool. A global pool started before
+//! `os.fork()` would exist in the child only as a stale handle whose worker
+//! threads were not copied, and its first job would hang; a per-call pool is
+//! always created in the process that uses it.
+
+use numpy::ndarray::{Array1, Array2};
+use numpy::PyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+use rayon::prelude::*;
+
+use qtra_core::closed_loop::{Sample, Simulation, Sink};
+use qtra_core::metrics::{Metrics, MetricsAccumulator, COUNT, NAMES};
+use qtra_core::model::angles;
+use qtra_core::params::Params;
+use qtra_core::plant::{NominalPlant, Plant};
+use qtra_core::scenario::Scenario;
+
+use crate::args;
+use crate::error::{guard, Error};
+use crate::sim::{config, controller_kind, gains_for, plant_name, scenario_kind};
+
+/// Most runs in one call (the results alone are then ~0.5 GB).
+pub const MAX_RUNS: usize = 1_000_000;
+
+/// max |x_angle − r| per channel over t ≥ `after` (true state): the input of
+/// a success criterion such as "within 0.5° after 3 s".
+struct MaxErrorAfter {
+    after: f64,
+    h: f64,
+    max: [f64; 3],
+}
+
+impl Sink for MaxErrorAfter {
+    #[inline]
+    fn record(&mut self, s: &Sample) {
+        if s.t >= self.after - 0.5 * self.h {
+            let e = angles(&s.x) - s.reference.r;
+            for (m, v) in self.max.iter_mut().zip(e.iter()) {
+                // NaN-propagating max: a diverged run must not look settled.
+                *m = if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v.abs()) };
+            }
+        }
+    }
+}
+
+/// `seeds`: one int or a sequence of ints.
+fn seeds(obj: &Bound<'_, PyAny>) -> Result<Vec<u64>, Error> {
+    if obj.is_instance_of::<pyo3::types::PyInt>() || obj.extract::<u64>().is_ok() {
+        return Ok(vec![args::seed("seeds", obj)?]);
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Err(Error::Arg(format!("seeds must be an int or a sequence of ints, got {}", args::show(obj))));
+    }
+    let iter = obj
+        .try_iter()
+        .map_err(|_| Error::Arg(format!("seeds must be an int or a sequence of ints, got {}", args::show(obj))))?;
+    let mut out = Vec::new();
+    for (i, item) in iter.enumerate() {
+        let item = item.map_err(|e| Error::Arg(format!("seeds could not be read: {e}")))?;
+        out.push(args::seed(&format!("seeds[{i}]"), &item)?);
+        if out.len() > MAX_RUNS {
+            return Err(Error::Arg(format!("seeds must have at most {MAX_RUNS} entries")));
+        }
+    }
+    Ok(out)
+}
+
+/// Runs `controller` on `scenario` once per (seed, inertia scale) pair; see
+/// `qtra.simulate_many`.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_many<'py>(
+    py: Python<'py>,
+    controller: &Bound<'py, PyAny>,
+    scenario: &Bound<'py, PyAny>,
+    plant: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    duration: &Bound<'py, PyAny>,
+    seeds: &Bound<'py, PyAny>,
+    inertia_scale: &Bound<'py, PyAny>,
+    gains: &Bound<'py, PyAny>,
+    threads: &Bound<'py, PyAny>,
+    after: &Bound<'py, PyAny>,
+) -> Result<BatchResult, Error> {
+    guard(|| {
+        let kind = controller_kind(controller)?;
+        let scenario_kind = scenario_kind(scenario)?;
+        let plant = plant_name(plant)?;
+        let zero = 0u64.into_pyobject(py).map_err(|e| Error::Internal(e.to_string()))?;
+        let cfg = config(dt, duration, &zero.into_any())?;
+        let seeds = self::seeds(seeds)?;
+        let scales = if inertia_scale.is_none() {
+            vec![1.0]
+        } else {
+            let (v, _) = args::vector("inertia_scale", inertia_scale)?;
+            qtra_core::error::positive_all("inertia_scale", &v)?;
+            v
+        };
+        let m = seeds.len().max(scales.len());
+        for (name, len) in [("seeds", seeds.len()), ("inertia_scale", scales.len())] {
+            if len == 0 {
+                return Err(Error::Arg(format!("{name} must not be empty")));
+            }
+            if len != 1 && len != m {
+                return Err(Error::Arg(format!(
+                    "seeds and inertia_scale must have the same length (or length 1), got {} and {}",
+                    seeds.len(),
+                    scales.len()
+                )));
+            }
+        }
+        if m > MAX_RUNS {
+            return Err(Error::Arg(format!("at most {MAX_RUNS} runs per call, got {m}")));
+        }
+        let after = args::real("after", after)?;
+        qtra_core::error::non_negative("after", after)?;
+        let threads = args::threads(threads)?;
+        let gains = gains_for(kind, gains)?;
+        let params = Params::default();
+        let base = Scenario::new(scenario_kind);
+        cfg.validate(NominalPlant::new(&params, &base)?.max_dt())?;
+
+        let pick = |v: &[f64], i: usize| if v.len() == 1 { v[0] } else { v[i] };
+        let run_one = |i: usize| -> Result<(Metrics, [f64; 3]), qtra_core::Error> {
+            let scenario = Scenario { plant_inertia_scale: base.plant_inertia_scale * pick(&scales, i), ..base };
+            let seed = if seeds.len() == 1 { seeds[0] } else { seeds[i] };
+            let config = qtra_core::closed_loop::SimConfig { seed, ..cfg };
+            let controller = gains.build(&params.inertia)?;
+            let plant = NominalPlant::new(&params, &scenario)?;
+            let mut sim = Simulation::new(controller, plant, scenario, &params, config)?;
+            let mut sink = (
+                MetricsAccumulator::new(&scenario, config.dt, sim.steps()),
+                MaxErrorAfter { after, h: config.dt, max: [0.0; 3] },
+            );
+            sim.run(&mut sink);
+            Ok((sink.0.finish(), sink.1.max))
+        };
+        let results = py.detach(|| -> Result<Vec<(Metrics, [f64; 3])>, Error> {
+            let mut builder = rayon::ThreadPoolBuilder::new();
+            if let Some(n) = threads {
+                builder = builder.num_threads(n);
+            }
+            let pool = builder.build().map_err(|e| Error::Internal(format!("thread pool: {e}")))?;
+            let r = pool.install(|| (0..m).into_par_iter().map(run_one).collect::<Result<Vec<_>, _>>());
+            Ok(r?)
+        })?;
+
+        let internal = |e: PyErr| Error::Internal(e.to_string());
+        let metrics = PyDict::new(py);
+        for (j, name) in NAMES.iter().enumerate().take(COUNT) {
+            let flat: Vec<f64> = results.iter().flat_map(|(mt, _)| mt.values[j]).collect();
+            metrics.set_item(*name, to_rows(py, flat, 3)?).map_err(internal)?;
+        }
+        let max_err: Vec<f64> = results.iter().flat_map(|(_, e)| *e).collect();
+        let seeds_full: Vec<u64> = (0..m).map(|i| if seeds.len() == 1 { seeds[0] } else { seeds[i] }).collect();
+        let scales_full: Vec<f64> = (0..m).map(|i| pick(&scales, i)).collect();
+        Ok(BatchResult {
+            metrics: metrics.unbind(),
+            max_error_after: to_rows(py, max_err, 3)?,
+            seeds: PyArray::from_owned_array(py, Array1::from_vec(seeds_full)).unbind(),
+            inertia_scale: PyArray::from_owned_array(py, Array1::from_vec(scales_full)).unbind(),
+            after,
+            controller: kind.name(),
+            scenario: scenario_kind.name(),
+            plant,
+        })
+    })
+}
+
+fn to_rows(py: Python<'_>, v: Vec<f64>, w: usize) -> Result<Py<PyArray<f64, numpy::Ix2>>, Error> {
+    let n = v.len() / w;
+    let a = Array2::from_shape_vec((n, w), v).map_err(|e| Error::Internal(e.to_string()))?;
+    Ok(PyArray::from_owned_array(py, a).unbind())
+}
+
+/// M runs' results, row i for (seeds[i], inertia_scale[i]).
+#[pyclass(frozen, module = "qtra", name = "BatchResult")]
+pub struct BatchResult {
+    /// Metric name -> (M, 3) array.
+    #[pyo3(get)]
+    metrics: Py<PyDict>,
+    /// max |e| over t ≥ `after`, rad, (M, 3), true state.
+    #[pyo3(get)]
+    max_error_after: Py<PyArray<f64, numpy::Ix2>>,
+    /// Noise seed of each run, (M,).
+    #[pyo3(get)]
+    seeds: Py<PyArray<u64, numpy::Ix1>>,
+    /// Plant inertia scale of each run (times the scenario's own), (M,).
+    #[pyo3(get)]
+    inertia_scale: Py<PyArray<f64, numpy::Ix1>>,
+    /// Start of the window of `max_error_after`, s.
+    #[pyo3(get)]
+    after: f64,
+    /// Controller name.
+    #[pyo3(get)]
+    controller: &'static str,
+    /// Scenario name.
+    #[pyo3(get)]
+    scenario: &'static str,
+    /// Plant name.
+    #[pyo3(get)]
+    plant: &'static str,
+}
+
+#[pymethods]
+impl BatchResult {
+    /// Number of runs M.
+    fn __len__(&self, py: Python<'_>) -> usize {
+        numpy::PyUntypedArrayMethods::len(self.seeds.bind(py))
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!(
+            "BatchResult(controller={:?}, scenario={:?}, plant={:?}, runs={}, after={})",
+            self.controller,
+            self.scenario,
+            self.plant,
+            self.__len__(py),
+            self.after
+        )
+    }
+}

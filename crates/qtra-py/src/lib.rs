@@ -1,0 +1,46 @@
+//! # qtra-py — the native module `qtra._qtra`
+//!
+//! A thin pyo3 + rust-numpy layer over the Rust crates: it converts Python
+//! arguments into the core's types, calls the Rust API with the GIL released
+//! ([`Python::detach`]) and hands the result vectors to numpy without copying
+//! (a `Vec<f64>` becomes the buffer of an `ndarray::Array`, which becomes the
+//! numpy array's base object). There is no control or simulation logic here:
+//! every number comes from `qtra_core` (closed loop `MODEL.md` §4, metrics §7).
+//!
+//! Errors: every refusal of the core ([`qtra_core::Error`]) and every bad
+//! Python argument becomes `qtra.QtraError` (a `ValueError`) through the one
+//! `From<Error> for PyErr` in [`error`]. Each entry point also runs under a
+//! `catch_unwind` guard, as a last line of defence only: inputs are validated
+//! before they reach Rust code that could panic, so a `PanicException` is a
+//! bug, never an answer.
+//!
+//! The public, typed surface is `python/qtra/__init__.py`, which re-exports
+//! this module (`API.md`).
+#![warn(missing_docs)]
+
+use pyo3::prelude::*;
+
+mod args;
+mod batch;
+mod error;
+mod sim;
+
+pub use error::{Error, QtraError};
+
+/// The native half of `qtra`; import `qtra`, not this.
+#[pymodule]
+fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("QtraError", py.get_type::<QtraError>())?;
+    m.add("CONTROLLERS", sim::tuple(py, sim::controller_names())?)?;
+    m.add("SCENARIOS", sim::tuple(py, sim::scenario_names())?)?;
+    m.add("PLANTS", sim::tuple(py, sim::plant_names())?)?;
+    m.add("METRICS", sim::tuple(py, qtra_core::metrics::NAMES.to_vec())?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<sim::SimResult>()?;
+    m.add_class::<batch::BatchResult>()?;
+    m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::default_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,345 @@
+//! `simulate`: one closed-loop run (`MODEL.md` §4) through
+//! [`qtra_core::runner::run`], its records handed to numpy without a copy.
+
+use numpy::ndarray::{Array1, Array2};
+use numpy::PyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use qtra_core::closed_loop::SimConfig;
+use qtra_core::controller::{AnyGains, ControllerKind};
+use qtra_core::params::Params;
+use qtra_core::plant::{NominalPlant, Plant};
+use qtra_core::runner::{run, Trajectory};
+use qtra_core::scenario::{Scenario, ScenarioKind};
+
+use crate::args;
+use crate::error::{guard, Error};
+
+/// The longest recorded run, in samples: a recorded sample costs about 300
+/// bytes, so this caps one `simulate` at ~3 GB instead of letting a long
+/// `duration` exhaust memory. `simulate_many` records nothing and has no cap.
+pub const MAX_RECORDED_SAMPLES: f64 = 1e7;
+
+/// `ControllerKind::ALL`'s names: the order of `qtra.CONTROLLERS`.
+pub fn controller_names() -> Vec<&'static str> {
+    ControllerKind::ALL.iter().map(|k| k.name()).collect()
+}
+
+/// `ScenarioKind::ALL`'s names: the order of `qtra.SCENARIOS`.
+pub fn scenario_names() -> Vec<&'static str> {
+    ScenarioKind::ALL.iter().map(|k| k.name()).collect()
+}
+
+/// The plants `plant=` accepts.
+pub fn plant_names() -> Vec<&'static str> {
+    vec!["nominal"]
+}
+
+pub(crate) fn tuple<'py>(py: Python<'py>, names: Vec<&'static str>) -> PyResult<Bound<'py, PyTuple>> {
+    PyTuple::new(py, names)
+}
+
+/// The controller of a Python name.
+pub fn controller_kind(obj: &Bound<'_, PyAny>) -> Result<ControllerKind, Error> {
+    let names = controller_names();
+    let name = args::choice("controller", obj, &names)?;
+    Ok(ControllerKind::from_name(name).expect("name taken from ControllerKind::ALL"))
+}
+
+/// The scenario of a Python name.
+pub fn scenario_kind(obj: &Bound<'_, PyAny>) -> Result<ScenarioKind, Error> {
+    let names = scenario_names();
+    let name = args::choice("scenario", obj, &names)?;
+    Ok(ScenarioKind::from_name(name).expect("name taken from ScenarioKind::ALL"))
+}
+
+/// The plant of a Python name.
+pub fn plant_name(obj: &Bound<'_, PyAny>) -> Result<&'static str, Error> {
+    args::choice("plant", obj, &plant_names())
+}
+
+/// The project's shipped parameter set of `kind` (`gains=None`).
+pub fn shipped(kind: ControllerKind) -> AnyGains {
+    AnyGains::default_for(kind)
+}
+
+/// The shipped gains of `kind` overridden by the entries of a `gains` dict,
+/// then validated; messages name the key and the value.
+pub fn gains_for(kind: ControllerKind, gains: &Bound<'_, PyAny>) -> Result<AnyGains, Error> {
+    let mut g = shipped(kind);
+    if gains.is_none() {
+        return Ok(g);
+    }
+    let Ok(dict) = gains.cast::<PyDict>() else {
+        return Err(Error::Arg(format!("gains must be None or a dict of key -> values, got {}", args::show(gains))));
+    };
+    for (key, value) in dict.iter() {
+        let Ok(k) = key.extract::<String>() else {
+            return Err(Error::Arg(format!("gains keys must be str, got {}", args::show(&key))));
+        };
+        let (values, _shape) = args::vector(&format!("gains[{k:?}]"), &value)?;
+        g.set(&k, &values).map_err(|e| match e {
+            qtra_core::Error::UnknownName { expected, .. } => {
+                Error::Arg(format!("unknown gains key {k:?} for {}; expected one of: {expected}", kind.name()))
+            }
+            qtra_core::Error::Shape { expected, got, .. } => {
+                Error::Arg(format!("gains[{k:?}] must have {expected} values, got {got}: {}", args::show(&value)))
+            }
+            other => Error::Core(other),
+        })?;
+    }
+    g.validate().map_err(gains_context)?;
+    Ok(g)
+}
+
+/// A gains validation error with the dict's spelling of the key.
+fn gains_context(e: qtra_core::Error) -> Error {
+    match e {
+        qtra_core::Error::Invalid { arg, index: Some(i), rule, value } => {
+            Error::Arg(format!("gains[{arg:?}][{i}] must be {rule}, got {value}"))
+        }
+        qtra_core::Error::Invalid { arg, index: None, rule, value } => {
+            Error::Arg(format!("gains[{arg:?}] must be {rule}, got {value}"))
+        }
+        other => Error::Core(other),
+    }
+}
+
+/// The gains as a dict of key -> numpy array.
+pub fn gains_dict<'py>(py: Python<'py>, g: &AnyGains) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (key, _) in g.keys() {
+        if let Some(v) = g.get(key) {
+            d.set_item(*key, PyArray::from_vec(py, v.to_vec()))?;
+        }
+    }
+    Ok(d)
+}
+
+/// Run length and step, checked by the core; plus the binding's memory cap.
+pub fn config(dt: &Bound<'_, PyAny>, duration: &Bound<'_, PyAny>, seed: &Bound<'_, PyAny>) -> Result<SimConfig, Error> {
+    let config = SimConfig {
+        dt: args::real("dt", dt)?,
+        duration: args::real("duration", duration)?,
+        seed: args::seed("seed", seed)?,
+    };
+    Ok(config)
+}
+
+/// Everything one run needs, validated, ready to leave the GIL.
+pub struct Job {
+    /// Controller parameters.
+    pub gains: AnyGains,
+    /// The case.
+    pub scenario: Scenario,
+    /// Aircraft.
+    pub params: Params,
+    /// dt, duration, seed.
+    pub config: SimConfig,
+}
+
+/// The output log path, if any (MCAP logging lands with the mcap crate).
+fn log_path(log: &Bound<'_, PyAny>) -> Result<Option<std::path::PathBuf>, Error> {
+    if log.is_none() {
+        return Ok(None);
+    }
+    Err(Error::Arg(format!("log: MCAP logging is not available in this build yet, got {}", args::show(log))))
+}
+
+/// One closed-loop run; the arguments are those of `qtra.simulate`
+/// (`API.md`), all passed explicitly by the typed Python wrapper.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    controller: &Bound<'py, PyAny>,
+    scenario: &Bound<'py, PyAny>,
+    plant: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    duration: &Bound<'py, PyAny>,
+    seed: &Bound<'py, PyAny>,
+    gains: &Bound<'py, PyAny>,
+    log: &Bound<'py, PyAny>,
+) -> Result<SimResult, Error> {
+    guard(|| {
+        let kind = controller_kind(controller)?;
+        let scenario_kind = scenario_kind(scenario)?;
+        let plant = plant_name(plant)?;
+        let config = config(dt, duration, seed)?;
+        let gains = gains_for(kind, gains)?;
+        let _log = log_path(log)?;
+        let job = Job { gains, scenario: Scenario::new(scenario_kind), params: Params::default(), config };
+        // dt and duration by the core's rules, against this plant's dt
+        // limit; then the binding's cap on recorded samples, before anything
+        // is allocated.
+        job.config.validate(NominalPlant::new(&job.params, &job.scenario)?.max_dt())?;
+        let n = (job.config.duration / job.config.dt).round();
+        if n > MAX_RECORDED_SAMPLES {
+            return Err(Error::Arg(format!(
+                "duration/dt must be <= 1e7 recorded samples, got duration={} dt={} ({n:.0} samples); \
+                 use simulate_many for metrics-only long runs",
+                job.config.duration, job.config.dt
+            )));
+        }
+        let traj = py.detach(|| run_job(&job))?;
+        SimResult::new(py, traj, &job, kind, scenario_kind, plant)
+    })
+}
+
+/// The run itself, GIL released.
+fn run_job(job: &Job) -> Result<Trajectory, qtra_core::Error> {
+    let controller = job.gains.build(&job.params.inertia)?;
+    let plant = NominalPlant::new(&job.params, &job.scenario)?;
+    run(controller, plant, &job.scenario, &job.params, job.config)
+}
+
+/// The shipped parameters of a controller, as `simulate(gains=None)` uses
+/// them: a dict of key -> numpy array.
+#[pyfunction]
+pub fn default_gains<'py>(py: Python<'py>, controller: &Bound<'py, PyAny>) -> Result<Bound<'py, PyDict>, Error> {
+    guard(|| {
+        let kind = controller_kind(controller)?;
+        gains_dict(py, &shipped(kind)).map_err(|e| Error::Internal(e.to_string()))
+    })
+}
+
+/// A `(n,)` array over `v` (no copy).
+fn col<T: numpy::Element>(py: Python<'_>, v: Vec<T>) -> Py<PyArray<T, numpy::Ix1>> {
+    PyArray::from_owned_array(py, Array1::from_vec(v)).unbind()
+}
+
+/// A `(n, w)` row-major array over `v` (no copy).
+fn rows<T: numpy::Element>(py: Python<'_>, v: Vec<T>, w: usize) -> Result<Py<PyArray<T, numpy::Ix2>>, Error> {
+    let n = v.len() / w;
+    let a = Array2::from_shape_vec((n, w), v).map_err(|e| Error::Internal(e.to_string()))?;
+    Ok(PyArray::from_owned_array(py, a).unbind())
+}
+
+/// The metrics as a dict name -> (3,) array.
+pub fn metrics_dict<'py>(py: Python<'py>, m: &qtra_core::metrics::Metrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, v) in m.iter() {
+        d.set_item(name, PyArray::from_vec(py, v.to_vec()))?;
+    }
+    Ok(d)
+}
+
+/// One closed-loop run: numpy arrays of N = round(duration/dt) samples,
+/// recorded as in `MODEL.md` §4 step 4, and the §7 metrics.
+#[pyclass(frozen, module = "qtra", name = "SimResult")]
+pub struct SimResult {
+    /// t_k = k·dt, s, (N,).
+    #[pyo3(get)]
+    t: Py<PyArray<f64, numpy::Ix1>>,
+    /// True state [φ, φ̇, θ, θ̇, ψ, ψ̇], (N, 6).
+    #[pyo3(get)]
+    state: Py<PyArray<f64, numpy::Ix2>>,
+    /// What the controller saw (state + sensor noise), (N, 6).
+    #[pyo3(get)]
+    measured: Py<PyArray<f64, numpy::Ix2>>,
+    /// [r, ṙ] interleaved like the state, (N, 6).
+    #[pyo3(get)]
+    reference: Py<PyArray<f64, numpy::Ix2>>,
+    /// Applied (clamped) torque, N·m, (N, 3).
+    #[pyo3(get)]
+    control: Py<PyArray<f64, numpy::Ix2>>,
+    /// Sliding variable s (NaN without one), (N, 3).
+    #[pyo3(get)]
+    sliding: Py<PyArray<f64, numpy::Ix2>>,
+    /// ṡ estimate (NaN without one), (N, 3).
+    #[pyo3(get)]
+    sliding_rate: Py<PyArray<f64, numpy::Ix2>>,
+    /// μ_N (NaN without one), (N, 3).
+    #[pyo3(get)]
+    mu: Py<PyArray<f64, numpy::Ix2>>,
+    /// Integrator state (NaN without one), (N, 3).
+    #[pyo3(get)]
+    integrator: Py<PyArray<f64, numpy::Ix2>>,
+    /// Controller fault flag, (N,).
+    #[pyo3(get)]
+    fault: Py<PyArray<bool, numpy::Ix1>>,
+    /// The command hit a torque limit, per channel, (N, 3).
+    #[pyo3(get)]
+    saturated: Py<PyArray<bool, numpy::Ix2>>,
+    /// Metric name -> (3,) array (roll, pitch, yaw).
+    #[pyo3(get)]
+    metrics: Py<PyDict>,
+    /// The parameters the controller ran with: key -> array.
+    #[pyo3(get)]
+    gains: Py<PyDict>,
+    /// Controller name.
+    #[pyo3(get)]
+    controller: &'static str,
+    /// Scenario name.
+    #[pyo3(get)]
+    scenario: &'static str,
+    /// Plant name.
+    #[pyo3(get)]
+    plant: &'static str,
+    /// Step, s.
+    #[pyo3(get)]
+    dt: f64,
+    /// Requested duration, s.
+    #[pyo3(get)]
+    duration: f64,
+    /// Seed of the noise.
+    #[pyo3(get)]
+    seed: u64,
+}
+
+impl SimResult {
+    fn new(
+        py: Python<'_>,
+        traj: Trajectory,
+        job: &Job,
+        kind: ControllerKind,
+        scenario: ScenarioKind,
+        plant: &'static str,
+    ) -> Result<SimResult, Error> {
+        let internal = |e: PyErr| Error::Internal(e.to_string());
+        let metrics = traj.metrics.ok_or_else(|| Error::Internal("run returned no metrics".into()))?;
+        Ok(SimResult {
+            t: col(py, traj.t),
+            state: rows(py, traj.state, 6)?,
+            measured: rows(py, traj.measured, 6)?,
+            reference: rows(py, traj.reference, 6)?,
+            control: rows(py, traj.control, 3)?,
+            sliding: rows(py, traj.sliding, 3)?,
+            sliding_rate: rows(py, traj.sliding_rate, 3)?,
+            mu: rows(py, traj.mu, 3)?,
+            integrator: rows(py, traj.integrator, 3)?,
+            fault: col(py, traj.fault),
+            saturated: rows(py, traj.saturated, 3)?,
+            metrics: metrics_dict(py, &metrics).map_err(internal)?.unbind(),
+            gains: gains_dict(py, &job.gains).map_err(internal)?.unbind(),
+            controller: kind.name(),
+            scenario: scenario.name(),
+            plant,
+            dt: job.config.dt,
+            duration: job.config.duration,
+            seed: job.config.seed,
+        })
+    }
+}
+
+#[pymethods]
+impl SimResult {
+    /// Number of samples N.
+    fn __len__(&self, py: Python<'_>) -> usize {
+        numpy::PyUntypedArrayMethods::len(self.t.bind(py))
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!(
+            "SimResult(controller={:?}, scenario={:?}, plant={:?}, dt={}, duration={}, seed={}, N={})",
+            self.controller,
+            self.scenario,
+            self.plant,
+            self.dt,
+            self.duration,
+            self.seed,
+            self.__len__(py)
+        )
+    }
+}

@@ -1,0 +1,130 @@
+"""qtra — attitude control of quad tilt-rotor aircraft.
+
+The paper *Adaptive Neural Network Sliding Mode Control for Quad Tilt Rotor
+Aircraft* as a Rust library with Python bindings: the attitude model, the
+controllers (ANNSMC and its baselines), the paper's four scenarios and the
+metrics, tuning by M-CBDCS, control allocation and MCAP telemetry.
+
+Every function here is a thin typed front of the native module
+``qtra._qtra``: the work happens in Rust, with the GIL released, and the
+result arrays are numpy views of Rust's own buffers (no copy). Invalid input
+raises :class:`QtraError` (a ``ValueError``) whose message names the argument
+and the value. The public surface is ``shared/spec/API.md``.
+
+>>> import qtra
+>>> res = qtra.simulate("smc_sat", "step", duration=1.0)
+>>> res.state.shape
+(1000, 6)
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+
+
+import numpy as np
+import numpy.typing as npt
+
+from qtra import _qtra
+from qtra._qtra import (
+    CONTROLLERS,
+    METRICS,
+    PLANTS,
+    SCENARIOS,
+    BatchResult,
+    QtraError,
+    SimResult,
+    __version__,
+)
+
+__all__ = [
+    "CONTROLLERS",
+    "SCENARIOS",
+    "PLANTS",
+    "METRICS",
+    "QtraError",
+    "SimResult",
+    "BatchResult",
+    "simulate",
+    "simulate_many",
+    "default_gains",
+    "__version__",
+]
+
+#: A gains value: any (nested) sequence or array of real numbers.
+GainValue = Sequence[float] | npt.ArrayLike
+Gains = Mapping[str, GainValue]
+
+
+def simulate(
+    controller: str,
+    scenario: str,
+    *,
+    plant: str = "nominal",
+    dt: float = 1e-3,
+    duration: float = 10.0,
+    seed: int = 0,
+    gains: Gains | None = None,
+    log: str | os.PathLike[str] | None = None,
+) -> SimResult:
+    """Run one closed loop (MODEL.md §4) and return every sample and the metrics.
+
+    Args:
+        controller: a name from :data:`CONTROLLERS`.
+        scenario: a name from :data:`SCENARIOS` (the paper's four cases, MODEL.md §6).
+        plant: ``"nominal"`` (MODEL.md §2) or ``"rigid_body"`` (§3) where available
+            (see :data:`PLANTS`).
+        dt: step h in seconds (default 1 ms, 1 kHz).
+        duration: simulated time in seconds; N = round(duration/dt) samples.
+        seed: seed of every random source (the sensor noise).
+        gains: overrides of the controller's shipped parameters, key -> values
+            (see :func:`default_gains` for the keys); unknown keys and wrong
+            shapes raise :class:`QtraError`.
+        log: a path to also write the run as MCAP.
+
+    Returns:
+        A :class:`SimResult` with arrays ``t`` (N,), ``state``, ``measured``,
+        ``reference`` (N, 6), ``control``, ``sliding``, ``mu`` (N, 3) and
+        ``metrics`` (name -> (3,) array, roll/pitch/yaw).
+    """
+    return _qtra.simulate(controller, scenario, plant, dt, duration, seed, gains, log)
+
+
+def simulate_many(
+    controller: str,
+    scenario: str,
+    *,
+    plant: str = "nominal",
+    dt: float = 1e-3,
+    duration: float = 10.0,
+    seeds: int | Sequence[int] | npt.ArrayLike = 0,
+    inertia_scale: float | Sequence[float] | npt.ArrayLike | None = None,
+    gains: Gains | None = None,
+    threads: int | None = None,
+    after: float = 3.0,
+) -> BatchResult:
+    """Run many closed loops in parallel inside Rust (rayon, GIL released).
+
+    Run i uses noise seed ``seeds[i]`` and scales the plant's inertia
+    diagonal by ``inertia_scale[i]`` (on top of the scenario's own scale; the
+    controller keeps the nominal model). Either may be a single value, which
+    is then shared by every run. Only metrics are kept, no trajectories.
+
+    Returns:
+        A :class:`BatchResult`: ``metrics`` name -> (M, 3), and
+        ``max_error_after`` (M, 3), the largest |attitude − reference| (rad,
+        true state) over t ≥ ``after`` seconds — the input of a success
+        criterion such as "within 0.5° after 3 s". The same inputs give the
+        same results for any ``threads``.
+    """
+    return _qtra.simulate_many(
+        controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after
+    )
+
+
+def default_gains(controller: str) -> dict[str, np.ndarray]:
+    """The shipped parameters of ``controller``, as ``simulate(gains=None)`` uses them."""
+    return _qtra.default_gains(controller)
+
+

@@ -1,0 +1,105 @@
+"""Stubs of the native module ``qtra._qtra`` (crates/qtra-py). Import
+``qtra`` instead: its functions give these their API.md defaults."""
+
+import os
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+CONTROLLERS: tuple[str, ...]
+SCENARIOS: tuple[str, ...]
+PLANTS: tuple[str, ...]
+METRICS: tuple[str, ...]
+
+class QtraError(ValueError):
+    """Invalid input; the message names the argument and the offending value."""
+
+class SimResult:
+    """One closed-loop run, N samples recorded as in MODEL.md §4."""
+
+    @property
+    def t(self) -> npt.NDArray[np.float64]: ...  # (N,) s
+    @property
+    def state(self) -> npt.NDArray[np.float64]: ...  # (N, 6) true [φ, φ̇, θ, θ̇, ψ, ψ̇]
+    @property
+    def measured(self) -> npt.NDArray[np.float64]: ...  # (N, 6) what the controller saw
+    @property
+    def reference(self) -> npt.NDArray[np.float64]: ...  # (N, 6) [r, ṙ] interleaved
+    @property
+    def control(self) -> npt.NDArray[np.float64]: ...  # (N, 3) applied torque, N·m
+    @property
+    def sliding(self) -> npt.NDArray[np.float64]: ...  # (N, 3) s, NaN without one
+    @property
+    def sliding_rate(self) -> npt.NDArray[np.float64]: ...  # (N, 3) ṡ estimate, NaN without one
+    @property
+    def mu(self) -> npt.NDArray[np.float64]: ...  # (N, 3) μ_N, NaN without one
+    @property
+    def integrator(self) -> npt.NDArray[np.float64]: ...  # (N, 3) integrator state, NaN without one
+    @property
+    def fault(self) -> npt.NDArray[np.bool_]: ...  # (N,) controller held its output
+    @property
+    def saturated(self) -> npt.NDArray[np.bool_]: ...  # (N, 3) command hit a torque limit
+    @property
+    def metrics(self) -> dict[str, npt.NDArray[np.float64]]: ...  # name -> (3,)
+    @property
+    def gains(self) -> dict[str, npt.NDArray[np.float64]]: ...  # what the controller ran with
+    @property
+    def controller(self) -> str: ...
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def plant(self) -> str: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    def __len__(self) -> int: ...
+
+class BatchResult:
+    """M runs of simulate_many; row i is (seeds[i], inertia_scale[i])."""
+
+    @property
+    def metrics(self) -> dict[str, npt.NDArray[np.float64]]: ...  # name -> (M, 3)
+    @property
+    def max_error_after(self) -> npt.NDArray[np.float64]: ...  # (M, 3) rad
+    @property
+    def seeds(self) -> npt.NDArray[np.uint64]: ...  # (M,)
+    @property
+    def inertia_scale(self) -> npt.NDArray[np.float64]: ...  # (M,)
+    @property
+    def after(self) -> float: ...
+    @property
+    def controller(self) -> str: ...
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def plant(self) -> str: ...
+    def __len__(self) -> int: ...
+
+def simulate(
+    controller: str,
+    scenario: str,
+    plant: str,
+    dt: float,
+    duration: float,
+    seed: int,
+    gains: Mapping[str, npt.ArrayLike] | None,
+    log: str | os.PathLike[str] | None,
+) -> SimResult: ...
+def simulate_many(
+    controller: str,
+    scenario: str,
+    plant: str,
+    dt: float,
+    duration: float,
+    seeds: int | Sequence[int] | npt.ArrayLike,
+    inertia_scale: float | Sequence[float] | npt.ArrayLike | None,
+    gains: Mapping[str, npt.ArrayLike] | None,
+    threads: int | None,
+    after: float,
+) -> BatchResult: ...
+def default_gains(controller: str) -> dict[str, npt.NDArray[np.float64]]: ...

@@ -1,0 +1,114 @@
+"""A straightforward numpy re-implementation of MODEL.md §2, §4, §5 and §6,
+written from the spec text alone (not from the Rust code), for checking the
+Rust closed loop sample by sample.
+
+Only what the checks need: the nominal plant, the step / disturbance /
+tracking references, and the smc_sat and dipid laws.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+DEG = np.pi / 180.0
+IXX, IYY, IZZ, IXZ = 4.568, 3.109, 2.796, 0.028  # Table 1, kg m^2
+U_MAX = np.array([12.0, 12.0, 4.0])  # MODEL.md §1, N m
+
+
+def inertia(scale: float = 1.0) -> np.ndarray:
+    """The aircraft-convention tensor, diagonal scaled (Case 3 perturbation)."""
+    return np.array([[IXX * scale, 0.0, -IXZ], [0.0, IYY * scale, 0.0], [-IXZ, 0.0, IZZ * scale]])
+
+
+class Model:
+    """ẍ_rates = f(ω) + Γ u + ℜ,  f(ω) = −I⁻¹(ω × Iω),  Γ = I⁻¹ (MODEL.md §2)."""
+
+    def __init__(self, scale: float = 1.0) -> None:
+        self.I = inertia(scale)
+        self.Gamma = np.linalg.inv(self.I)
+
+    def f(self, w: np.ndarray) -> np.ndarray:
+        return -self.Gamma @ np.cross(w, self.I @ w)
+
+
+def reference(scenario: str, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """r, ṙ, r̈ (rad) of MODEL.md §6."""
+    a = np.array([3.0, 1.0, 2.0]) * DEG
+    if scenario != "tracking":
+        return a, np.zeros(3), np.zeros(3)
+    b = np.array([1.0, 0.5, 1.0]) * DEG
+    c = np.array([0.3, 0.2, 0.3]) * DEG
+    w1, w2, tau = 1.0, 4.0, 0.5
+    ex = np.exp(-t / tau)
+    r = a * (1 - ex) + b * np.sin(w1 * t) + c * np.sin(w2 * t)
+    rd = a * ex / tau + b * w1 * np.cos(w1 * t) + c * w2 * np.cos(w2 * t)
+    rdd = -a * ex / tau**2 - b * w1**2 * np.sin(w1 * t) - c * w2**2 * np.sin(w2 * t)
+    return r, rd, rdd
+
+
+def disturbance(scenario: str, t: float) -> np.ndarray:
+    """Ψ(t) = a sin(πt) + b·1(t ≥ 5 s), rad/s², Case 3 only."""
+    if scenario != "disturbance":
+        return np.zeros(3)
+    a = np.array([0.5, 0.5, 0.3])
+    b = np.array([0.3, 0.3, 0.2])
+    return a * np.sin(np.pi * t) + (b if t >= 5.0 else 0.0)
+
+
+class SmcSat:
+    """u = Γ⁻¹(−c⊙ė + r̈ − f(y) − η⊙sat(s/φ)), s = c⊙e + ė (MODEL.md §5)."""
+
+    def __init__(self, gains: dict) -> None:
+        self.c, self.eta, self.phi = (np.asarray(gains[k], float) for k in ("c", "eta", "phi"))
+        self.m = Model()
+
+    def __call__(self, y, r, rd, rdd, h):
+        e, ed = y[0::2] - r, y[1::2] - rd
+        s = self.c * e + ed
+        v = -self.c * ed + rdd - self.m.f(y[1::2]) - self.eta * np.clip(s / self.phi, -1, 1)
+        return self.m.I @ v
+
+
+class Dipid:
+    """I ← clamp(I + e h, ±I_max); u = Γ⁻¹(r̈ − f(y) − kp e − ki I − kd ė)."""
+
+    def __init__(self, gains: dict) -> None:
+        self.kp, self.ki, self.kd, self.imax = (np.asarray(gains[k], float) for k in ("kp", "ki", "kd", "i_max"))
+        self.m = Model()
+        self.integral = np.zeros(3)
+
+    def __call__(self, y, r, rd, rdd, h):
+        e, ed = y[0::2] - r, y[1::2] - rd
+        self.integral = np.clip(self.integral + e * h, -self.imax, self.imax)
+        v = rdd - self.m.f(y[1::2]) - self.kp * e - self.ki * self.integral - self.kd * ed
+        return self.m.I @ v
+
+
+def closed_loop(controller, scenario: str, dt: float, duration: float, noise: np.ndarray | None = None):
+    """MODEL.md §4: y = x + n; r; u = clamp(ctrl); record; x ← RK4(x, u, t, h).
+
+    ``noise`` (N, 6), if given, is the n_k to add (taken from a Rust run,
+    whose generator this file does not re-implement). Returns state (N, 6)
+    and control (N, 3).
+    """
+    plant = Model(1.1 if scenario == "disturbance" else 1.0)
+    n = int(round(duration / dt))
+    x = np.zeros(6)
+    states, controls = np.empty((n, 6)), np.empty((n, 3))
+
+    def deriv(t, x, u):
+        acc = plant.f(x[1::2]) + plant.Gamma @ u + disturbance(scenario, t)
+        return np.array([x[1], acc[0], x[3], acc[1], x[5], acc[2]])
+
+    for k in range(n):
+        t = k * dt
+        y = x + (noise[k] if noise is not None else 0.0)
+        r, rd, rdd = reference(scenario, t)
+        u = np.clip(controller(y, r, rd, rdd, dt), -U_MAX, U_MAX)
+        states[k], controls[k] = x, u
+        k1 = deriv(t, x, u)
+        k2 = deriv(t + dt / 2, x + dt / 2 * k1, u)
+        k3 = deriv(t + dt / 2, x + dt / 2 * k2, u)
+        k4 = deriv(t + dt, x + dt * k3, u)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return states, controls

@@ -1,0 +1,130 @@
+"""The public surface of API.md: names, shapes, dtypes, zero-copy arrays."""
+
+import inspect
+
+import numpy as np
+import pytest
+
+import qtra
+
+API_CONTROLLERS = ("annsmc", "cnnsmc", "dipid", "smc", "smc_sat", "stsmc")
+
+
+def test_names_are_those_of_the_api():
+    assert qtra.SCENARIOS == ("step", "noise", "disturbance", "tracking")
+    assert isinstance(qtra.CONTROLLERS, tuple)
+    # Every controller the build has is an API name, in the API's order.
+    assert set(qtra.CONTROLLERS) <= set(API_CONTROLLERS)
+    assert list(qtra.CONTROLLERS) == [c for c in API_CONTROLLERS if c in qtra.CONTROLLERS]
+    assert {"dipid", "smc", "smc_sat", "stsmc"} <= set(qtra.CONTROLLERS)
+    assert "nominal" in qtra.PLANTS
+
+
+def test_qtra_error_is_a_value_error():
+    assert issubclass(qtra.QtraError, ValueError)
+    assert qtra.QtraError.__module__ == "qtra"
+
+
+def test_simulate_signature_is_the_api_one():
+    sig = inspect.signature(qtra.simulate)
+    params = sig.parameters
+    assert list(params) == ["controller", "scenario", "plant", "dt", "duration", "seed", "gains", "log"]
+    assert params["controller"].kind is inspect.Parameter.POSITIONAL_OR_KEYWORD
+    for name, default in [("plant", "nominal"), ("dt", 1e-3), ("duration", 10.0), ("seed", 0),
+                          ("gains", None), ("log", None)]:
+        assert params[name].kind is inspect.Parameter.KEYWORD_ONLY
+        assert params[name].default == default
+
+
+@pytest.mark.parametrize("scenario", qtra.SCENARIOS)
+@pytest.mark.parametrize("controller", qtra.CONTROLLERS)
+def test_every_pair_runs_with_the_documented_shapes(controller, scenario):
+    res = qtra.simulate(controller, scenario, duration=2.0)
+    n = 2000
+    assert len(res) == n
+    for name, shape in [("t", (n,)), ("state", (n, 6)), ("measured", (n, 6)), ("reference", (n, 6)),
+                        ("control", (n, 3)), ("sliding", (n, 3)), ("mu", (n, 3))]:
+        arr = getattr(res, name)
+        assert isinstance(arr, np.ndarray), name
+        assert arr.shape == shape, name
+        assert arr.dtype == np.float64, name
+        assert arr.flags.c_contiguous, name
+    assert res.fault.dtype == np.bool_ and res.fault.shape == (n,)
+    assert res.saturated.dtype == np.bool_ and res.saturated.shape == (n, 3)
+    assert list(res.metrics) == list(qtra.METRICS)
+    for name, v in res.metrics.items():
+        assert v.shape == (3,) and v.dtype == np.float64, name
+    assert np.all(np.isfinite(res.state)) and np.all(np.isfinite(res.control))
+    assert not res.fault.any()
+    assert (res.controller, res.scenario, res.plant) == (controller, scenario, "nominal")
+
+
+def test_arrays_are_views_of_rust_buffers_not_copies():
+    res = qtra.simulate("smc_sat", "step", duration=1.0)
+    for name in ("t", "state", "control", "sliding", "mu"):
+        arr = getattr(res, name)
+        # numpy does not own the memory: the base object is Rust's Vec.
+        assert not arr.flags.owndata, name
+        assert type(arr.base).__name__ == "PySliceContainer", name
+    # The attribute returns the same array each time (no per-access copy).
+    assert res.state is res.state
+
+
+def test_n_is_round_duration_over_dt():
+    assert len(qtra.simulate("dipid", "step", dt=1e-3, duration=0.0104)) == 10
+    assert len(qtra.simulate("dipid", "step", dt=1e-3, duration=0.0106)) == 11
+    assert len(qtra.simulate("dipid", "step", dt=2e-3, duration=1.0)) == 500
+    assert len(qtra.simulate("dipid", "step", dt=1e-3, duration=0.001)) == 1
+
+
+def test_nan_where_a_controller_has_no_such_quantity():
+    res = qtra.simulate("dipid", "step", duration=0.5)
+    assert np.isnan(res.sliding).all() and np.isnan(res.mu).all()
+    res = qtra.simulate("smc_sat", "step", duration=0.5)
+    assert np.isfinite(res.sliding).all() and np.isnan(res.mu).all()
+
+
+def test_measured_equals_state_without_noise_and_differs_with_it():
+    clean = qtra.simulate("smc_sat", "step", duration=1.0)
+    np.testing.assert_array_equal(clean.measured, clean.state)
+    noisy = qtra.simulate("smc_sat", "noise", duration=1.0, seed=3)
+    assert np.abs(noisy.measured - noisy.state).max() > 1e-3
+
+
+def test_seed_drives_the_noise():
+    a = qtra.simulate("smc_sat", "noise", duration=1.0, seed=1)
+    b = qtra.simulate("smc_sat", "noise", duration=1.0, seed=1)
+    c = qtra.simulate("smc_sat", "noise", duration=1.0, seed=2)
+    np.testing.assert_array_equal(a.measured, b.measured)
+    assert not np.array_equal(a.measured, c.measured)
+
+
+def test_gains_override_and_default_gains_round_trip():
+    d = qtra.default_gains("smc_sat")
+    assert set(d) == {"c", "eta", "phi"}
+    base = qtra.simulate("smc_sat", "step", duration=1.0)
+    same = qtra.simulate("smc_sat", "step", duration=1.0, gains=d)
+    np.testing.assert_array_equal(base.state, same.state)
+    faster = qtra.simulate("smc_sat", "step", duration=1.0, gains={"c": np.asarray(d["c"]) * 2})
+    np.testing.assert_array_equal(faster.gains["c"], np.asarray(d["c"]) * 2)
+    np.testing.assert_array_equal(faster.gains["eta"], d["eta"])
+    assert faster.metrics["rise_time"][0] < base.metrics["rise_time"][0]
+
+
+@pytest.mark.parametrize("value", [[5, 5, 5], (5.0, 5.0, 5.0), np.array([5.0, 5, 5]), np.array([5, 5, 5], dtype=np.int32),
+                                   np.array([[5.0], [5.0], [5.0]]), np.float32([5, 5, 5])])
+def test_gains_values_accept_any_sequence_or_array(value):
+    res = qtra.simulate("smc", "step", duration=0.1, gains={"c": value})
+    np.testing.assert_array_equal(res.gains["c"], [5.0, 5.0, 5.0])
+
+
+def test_the_documented_gains_keys():
+    assert set(qtra.default_gains("smc")) == {"c", "eta"}
+    assert set(qtra.default_gains("stsmc")) == {"c", "k1", "k2"}
+    assert {"kp", "ki", "kd"} <= set(qtra.default_gains("dipid"))
+
+
+def test_every_controller_settles_on_the_step():
+    for c in qtra.CONTROLLERS:
+        res = qtra.simulate(c, "step", duration=5.0)
+        assert np.all(res.metrics["steady_state_error"] < 1e-3), c

@@ -2,7 +2,6 @@
 count, and usable after os.fork()."""
 
 import os
-import sys
 
 import numpy as np
 import pytest
@@ -79,11 +78,11 @@ def test_threads_are_used_and_the_gil_is_released():
     th.start()
     try:
         t0 = time.perf_counter()
-        qtra.simulate_many("smc_sat", "step", duration=10.0, seeds=range(8))
+        qtra.simulate_many("smc_sat", "step", duration=10.0, seeds=range(200))
         t1 = time.perf_counter()
     finally:
         stop.set()
         th.join()
     during = [t for t in ticks if t0 < t < t1]
-    assert len(during) >= 3, (len(during), t1 - t0)
-    assert sys.getswitchinterval() < (t1 - t0)
+    # The ticker sleeps 1 ms per tick: held GIL would give it ~0 ticks.
+    assert len(during) >= 0.25 * (t1 - t0) / 0.001, (len(during), t1 - t0)

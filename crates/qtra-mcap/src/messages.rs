@@ -5,13 +5,15 @@
 //! |---|---|---|
 //! | `/attitude` | `qtra.Attitude` | per sample: t, true state x_k, measurement y_k, reference [r_k, ṙ_k] |
 //! | `/control` | `qtra.Control` | per sample: u_k, s_k (eq 17), ṡ estimate, μ_N (eq 22), integrator, fault, saturation |
+//! | `/actuators` | `qtra.Actuators` | per sample, on plants with actuators (the rigid body): rotor speeds and tilts (actual and commanded), undelivered wrench, allocation status |
 //! | `/tf` | `foxglove.FrameTransform` | per sample: `world` → `body` rotation from (φ, θ, ψ), see [`crate::quat`] |
 //! | `/metrics` | `qtra.Metrics` | once, at the end: every `MODEL.md` §7 metric per channel |
 //!
 //! Angles in rad, rates in rad/s, torques in N·m, t in s; per-channel
-//! objects are `{roll, pitch, yaw}` and states
+//! objects are `{roll, pitch, yaw}`, states
 //! `{roll, roll_rate, pitch, pitch_rate, yaw, yaw_rate}` (the order of
-//! eq (12)).
+//! eq (12)), per-rotor objects `{rotor0 … rotor3}` (the allocation's rotor
+//! indices) and wrenches `{fz, mx, my, mz}` (N, N·m).
 //!
 //! **Non-finite numbers.** JSON has no NaN. A NaN or ±∞ value (the status
 //! fields of a controller that lacks them, a metric that is undefined) is
@@ -22,6 +24,7 @@
 //! infinity therefore reads back as NaN. `/tf` needs all four quaternion
 //! components: a sample whose attitude is non-finite gets no `/tf` message.
 
+use qtra_core::allocation::{AllocStatus, ROTORS};
 use qtra_core::closed_loop::Sample;
 use qtra_core::metrics::{Metrics, COUNT, NAMES};
 use qtra_core::runner::Trajectory;
@@ -34,6 +37,8 @@ use crate::quat::Quat;
 pub const TOPIC_ATTITUDE: &str = "/attitude";
 /// Topic of the controller's output and status.
 pub const TOPIC_CONTROL: &str = "/control";
+/// Topic of the rotors, tilts and allocation (plants with actuators).
+pub const TOPIC_ACTUATORS: &str = "/actuators";
 /// Topic of the body frame's orientation for Foxglove's 3D panel.
 pub const TOPIC_TF: &str = "/tf";
 /// Topic of the run's metrics (one message, at the end).
@@ -105,6 +110,58 @@ numbers! {
     }
 }
 
+numbers! {
+    /// A per-rotor quantity, rotor indices as in the allocation.
+    Rotors {
+        /// Rotor 0.
+        rotor0,
+        /// Rotor 1.
+        rotor1,
+        /// Rotor 2.
+        rotor2,
+        /// Rotor 3.
+        rotor3,
+    }
+}
+
+numbers! {
+    /// A wrench [Fz, Mx, My, Mz], N and N·m.
+    WrenchObj {
+        /// Collective force F_z, N.
+        fz,
+        /// Roll moment M_x, N·m.
+        mx,
+        /// Pitch moment M_y, N·m.
+        my,
+        /// Yaw moment M_z, N·m.
+        mz,
+    }
+}
+
+impl Rotors {
+    /// From four values.
+    pub fn from_slice(v: &[f64]) -> Self {
+        Rotors { rotor0: v[0], rotor1: v[1], rotor2: v[2], rotor3: v[3] }
+    }
+
+    /// The four values.
+    pub fn to_array(&self) -> [f64; 4] {
+        [self.rotor0, self.rotor1, self.rotor2, self.rotor3]
+    }
+}
+
+impl WrenchObj {
+    /// From [Fz, Mx, My, Mz].
+    pub fn from_slice(v: &[f64]) -> Self {
+        WrenchObj { fz: v[0], mx: v[1], my: v[2], mz: v[3] }
+    }
+
+    /// [Fz, Mx, My, Mz].
+    pub fn to_array(&self) -> [f64; 4] {
+        [self.fz, self.mx, self.my, self.mz]
+    }
+}
+
 impl Axes {
     /// From `[roll, pitch, yaw]`.
     pub fn from_slice(v: &[f64]) -> Self {
@@ -172,6 +229,66 @@ pub struct ControlMsg {
     pub fault: bool,
     /// The controller asked for more than the torque limit, per channel.
     pub saturated: Flags,
+}
+
+/// `/actuators`, schema `qtra.Actuators`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct ActuatorsMsg {
+    /// t_k, s.
+    pub t: f64,
+    /// Rotor speeds ω_i at the step's start, rad/s.
+    pub rotor_speed: Rotors,
+    /// Tilt angles γ_i at the step's start, rad.
+    pub tilt: Rotors,
+    /// Commanded rotor speeds, held over the step, rad/s.
+    pub rotor_speed_cmd: Rotors,
+    /// Commanded tilts, held over the step, rad.
+    pub tilt_cmd: Rotors,
+    /// Wrench the allocation could not deliver (wanted − achieved).
+    pub undelivered: WrenchObj,
+    /// `solved`, `saturated` or `fallback`.
+    pub status: Status,
+}
+
+/// [`AllocStatus`] by its API name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Status(pub AllocStatus);
+
+/// Every allocation status, for the schema's enum and the reader.
+pub const ALLOC_STATUSES: [AllocStatus; 3] = [AllocStatus::Solved, AllocStatus::Saturated, AllocStatus::Fallback];
+
+impl Serialize for Status {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.0.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Status {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = std::borrow::Cow::<str>::deserialize(d)?;
+        ALLOC_STATUSES
+            .into_iter()
+            .find(|s| s.name() == name)
+            .map(Status)
+            .ok_or_else(|| serde::de::Error::custom(format!("unknown allocation status {name:?}")))
+    }
+}
+
+/// The actuator columns of one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorRow {
+    /// Rotor speeds, rad/s.
+    pub rotor_speed: [f64; ROTORS],
+    /// Tilts, rad.
+    pub tilt: [f64; ROTORS],
+    /// Commanded rotor speeds, rad/s.
+    pub rotor_speed_cmd: [f64; ROTORS],
+    /// Commanded tilts, rad.
+    pub tilt_cmd: [f64; ROTORS],
+    /// Undelivered wrench [Fz, Mx, My, Mz].
+    pub undelivered: [f64; 4],
+    /// Allocation status.
+    pub status: AllocStatus,
 }
 
 /// `foxglove.Time`.
@@ -297,6 +414,8 @@ pub struct Row {
     pub fault: bool,
     /// Saturation flags.
     pub saturated: [bool; 3],
+    /// Actuator record (plants with actuators only).
+    pub actuators: Option<ActuatorRow>,
 }
 
 fn arr<const N: usize>(v: &[f64], k: usize) -> [f64; N] {
@@ -321,6 +440,14 @@ impl Row {
             integrator: arr(&traj.integrator, k),
             fault: traj.fault[k],
             saturated: [traj.saturated[3 * k], traj.saturated[3 * k + 1], traj.saturated[3 * k + 2]],
+            actuators: (!traj.allocation_status.is_empty()).then(|| ActuatorRow {
+                rotor_speed: arr(&traj.rotor_speed, k),
+                tilt: arr(&traj.tilt, k),
+                rotor_speed_cmd: arr(&traj.rotor_speed_cmd, k),
+                tilt_cmd: arr(&traj.tilt_cmd, k),
+                undelivered: arr(&traj.undelivered, k),
+                status: traj.allocation_status[k],
+            }),
         }
     }
 
@@ -345,6 +472,14 @@ impl Row {
             integrator: v3(&s.status.integrator),
             fault: s.status.fault,
             saturated: s.saturated,
+            actuators: s.actuators.map(|a| ActuatorRow {
+                rotor_speed: a.rotor_speed,
+                tilt: a.tilt,
+                rotor_speed_cmd: a.rotor_speed_cmd,
+                tilt_cmd: a.tilt_cmd,
+                undelivered: a.undelivered,
+                status: a.status,
+            }),
         }
     }
 
@@ -371,6 +506,19 @@ impl Row {
             fault: self.fault,
             saturated: Flags { roll, pitch, yaw },
         }
+    }
+
+    /// The `/actuators` message, on plants with actuators.
+    pub fn actuators(&self) -> Option<ActuatorsMsg> {
+        self.actuators.map(|a| ActuatorsMsg {
+            t: self.t,
+            rotor_speed: Rotors::from_slice(&a.rotor_speed),
+            tilt: Rotors::from_slice(&a.tilt),
+            rotor_speed_cmd: Rotors::from_slice(&a.rotor_speed_cmd),
+            tilt_cmd: Rotors::from_slice(&a.tilt_cmd),
+            undelivered: WrenchObj::from_slice(&a.undelivered),
+            status: Status(a.status),
+        })
     }
 
     /// The `/tf` message at log time `ns`, or `None` for a non-finite attitude.
@@ -407,6 +555,22 @@ pub fn check_lengths(traj: &Trajectory) -> Result<(), qtra_core::Error> {
     for (arg, len, width) in cols {
         if len != width * n {
             return Err(qtra_core::Error::Shape { arg, expected: width * n, got: len });
+        }
+    }
+    // The actuator columns: all empty (no actuators) or all N rows.
+    let acts: [(&'static str, usize, usize); 6] = [
+        ("trajectory.rotor_speed", traj.rotor_speed.len(), ROTORS),
+        ("trajectory.tilt", traj.tilt.len(), ROTORS),
+        ("trajectory.rotor_speed_cmd", traj.rotor_speed_cmd.len(), ROTORS),
+        ("trajectory.tilt_cmd", traj.tilt_cmd.len(), ROTORS),
+        ("trajectory.undelivered", traj.undelivered.len(), 4),
+        ("trajectory.allocation_status", traj.allocation_status.len(), 1),
+    ];
+    let with_actuators = !traj.allocation_status.is_empty();
+    for (arg, len, width) in acts {
+        let expected = if with_actuators { width * n } else { 0 };
+        if len != expected {
+            return Err(qtra_core::Error::Shape { arg, expected, got: len });
         }
     }
     for (k, t) in traj.t.iter().enumerate() {
@@ -508,6 +672,52 @@ pub fn control_schema() -> Value {
     })
 }
 
+fn per_rotor_schema(title: &str, unit: &str) -> Value {
+    json!({
+        "type": "object",
+        "description": format!("{title} per rotor, {unit}"),
+        "properties": {
+            "rotor0": number_schema("rotor 0"),
+            "rotor1": number_schema("rotor 1"),
+            "rotor2": number_schema("rotor 2"),
+            "rotor3": number_schema("rotor 3"),
+        },
+        "additionalProperties": false,
+    })
+}
+
+/// JSON Schema of `qtra.Actuators`.
+pub fn actuators_schema() -> Value {
+    let statuses: Vec<&str> = ALLOC_STATUSES.iter().map(|s| s.name()).collect();
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "qtra.Actuators",
+        "description": "Rotors, tilts and control allocation of one step on the rigid-body plant (MODEL.md §3)",
+        "type": "object",
+        "properties": {
+            "t": { "type": "number", "description": "t_k, s" },
+            "rotor_speed": per_rotor_schema("Rotor speed ω_i at the step's start", "rad/s"),
+            "tilt": per_rotor_schema("Tilt γ_i at the step's start", "rad"),
+            "rotor_speed_cmd": per_rotor_schema("Commanded rotor speed", "rad/s"),
+            "tilt_cmd": per_rotor_schema("Commanded tilt", "rad"),
+            "undelivered": {
+                "type": "object",
+                "description": "Wrench the allocation could not deliver (wanted − achieved)",
+                "properties": {
+                    "fz": number_schema("F_z, N"),
+                    "mx": number_schema("M_x, N·m"),
+                    "my": number_schema("M_y, N·m"),
+                    "mz": number_schema("M_z, N·m"),
+                },
+                "additionalProperties": false,
+            },
+            "status": { "type": "string", "enum": statuses, "description": "How the allocation ended" },
+        },
+        "required": ["t", "rotor_speed", "tilt", "rotor_speed_cmd", "tilt_cmd", "undelivered", "status"],
+        "additionalProperties": false,
+    })
+}
+
 /// JSON Schema of `foxglove.FrameTransform`: Foxglove's field names and
 /// types (timestamp {sec, nsec}, parent_frame_id, child_frame_id,
 /// translation {x, y, z}, rotation {x, y, z, w}).
@@ -572,6 +782,7 @@ pub fn schemas() -> Vec<(&'static str, &'static str, Value)> {
         (TOPIC_CONTROL, "qtra.Control", control_schema()),
         (TOPIC_TF, "foxglove.FrameTransform", frame_transform_schema()),
         (TOPIC_METRICS, "qtra.Metrics", metrics_schema()),
+        (TOPIC_ACTUATORS, "qtra.Actuators", actuators_schema()),
     ]
 }
 
@@ -608,6 +819,7 @@ mod tests {
             integrator: [0.0; 3],
             fault: false,
             saturated: [false; 3],
+            actuators: None,
         };
         let v = serde_json::to_value(row.frame_transform(1_250_000_000).unwrap()).unwrap();
         assert_eq!(v["timestamp"], json!({"sec": 1, "nsec": 250_000_000}));

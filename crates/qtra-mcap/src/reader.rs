@@ -16,7 +16,9 @@ use qtra_core::runner::Trajectory;
 
 use crate::error::LogError;
 use crate::info::{RunInfo, METADATA_NAME};
-use crate::messages::{AttitudeMsg, ControlMsg, MetricsMsg, TOPIC_ATTITUDE, TOPIC_CONTROL, TOPIC_METRICS};
+use crate::messages::{
+    ActuatorsMsg, AttitudeMsg, ControlMsg, MetricsMsg, TOPIC_ACTUATORS, TOPIC_ATTITUDE, TOPIC_CONTROL, TOPIC_METRICS,
+};
 
 /// A log read as far as it goes.
 #[derive(Debug, Clone)]
@@ -70,6 +72,7 @@ struct Columns {
     traj: Trajectory,
     attitude_seq: Vec<u32>,
     control_seq: Vec<u32>,
+    actuators_seq: Vec<u32>,
 }
 
 fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
@@ -113,19 +116,29 @@ fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
         _ => LogError::format("metadata", "no qtra.run record: not a log written by qtra"),
     })?;
     let info = RunInfo::from_metadata(&metadata)?;
-    let Columns { mut traj, attitude_seq, control_seq } = cols;
-    let n = attitude_seq.len().min(control_seq.len());
-    if attitude_seq[..n] != control_seq[..n] {
-        return Err(LogError::format("/control", "sequence numbers differ from /attitude's"));
+    let Columns { mut traj, attitude_seq, control_seq, actuators_seq } = cols;
+    let has_actuators = !actuators_seq.is_empty();
+    let mut n = attitude_seq.len().min(control_seq.len());
+    if has_actuators {
+        n = n.min(actuators_seq.len());
     }
-    if attitude_seq.len() != control_seq.len() {
-        if complete {
+    let others: [(&str, &[u32]); 2] = [(TOPIC_CONTROL, &control_seq), (TOPIC_ACTUATORS, &actuators_seq)];
+    for (topic, seq) in others {
+        if topic == TOPIC_ACTUATORS && !has_actuators {
+            continue;
+        }
+        if attitude_seq[..n] != seq[..n] {
+            return Err(LogError::format(topic, "sequence numbers differ from /attitude's"));
+        }
+        if complete && seq.len() != attitude_seq.len() {
             return Err(LogError::format(
-                "/control",
-                format!("{} messages but /attitude has {}", control_seq.len(), attitude_seq.len()),
+                topic,
+                format!("{} messages but /attitude has {}", seq.len(), attitude_seq.len()),
             ));
         }
-        truncate(&mut traj, n);
+    }
+    if traj.len() != n || (has_actuators && actuators_seq.len() != n) || control_seq.len() != n {
+        truncate(&mut traj, n, has_actuators);
     }
     Ok(Recovered { trajectory: traj, info, complete, error })
 }
@@ -153,6 +166,16 @@ fn decode(cols: &mut Columns, topic: &str, seq: u32, data: &[u8]) -> Result<(), 
             t.saturated.extend_from_slice(&[m.saturated.roll, m.saturated.pitch, m.saturated.yaw]);
             cols.control_seq.push(seq);
         }
+        TOPIC_ACTUATORS => {
+            let m: ActuatorsMsg = serde_json::from_slice(data).map_err(bad)?;
+            t.rotor_speed.extend_from_slice(&m.rotor_speed.to_array());
+            t.tilt.extend_from_slice(&m.tilt.to_array());
+            t.rotor_speed_cmd.extend_from_slice(&m.rotor_speed_cmd.to_array());
+            t.tilt_cmd.extend_from_slice(&m.tilt_cmd.to_array());
+            t.undelivered.extend_from_slice(&m.undelivered.to_array());
+            t.allocation_status.push(m.status.0);
+            cols.actuators_seq.push(seq);
+        }
         TOPIC_METRICS => {
             let m: MetricsMsg = serde_json::from_slice(data).map_err(bad)?;
             t.metrics = Some(m.0);
@@ -164,7 +187,15 @@ fn decode(cols: &mut Columns, topic: &str, seq: u32, data: &[u8]) -> Result<(), 
     Ok(())
 }
 
-fn truncate(t: &mut Trajectory, n: usize) {
+fn truncate(t: &mut Trajectory, n: usize, has_actuators: bool) {
+    if has_actuators {
+        t.rotor_speed.truncate(4 * n);
+        t.tilt.truncate(4 * n);
+        t.rotor_speed_cmd.truncate(4 * n);
+        t.tilt_cmd.truncate(4 * n);
+        t.undelivered.truncate(4 * n);
+        t.allocation_status.truncate(n);
+    }
     t.t.truncate(n);
     t.state.truncate(6 * n);
     t.measured.truncate(6 * n);

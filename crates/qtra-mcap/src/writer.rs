@@ -118,6 +118,9 @@ struct Channels {
     control: u16,
     tf: u16,
     metrics: u16,
+    /// Added at the first sample with actuators (0 until then).
+    actuators: u16,
+    actuators_schema: u16,
 }
 
 /// Writes one run, sample by sample, to any [`Write`].
@@ -170,12 +173,19 @@ impl<W: Write> LogWriter<W> {
         let steps = info.config().steps();
         w.write_metadata(&Metadata { name: METADATA_NAME.into(), metadata: info.to_metadata(steps) })
             .map_err(mcap_err)?;
-        let mut ids = [0u16; 4];
+        let mut ids = [0u16; 5];
+        let mut actuators_schema = 0;
         let no_meta = Default::default();
         for (i, (topic, name, schema)) in messages::schemas().into_iter().enumerate() {
             let data = serde_json::to_vec(&schema).map_err(|e| LogError::format(topic, e.to_string()))?;
             let schema_id = w.add_schema(name, "jsonschema", &data).map_err(mcap_err)?;
-            ids[i] = w.add_channel(schema_id, topic, "json", &no_meta).map_err(mcap_err)?;
+            if topic == messages::TOPIC_ACTUATORS {
+                // A plant without actuators gets no empty topic: the channel
+                // is added with the first actuator record.
+                actuators_schema = schema_id;
+            } else {
+                ids[i] = w.add_channel(schema_id, topic, "json", &no_meta).map_err(mcap_err)?;
+            }
         }
         // Put the schemas and channels on disk now: a log cut short later
         // still says what its topics are.
@@ -184,7 +194,14 @@ impl<W: Write> LogWriter<W> {
         Ok(LogWriter {
             mcap: Some(w),
             bytes,
-            channels: Channels { attitude: ids[0], control: ids[1], tf: ids[2], metrics: ids[3] },
+            channels: Channels {
+                attitude: ids[0],
+                control: ids[1],
+                tf: ids[2],
+                metrics: ids[3],
+                actuators: 0,
+                actuators_schema,
+            },
             options,
             span_ns,
             dt: info.dt,
@@ -207,7 +224,8 @@ impl<W: Write> LogWriter<W> {
         WriteStats { bytes: self.bytes_written(), ..self.stats }
     }
 
-    /// Logs sample `row`: `/attitude`, `/control` and `/tf` at log time
+    /// Logs sample `row`: `/attitude`, `/control`, `/actuators` (when the
+    /// row has them) and `/tf` at log time
     /// round(t·10⁹) ns. After a failure every call returns
     /// [`LogError::AfterFailure`].
     pub fn write_row(&mut self, row: &Row) -> Result<(), LogError> {
@@ -228,6 +246,15 @@ impl<W: Write> LogWriter<W> {
         let c = self.channels;
         self.put(c.attitude, seq, ns, &row.attitude())?;
         self.put(c.control, seq, ns, &row.control())?;
+        if let Some(a) = row.actuators() {
+            if self.channels.actuators == 0 {
+                let w = self.mcap.as_mut().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
+                self.channels.actuators = w
+                    .add_channel(c.actuators_schema, messages::TOPIC_ACTUATORS, "json", &Default::default())
+                    .map_err(|e| map_mcap(e, &self.bytes))?;
+            }
+            self.put(self.channels.actuators, seq, ns, &a)?;
+        }
         if let Some(tf) = row.frame_transform(ns) {
             self.put(c.tf, seq, ns, &tf)?;
         }

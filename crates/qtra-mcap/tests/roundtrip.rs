@@ -6,7 +6,7 @@ mod common;
 
 use std::collections::HashMap;
 
-use common::{assert_same, real_run};
+use common::{assert_same, real_run, run_on};
 use mcap::MessageStream;
 use qtra_core::prelude::*;
 use qtra_mcap::messages::{AttitudeMsg, FrameTransform, TOPIC_ATTITUDE, TOPIC_CONTROL, TOPIC_METRICS, TOPIC_TF};
@@ -31,6 +31,31 @@ fn every_controller_on_every_scenario_reads_back_bit_for_bit() {
         }
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_rigid_body_logs_its_actuators_and_reads_them_back() {
+    let (traj, info) = run_on(PlantKind::RigidBody, ControllerKind::SmcSat, ScenarioKind::Disturbance, 1.0, 2);
+    assert_eq!(traj.allocation_status.len(), traj.len());
+    let (_, bytes) = write_run_to(Vec::new(), &traj, &info, WriterOptions::default()).unwrap();
+    let (back, info_back) = read_run_bytes(&bytes).unwrap();
+    assert_eq!(info_back.plant, "rigid_body");
+    assert_same(&traj, &back);
+    let n = MessageStream::new(&bytes)
+        .unwrap()
+        .filter(|m| m.as_ref().unwrap().channel.topic == qtra_mcap::messages::TOPIC_ACTUATORS)
+        .count();
+    assert_eq!(n, traj.len());
+}
+
+#[test]
+fn the_nominal_plant_has_no_actuators_topic() {
+    let (traj, info) = real_run(ControllerKind::Smc, ScenarioKind::Step, 0.1, 0);
+    let (_, bytes) = write_run_to(Vec::new(), &traj, &info, WriterOptions::default()).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(summary.channels.values().all(|c| c.topic != qtra_mcap::messages::TOPIC_ACTUATORS));
+    let (back, _) = read_run_bytes(&bytes).unwrap();
+    assert!(back.allocation_status.is_empty() && back.rotor_speed.is_empty());
 }
 
 #[test]
@@ -113,7 +138,8 @@ fn schemas_and_channels_are_written_once() {
             _ => {}
         }
     }
-    assert_eq!((schemas, channels), (4, 4));
+    // Five schemas (the actuators' among them), four channels on the nominal plant.
+    assert_eq!((schemas, channels), (5, 4));
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     for ci in &summary.chunk_indexes {
         assert_eq!(ci.compression, "zstd");

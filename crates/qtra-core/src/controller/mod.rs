@@ -15,11 +15,15 @@
 //! because logging must never change the controller. A non-finite input or
 //! result is never committed: the previous output is held and `fault` set.
 
+mod annsmc;
+mod cnnsmc;
 mod dipid;
 mod gains;
 mod smc;
 mod stsmc;
 
+pub use annsmc::{Annsmc, AnnsmcGains};
+pub use cnnsmc::{Cnnsmc, CnnsmcGains};
 pub use dipid::{Dipid, DipidGains};
 pub use gains::{keys_of, AnyGains, Key};
 pub use smc::{Smc, SmcGains, SmcSat, SmcSatGains};
@@ -75,11 +79,24 @@ pub trait Controller {
     fn status(&self) -> Status;
     /// Which law this is.
     fn kind(&self) -> ControllerKind;
+    /// Anti-windup feedback, after each step (PX4's saturation status): per
+    /// channel, the torque that reached the aircraft fell short of the
+    /// command upward (`upper`) or downward (`lower`), by the torque limit or
+    /// the allocation. Laws with an integrator stop integrating in the
+    /// direction that would push further into the limit. Default: ignored
+    /// (memoryless laws).
+    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
+        let _ = (upper, lower);
+    }
 }
 
 /// Every controller, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ControllerKind {
+    /// The paper's adaptive RBF-network SMC, eq (22)–(23).
+    Annsmc,
+    /// Classical RBF-network SMC: fixed centres and widths, Ẇ = γ·s·h(X).
+    Cnnsmc,
     /// Dynamic inversion with PID on the error (the paper's [31]).
     Dipid,
     /// Plain SMC with sgn switching, eq (19)–(21).
@@ -92,12 +109,20 @@ pub enum ControllerKind {
 
 impl ControllerKind {
     /// Every controller, in the order of `qtra.CONTROLLERS`.
-    pub const ALL: [ControllerKind; 4] =
-        [ControllerKind::Dipid, ControllerKind::Smc, ControllerKind::SmcSat, ControllerKind::Stsmc];
+    pub const ALL: [ControllerKind; 6] = [
+        ControllerKind::Annsmc,
+        ControllerKind::Cnnsmc,
+        ControllerKind::Dipid,
+        ControllerKind::Smc,
+        ControllerKind::SmcSat,
+        ControllerKind::Stsmc,
+    ];
 
     /// The name used by the Python API and the reports.
     pub const fn name(self) -> &'static str {
         match self {
+            ControllerKind::Annsmc => "annsmc",
+            ControllerKind::Cnnsmc => "cnnsmc",
             ControllerKind::Dipid => "dipid",
             ControllerKind::Smc => "smc",
             ControllerKind::SmcSat => "smc_sat",
@@ -165,6 +190,10 @@ pub fn finite3(v: &Vec3) -> bool {
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)]
 pub enum AnyController {
+    /// See [`Annsmc`].
+    Annsmc(Annsmc),
+    /// See [`Cnnsmc`].
+    Cnnsmc(Cnnsmc),
     /// See [`Dipid`].
     Dipid(Dipid),
     /// See [`Smc`].
@@ -178,6 +207,8 @@ pub enum AnyController {
 macro_rules! dispatch {
     ($self:expr, $c:ident => $body:expr) => {
         match $self {
+            AnyController::Annsmc($c) => $body,
+            AnyController::Cnnsmc($c) => $body,
             AnyController::Dipid($c) => $body,
             AnyController::Smc($c) => $body,
             AnyController::SmcSat($c) => $body,
@@ -200,33 +231,54 @@ impl Controller for AnyController {
     fn kind(&self) -> ControllerKind {
         dispatch!(self, c => c.kind())
     }
+    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
+        dispatch!(self, c => c.set_saturation(upper, lower))
+    }
 }
 
-/// The last output and status of a controller, with the hold-on-fault rule
-/// every law shares.
+/// How many consecutive faulty updates hold the last torque before the
+/// output drops to zero.
+///
+/// A brief fault (a dropped sample) is best bridged by the last torque, the
+/// best guess of what is still needed. Driving on blind for longer would
+/// keep accelerating the body; zero torque instead leaves its rates where
+/// they were until the sensor is back. 20 steps = 20 ms at 1 kHz.
+pub const HOLD_STEPS: u32 = 20;
+
+/// The last output and status of a controller, with the fault rule every law
+/// shares: a non-finite input or result is never committed into state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Output {
     /// Last committed torque, N·m.
     pub u: Vec3,
     /// Status of the last update.
     pub status: Status,
+    /// Consecutive faulty updates so far.
+    pub faulty_steps: u32,
 }
 
 impl Output {
     /// Zero torque, empty status.
-    pub const START: Output = Output { u: Vec3::new(0.0, 0.0, 0.0), status: Status::EMPTY };
+    pub const START: Output = Output { u: Vec3::new(0.0, 0.0, 0.0), status: Status::EMPTY, faulty_steps: 0 };
 
     /// Commits `u` and `status` when `ok` and `u` is finite and returns `u`;
-    /// otherwise keeps the previous torque, flags the fault and returns it.
-    /// The caller commits its own state only when this returns `true` in `.1`.
+    /// otherwise flags the fault and returns the held torque (zero after
+    /// [`HOLD_STEPS`] faulty updates in a row). The caller commits its own
+    /// state (integrators, weights) only when `.1` is `true`, so adaptation
+    /// and integration freeze for the length of the fault.
     #[inline]
     pub fn commit(&mut self, ok: bool, u: Vec3, status: Status) -> (Vec3, bool) {
         if ok && finite3(&u) {
             self.u = u;
             self.status = status;
+            self.faulty_steps = 0;
             (u, true)
         } else {
             self.status.fault = true;
+            self.faulty_steps = self.faulty_steps.saturating_add(1);
+            if self.faulty_steps > HOLD_STEPS {
+                self.u = Vec3::zeros();
+            }
             (self.u, false)
         }
     }

@@ -50,11 +50,15 @@ pub struct WriterOptions {
     pub chunk_span: f64,
     /// zstd level, 1 (fastest) … 19; 0 is zstd's default (3). Default 1.
     pub zstd_level: u32,
+    /// zstd worker threads: 0 compresses on the writing thread (default);
+    /// n ≥ 1 hands compression to n zstd workers, overlapping it with the
+    /// JSON encoding at the cost of as many more busy threads.
+    pub compression_threads: u32,
 }
 
 impl Default for WriterOptions {
     fn default() -> Self {
-        WriterOptions { chunk_bytes: 256 * 1024, chunk_span: 1.0, zstd_level: 1 }
+        WriterOptions { chunk_bytes: 256 * 1024, chunk_span: 1.0, zstd_level: 1, compression_threads: 0 }
     }
 }
 
@@ -161,10 +165,10 @@ impl<W: Write> LogWriter<W> {
         let opts = WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(options.zstd_level)
-            // Compress on the writing thread: the log must not take cores
-            // from the simulations (the streaming sink already runs it on
-            // its own thread).
-            .compression_threads(0)
+            // By default compress on the writing thread: the log must not
+            // take cores from the simulations (the streaming sink already
+            // runs on its own thread).
+            .compression_threads(options.compression_threads)
             .disable_seeking(true)
             .chunk_size(None)
             .library(format!("qtra-mcap {}", env!("CARGO_PKG_VERSION")));

@@ -32,13 +32,13 @@ ROOT = Path(__file__).resolve().parents[2]
 TOPICS_PER_SAMPLE = ("/attitude", "/control", "/tf")
 
 
-def _write_with_bindings(path: Path, controller: str, scenario: str, duration: float):
+def _write_with_bindings(path: Path, controller: str, scenario: str, plant: str, duration: float):
     try:
         import qtra  # type: ignore
     except ImportError:
         return None
     try:
-        return qtra.simulate(controller, scenario, duration=duration, seed=3, log=str(path))
+        return qtra.simulate(controller, scenario, plant=plant, duration=duration, seed=3, log=str(path))
     except (TypeError, ValueError) as e:
         # Bindings built before log= was wired: use the Rust example.
         if isinstance(e, TypeError) or "not available" in str(e):
@@ -46,7 +46,7 @@ def _write_with_bindings(path: Path, controller: str, scenario: str, duration: f
         raise
 
 
-def _write_with_example(path: Path, controller: str, scenario: str, duration: float) -> None:
+def _write_with_example(path: Path, controller: str, scenario: str, plant: str, duration: float) -> None:
     exe = ROOT / "target" / "release" / "examples" / "log_run"
     if not exe.exists():
         if shutil.which("cargo") is None:
@@ -55,24 +55,29 @@ def _write_with_example(path: Path, controller: str, scenario: str, duration: fl
             ["cargo", "build", "--release", "--example", "log_run"], cwd=ROOT, check=True
         )
     subprocess.run(
-        [str(exe), str(path), controller, scenario, str(duration)],
+        [str(exe), str(path), controller, scenario, str(duration), f"--plant={plant}"],
         check=True,
         stdout=subprocess.DEVNULL,
     )
 
 
-CASES = [("smc_sat", "tracking"), ("dipid", "step"), ("stsmc", "noise")]
+CASES = [
+    ("smc_sat", "tracking", "nominal"),
+    ("dipid", "step", "nominal"),
+    ("stsmc", "noise", "nominal"),
+    ("smc_sat", "disturbance", "rigid_body"),
+]
 
 
 @pytest.fixture(scope="module")
-def logs(tmp_path_factory) -> dict[tuple[str, str], Path]:
+def logs(tmp_path_factory) -> dict[tuple[str, str, str], Path]:
     out = {}
     d = tmp_path_factory.mktemp("mcap")
-    for controller, scenario in CASES:
-        path = d / f"{controller}-{scenario}.mcap"
-        if _write_with_bindings(path, controller, scenario, 2.0) is None:
-            _write_with_example(path, controller, scenario, 2.0)
-        out[(controller, scenario)] = path
+    for controller, scenario, plant in CASES:
+        path = d / f"{controller}-{scenario}-{plant}.mcap"
+        if _write_with_bindings(path, controller, scenario, plant, 2.0) is None:
+            _write_with_example(path, controller, scenario, plant, 2.0)
+        out[(controller, scenario, plant)] = path
     return out
 
 
@@ -105,7 +110,9 @@ def test_every_topic_has_one_message_per_sample(logs, case):
         assert channel.message_encoding == "json"
         seen.setdefault(channel.topic, []).append((message.sequence, message.log_time))
     n = 2000
-    for topic in TOPICS_PER_SAMPLE:
+    topics = TOPICS_PER_SAMPLE + (("/actuators",) if case[2] == "rigid_body" else ())
+    assert set(seen) == set(topics) | {"/metrics"}
+    for topic in topics:
         assert len(seen[topic]) == n, topic
         assert [s for s, _ in seen[topic]] == list(range(n)), topic
         # log time = simulation time t_k = k * 1 ms, in ns
@@ -128,12 +135,15 @@ def test_every_message_validates_against_its_channel_schema(logs, case):
         data = json.loads(message.data)  # strict JSON: no NaN tokens
         validators[schema.id].validate(data)
         counts[channel.topic] = counts.get(channel.topic, 0) + 1
-    assert set(counts) == {"/attitude", "/control", "/tf", "/metrics"}
+    expected = {"/attitude", "/control", "/tf", "/metrics"}
+    if case[2] == "rigid_body":
+        expected.add("/actuators")
+    assert set(counts) == expected
 
 
 def test_nan_fields_are_left_out_not_written_as_nan(logs):
     # DIPID has no sliding variable or mu: their channels are absent.
-    for _, channel, message in _messages(logs[("dipid", "step")]):
+    for _, channel, message in _messages(logs[("dipid", "step", "nominal")]):
         text = message.data.decode()
         assert "NaN" not in text and "Infinity" not in text
         if channel.topic == "/control":
@@ -169,7 +179,7 @@ def test_frame_transform_is_foxglove_and_matches_the_euler_angles(logs, case):
 
 
 def test_run_parameters_are_metadata(logs):
-    with open(logs[("smc_sat", "tracking")], "rb") as f:
+    with open(logs[("smc_sat", "tracking", "nominal")], "rb") as f:
         reader = make_reader(f)
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
         summary = reader.get_summary()
@@ -187,6 +197,20 @@ def test_run_parameters_are_metadata(logs):
     assert topics == {"/attitude": 2000, "/control": 2000, "/tf": 2000, "/metrics": 1}
 
 
+def test_rigid_body_actuators(logs):
+    statuses = set()
+    for _, channel, message in _messages(logs[("smc_sat", "disturbance", "rigid_body")]):
+        if channel.topic == "/actuators":
+            m = json.loads(message.data)
+            for key in ("rotor_speed", "tilt", "rotor_speed_cmd", "tilt_cmd"):
+                assert set(m[key]) == {"rotor0", "rotor1", "rotor2", "rotor3"}
+            # MODEL.md §1: rotor speed range 100-900 rad/s, tilt range +-15 deg
+            assert all(100.0 - 1e-9 <= v <= 900.0 + 1e-9 for v in m["rotor_speed"].values())
+            assert all(abs(v) <= math.radians(15.0) + 1e-9 for v in m["tilt"].values())
+            statuses.add(m["status"])
+    assert statuses <= {"solved", "saturated", "fallback"} and statuses
+
+
 def _attitude_per_chunk(data: bytes) -> list[tuple[int, int]]:
     """(end offset, /attitude messages in the chunk) of every chunk, in file order."""
     summary = make_reader(io.BytesIO(data)).get_summary()
@@ -202,7 +226,7 @@ def _attitude_per_chunk(data: bytes) -> list[tuple[int, int]]:
 
 
 def test_a_file_cut_at_any_byte_streams_every_complete_chunk(logs):
-    data = logs[("stsmc", "noise")].read_bytes()
+    data = logs[("stsmc", "noise", "nominal")].read_bytes()
     per_chunk = _attitude_per_chunk(data)
     assert len(per_chunk) > 3 and sum(n for _, n in per_chunk) == 2000
     rng = random.Random(0)

@@ -21,6 +21,19 @@
 //! [`Trajectory`], and [`StreamSink`] hands samples over a bounded channel
 //! to a writer thread.
 //!
+//! **In Foxglove**: open the file; in a 3D panel set the display frame to
+//! `world` (the `body` axes turn with the attitude); in a Plot panel plot
+//! e.g. `/attitude.state.roll` against `/attitude.reference.roll`, or
+//! `/control.u.yaw`; the run's parameters are under the file's metadata
+//! (`qtra.run`).
+//!
+//! **Crash safety**: chunks close between samples at a bounded size and log
+//! time ([`WriterOptions`]) and go to the OS at once; a killed writer leaves
+//! a file from which [`recover_run`] (or any streaming MCAP reader) gets
+//! every sample of every complete chunk. Errors are [`LogError`]s, never
+//! panics; [`LogWriter::finish`] / [`StreamSink::finish`] must be called and
+//! report the late ones.
+//!
 //! ```
 //! use qtra_core::prelude::*;
 //! use qtra_core::runner;

@@ -21,8 +21,7 @@ from pathlib import Path
 
 import pytest
 
-mcap_reader = pytest.importorskip("mcap.reader")
-jsonschema = pytest.importorskip("jsonschema")
+pytest.importorskip("mcap.reader")
 
 from mcap.reader import NonSeekingReader, make_reader  # noqa: E402
 from mcap.records import Chunk, Message  # noqa: E402
@@ -123,6 +122,7 @@ def test_every_topic_has_one_message_per_sample(logs, case):
 
 @pytest.mark.parametrize("case", CASES)
 def test_every_message_validates_against_its_channel_schema(logs, case):
+    jsonschema = pytest.importorskip("jsonschema")
     validators = {}
     counts: dict[str, int] = {}
     for schema, channel, message in _messages(logs[case]):

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo run --release --example log_run -- OUT.mcap [CONTROLLER] [SCENARIO] [DURATION_S]
-//!     [--plant=nominal|rigid_body] [--stream] [--zstd-level=N] [--zstd-threads=N]
+//!     [--plant=nominal|rigid_body] [--stream] [--sim-only] [--zstd-level=N] [--zstd-threads=N]
 //! ```
 //!
 //! Defaults: `smc_sat`, `step`, nominal plant, 10 s at 1 kHz, zstd level 1 on the writing thread. `--stream` logs through the
@@ -16,9 +16,36 @@ use qtra::core::prelude::*;
 use qtra::core::runner::{run, Trajectory};
 use qtra::mcap::{write_run_with, LogError, Overflow, RunInfo, StreamSink, WriterOptions};
 
+/// CPU time of this thread, s, or `None` off Linux: on a shared machine
+/// wall time also counts the time spent waiting for a core, CPU time does
+/// not, so the ratio of CPU times is the one to compare.
+#[cfg(target_os = "linux")]
+fn thread_cpu_s() -> Option<f64> {
+    #[repr(C)]
+    struct Timespec {
+        sec: i64,
+        nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut ts = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec (two longs on 64-bit Linux) to a valid pointer.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0 && cfg!(target_pointer_width = "64")).then(|| ts.sec as f64 + ts.nsec as f64 * 1e-9)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn thread_cpu_s() -> Option<f64> {
+    None
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let stream = args.iter().any(|a| a == "--stream");
+    // Simulate only (for instruction-count comparisons: `perf stat`).
+    let sim_only = args.iter().any(|a| a == "--sim-only");
     let threads: u32 = args.iter().find_map(|a| a.strip_prefix("--zstd-threads=")).map_or(Ok(0), |s| s.parse())?;
     let level: u32 = args.iter().find_map(|a| a.strip_prefix("--zstd-level=")).map_or(Ok(1), |s| s.parse())?;
     let plant_kind = match args.iter().find_map(|a| a.strip_prefix("--plant=")) {
@@ -65,6 +92,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("simulate + stream log: {:.2} ms", t0.elapsed().as_secs_f64() * 1e3);
         stats
     } else {
+        let c0 = thread_cpu_s();
         let traj: Trajectory = run(
             gains.build(&params.inertia)?,
             AnyPlant::new(plant_kind, &params, &scenario)?,
@@ -73,6 +101,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             config,
         )?;
         let sim_s = t0.elapsed().as_secs_f64();
+        let c1 = thread_cpu_s();
+        if sim_only {
+            println!("simulate: {:.2} ms, {} samples", sim_s * 1e3, traj.len());
+            return Ok(());
+        }
         let t1 = Instant::now();
         let stats = match write_run_with(out.as_str(), &traj, &info, options) {
             Ok(s) => s,
@@ -84,7 +117,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Err(e) => return Err(e.into()),
         };
         let log_s = t1.elapsed().as_secs_f64();
-        println!("simulate: {:.2} ms, log: {:.2} ms ({:.2}x the simulation)", sim_s * 1e3, log_s * 1e3, log_s / sim_s);
+        let c2 = thread_cpu_s();
+        println!(
+            "wall: simulate {:.2} ms, log {:.2} ms ({:.2}x the simulation)",
+            sim_s * 1e3,
+            log_s * 1e3,
+            log_s / sim_s
+        );
+        if let (Some(c0), Some(c1), Some(c2)) = (c0, c1, c2) {
+            let (sim_c, log_c) = (c1 - c0, c2 - c1);
+            println!(
+                "cpu:  simulate {:.2} ms, log {:.2} ms ({:.2}x the simulation)",
+                sim_c * 1e3,
+                log_c * 1e3,
+                log_c / sim_c
+            );
+        }
         stats
     };
     println!(

@@ -51,7 +51,7 @@ impl StreamSink {
     /// Creates the log file at `path`, writes its head, and starts the
     /// writer thread with room for `capacity` samples (≥ 1). Every closed
     /// chunk is flushed to the OS (it survives the process being killed);
-    /// unlike [`crate::write_run`] the file is not fsynced at the end.
+    /// [`WriterOptions::sync`] does not apply (the output is a plain `Write`).
     pub fn create(
         path: impl AsRef<Path>,
         info: &RunInfo,

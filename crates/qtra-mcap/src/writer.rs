@@ -54,11 +54,16 @@ pub struct WriterOptions {
     /// n ≥ 1 hands compression to n zstd workers, overlapping it with the
     /// JSON encoding at the cost of as many more busy threads.
     pub compression_threads: u32,
+    /// [`write_run`] only: fsync the file after finishing it (default
+    /// `false`). Every chunk reaches the OS as it closes, which is what
+    /// survives a killed process; `sync` also survives a power cut, at the
+    /// cost of waiting for the disk (≈ 150 ms per file measured here).
+    pub sync: bool,
 }
 
 impl Default for WriterOptions {
     fn default() -> Self {
-        WriterOptions { chunk_bytes: 256 * 1024, chunk_span: 1.0, zstd_level: 1, compression_threads: 0 }
+        WriterOptions { chunk_bytes: 256 * 1024, chunk_span: 1.0, zstd_level: 1, compression_threads: 0, sync: false }
     }
 }
 
@@ -374,7 +379,7 @@ fn map_mcap(e: McapError, bytes: &AtomicU64) -> LogError {
 }
 
 /// Logs a finished run to `path` (created or truncated) with the default
-/// [`WriterOptions`], finishes the file and syncs it to disk.
+/// [`WriterOptions`] and finishes the file.
 ///
 /// `traj` must hold N = round(duration/dt) samples of `info`'s run; its
 /// metrics, if any, become `/metrics`. The trajectory is only read: on any
@@ -393,7 +398,9 @@ pub fn write_run_with(
     check_run(traj, info)?;
     let w = LogWriter::create(path, info, options)?;
     let (stats, file) = log_trajectory(w, traj)?;
-    file.sync_all().map_err(|source| LogError::Write { bytes_written: stats.bytes, source })?;
+    if options.sync {
+        file.sync_all().map_err(|source| LogError::Write { bytes_written: stats.bytes, source })?;
+    }
     Ok(stats)
 }
 

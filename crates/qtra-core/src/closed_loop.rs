@@ -11,7 +11,7 @@
 //!
 //! After step 5 a plant with actuators (the rigid body) reports that step's
 //! allocation; its record goes into the sample, and the channels where the
-//! torque was clamped or not delivered by the allocation are fed back to the
+//! allocation did not deliver the torque are fed back to the
 //! controller's anti-windup ([`Controller::set_saturation`], PX4's
 //! saturation-status feedback), which acts from the next update.
 
@@ -92,18 +92,23 @@ pub struct Sample {
     pub actuators: Option<Actuators>,
 }
 
-/// Per channel, whether the torque reaching the aircraft fell short of the
-/// command upward (`.0`) or downward (`.1`): clamped by the torque limit, or
-/// not delivered by the allocation (undelivered beyond 1e-6 of the wrench).
-pub fn saturation(raw: &Vec3, u: &Vec3, actuators: Option<&Actuators>) -> ([bool; 3], [bool; 3]) {
-    let mut upper = [raw[0] > u[0], raw[1] > u[1], raw[2] > u[2]];
-    let mut lower = [raw[0] < u[0], raw[1] < u[1], raw[2] < u[2]];
+/// Per channel, whether the actuators fell short of the torque command
+/// upward (`.0`) or downward (`.1`): the allocation could not deliver it
+/// (undelivered beyond 1e-6 of the wrench).
+///
+/// The torque clamp of step 3 is deliberately not fed back: on the nominal
+/// plant the loop must stay exactly `MODEL.md` §4–§5 (DIPID's anti-windup is
+/// its |I| ≤ I_max clamp there), so that an independent implementation of
+/// the spec reproduces it to rounding. Real actuators are where integrators
+/// wind up, and that is what this reports.
+pub fn saturation(actuators: Option<&Actuators>) -> ([bool; 3], [bool; 3]) {
+    let (mut upper, mut lower) = ([false; 3], [false; 3]);
     if let Some(a) = actuators {
         let scale = a.wrench.iter().fold(1.0_f64, |m, w| m.max(w.abs()));
         for k in 0..3 {
             let short = a.undelivered[k + 1];
-            upper[k] |= short > 1e-6 * scale;
-            lower[k] |= short < -1e-6 * scale;
+            upper[k] = short > 1e-6 * scale;
+            lower[k] = short < -1e-6 * scale;
         }
     }
     (upper, lower)
@@ -224,7 +229,7 @@ impl<C: Controller, P: Plant> Simulation<C, P> {
         // 5. integrate
         self.plant.step(t, &u, h);
         sample.actuators = self.plant.actuators();
-        let (upper, lower) = saturation(&raw, &u, sample.actuators.as_ref());
+        let (upper, lower) = saturation(sample.actuators.as_ref());
         self.controller.set_saturation(upper, lower);
         self.k += 1;
         Some(sample)

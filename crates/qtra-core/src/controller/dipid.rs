@@ -7,8 +7,10 @@
 //!
 //! The clamp is the anti-windup: with the defaults it never binds in the four
 //! cases (|I| stays below 0.05 rad·s), so it only matters under saturation
-//! or faults. Beside it, conditional integration from the saturation feedback
-//! ([`Controller::set_saturation`]): on a channel whose torque fell short
+//! or faults. Beside it, conditional integration from the actuators'
+//! saturation feedback ([`Controller::set_saturation`], reported only by a
+//! plant with actuators, so the nominal loop stays exactly `MODEL.md` §5):
+//! on a channel whose torque fell short
 //! upward, I is not let fall (a smaller I raises u), and on one short
 //! downward not let rise. Γ⁻¹ is diagonal up to I_xz, so the channel's sign
 //! is what counts.

@@ -18,8 +18,8 @@
 //! 1.7e-2 on s (c = 5), so the raw difference carries ≈ √2·σ_s/h ≈ 24 rad/s²
 //! of noise at 1 kHz, ten times η; the filter brings it to ≈ σ_s/τ_s, 0.3
 //! with the default τ_s = 50 ms. Measured (`nn_annsmc` tests, report): with
-//! τ_s = 0 the noisy X leaves the centres, μ_N collapses and the noise-case
-//! RMS error grows ~100-fold.
+//! τ_s = 0 the noisy X leaves the centres, μ_N collapses to 0 and the
+//! noise-case RMS error grows 15–100-fold.
 //!
 //! **Leakage by the approximation error** (the default reading of
 //! `MODEL.md` §5). Under eq (23), eq (18) gives ṡ = ℜ − μ_N·η·sgn(s), so
@@ -32,12 +32,13 @@
 //! ```
 //!
 //! with the *same* filter as ṡ̂: filtering ṡ but not the switching term
-//! would leave ±μ_N·η of raw switching in ℜ̃ and μ_N would ratchet itself
-//! up to μ_max. Then
+//! leaves ±μ_N·η of raw switching in ℜ̃ and μ_N ratchets itself up
+//! (measured with ℜ̃ = ṡ̂ + μ_N·η·sgn(s) on the four cases: chattering
+//! 0.9–2.1× plain SMC's instead of 0.1–0.25×). Then
 //!
 //! ```text
 //! μ* = min((|ℜ̃| + λ|s|)/η + margin, μ_max)        ideal factor
-//! ε  = μ* − μ_N                                   approximation error (eq 28's residual)
+//! ε  = μ* − μ_N                                   approximation error (eq 28 averages ε²)
 //! Ẇ  = γ(ε·h(X) − κ|ε|·W),  W projected onto [0, W_max]
 //! ```
 //!
@@ -57,8 +58,10 @@
 //! **Projection.** W_j ∈ [0, W_max] and h_j > 0 give μ_N ≥ 0 at every step,
 //! the condition eq (26) needs for V̇ = −μ_N·η·|s| ≤ 0; the output clamp
 //! gives μ_N ≤ μ_max, and since μ* is capped at μ_max too, ε ≤ 0 while the
-//! clamp binds: the weights can only come down then (no windup). Weights, filters and the previous s are committed only
-//! when everything is finite (the [`Output::commit`] pattern).
+//! clamp binds: the weights can only come down then (no windup). Weights,
+//! filters and the previous s are committed only when everything is finite
+//! (the [`Output::commit`] pattern); after a fault the difference restarts
+//! instead of spanning the gap.
 //!
 //! All parameters, including the M-CBDCS-tuned centres, widths and initial
 //! weights (Section 3.2.1), live in one validated `Copy` struct
@@ -135,14 +138,29 @@ impl<const H: usize> AnnsmcGains<H> {
 }
 
 impl<const H: usize> Default for AnnsmcGains<H> {
-    /// Hand-picked (a tuner ships better sets). c and η are
-    /// [`SmcGains::default`](super::SmcGains)'s, so that the chattering
-    /// comparison with plain SMC is at equal c and η. The centres lie evenly
-    /// along the reaching diagonal from (s, ṡ) = (0.3, −2) to (−0.3, 2)
-    /// (during reaching ṡ has the opposite sign of s and |ṡ| ≈ μ_N·η; in
-    /// sliding X ≈ 0, between the two middle units), widths 0.7, initial
-    /// weights 1 (μ_N ≈ 1.2 everywhere at the start: SMC-like),
-    /// γ, κ, margin, λ, τ_s as in the module docs' discussion.
+    /// Hand-picked on the four cases (a tuner ships better sets):
+    ///
+    /// - c = 5, η = 2: [`SmcGains::default`](super::SmcGains)'s, so the
+    ///   chattering comparison with plain SMC is at equal c and η.
+    /// - Centres evenly along the reaching diagonal from (s, ṡ) = (0.3, −2)
+    ///   to (−0.3, 2) (while reaching, ṡ has the sign opposite to s and
+    ///   |ṡ| ≈ μ_N·η; in sliding X ≈ 0, between the two middle units),
+    ///   widths 0.7, initial weights 1: μ_N ≈ 1.2 everywhere at the start,
+    ///   an SMC-like first step.
+    /// - γ = 20 1/s: μ_N follows μ* with a time constant 1/(γ‖h‖²) ≈ 60 ms
+    ///   near X = 0, the order of the ṡ filter.
+    /// - κ = 0.1: the e-modification bound ‖h‖²/κ ≈ 8 lies above μ_max, so
+    ///   leakage damps the weights without capping μ_N in range.
+    /// - margin = 0.1: on an undisturbed surface the switching amplitude is
+    ///   0.1·η = 0.2 rad/s², a tenth of SMC's — the source of the chattering
+    ///   reduction — with headroom for the zero-order-hold residual.
+    /// - λ = 10 1/s: μ* ≈ λ|s|/η far from the surface (≈ 1.3 at the step's
+    ///   first s), ≈ 0 on it.
+    /// - W_max = μ_max = 3: 3η = 6 rad/s² is above every channel's
+    ///   torque-limited acceleration (≈ 2.6, 3.9, 1.4 rad/s²), so the bounds
+    ///   never hold back what the actuators could deliver.
+    /// - τ_s = 50 ms: against 20 ms it halves the noise case's chattering at
+    ///   the same RMS error; with 0 (raw difference) the noise case fails.
     fn default() -> Self {
         let mut centers = [[0.0; INPUTS]; H];
         for (j, cj) in centers.iter_mut().enumerate() {
@@ -235,11 +253,15 @@ impl<const H: usize> Controller for Annsmc<H> {
         let mut weights = [[0.0; H]; 3];
         let mut mu = Vec3::zeros();
         let mut switching = Vec3::zeros();
+        // After a fault the last committed s is several steps old and the
+        // plant felt the held torque, not μ_N·η·sgn(s): restart the
+        // difference rather than feed the filters a bogus slope.
+        let fresh = self.out.faulty_steps == 0;
         for k in 0..3 {
             let s = sf.s[k];
             let eta = g.eta[k];
             // ṡ̂ and ℜ̃ through one first-order filter (module docs).
-            if m.s_prev[k].is_finite() {
+            if fresh && m.s_prev[k].is_finite() {
                 let alpha = h / (g.tau_s[k] + h);
                 let ds = (s - m.s_prev[k]) / h;
                 next.s_dot[k] = m.s_dot[k] + alpha * (ds - m.s_dot[k]);
@@ -360,6 +382,26 @@ mod tests {
         assert_eq!(c.memory.residual, m0.residual);
         assert!(c.status().fault);
         assert_eq!(c.update(&y, &RefSample::default(), f64::NAN), u0);
+    }
+
+    #[test]
+    fn first_update_after_a_fault_does_not_differentiate_across_the_gap() {
+        let mut c = controller();
+        let r = RefSample::default();
+        c.update(&at(Vec3::zeros(), Vec3::repeat(0.01)), &r, 1e-3);
+        c.update(&at(Vec3::zeros(), Vec3::repeat(0.01)), &r, 1e-3);
+        let before = c.memory;
+        let mut bad = State::zeros();
+        bad[0] = f64::NAN;
+        for _ in 0..30 {
+            c.update(&bad, &r, 1e-3);
+        }
+        // s jumped by 0.05 while blind: not a slope of 50 rad/s².
+        c.update(&at(Vec3::zeros(), Vec3::repeat(0.06)), &r, 1e-3);
+        assert!(!c.status().fault);
+        assert_eq!(c.memory.s_dot, before.s_dot);
+        assert_eq!(c.memory.residual, before.residual);
+        assert_eq!(c.memory.s_prev, Vec3::repeat(0.06));
     }
 
     #[test]

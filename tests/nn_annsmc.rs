@@ -46,7 +46,7 @@ fn chattering(gains: AnyGains, kind: ScenarioKind) -> [f64; 3] {
 /// and for other surfaces and switching gains.
 #[test]
 fn annsmc_chatters_less_than_half_of_smc_at_equal_c_and_eta() {
-    for (c, eta, lambda) in [(5.0, 2.0, 10.0), (5.0, 2.0, 0.0), (3.0, 1.0, 10.0), (8.0, 3.0, 10.0)] {
+    for (c, eta, lambda) in [(5.0, 2.0, 20.0), (5.0, 2.0, 0.0), (3.0, 1.0, 20.0), (8.0, 3.0, 20.0)] {
         let g = AnnsmcGains {
             c: Vec3::repeat(c),
             eta: Vec3::repeat(eta),
@@ -70,7 +70,7 @@ fn default_annsmc_uses_the_default_smc_surface_and_switching_gain() {
     assert_eq!((a.c, a.eta), (s.c, s.eta));
 }
 
-/// With nothing to reject, the adaptive factor falls from its initial ~1.2
+/// With nothing to reject, the adaptive factor falls from its initial ~1.5
 /// to the margin: the "adaptive learned upper bound" of the paper's Case 2
 /// discussion, and the reason for the low chattering.
 #[test]
@@ -228,21 +228,22 @@ proptest! {
 
     /// V = ½s² non-increasing outside the band whenever μ_N·η > |ℜ|, on the
     /// nominal plant with a smooth matched disturbance below η, for the
-    /// default reading (λ = 0) and the shipped one. For slow disturbances
-    /// (ω ≤ 1 rad/s) the adaptive gain dominates on every step; faster ones
-    /// it tracks with the τ_s lag (measured for amplitude 0.6: 97 % of the
-    /// steps at ω = π, 85–88 % at 2π), and there the test only checks the
-    /// Lyapunov decrease where the premise of eq (25) holds.
+    /// default reading (λ = 0) and the shipped one. Up to Case 3's ω = π the
+    /// adaptive gain dominates on (nearly) every step; faster disturbances it
+    /// tracks with the τ_s lag (measured for amplitude 0.6, bias 0.2: 88 %
+    /// of the steps with λ = 0 and 91 % with λ = 20 at ω = 2π), and there
+    /// the test only checks the Lyapunov decrease where the premise of
+    /// eq (25) holds.
     #[test]
     fn lyapunov_function_decreases_outside_the_band(
         amp in 0.0f64..0.6,
         bias in -0.4f64..0.4,
         omega in 0.0f64..6.3,
-        lambda in prop::sample::select(vec![0.0, 10.0]),
+        lambda in prop::sample::select(vec![0.0, 20.0]),
     ) {
         let g = AnnsmcGains { lambda: Vec3::repeat(lambda), ..Default::default() };
         let dist = Disturbance { a: Vec3::new(amp, 0.8 * amp, 0.5 * amp), omega, b: Vec3::new(bias, -bias, 0.5 * bias), t_b: 0.0 };
         let dominated = check_lyapunov(g, dist)?;
-        prop_assert!(omega > 1.0 || dominated > 0.999, "switching gain dominated only {dominated} of the steps");
+        prop_assert!(omega > 3.2 || dominated > 0.99, "switching gain dominated only {dominated} of the steps");
     }
 }

@@ -145,17 +145,20 @@ impl<const H: usize> Default for AnnsmcGains<H> {
     /// - Centres evenly along the reaching diagonal from (s, ṡ) = (0.3, −2)
     ///   to (−0.3, 2) (while reaching, ṡ has the sign opposite to s and
     ///   |ṡ| ≈ μ_N·η; in sliding X ≈ 0, between the two middle units),
-    ///   widths 0.7, initial weights 1: μ_N ≈ 1.2 everywhere at the start,
-    ///   an SMC-like first step.
-    /// - γ = 20 1/s: μ_N follows μ* with a time constant 1/(γ‖h‖²) ≈ 60 ms
-    ///   near X = 0, the order of the ṡ filter.
+    ///   widths 0.7, initial weights 1.3: μ_N ≈ 1.5 at the start, slightly
+    ///   above SMC's switching.
+    /// - γ = 50 1/s: μ_N follows μ* with a time constant 1/(γ‖h‖²) ≈ 25 ms
+    ///   near X = 0, within the ṡ filter's lag.
     /// - κ = 0.1: the e-modification bound ‖h‖²/κ ≈ 8 lies above μ_max, so
     ///   leakage damps the weights without capping μ_N in range.
     /// - margin = 0.1: on an undisturbed surface the switching amplitude is
     ///   0.1·η = 0.2 rad/s², a tenth of SMC's — the source of the chattering
     ///   reduction — with headroom for the zero-order-hold residual.
-    /// - λ = 10 1/s: μ* ≈ λ|s|/η far from the surface (≈ 1.3 at the step's
-    ///   first s), ≈ 0 on it.
+    /// - λ = 20 1/s: μ* ≈ λ|s|/η far from the surface (≈ 2.6 at the step's
+    ///   first s), ≈ 0 on it. Against λ = 10, γ = 20, initial weights 1, it
+    ///   lowers the IAE of the disturbance case on all channels (roll
+    ///   1.407e-2 → 1.349e-2 rad·s) at a higher noise-case chattering
+    ///   (0.30 → 0.36 of SMC's on roll).
     /// - W_max = μ_max = 3: 3η = 6 rad/s² is above every channel's
     ///   torque-limited acceleration (≈ 2.6, 3.9, 1.4 rad/s²), so the bounds
     ///   never hold back what the actuators could deliver.
@@ -172,11 +175,11 @@ impl<const H: usize> Default for AnnsmcGains<H> {
             eta: Vec3::repeat(2.0),
             centers: [centers; 3],
             widths: [[0.7; H]; 3],
-            weights: [[1.0; H]; 3],
-            gamma: Vec3::repeat(20.0),
+            weights: [[1.3; H]; 3],
+            gamma: Vec3::repeat(50.0),
             kappa: Vec3::repeat(0.1),
             margin: Vec3::repeat(0.1),
-            lambda: Vec3::repeat(10.0),
+            lambda: Vec3::repeat(20.0),
             w_max: Vec3::repeat(3.0),
             mu_max: Vec3::repeat(3.0),
             tau_s: Vec3::repeat(0.05),

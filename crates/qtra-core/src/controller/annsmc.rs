@@ -289,7 +289,8 @@ impl<const H: usize> Controller for Annsmc<H> {
         next.s_prev = sf.s;
         next.switching_prev = switching;
         let u = self.model.tensor() * (sf.v_eq - switching);
-        let status = Status { sliding: sf.s, sliding_rate: next.s_dot, mu, ..Status::EMPTY };
+        // The residual ℜ̃ is logged in the integrator slot (a filter state).
+        let status = Status { sliding: sf.s, sliding_rate: next.s_dot, mu, integrator: next.residual, ..Status::EMPTY };
         let ok = inputs_ok(y, r, h)
             && [next.s_dot, next.residual, switching].iter().all(|v| v.iter().all(|x| x.is_finite()))
             && weights.as_flattened().iter().all(|w| w.is_finite());

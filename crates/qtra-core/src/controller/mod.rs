@@ -43,7 +43,8 @@ pub struct Status {
     pub sliding_rate: Vec3,
     /// Adaptive switching factor μ_N, eq (22).
     pub mu: Vec3,
-    /// Integrator state (DIPID's ∫e, super-twisting's v).
+    /// Integrator state (DIPID's ∫e, super-twisting's v; CNNSMC's
+    /// disturbance estimate ℜ̂, ANNSMC's filtered residual ℜ̃).
     pub integrator: Vec3,
     /// The last `update` saw a non-finite input or result and held its output.
     pub fault: bool,

@@ -19,7 +19,7 @@
 //! of noise at 1 kHz, ten times η; the filter brings it to ≈ σ_s/τ_s, 0.3
 //! with the default τ_s = 50 ms. Measured (`nn_annsmc` tests, report): with
 //! τ_s = 0 the noisy X leaves the centres, μ_N collapses to 0 and the
-//! noise-case RMS error grows 15–100-fold.
+//! noise-case RMS error grows 17–81-fold.
 //!
 //! **Leakage by the approximation error** (the default reading of
 //! `MODEL.md` §5). Under eq (23), eq (18) gives ṡ = ℜ − μ_N·η·sgn(s), so
@@ -48,8 +48,10 @@
 //! constant-plus-proportional reaching law of Gao & Hung), so the network
 //! learns "large gain far from the surface, small gain on it" — fast
 //! reaching without the fixed large η that makes SMC chatter. On the surface
-//! λ|s| ≈ 0 and the two readings coincide. The `nn_annsmc` tests and the
-//! report measure both.
+//! λ|s| ≈ 0 and the two readings coincide. The `nn_annsmc` tests check
+//! both; measured on the nominal plant, λ = 0 settles the step in
+//! 1.10 / 0.82 / 0.93 s against 0.83 / 0.80 / 0.84 s and has 39 % more
+//! disturbance-case IAE on roll, at 3–12 % less step chattering.
 //!
 //! The leakage κ|ε|W is Narendra's e-modification: it vanishes when the
 //! network is exact and otherwise pulls the weights back, bounding them
@@ -162,8 +164,9 @@ impl<const H: usize> Default for AnnsmcGains<H> {
     /// - W_max = μ_max = 3: 3η = 6 rad/s² is above every channel's
     ///   torque-limited acceleration (≈ 2.6, 3.9, 1.4 rad/s²), so the bounds
     ///   never hold back what the actuators could deliver.
-    /// - τ_s = 50 ms: against 20 ms it halves the noise case's chattering at
-    ///   the same RMS error; with 0 (raw difference) the noise case fails.
+    /// - τ_s = 50 ms: against 20 ms it cuts the noise case's chattering from
+    ///   0.63 to 0.36 of SMC's (roll) at a 6 % higher RMS error; with 0 (raw
+    ///   difference) the noise case fails.
     fn default() -> Self {
         let mut centers = [[0.0; INPUTS]; H];
         for (j, cj) in centers.iter_mut().enumerate() {

@@ -34,12 +34,15 @@ pub mod functions;
 pub mod mcbdcs;
 pub mod problem;
 pub mod pso;
+pub mod shipped;
 pub mod solver;
 mod swarm;
+pub mod tuning;
 
 pub use mcbdcs::{Mcbdcs, McbdcsSettings};
 pub use problem::{Bounds, FnProblem, Problem};
 pub use pso::{Pso, PsoSettings};
+pub use shipped::shipped_gains;
 pub use solver::{Budget, Executor, Observer, OptResult, Progress, ProgressLine, Record, Solver, State, Termination};
 pub use swarm::Motion;
 

@@ -1,15 +1,26 @@
 //! The tuning command line.
 //!
 //! ```text
-//! qtra-tune compare [--seeds 11] [--evals 20000] [--dims 10,30]
+//! qtra-tune tune    [--out data/tuned.json] [--evals 4000] [--seed 0] [--threads N]
+//!                   [--controllers dipid,smc,smc_sat,stsmc] [--method mcbdcs]
+//! qtra-tune compare [--seeds 11] [--evals 20000] [--dims 10,30] [--functions a,b]
+//! qtra-tune speed   [--evals 400] [--controller smc_sat]
 //! ```
+//!
+//! `tune` writes the shipped parameter sets with a progress line per
+//! controller on stderr; `compare` prints the M-CBDCS vs PSO table at equal
+//! budgets; `speed` measures closed-loop evaluations per second on 1 and 2
+//! threads and the parallel efficiency.
 #![warn(missing_docs)]
 
 use std::process::ExitCode;
 
+use qtra_core::controller::ControllerKind;
+use qtra_core::scenario::ScenarioKind;
 use qtra_core::Error;
 use qtra_tune::functions::TestFunction;
-use qtra_tune::{minimize, Budget, McbdcsSettings, Method};
+use qtra_tune::shipped::{Entry, TunedFile};
+use qtra_tune::{minimize, tuning, Budget, McbdcsSettings, Method, Observer, ProgressLine};
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
     args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(default)
@@ -80,12 +91,110 @@ fn compare(args: &[String]) -> Result<(), Error> {
     Ok(())
 }
 
+const ALL_SCENARIOS: [ScenarioKind; 4] =
+    [ScenarioKind::Step, ScenarioKind::Noise, ScenarioKind::Disturbance, ScenarioKind::Tracking];
+
+fn tune_cmd(args: &[String]) -> Result<(), Error> {
+    let out: String = arg(args, "--out", "data/tuned.json".to_string());
+    let evals: usize = arg(args, "--evals", 4000);
+    let seed: u64 = arg(args, "--seed", 0);
+    let threads: usize = arg(args, "--threads", 0);
+    let threads = (threads > 0).then_some(threads);
+    let method = Method::from_name(&arg(args, "--method", "mcbdcs".to_string()))?;
+    let names: String =
+        arg(args, "--controllers", ControllerKind::ALL.iter().map(|k| k.name()).collect::<Vec<_>>().join(","));
+    let mut file = TunedFile {
+        format: 1,
+        command: format!("cargo run --release -p qtra-tune --bin qtra-tune -- {}", args.join(" ")),
+        method: method.name().into(),
+        seed,
+        evaluations: evals,
+        particles: method.particles(),
+        communities: match method {
+            Method::Mcbdcs(s) => s.communities,
+            Method::Pso(_) => 1,
+        },
+        scenarios: ALL_SCENARIOS.iter().map(|s| s.name().to_string()).collect(),
+        cost: "J = (1/S) sum_scenarios sum_channels [ITAE/|A| + 1e-3 chattering/u_max + saturation share], nominal plant, 10 s at 1 kHz, noise seed 0 (qtra_tune::tuning)".into(),
+        note: "tuned with the same optimizer, budget and seed for every controller".into(),
+        controllers: Default::default(),
+    };
+    println!("| controller | dim | default cost | tuned cost | itae | chattering | saturation | evals | s | evals/s |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for name in names.split(',') {
+        let kind = ControllerKind::from_name(name)
+            .ok_or(Error::UnknownName { arg: "controller", expected: "dipid, smc, smc_sat, stsmc" })?;
+        let observers: Vec<Box<dyn Observer>> = vec![Box::new(ProgressLine::new(format!("{name:>8}")))];
+        let t = tuning::tune(kind, &ALL_SCENARIOS, method, Budget::evaluations(evals), seed, threads, observers)?;
+        let secs = t.run.elapsed.as_secs_f64();
+        println!(
+            "| {name} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {} | {:.1} | {:.0} |",
+            t.run.x.len(),
+            t.default_cost.total,
+            t.cost.total,
+            t.cost.itae,
+            t.cost.chattering,
+            t.cost.saturation,
+            t.run.evaluations,
+            secs,
+            t.run.evaluations as f64 / secs
+        );
+        let gains =
+            t.gains.keys().iter().map(|(k, _)| (k.to_string(), t.gains.get(k).unwrap_or(&[]).to_vec())).collect();
+        let terms = [("itae", t.cost.itae), ("chattering", t.cost.chattering), ("saturation", t.cost.saturation)];
+        file.controllers.insert(
+            name.to_string(),
+            Entry {
+                gains,
+                cost: t.cost.total,
+                default_cost: t.default_cost.total,
+                cost_terms: terms.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
+                evaluations: t.run.evaluations,
+                seconds: (secs * 10.0).round() / 10.0,
+            },
+        );
+    }
+    let text = serde_json::to_string_pretty(&file).expect("plain data serialises");
+    std::fs::write(&out, text + "\n").map_err(|_| Error::UnknownName { arg: "--out", expected: "a writable path" })?;
+    eprintln!("wrote {out}");
+    Ok(())
+}
+
+fn speed(args: &[String]) -> Result<(), Error> {
+    let evals: usize = arg(args, "--evals", 400);
+    let name: String = arg(args, "--controller", "smc_sat".to_string());
+    let kind = ControllerKind::from_name(&name)
+        .ok_or(Error::UnknownName { arg: "controller", expected: "dipid, smc, smc_sat, stsmc" })?;
+    let cost = tuning::ClosedLoopCost::new(tuning::GainSpace::new(kind)?, &ALL_SCENARIOS)?;
+    let mut rates = Vec::new();
+    for threads in [1, 2] {
+        let r = minimize(&cost, Method::default(), Budget::evaluations(evals), 0, Some(threads))?;
+        // Each evaluation is one closed-loop run per scenario.
+        let rate = r.evaluations as f64 / r.elapsed.as_secs_f64();
+        println!(
+            "{name}: {threads} thread(s): {} evaluations ({} closed-loop runs of 10 s at 1 kHz) in {:.2} s = {rate:.1} evals/s",
+            r.evaluations,
+            r.evaluations * ALL_SCENARIOS.len(),
+            r.elapsed.as_secs_f64()
+        );
+        rates.push((rate, r.fun));
+    }
+    println!(
+        "parallel efficiency on 2 threads: {:.1} % (same result: {})",
+        100.0 * rates[1].0 / (2.0 * rates[0].0),
+        rates[0].1.to_bits() == rates[1].1.to_bits()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let r = match args.first().map(String::as_str) {
         Some("compare") => compare(&args),
+        Some("tune") => tune_cmd(&args),
+        Some("speed") => speed(&args),
         _ => {
-            eprintln!("usage: qtra-tune compare [--seeds N] [--evals N] [--dims 10,30]");
+            eprintln!("usage: qtra-tune tune|compare|speed [options] (see the crate docs of the binary)");
             return ExitCode::from(2);
         }
     };

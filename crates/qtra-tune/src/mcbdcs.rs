@@ -8,10 +8,10 @@
 //!
 //! - **Step 1 (initialisation).** n particles (default 40), q communities
 //!   (default 4), iteration/evaluation budget, acceleration coefficients
-//!   c1 = c2 = 1.494 and an inertia w that falls linearly from
-//!   `w_start` = 0.7 to `w_end` = 0.4 over the budget (the share of the
-//!   evaluation or iteration budget spent, whichever is larger), v_max half
-//!   the box width.
+//!   c1 = c2 = 1.494 and an inertia w that *rises* linearly from
+//!   `w_start` = 0.4 to `w_end` = 0.7 over the budget (the share of the
+//!   evaluation or iteration budget spent, whichever is larger; the
+//!   increasing schedule of Zheng et al., 2003), v_max half the box width.
 //! - **Step 2 (communities).** Each community gets int(n/q) particles; the
 //!   n mod q remaining ones are dealt, one each, to distinct communities drawn
 //!   at random (coordinator stream). Community k draws every one of its random
@@ -58,6 +58,17 @@
 //!   evaluations (exact: the last synchronisation window is shortened and
 //!   its evaluations dealt out to the communities in proportion to their
 //!   sizes), stagnation (checked at synchronisations), target.
+//! - **Defaults, and how they were chosen.** Measured with
+//!   `qtra-tune compare` (20 000 evaluations, 10-D, medians over seed sets
+//!   0–30, 100–130, 200–230) against the PSO baseline: the common
+//!   decreasing inertia 0.9 → 0.4 and a constant 0.729 both lost to PSO on
+//!   Rosenbrock and Ackley; following the MC elite instead of the community
+//!   best won on Ackley by orders of magnitude; the rising 0.4 → 0.7 was the
+//!   one schedule tried that beat PSO on Rosenbrock on all three seed sets
+//!   (narrowly) while keeping Rastrigin and Ackley clearly better. Three MCs
+//!   of four (threshold 0.75) help Rosenbrock more and hurt Rastrigin; K = 3
+//!   or 10 and P_m = 0.2 or 0.5 were no better; re-seeding near the MC bests
+//!   instead of uniformly lost on Rastrigin.
 //! - **Step 8.** [`crate::solver::OptResult::x`] holds the best parameters.
 //! - **Steps 9–11** (the network's online adaptation from them) are the
 //!   controller's own business in `qtra-core` (annsmc's leakage-driven
@@ -87,9 +98,9 @@ pub struct McbdcsSettings {
     /// P_m, the per-dimension probability that a CC particle learns from its
     /// MC exemplar, in [0, 1] (default 0.3).
     pub learning_factor: f64,
-    /// Inertia at the start of the budget (default 0.9).
+    /// Inertia at the start of the budget (default 0.4).
     pub w_start: f64,
-    /// Inertia at the end of the budget (default 0.4).
+    /// Inertia at the end of the budget (default 0.7).
     pub w_end: f64,
     /// Cognitive coefficient c1 (default 1.494).
     pub c1: f64,
@@ -98,12 +109,11 @@ pub struct McbdcsSettings {
     /// v_max as a fraction of the box width (default 0.5).
     pub vmax_fraction: f64,
     /// MC particles follow the best of all MCs (as snapshot at the last
-    /// synchronisation, or their own community best when that is better).
+    /// synchronisation, or their own community best when that is better);
+    /// `false`: their community best only (default `true`).
     pub elite: bool,
-    /// Abandoned communities are re-seeded around the MC bests instead of
-    /// uniformly in the box.
-    pub reseed_near_elite: bool,
-    /// Abandoned communities are re-seeded (else they only change class).
+    /// Abandoned communities are re-seeded (`false`: they only change
+    /// class; default `true`).
     pub reseed: bool,
 }
 
@@ -115,13 +125,12 @@ impl Default for McbdcsSettings {
             sync_interval: 5,
             decision_threshold: 0.5,
             learning_factor: 0.3,
-            w_start: 0.7,
-            w_end: 0.4,
+            w_start: 0.4,
+            w_end: 0.7,
             c1: 1.494,
             c2: 1.494,
             vmax_fraction: 0.5,
             elite: true,
-            reseed_near_elite: false,
             reseed: true,
         }
     }
@@ -367,27 +376,6 @@ impl Mcbdcs {
                 }
                 let size = c.swarm.len();
                 c.swarm = Swarm::random(size, bounds, &mut c.rng);
-                if self.settings.reseed_near_elite {
-                    let mc: Vec<Vec<f64>> = self
-                        .communities
-                        .iter()
-                        .filter(|c| c.class == Class::Model && c.swarm.best.is_some())
-                        .map(|c| c.swarm.best_x().to_vec())
-                        .collect();
-                    let c = &mut self.communities[w];
-                    if !mc.is_empty() {
-                        for i in 0..size {
-                            let a = &mc[c.rng.below(mc.len())];
-                            let b = &mc[c.rng.below(mc.len())];
-                            for d in 0..bounds.dim() {
-                                let sd = (a[d] - b[d]).abs().max(1e-3 * (bounds.hi()[d] - bounds.lo()[d]));
-                                let x = a[d] + sd * c.rng.normal();
-                                c.swarm.x[i][d] = x.clamp(bounds.lo()[d], bounds.hi()[d]);
-                            }
-                            c.swarm.p[i].clone_from(&c.swarm.x[i]);
-                        }
-                    }
-                }
                 let c = &mut self.communities[w];
                 c.fresh = true;
             }

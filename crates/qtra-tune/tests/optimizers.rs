@@ -258,3 +258,25 @@ fn results_stay_inside_the_box() {
     }
     assert!(p.bounds().contains(&[0.0, 2.5]));
 }
+
+#[test]
+fn one_community_with_the_baseline_constants_is_the_pso_baseline_bit_for_bit() {
+    // The two solvers share the particle machinery and the budget rules, so
+    // M-CBDCS reduced to one community is exactly the baseline: the
+    // comparison measures the community structure, nothing else.
+    let s = McbdcsSettings {
+        communities: 1,
+        w_start: 0.729,
+        w_end: 0.729,
+        vmax_fraction: 1.0,
+        ..McbdcsSettings::default()
+    };
+    for f in [TestFunction::Rastrigin, TestFunction::Rosenbrock] {
+        let p = f.problem(10).unwrap();
+        for seed in 0..3 {
+            let a = minimize(&p, Method::Mcbdcs(s), Budget::evaluations(4000), seed, None).unwrap();
+            let b = minimize(&p, Method::Pso(PsoSettings::default()), Budget::evaluations(4000), seed, None).unwrap();
+            assert_eq!(bits(&a), bits(&b), "{} seed {seed}", f.name());
+        }
+    }
+}

@@ -38,6 +38,7 @@ fn median(v: &mut [f64]) -> f64 {
 
 fn compare(args: &[String]) -> Result<(), Error> {
     let seeds: u64 = arg(args, "--seeds", 11);
+    let first: u64 = arg(args, "--first-seed", 0);
     let evals: usize = arg(args, "--evals", 20_000);
     let dims: String = arg(args, "--dims", "10,30".to_string());
     let mut settings = McbdcsSettings::default();
@@ -58,7 +59,6 @@ fn compare(args: &[String]) -> Result<(), Error> {
             "vmax_fraction" => settings.vmax_fraction = x,
             "elite" => settings.elite = x != 0.0,
             "reseed" => settings.reseed = x != 0.0,
-            "reseed_near_elite" => settings.reseed_near_elite = x != 0.0,
             _ => return Err(Error::UnknownName { arg: "--set key", expected: "an McbdcsSettings field" }),
         }
     }
@@ -70,7 +70,7 @@ fn compare(args: &[String]) -> Result<(), Error> {
             let p = f.problem(dim)?;
             let mut m = Vec::new();
             let mut s = Vec::new();
-            for seed in 0..seeds {
+            for seed in first..first + seeds {
                 m.push(minimize(&p, Method::Mcbdcs(settings), Budget::evaluations(evals), seed, None)?.fun);
                 s.push(minimize(&p, Method::from_name("pso")?, Budget::evaluations(evals), seed, None)?.fun);
             }
@@ -87,7 +87,7 @@ fn compare(args: &[String]) -> Result<(), Error> {
             );
         }
     }
-    println!("\n{seeds} seeds (0..{seeds}), {evals} evaluations each, 40 particles; M-CBDCS defaults, PSO w=0.729, c1=c2=1.494.");
+    println!("\n{seeds} seeds ({first}..{}), {evals} evaluations each, 40 particles; M-CBDCS defaults, PSO w=0.729, c1=c2=1.494.", first + seeds);
     Ok(())
 }
 

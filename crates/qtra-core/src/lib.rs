@@ -31,6 +31,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod allocation;
 pub mod closed_loop;
 pub mod controller;
 pub mod error;
@@ -39,12 +40,15 @@ pub mod metrics;
 pub mod model;
 pub mod params;
 pub mod plant;
+pub mod rbf;
 pub mod rng;
 #[cfg(feature = "std")]
 pub mod runner;
 pub mod scenario;
 
 pub use error::Error;
+/// The linear-algebra crate of the public types, re-exported so users need no version match.
+pub use nalgebra;
 
 /// Per-channel vector (roll, pitch, yaw).
 pub type Vec3 = nalgebra::Vector3<f64>;
@@ -55,17 +59,18 @@ pub type State = nalgebra::SVector<f64, 6>;
 
 /// The names most programs need.
 pub mod prelude {
+    pub use crate::allocation::{AllocStatus, Allocation, Effectiveness, FastAllocator, Limits, Wrench};
     pub use crate::closed_loop::{Sample, SimConfig, Simulation, Sink};
     pub use crate::controller::{
-        AnyController, AnyGains, Controller, ControllerKind, Dipid, DipidGains, Smc, SmcGains, SmcSat, SmcSatGains,
-        Status, Stsmc, StsmcGains,
+        Annsmc, AnnsmcGains, AnyController, AnyGains, Cnnsmc, CnnsmcGains, Controller, ControllerKind, Dipid,
+        DipidGains, Smc, SmcGains, SmcSat, SmcSatGains, Status, Stsmc, StsmcGains,
     };
     pub use crate::error::Error;
     pub use crate::integrate::{rk4_step, Dynamics};
     pub use crate::metrics::{Metrics, MetricsAccumulator};
     pub use crate::model::NominalModel;
     pub use crate::params::{Inertia, Params};
-    pub use crate::plant::{NominalPlant, Plant};
+    pub use crate::plant::{Actuators, AnyPlant, NominalPlant, Plant, PlantKind, RigidBodyPlant};
     pub use crate::scenario::{RefSample, Scenario, ScenarioKind};
     pub use crate::{Mat3, State, Vec3};
 }

@@ -11,8 +11,10 @@
 //!   community a rayon task between synchronisations;
 //! - [`pso`]: the single-swarm global-best PSO baseline;
 //! - [`functions`]: sphere, Rosenbrock, Rastrigin, Ackley, Griewank;
-//! - [`tuning`]: every controller's gains as a parameter vector, the
-//!   closed-loop cost and the eq (28) supervised fitness;
+//! - [`tuning`]: every controller's gains as a parameter vector by key, the
+//!   closed-loop cost, [`tuning::tune`];
+//! - [`supervised`]: the eq (28) fitness of ANNSMC's networks on samples
+//!   from closed-loop runs;
 //! - [`shipped`]: the tuned parameter sets of `data/tuned.json`, the
 //!   defaults of every front end.
 //!
@@ -36,6 +38,7 @@ pub mod problem;
 pub mod pso;
 pub mod shipped;
 pub mod solver;
+pub mod supervised;
 mod swarm;
 pub mod tuning;
 

@@ -19,6 +19,8 @@
 //! | smc | c: 0.5–50 (log), eta: 0.001–20 (log) |
 //! | smc_sat | c: 0.5–50 (log), eta: 0.01–50 (log), phi: 1e-4–1 (log) |
 //! | stsmc | c: 0.5–50 (log), k1: 0.01–50 (log), k2: 0.01–50 (log) |
+//! | annsmc | c: 0.5–50 (log), eta: 0.01–20 (log), centers: s ∈ ±0.5, ṡ ∈ ±5 (linear), widths: 0.02–5 (log), weights: 0–3 (linear) — 54 coordinates |
+//! | cnnsmc | c: 0.5–50 (log), eta: 0.001–20 (log), gamma: 0.1–1000 (log), w_max: 0.001–10 (log); centres and widths fixed |
 //!
 //! ## The closed-loop cost
 //!
@@ -60,27 +62,50 @@ pub enum Scale {
     Log,
 }
 
-/// One tuned key: all its values searched in `[lo, hi]` (in gain units).
+/// One tuned key: its values searched in `ranges` (gain units), value i in
+/// `ranges[i % ranges.len()]` (so the RBF centres, stored `[s, ṡ]` pairs,
+/// alternate an s range and an ṡ range).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tunable {
     /// The `AnyGains` key.
     pub key: &'static str,
-    /// Lowest gain value.
-    pub lo: f64,
-    /// Highest gain value.
-    pub hi: f64,
+    /// (lowest, highest) gain value, cycled over the key's values.
+    pub ranges: &'static [(f64, f64)],
     /// Search scale.
     pub scale: Scale,
 }
 
-const fn log(key: &'static str, lo: f64, hi: f64) -> Tunable {
-    Tunable { key, lo, hi, scale: Scale::Log }
+macro_rules! log {
+    ($key:expr, $lo:expr, $hi:expr) => {
+        Tunable { key: $key, ranges: &[($lo, $hi)], scale: Scale::Log }
+    };
 }
 
-const DIPID: &[Tunable] = &[log("kp", 1.0, 1000.0), log("ki", 0.01, 1000.0), log("kd", 1.0, 100.0)];
-const SMC: &[Tunable] = &[log("c", 0.5, 50.0), log("eta", 0.001, 20.0)];
-const SMC_SAT: &[Tunable] = &[log("c", 0.5, 50.0), log("eta", 0.01, 50.0), log("phi", 1e-4, 1.0)];
-const STSMC: &[Tunable] = &[log("c", 0.5, 50.0), log("k1", 0.01, 50.0), log("k2", 0.01, 50.0)];
+macro_rules! lin {
+    ($key:expr, $($lo:expr, $hi:expr);+) => {
+        Tunable { key: $key, ranges: &[$(($lo, $hi)),+], scale: Scale::Linear }
+    };
+}
+
+const DIPID: &[Tunable] = &[log!("kp", 1.0, 1000.0), log!("ki", 0.01, 1000.0), log!("kd", 1.0, 100.0)];
+const SMC: &[Tunable] = &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0)];
+const SMC_SAT: &[Tunable] = &[log!("c", 0.5, 50.0), log!("eta", 0.01, 50.0), log!("phi", 1e-4, 1.0)];
+const STSMC: &[Tunable] = &[log!("c", 0.5, 50.0), log!("k1", 0.01, 50.0), log!("k2", 0.01, 50.0)];
+/// ANNSMC: the network (Section 3.2.1's centres, widths, weights) and c, η.
+/// The centre box covers the reaching diagonal of the default layout with
+/// room (|s| ≤ 0.5 rad/s, |ṡ| ≤ 5 rad/s²); weights within the default
+/// W_max = 3.
+const ANNSMC: &[Tunable] = &[
+    log!("c", 0.5, 50.0),
+    log!("eta", 0.01, 20.0),
+    lin!("centers", -0.5, 0.5; -5.0, 5.0),
+    log!("widths", 0.02, 5.0),
+    lin!("weights", 0.0, 3.0),
+];
+/// CNNSMC: its gains c, η, γ and W_max; the centres and widths stay the
+/// fixed layout (`MODEL.md` §5: the classical network is not tuned).
+const CNNSMC: &[Tunable] =
+    &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0), log!("gamma", 0.1, 1000.0), log!("w_max", 0.001, 10.0)];
 
 /// The tunables of a controller (the table of the module docs).
 pub fn tunables(kind: ControllerKind) -> &'static [Tunable] {
@@ -89,6 +114,8 @@ pub fn tunables(kind: ControllerKind) -> &'static [Tunable] {
         ControllerKind::Smc => SMC,
         ControllerKind::SmcSat => SMC_SAT,
         ControllerKind::Stsmc => STSMC,
+        ControllerKind::Annsmc => ANNSMC,
+        ControllerKind::Cnnsmc => CNNSMC,
     }
 }
 
@@ -118,16 +145,22 @@ impl GainSpace {
                 .iter()
                 .find(|(k, _)| *k == t.key)
                 .ok_or(Error::UnknownName { arg: "gains key", expected: base.key_list() })?;
-            let (l, h) = match t.scale {
-                Scale::Linear => (t.lo, t.hi),
-                Scale::Log => {
-                    qtra_core::error::positive("tunable.lo", t.lo)?;
-                    qtra_core::error::positive("tunable.hi", t.hi)?;
-                    (t.lo.log10(), t.hi.log10())
-                }
-            };
-            lo.resize(lo.len() + n, l);
-            hi.resize(hi.len() + n, h);
+            if t.ranges.is_empty() {
+                return Err(Error::OutOfRange { arg: "tunable.ranges", rule: "at least one range", value: 0 });
+            }
+            for i in 0..*n {
+                let (l, h) = t.ranges[i % t.ranges.len()];
+                let (l, h) = match t.scale {
+                    Scale::Linear => (l, h),
+                    Scale::Log => {
+                        qtra_core::error::positive("tunable.lo", l)?;
+                        qtra_core::error::positive("tunable.hi", h)?;
+                        (l.log10(), h.log10())
+                    }
+                };
+                lo.push(l);
+                hi.push(h);
+            }
             layout.push((*t, *n));
         }
         Ok(GainSpace { base, layout, bounds: Bounds::new(lo, hi)? })
@@ -371,8 +404,8 @@ mod tests {
     fn every_controller_maps_to_a_box_and_back() {
         for kind in ControllerKind::ALL {
             let s = GainSpace::new(kind).unwrap();
-            let keys = tunables(kind).len();
-            assert_eq!(s.dim(), 3 * keys, "{}", kind.name());
+            let n: usize = tunables(kind).iter().map(|t| keys_of(kind).iter().find(|k| k.0 == t.key).unwrap().1).sum();
+            assert_eq!(s.dim(), n, "{}", kind.name());
             let mid: Vec<f64> = s.bounds().lo().iter().zip(s.bounds().hi()).map(|(l, h)| 0.5 * (l + h)).collect();
             let g = s.decode(&mid).unwrap();
             assert!(g.validate().is_ok());
@@ -389,7 +422,7 @@ mod tests {
 
     #[test]
     fn unknown_keys_and_wrong_lengths_are_errors() {
-        let e = GainSpace::with(AnyGains::default_for(ControllerKind::Smc), &[log("kp", 1.0, 2.0)]).unwrap_err();
+        let e = GainSpace::with(AnyGains::default_for(ControllerKind::Smc), &[log!("kp", 1.0, 2.0)]).unwrap_err();
         assert_eq!(e.arg(), "gains key");
         let s = GainSpace::new(ControllerKind::Smc).unwrap();
         assert_eq!(s.decode(&[0.0; 5]).unwrap_err().to_string(), "x must have 6 values, got 5");

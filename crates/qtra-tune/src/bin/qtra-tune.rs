@@ -1,26 +1,29 @@
 //! The tuning command line.
 //!
 //! ```text
-//! qtra-tune tune    [--out data/tuned.json] [--evals 4000] [--seed 0] [--threads N]
-//!                   [--controllers dipid,smc,smc_sat,stsmc] [--method mcbdcs]
+//! qtra-tune tune    [--out data/tuned.json] [--evals 2400] [--seed 0] [--threads N]
+//!                   [--controllers annsmc,cnnsmc,dipid,smc,smc_sat,stsmc] [--method mcbdcs]
 //! qtra-tune compare [--seeds 11] [--evals 20000] [--dims 10,30] [--functions a,b]
 //! qtra-tune speed   [--evals 400] [--controller smc_sat]
+//! qtra-tune eq28    [--evals 2400] [--seed 0]
 //! ```
 //!
 //! `tune` writes the shipped parameter sets with a progress line per
 //! controller on stderr; `compare` prints the M-CBDCS vs PSO table at equal
 //! budgets; `speed` measures closed-loop evaluations per second on 1 and 2
-//! threads and the parallel efficiency.
+//! threads and the parallel efficiency; `eq28` fits ANNSMC's networks to
+//! eq (28) on samples from closed-loop runs of the shipped ANNSMC and
+//! reports the fitness and the closed-loop cost before and after.
 #![warn(missing_docs)]
 
 use std::process::ExitCode;
 
-use qtra_core::controller::ControllerKind;
+use qtra_core::controller::{AnyGains, ControllerKind};
 use qtra_core::scenario::ScenarioKind;
 use qtra_core::Error;
 use qtra_tune::functions::TestFunction;
 use qtra_tune::shipped::{Entry, TunedFile};
-use qtra_tune::{minimize, tuning, Budget, McbdcsSettings, Method, Observer, ProgressLine};
+use qtra_tune::{minimize, supervised, tuning, Budget, McbdcsSettings, Method, Observer, ProgressLine};
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
     args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(default)
@@ -96,7 +99,7 @@ const ALL_SCENARIOS: [ScenarioKind; 4] =
 
 fn tune_cmd(args: &[String]) -> Result<(), Error> {
     let out: String = arg(args, "--out", "data/tuned.json".to_string());
-    let evals: usize = arg(args, "--evals", 4000);
+    let evals: usize = arg(args, "--evals", 2400);
     let seed: u64 = arg(args, "--seed", 0);
     let threads: usize = arg(args, "--threads", 0);
     let threads = (threads > 0).then_some(threads);
@@ -123,7 +126,7 @@ fn tune_cmd(args: &[String]) -> Result<(), Error> {
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for name in names.split(',') {
         let kind = ControllerKind::from_name(name)
-            .ok_or(Error::UnknownName { arg: "controller", expected: "dipid, smc, smc_sat, stsmc" })?;
+            .ok_or(Error::UnknownName { arg: "controller", expected: "annsmc, cnnsmc, dipid, smc, smc_sat, stsmc" })?;
         let observers: Vec<Box<dyn Observer>> = vec![Box::new(ProgressLine::new(format!("{name:>8}")))];
         let t = tuning::tune(kind, &ALL_SCENARIOS, method, Budget::evaluations(evals), seed, threads, observers)?;
         let secs = t.run.elapsed.as_secs_f64();
@@ -164,7 +167,7 @@ fn speed(args: &[String]) -> Result<(), Error> {
     let evals: usize = arg(args, "--evals", 400);
     let name: String = arg(args, "--controller", "smc_sat".to_string());
     let kind = ControllerKind::from_name(&name)
-        .ok_or(Error::UnknownName { arg: "controller", expected: "dipid, smc, smc_sat, stsmc" })?;
+        .ok_or(Error::UnknownName { arg: "controller", expected: "annsmc, cnnsmc, dipid, smc, smc_sat, stsmc" })?;
     let cost = tuning::ClosedLoopCost::new(tuning::GainSpace::new(kind)?, &ALL_SCENARIOS)?;
     let mut rates = Vec::new();
     for threads in [1, 2] {
@@ -187,12 +190,38 @@ fn speed(args: &[String]) -> Result<(), Error> {
     Ok(())
 }
 
+fn eq28(args: &[String]) -> Result<(), Error> {
+    let evals: usize = arg(args, "--evals", 2400);
+    let seed: u64 = arg(args, "--seed", 0);
+    let AnyGains::Annsmc(base) = qtra_tune::shipped_gains(ControllerKind::Annsmc) else {
+        unreachable!("annsmc's gains");
+    };
+    let observers: Vec<Box<dyn Observer>> = vec![Box::new(ProgressLine::new("    eq28"))];
+    let f = supervised::tune_eq28(
+        base,
+        &ALL_SCENARIOS,
+        Method::default(),
+        Budget::evaluations(evals),
+        seed,
+        None,
+        observers,
+    )?;
+    let cost = tuning::ClosedLoopCost::new(tuning::GainSpace::new(ControllerKind::Annsmc)?, &ALL_SCENARIOS)?;
+    println!("eq (28) on N = {} samples (4 scenarios, one per 10 ms), {evals} evaluations, seed {seed}:", f.samples);
+    println!("| networks | eq (28) fitness | closed-loop cost J |");
+    println!("|---|---|---|");
+    println!("| shipped annsmc | {:.5} | {:.4} |", f.base_fitness, cost.breakdown(&AnyGains::Annsmc(base)).total);
+    println!("| eq (28)-fitted | {:.5} | {:.4} |", f.fitness, cost.breakdown(&AnyGains::Annsmc(f.gains)).total);
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let r = match args.first().map(String::as_str) {
         Some("compare") => compare(&args),
         Some("tune") => tune_cmd(&args),
         Some("speed") => speed(&args),
+        Some("eq28") => eq28(&args),
         _ => {
             eprintln!("usage: qtra-tune tune|compare|speed [options] (see the crate docs of the binary)");
             return ExitCode::from(2);

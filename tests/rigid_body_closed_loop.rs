@@ -105,3 +105,31 @@ fn plant_names_round_trip_and_unknown_is_none() {
     }
     assert_eq!(PlantKind::from_name("rigid"), None);
 }
+
+#[test]
+fn saturation_feedback_stops_dipid_winding_up() {
+    // A torque limit far below what the step needs: with the feedback the
+    // integrator only moves in the direction that unloads the limit.
+    use qtra::core::closed_loop::saturation;
+    let params = Params { u_max: Vec3::new(0.5, 0.5, 0.2), ..Params::default() };
+    let scenario = Scenario::new(ScenarioKind::Step);
+    let gains = DipidGains { ki: Vec3::repeat(64.0), i_max: Vec3::repeat(10.0), ..DipidGains::default() };
+    let mut free = Dipid::new(gains, &params.inertia).unwrap();
+    let mut fed = Dipid::new(gains, &params.inertia).unwrap();
+    let y = State::zeros();
+    let r = scenario.reference.sample(0.0);
+    for _ in 0..1000 {
+        let _ = free.update(&y, &r, 1e-3);
+        let raw = fed.update(&y, &r, 1e-3);
+        let u = raw.zip_map(&params.u_max, |v, m| v.clamp(-m, m));
+        let (upper, lower) = saturation(&raw, &u, None);
+        fed.set_saturation(upper, lower);
+    }
+    // e < 0 on every channel (below the step): ∫e runs negative and u up into
+    // the upper limit; with the feedback it stops after the first step.
+    for ch in 0..3 {
+        let (i_free, i_fed) = (free.status().integrator[ch], fed.status().integrator[ch]);
+        assert!(i_free < -0.005, "{i_free}");
+        assert!(i_fed.abs() < 1e-4, "ch {ch}: {i_fed}");
+    }
+}

@@ -28,6 +28,7 @@ import numpy.typing as npt
 
 from qtra import _qtra
 from qtra._qtra import (
+    ALLOC_STATUS,
     CONTROLLERS,
     METRICS,
     PLANTS,
@@ -43,6 +44,7 @@ __all__ = [
     "SCENARIOS",
     "PLANTS",
     "METRICS",
+    "ALLOC_STATUS",
     "QtraError",
     "SimResult",
     "BatchResult",

@@ -12,6 +12,7 @@ CONTROLLERS: tuple[str, ...]
 SCENARIOS: tuple[str, ...]
 PLANTS: tuple[str, ...]
 METRICS: tuple[str, ...]
+ALLOC_STATUS: tuple[str, ...]
 
 class QtraError(ValueError):
     """Invalid input; the message names the argument and the offending value."""
@@ -41,6 +42,18 @@ class SimResult:
     def fault(self) -> npt.NDArray[np.bool_]: ...  # (N,) controller held its output
     @property
     def saturated(self) -> npt.NDArray[np.bool_]: ...  # (N, 3) command hit a torque limit
+    @property
+    def rotor_speed(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad/s; rigid_body only
+    @property
+    def tilt(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad; rigid_body only
+    @property
+    def rotor_speed_cmd(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad/s
+    @property
+    def tilt_cmd(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad
+    @property
+    def undelivered(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) [Fz, Mx, My, Mz]
+    @property
+    def allocation_status(self) -> npt.NDArray[np.uint8] | None: ...  # (N,) index into ALLOC_STATUS
     @property
     def metrics(self) -> dict[str, npt.NDArray[np.float64]]: ...  # name -> (3,)
     @property

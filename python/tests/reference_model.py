@@ -70,16 +70,30 @@ class SmcSat:
 
 
 class Dipid:
-    """I ← clamp(I + e h, ±I_max); u = Γ⁻¹(r̈ − f(y) − kp e − ki I − kd ė)."""
+    """I ← clamp(I + e h, ±I_max); u = Γ⁻¹(r̈ − f(y) − kp e − ki I − kd ė).
 
-    def __init__(self, gains: dict) -> None:
+    ``conditional_integration``: the core's extra anti-windup (documented in
+    crates/qtra-core/src/controller/dipid.rs, not in MODEL.md §5): on a
+    channel whose command was clamped upward at the previous step, I is not
+    let fall; clamped downward, not let rise.
+    """
+
+    def __init__(self, gains: dict, conditional_integration: bool = False) -> None:
         self.kp, self.ki, self.kd, self.imax = (np.asarray(gains[k], float) for k in ("kp", "ki", "kd", "i_max"))
         self.m = Model()
         self.integral = np.zeros(3)
+        self.conditional = conditional_integration
+        self.upper = self.lower = np.zeros(3, bool)
+
+    def saturation(self, raw: np.ndarray, u: np.ndarray) -> None:
+        self.upper, self.lower = raw > u, raw < u
 
     def __call__(self, y, r, rd, rdd, h):
         e, ed = y[0::2] - r, y[1::2] - rd
-        self.integral = np.clip(self.integral + e * h, -self.imax, self.imax)
+        di = e * h
+        if self.conditional:
+            di = np.where((self.upper & (di < 0)) | (self.lower & (di > 0)), 0.0, di)
+        self.integral = np.clip(self.integral + di, -self.imax, self.imax)
         v = rdd - self.m.f(y[1::2]) - self.kp * e - self.ki * self.integral - self.kd * ed
         return self.m.I @ v
 
@@ -104,8 +118,11 @@ def closed_loop(controller, scenario: str, dt: float, duration: float, noise: np
         t = k * dt
         y = x + (noise[k] if noise is not None else 0.0)
         r, rd, rdd = reference(scenario, t)
-        u = np.clip(controller(y, r, rd, rdd, dt), -U_MAX, U_MAX)
+        raw = controller(y, r, rd, rdd, dt)
+        u = np.clip(raw, -U_MAX, U_MAX)
         states[k], controls[k] = x, u
+        if hasattr(controller, "saturation"):
+            controller.saturation(raw, u)
         k1 = deriv(t, x, u)
         k2 = deriv(t + dt / 2, x + dt / 2 * k1, u)
         k3 = deriv(t + dt / 2, x + dt / 2 * k2, u)

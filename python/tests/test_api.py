@@ -128,3 +128,43 @@ def test_every_controller_settles_on_the_step():
     for c in qtra.CONTROLLERS:
         res = qtra.simulate(c, "step", duration=5.0)
         assert np.all(res.metrics["steady_state_error"] < 1e-3), c
+
+
+def test_rbf_controllers_have_the_api_keys_and_shapes():
+    for c in ("annsmc", "cnnsmc"):
+        if c not in qtra.CONTROLLERS:
+            pytest.skip(f"{c} not in this build")
+        g = qtra.default_gains(c)
+        assert {"c", "eta", "centers", "widths", "weights"} <= set(g)
+        assert g["centers"].shape == (3, 4, 2)
+        assert g["widths"].shape == (3, 4) and g["weights"].shape == (3, 4)
+        # The shaped arrays go back in as they came out.
+        res = qtra.simulate(c, "step", duration=0.5, gains=g)
+        np.testing.assert_array_equal(res.gains["centers"], g["centers"])
+
+
+def test_annsmc_alone_is_meaningful_on_tracking():
+    if "annsmc" not in qtra.CONTROLLERS:
+        pytest.skip("annsmc not in this build")
+    res = qtra.simulate("annsmc", "tracking")
+    assert np.all(res.mu >= 0)  # MODEL.md §5: μ_N ≥ 0 at all times
+    assert np.all(np.isfinite(res.mu))
+    assert np.all(res.metrics["max_tracking_error_pct"] < 5.0)
+
+
+def test_rigid_body_plant_records_its_actuators():
+    if "rigid_body" not in qtra.PLANTS:
+        pytest.skip("no rigid_body plant in this build")
+    res = qtra.simulate("smc_sat", "step", plant="rigid_body", duration=2.0)
+    n = len(res)
+    for name in ("rotor_speed", "tilt", "rotor_speed_cmd", "tilt_cmd", "undelivered"):
+        arr = getattr(res, name)
+        assert arr.shape == (n, 4) and arr.dtype == np.float64, name
+    assert res.allocation_status.shape == (n,)
+    assert set(np.unique(res.allocation_status)) <= set(range(len(qtra.ALLOC_STATUS)))
+    assert res.plant == "rigid_body"
+    nominal = qtra.simulate("smc_sat", "step", duration=2.0)
+    assert nominal.rotor_speed is None and nominal.allocation_status is None
+    # Different truth model, same controller: close but not identical.
+    assert not np.array_equal(res.state, nominal.state)
+    assert np.abs(res.state[-1, 0::2] - nominal.state[-1, 0::2]).max() < np.radians(0.5)

@@ -123,7 +123,7 @@ def test_bad_gains_of_each_controller():
     for c in qtra.CONTROLLERS:
         for key, v in qtra.default_gains(c).items():
             bad = np.array(v, dtype=float).ravel()
-            bad[0] = -1.0
+            bad[0] = np.nan  # never valid (some keys, e.g. RBF centres, may be negative)
             with pytest.raises(qtra.QtraError, match=rf'gains\["{key}"\]'):
                 qtra.simulate(c, "step", duration=0.01, gains={key: bad})
             with pytest.raises(qtra.QtraError, match=rf'gains\["{key}"\] must have'):

@@ -20,12 +20,12 @@ use qtra_core::closed_loop::{Sample, Simulation, Sink};
 use qtra_core::metrics::{Metrics, MetricsAccumulator, COUNT, NAMES};
 use qtra_core::model::angles;
 use qtra_core::params::Params;
-use qtra_core::plant::{NominalPlant, Plant};
+use qtra_core::plant::{AnyPlant, Plant};
 use qtra_core::scenario::Scenario;
 
 use crate::args;
 use crate::error::{guard, Error};
-use crate::sim::{config, controller_kind, gains_for, plant_name, scenario_kind};
+use crate::sim::{config, controller_kind, gains_for, plant_kind, scenario_kind};
 
 /// Most runs in one call (the results alone are then ~0.5 GB).
 pub const MAX_RUNS: usize = 1_000_000;
@@ -93,7 +93,7 @@ pub fn simulate_many<'py>(
     guard(|| {
         let kind = controller_kind(controller)?;
         let scenario_kind = scenario_kind(scenario)?;
-        let plant = plant_name(plant)?;
+        let plant = plant_kind(plant)?;
         let zero = 0u64.into_pyobject(py).map_err(|e| Error::Internal(e.to_string()))?;
         let cfg = config(dt, duration, &zero.into_any())?;
         let seeds = self::seeds(seeds)?;
@@ -126,7 +126,7 @@ pub fn simulate_many<'py>(
         let gains = gains_for(kind, gains)?;
         let params = Params::default();
         let base = Scenario::new(scenario_kind);
-        cfg.validate(NominalPlant::new(&params, &base)?.max_dt())?;
+        cfg.validate(AnyPlant::new(plant, &params, &base)?.max_dt())?;
 
         let pick = |v: &[f64], i: usize| if v.len() == 1 { v[0] } else { v[i] };
         let run_one = |i: usize| -> Result<(Metrics, [f64; 3]), qtra_core::Error> {
@@ -134,7 +134,7 @@ pub fn simulate_many<'py>(
             let seed = if seeds.len() == 1 { seeds[0] } else { seeds[i] };
             let config = qtra_core::closed_loop::SimConfig { seed, ..cfg };
             let controller = gains.build(&params.inertia)?;
-            let plant = NominalPlant::new(&params, &scenario)?;
+            let plant = AnyPlant::new(plant, &params, &scenario)?;
             let mut sim = Simulation::new(controller, plant, scenario, &params, config)?;
             let mut sink = (
                 MetricsAccumulator::new(&scenario, config.dt, sim.steps()),
@@ -170,7 +170,7 @@ pub fn simulate_many<'py>(
             after,
             controller: kind.name(),
             scenario: scenario_kind.name(),
-            plant,
+            plant: plant.name(),
         })
     })
 }

@@ -35,6 +35,7 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONTROLLERS", sim::tuple(py, sim::controller_names())?)?;
     m.add("SCENARIOS", sim::tuple(py, sim::scenario_names())?)?;
     m.add("PLANTS", sim::tuple(py, sim::plant_names())?)?;
+    m.add("ALLOC_STATUS", sim::tuple(py, sim::ALLOC_STATUS.iter().map(|s| s.name()).collect())?)?;
     m.add("METRICS", sim::tuple(py, qtra_core::metrics::NAMES.to_vec())?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<sim::SimResult>()?;

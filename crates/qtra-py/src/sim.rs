@@ -6,10 +6,11 @@ use numpy::PyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
+use qtra_core::allocation::AllocStatus;
 use qtra_core::closed_loop::SimConfig;
 use qtra_core::controller::{AnyGains, ControllerKind};
 use qtra_core::params::Params;
-use qtra_core::plant::{NominalPlant, Plant};
+use qtra_core::plant::{AnyPlant, Plant, PlantKind};
 use qtra_core::runner::{run, Trajectory};
 use qtra_core::scenario::{Scenario, ScenarioKind};
 
@@ -33,8 +34,11 @@ pub fn scenario_names() -> Vec<&'static str> {
 
 /// The plants `plant=` accepts.
 pub fn plant_names() -> Vec<&'static str> {
-    vec!["nominal"]
+    PlantKind::ALL.iter().map(|k| k.name()).collect()
 }
+
+/// `AllocStatus` codes of `SimResult.allocation_status`, by index.
+pub const ALLOC_STATUS: [AllocStatus; 3] = [AllocStatus::Solved, AllocStatus::Saturated, AllocStatus::Fallback];
 
 pub(crate) fn tuple<'py>(py: Python<'py>, names: Vec<&'static str>) -> PyResult<Bound<'py, PyTuple>> {
     PyTuple::new(py, names)
@@ -55,8 +59,9 @@ pub fn scenario_kind(obj: &Bound<'_, PyAny>) -> Result<ScenarioKind, Error> {
 }
 
 /// The plant of a Python name.
-pub fn plant_name(obj: &Bound<'_, PyAny>) -> Result<&'static str, Error> {
-    args::choice("plant", obj, &plant_names())
+pub fn plant_kind(obj: &Bound<'_, PyAny>) -> Result<PlantKind, Error> {
+    let name = args::choice("plant", obj, &plant_names())?;
+    Ok(PlantKind::from_name(name).expect("name taken from PlantKind::ALL"))
 }
 
 /// The project's shipped parameter set of `kind` (`gains=None`).
@@ -84,7 +89,16 @@ pub fn gains_for(kind: ControllerKind, gains: &Bound<'_, PyAny>) -> Result<AnyGa
                 Error::Arg(format!("unknown gains key {k:?} for {}; expected one of: {expected}", kind.name()))
             }
             qtra_core::Error::Shape { expected, got, .. } => {
-                Error::Arg(format!("gains[{k:?}] must have {expected} values, got {got}: {}", args::show(&value)))
+                let shape = key_shape(&k, expected);
+                let shown = if shape.len() > 1 {
+                    format!(" (shape {})", shape.iter().map(|n| n.to_string()).collect::<Vec<_>>().join("×"))
+                } else {
+                    String::new()
+                };
+                Error::Arg(format!(
+                    "gains[{k:?}] must have {expected} values{shown}, got {got}: {}",
+                    args::show(&value)
+                ))
             }
             other => Error::Core(other),
         })?;
@@ -106,12 +120,25 @@ fn gains_context(e: qtra_core::Error) -> Error {
     }
 }
 
-/// The gains as a dict of key -> numpy array.
+/// The array shape a gains key is shown with (API.md: the RBF's centres
+/// 3×4×2, widths and weights 3×4; per-channel vectors (3,)). Any shape with
+/// the same number of values is accepted on input.
+pub fn key_shape(key: &str, len: usize) -> Vec<usize> {
+    match (key, len) {
+        ("centers", 24) => vec![3, 4, 2],
+        ("widths" | "weights", 12) => vec![3, 4],
+        _ => vec![len],
+    }
+}
+
+/// The gains as a dict of key -> numpy array, in their API shapes.
 pub fn gains_dict<'py>(py: Python<'py>, g: &AnyGains) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for (key, _) in g.keys() {
         if let Some(v) = g.get(key) {
-            d.set_item(*key, PyArray::from_vec(py, v.to_vec()))?;
+            let a = numpy::ndarray::ArrayD::from_shape_vec(key_shape(key, v.len()), v.to_vec())
+                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+            d.set_item(*key, PyArray::from_owned_array(py, a))?;
         }
     }
     Ok(d)
@@ -137,6 +164,8 @@ pub struct Job {
     pub params: Params,
     /// dt, duration, seed.
     pub config: SimConfig,
+    /// Which plant.
+    pub plant: PlantKind,
 }
 
 /// The output log path, if any (MCAP logging lands with the mcap crate).
@@ -165,15 +194,15 @@ pub fn simulate<'py>(
     guard(|| {
         let kind = controller_kind(controller)?;
         let scenario_kind = scenario_kind(scenario)?;
-        let plant = plant_name(plant)?;
+        let plant = plant_kind(plant)?;
         let config = config(dt, duration, seed)?;
         let gains = gains_for(kind, gains)?;
         let _log = log_path(log)?;
-        let job = Job { gains, scenario: Scenario::new(scenario_kind), params: Params::default(), config };
+        let job = Job { gains, scenario: Scenario::new(scenario_kind), params: Params::default(), config, plant };
         // dt and duration by the core's rules, against this plant's dt
         // limit; then the binding's cap on recorded samples, before anything
         // is allocated.
-        job.config.validate(NominalPlant::new(&job.params, &job.scenario)?.max_dt())?;
+        job.config.validate(AnyPlant::new(plant, &job.params, &job.scenario)?.max_dt())?;
         let n = (job.config.duration / job.config.dt).round();
         if n > MAX_RECORDED_SAMPLES {
             return Err(Error::Arg(format!(
@@ -183,14 +212,14 @@ pub fn simulate<'py>(
             )));
         }
         let traj = py.detach(|| run_job(&job))?;
-        SimResult::new(py, traj, &job, kind, scenario_kind, plant)
+        SimResult::new(py, traj, &job, kind, scenario_kind)
     })
 }
 
 /// The run itself, GIL released.
 fn run_job(job: &Job) -> Result<Trajectory, qtra_core::Error> {
     let controller = job.gains.build(&job.params.inertia)?;
-    let plant = NominalPlant::new(&job.params, &job.scenario)?;
+    let plant = AnyPlant::new(job.plant, &job.params, &job.scenario)?;
     run(controller, plant, &job.scenario, &job.params, job.config)
 }
 
@@ -262,6 +291,24 @@ pub struct SimResult {
     /// The command hit a torque limit, per channel, (N, 3).
     #[pyo3(get)]
     saturated: Py<PyArray<bool, numpy::Ix2>>,
+    /// Rotor speeds at each step's start, rad/s, (N, 4); None without actuators.
+    #[pyo3(get)]
+    rotor_speed: Option<Py<PyArray<f64, numpy::Ix2>>>,
+    /// Rotor tilts at each step's start, rad, (N, 4); None without actuators.
+    #[pyo3(get)]
+    tilt: Option<Py<PyArray<f64, numpy::Ix2>>>,
+    /// Commanded rotor speeds, rad/s, (N, 4); None without actuators.
+    #[pyo3(get)]
+    rotor_speed_cmd: Option<Py<PyArray<f64, numpy::Ix2>>>,
+    /// Commanded tilts, rad, (N, 4); None without actuators.
+    #[pyo3(get)]
+    tilt_cmd: Option<Py<PyArray<f64, numpy::Ix2>>>,
+    /// Wrench [Fz, Mx, My, Mz] the allocation could not deliver, (N, 4); None without actuators.
+    #[pyo3(get)]
+    undelivered: Option<Py<PyArray<f64, numpy::Ix2>>>,
+    /// Allocation status per sample as an index into `qtra.ALLOC_STATUS`, (N,); None without actuators.
+    #[pyo3(get)]
+    allocation_status: Option<Py<PyArray<u8, numpy::Ix1>>>,
     /// Metric name -> (3,) array (roll, pitch, yaw).
     #[pyo3(get)]
     metrics: Py<PyDict>,
@@ -295,9 +342,21 @@ impl SimResult {
         job: &Job,
         kind: ControllerKind,
         scenario: ScenarioKind,
-        plant: &'static str,
     ) -> Result<SimResult, Error> {
         let internal = |e: PyErr| Error::Internal(e.to_string());
+        let has_actuators = !traj.allocation_status.is_empty();
+        let quad = |v: Vec<f64>| -> Result<Option<Py<PyArray<f64, numpy::Ix2>>>, Error> {
+            if has_actuators {
+                rows(py, v, 4).map(Some)
+            } else {
+                Ok(None)
+            }
+        };
+        let status: Vec<u8> = traj
+            .allocation_status
+            .iter()
+            .map(|s| ALLOC_STATUS.iter().position(|a| a == s).unwrap_or(u8::MAX as usize) as u8)
+            .collect();
         let metrics = traj.metrics.ok_or_else(|| Error::Internal("run returned no metrics".into()))?;
         Ok(SimResult {
             t: col(py, traj.t),
@@ -311,11 +370,17 @@ impl SimResult {
             integrator: rows(py, traj.integrator, 3)?,
             fault: col(py, traj.fault),
             saturated: rows(py, traj.saturated, 3)?,
+            rotor_speed: quad(traj.rotor_speed)?,
+            tilt: quad(traj.tilt)?,
+            rotor_speed_cmd: quad(traj.rotor_speed_cmd)?,
+            tilt_cmd: quad(traj.tilt_cmd)?,
+            undelivered: quad(traj.undelivered)?,
+            allocation_status: if has_actuators { Some(col(py, status)) } else { None },
             metrics: metrics_dict(py, &metrics).map_err(internal)?.unbind(),
             gains: gains_dict(py, &job.gains).map_err(internal)?.unbind(),
             controller: kind.name(),
             scenario: scenario.name(),
-            plant,
+            plant: job.plant.name(),
             dt: job.config.dt,
             duration: job.config.duration,
             seed: job.config.seed,

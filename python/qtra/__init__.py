@@ -36,6 +36,7 @@ from qtra._qtra import (
     BatchResult,
     QtraError,
     SimResult,
+    AllocResult,
     __version__,
 )
 
@@ -51,6 +52,9 @@ __all__ = [
     "simulate",
     "simulate_many",
     "default_gains",
+    "allocate",
+    "effectiveness",
+    "AllocResult",
     "__version__",
 ]
 
@@ -130,3 +134,33 @@ def default_gains(controller: str) -> dict[str, np.ndarray]:
     return _qtra.default_gains(controller)
 
 
+
+
+def allocate(
+    wrench: Sequence[float] | npt.ArrayLike,
+    *,
+    method: str = "socp",
+    failed_rotor: int | None = None,
+) -> AllocResult:
+    """Control allocation of the tilt-rotor (MODEL.md §3).
+
+    Args:
+        wrench: the desired [Fz, Mx, My, Mz] (N, N·m).
+        method: ``"socp"`` (clarabel, the constrained optimum) or ``"fast"``
+            (the core's no-alloc pseudo-inverse with priority desaturation,
+            the real-time fallback).
+        failed_rotor: None or the index 0-3 of a rotor that produces nothing.
+
+    Returns:
+        An :class:`AllocResult` with ``thrusts`` (4,) N, ``tilts`` (4,) rad,
+        ``achieved`` (4,) the wrench actually produced, ``undelivered`` (4,)
+        and ``status`` (one of :data:`ALLOC_STATUS`).
+    """
+    return _qtra.allocate(wrench, method, failed_rotor)
+
+
+def effectiveness() -> dict[str, object]:
+    """The effectiveness matrix (rows Fz, Mx, My, Mz, Fx; columns the rotors'
+    vertical and horizontal thrust components), the rotor geometry and the
+    limits that allocation uses."""
+    return _qtra.effectiveness()

@@ -116,3 +116,24 @@ def simulate_many(
     after: float,
 ) -> BatchResult: ...
 def default_gains(controller: str) -> dict[str, npt.NDArray[np.float64]]: ...
+
+class AllocResult:
+    """The outcome of one allocation."""
+
+    @property
+    def thrusts(self) -> npt.NDArray[np.float64]: ...  # (4,) N
+    @property
+    def tilts(self) -> npt.NDArray[np.float64]: ...  # (4,) rad
+    @property
+    def achieved(self) -> npt.NDArray[np.float64]: ...  # (4,) [Fz, Mx, My, Mz]
+    @property
+    def undelivered(self) -> npt.NDArray[np.float64]: ...  # (4,) wanted - achieved
+    @property
+    def status(self) -> str: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def failed_rotor(self) -> int | None: ...
+
+def allocate(wrench: npt.ArrayLike, method: str, failed_rotor: int | None) -> AllocResult: ...
+def effectiveness() -> dict[str, object]: ...

@@ -20,6 +20,7 @@
 
 use pyo3::prelude::*;
 
+mod alloc;
 mod args;
 mod batch;
 mod error;
@@ -43,5 +44,8 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::default_gains, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
+    m.add_class::<alloc::AllocResult>()?;
+    m.add_function(wrap_pyfunction!(alloc::allocate, m)?)?;
+    m.add_function(wrap_pyfunction!(alloc::effectiveness, m)?)?;
     Ok(())
 }

@@ -20,7 +20,7 @@ and the value. The public surface is ``shared/spec/API.md``.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 
 import numpy as np
@@ -37,6 +37,7 @@ from qtra._qtra import (
     QtraError,
     SimResult,
     AllocResult,
+    MinimizeResult,
     __version__,
 )
 
@@ -55,6 +56,8 @@ __all__ = [
     "allocate",
     "effectiveness",
     "AllocResult",
+    "minimize",
+    "MinimizeResult",
     "__version__",
 ]
 
@@ -164,3 +167,34 @@ def effectiveness() -> dict[str, object]:
     vertical and horizontal thrust components), the rotor geometry and the
     limits that allocation uses."""
     return _qtra.effectiveness()
+
+
+def minimize(
+    function: str | Callable[[np.ndarray], float],
+    dim: int,
+    *,
+    bounds: tuple[float, float] | tuple[npt.ArrayLike, npt.ArrayLike] = (-5.12, 5.12),
+    evaluations: int = 20000,
+    method: str = "mcbdcs",
+    seed: int = 0,
+    threads: int | None = None,
+) -> MinimizeResult:
+    """Minimise a function on a box with M-CBDCS (MODEL.md §8) or the
+    single-swarm global-best PSO baseline.
+
+    Args:
+        function: a built-in test function ("sphere", "rosenbrock",
+            "rastrigin", "ackley", "griewank"), evaluated in Rust, or a Python
+            callable taking a (dim,) array and returning a float.
+        dim: the dimension.
+        bounds: (lo, hi), each a number or a length-dim sequence.
+        evaluations: the evaluation budget.
+        method: "mcbdcs" or "pso".
+        seed: the same seed gives the same result for any ``threads``.
+        threads: worker threads; None uses all cores.
+
+    Returns:
+        A :class:`MinimizeResult` with ``.x``, ``.fun``, ``.evaluations`` and
+        ``.history`` (the best cost after each iteration).
+    """
+    return _qtra.minimize(function, dim, bounds, evaluations, method, seed, threads)

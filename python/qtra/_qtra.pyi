@@ -2,7 +2,7 @@
 ``qtra`` instead: its functions give these their API.md defaults."""
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -137,3 +137,35 @@ class AllocResult:
 
 def allocate(wrench: npt.ArrayLike, method: str, failed_rotor: int | None) -> AllocResult: ...
 def effectiveness() -> dict[str, object]: ...
+
+class MinimizeResult:
+    """The outcome of a minimisation."""
+
+    @property
+    def x(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def fun(self) -> float: ...
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def history(self) -> npt.NDArray[np.float64]: ...  # best cost per iteration
+    @property
+    def history_evaluations(self) -> npt.NDArray[np.uint64]: ...
+    @property
+    def termination(self) -> str: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def elapsed(self) -> float: ...
+
+def minimize(
+    function: str | Callable[[npt.NDArray[np.float64]], float],
+    dim: int,
+    bounds: tuple[float, float] | tuple[npt.ArrayLike, npt.ArrayLike],
+    evaluations: int,
+    method: str,
+    seed: int,
+    threads: int | None,
+) -> MinimizeResult: ...

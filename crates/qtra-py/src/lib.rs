@@ -24,6 +24,7 @@ mod alloc;
 mod args;
 mod batch;
 mod error;
+mod optim;
 mod sim;
 
 pub use error::{Error, QtraError};
@@ -45,6 +46,8 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::default_gains, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
     m.add_class::<alloc::AllocResult>()?;
+    m.add_class::<optim::MinimizeResult>()?;
+    m.add_function(wrap_pyfunction!(optim::minimize, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::effectiveness, m)?)?;
     Ok(())

@@ -1,0 +1,107 @@
+"""minimize: API shape, determinism across threads, Python callables, errors."""
+
+import numpy as np
+import pytest
+
+import qtra
+
+FUNCTIONS = ("sphere", "rosenbrock", "rastrigin", "ackley", "griewank")
+
+
+@pytest.mark.parametrize("method", ["mcbdcs", "pso"])
+@pytest.mark.parametrize("name", FUNCTIONS)
+def test_builtin_functions_improve_and_report_their_budget(name, method):
+    r = qtra.minimize(name, 5, evaluations=4000, method=method, seed=1)
+    assert r.x.shape == (5,) and r.x.dtype == np.float64
+    assert r.evaluations == 4000 and r.method == method
+    assert np.all(np.abs(r.x) <= 5.12)
+    h = r.history
+    assert h.ndim == 1 and len(h) in (r.iterations, r.iterations + 1)
+    assert len(r.history_evaluations) == len(h) and r.history_evaluations[-1] == r.evaluations
+    assert np.all(np.diff(h) <= 0)  # the best never gets worse
+    assert h[-1] == r.fun and r.fun < h[0]
+
+
+def test_same_seed_same_result_for_any_threads():
+    a = qtra.minimize("rastrigin", 10, evaluations=5000, seed=7, threads=1)
+    b = qtra.minimize("rastrigin", 10, evaluations=5000, seed=7, threads=2)
+    c = qtra.minimize("rastrigin", 10, evaluations=5000, seed=7)
+    assert a.fun == b.fun == c.fun
+    np.testing.assert_array_equal(a.x, b.x)
+    d = qtra.minimize("rastrigin", 10, evaluations=5000, seed=8)
+    assert d.fun != a.fun
+
+
+def test_a_python_callable_agrees_with_the_builtin_of_the_same_function():
+    sphere = lambda x: float(np.sum(x * x))  # noqa: E731
+    py = qtra.minimize(sphere, 4, evaluations=3000, seed=2, threads=2)
+    rs = qtra.minimize("sphere", 4, evaluations=3000, seed=2)
+    assert py.fun == pytest.approx(rs.fun, rel=1e-12, abs=1e-300)
+    np.testing.assert_allclose(py.x, rs.x, rtol=1e-12)
+    assert py.fun < 1e-6
+
+
+def test_per_dimension_bounds_are_respected():
+    lo, hi = np.array([1.0, -2.0, 0.5]), np.array([2.0, -1.0, 0.75])
+    seen = []
+
+    def f(x):
+        seen.append(x.copy())
+        return float(np.sum(x**2))
+
+    r = qtra.minimize(f, 3, bounds=(lo, hi), evaluations=600, threads=1)
+    seen = np.array(seen)
+    assert np.all(seen >= lo) and np.all(seen <= hi)
+    np.testing.assert_allclose(r.x, [1.0, -1.0, 0.5], atol=1e-3)
+
+
+def test_an_exception_in_the_callable_is_raised_and_stops_the_run():
+    calls = []
+
+    def f(x):
+        calls.append(1)
+        if len(calls) > 50:
+            raise ZeroDivisionError("boom")
+        return 1.0
+
+    with pytest.raises(ZeroDivisionError, match="boom"):
+        qtra.minimize(f, 3, evaluations=100000)
+    assert len(calls) < 2000  # stopped soon after, not at the budget
+
+
+@pytest.mark.parametrize("ret", ["a", None, [1.0], True, 1j])
+def test_a_callable_returning_a_non_number_is_a_qtra_error(ret):
+    with pytest.raises(qtra.QtraError, match="function must return a real number"):
+        qtra.minimize(lambda x: ret, 3, evaluations=200)
+
+
+def test_a_nan_returning_callable_ranks_worst_but_does_not_fail():
+    r = qtra.minimize(lambda x: float("nan") if x[0] > 0 else float(np.sum(x**2)), 2, evaluations=2000)
+    assert np.isfinite(r.fun) and r.x[0] <= 0
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(function="foo"), 'unknown function "foo"'),
+        (dict(function=3), "function must be a callable"),
+        (dict(dim=0), r"dim must be an integer in \[1, 10000\], got 0"),
+        (dict(dim=2.5), "dim must be an integer"),
+        (dict(dim="3"), "dim must be an integer"),
+        (dict(bounds=(1.0, 0.0)), "bounds.hi"),
+        (dict(bounds=(0.0,)), "bounds must be a pair"),
+        (dict(bounds="ab"), "bounds must be a pair"),
+        (dict(bounds=(0.0, np.inf)), "must be finite"),
+        (dict(bounds=([0, 0], [1, 1, 1])), "bounds lo must have 1 or dim=3 values, got 2"),
+        (dict(evaluations=0), "evaluations must be an integer"),
+        (dict(evaluations=1.5), "evaluations must be an integer"),
+        (dict(method="ga"), 'unknown method "ga"; expected one of: mcbdcs, pso'),
+        (dict(seed=-1), "seed must be an integer"),
+        (dict(threads=0), "threads must be None or an integer >= 1"),
+    ],
+)
+def test_bad_minimize_arguments(kwargs, match):
+    args = dict(function="sphere", dim=3, evaluations=100)
+    args.update(kwargs)
+    with pytest.raises(qtra.QtraError, match=match):
+        qtra.minimize(args.pop("function"), args.pop("dim"), **args)

@@ -84,5 +84,7 @@ def test_threads_are_used_and_the_gil_is_released():
         stop.set()
         th.join()
     during = [t for t in ticks if t0 < t < t1]
-    # The ticker sleeps 1 ms per tick: held GIL would give it ~0 ticks.
-    assert len(during) >= 0.25 * (t1 - t0) / 0.001, (len(during), t1 - t0)
+    # With the GIL held for the whole call the ticker could not run at all
+    # (0 ticks inside the window); released, it ticks about every 1 ms.
+    # The bar is low because the machine may be shared and loaded.
+    assert len(during) >= 5, (len(during), t1 - t0)

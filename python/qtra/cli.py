@@ -99,7 +99,7 @@ def reproduce(out: Path, quick: bool = False, tune: bool = False) -> int:
     mode = f"{'quick ' if quick else ''}{duration:g} s runs at 1 kHz, {'tuned' if tuned else 'shipped'} parameters"
     report.write_markdown(runs, out / "metrics.md", preamble=f"qtra {qtra.__version__}: {mode}.")
     report.write_csv(runs, out / "metrics.csv")
-    gains = {c: {k: [float(x) for x in v] for k, v in runs[scenarios[0]][c].gains.items()} for c in controllers}
+    gains = {c: {k: v.tolist() for k, v in runs[scenarios[0]][c].gains.items()} for c in controllers}
     (out / "gains.json").write_text(json.dumps(gains, indent=2))
 
     elapsed = time.perf_counter() - t_start

@@ -146,12 +146,31 @@ def attitude_figure(results: Sequence[SimResult], title: str | None = None, inse
     return fig
 
 
+def draw_signal(ax, t: np.ndarray, y: np.ndarray, color: str | None, bins: int = 500) -> None:
+    """Draws y(t); a long signal as its min–max band per time bin (filled)
+    plus the bin means. A chattering torque drawn sample by sample is a solid
+    block of long strokes that is slow to render and hides nothing more than
+    the band shows: at the panel's resolution the two look the same."""
+    n = len(t)
+    if n <= 4 * bins:
+        ax.plot(t, y, color=color, lw=0.7)
+        return
+    edges = np.linspace(0, n, bins + 1).astype(int)
+    seg = np.minimum.reduceat(y, edges[:-1]), np.maximum.reduceat(y, edges[:-1]), np.add.reduceat(y, edges[:-1])
+    lo, hi, total = seg
+    mean = total / np.diff(edges)
+    tc = t[edges[:-1]]
+    ax.fill_between(tc, lo, hi, color=color, alpha=0.45, lw=0, step="post")
+    ax.plot(tc, mean, color=color, lw=0.7)
+
+
 def signal_figure(
     results: Sequence[SimResult], attr: str, ylabel: str, title: str, names: Sequence[str] = CHANNELS
 ) -> Figure:
     """One (N, 3) array attribute of each result: a grid with a row per
     channel and a column per controller (chattering signals drawn over each
-    other would hide one another). Results whose signal is all NaN (a
+    other would hide one another); long signals as min–max bands
+    (:func:`draw_signal`). Results whose signal is all NaN (a
     controller without it) are left out; rows share their y range."""
     shown = [r for r in results if np.isfinite(getattr(r, attr)).any()]
     ncol = max(1, len(shown))
@@ -162,7 +181,7 @@ def signal_figure(
         axes[0, j].set_title(res.controller, color=COLORS.get(res.controller, "black"), fontsize=11)
         for ch in range(3):
             ax = axes[ch, j]
-            ax.plot(res.t, getattr(res, attr)[:, ch], color=COLORS.get(res.controller), lw=0.6)
+            draw_signal(ax, res.t, getattr(res, attr)[:, ch], COLORS.get(res.controller))
             ax.grid(True, alpha=0.3)
             ax.tick_params(labelsize=8)
     for ch in range(3):

@@ -1,0 +1,117 @@
+"""How fast is qtra against the loop one would write in numpy?
+
+The same closed loop — smc_sat (the shipped gains) on Case 1 (`step`) with
+the nominal model of MODEL.md §2, u clamped to (12, 12, 4) N·m, classical
+RK4 with the command held, h = 1 ms, 10 s — run three ways:
+
+1. ``qtra.simulate("smc_sat", "step")`` (Rust, every sample recorded, the
+   arrays handed to numpy without a copy);
+2. the Rust ``runner::run`` timed inside Rust (``--rust``: builds and runs
+   ``cargo run --release -p qtra-py --example time_run``): the binding's
+   overhead is the ratio of 1 to 2;
+3. a straightforward numpy loop of the same equations (numpy 3-vectors and
+   3×3 matrices per step), checked against qtra's trajectory.
+
+Best-of-R wall times (the minimum is the least noisy estimate on a shared
+machine).
+
+    python python/examples/bench_vs_numpy.py [--reps 20] [--rust] [--quick]
+"""
+
+import argparse
+import re
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+import qtra
+
+IXX, IYY, IZZ, IXZ = 4.568, 3.109, 2.796, 0.028
+I = np.array([[IXX, 0.0, -IXZ], [0.0, IYY, 0.0], [-IXZ, 0.0, IZZ]])
+GAMMA = np.linalg.inv(I)
+U_MAX = np.array([12.0, 12.0, 4.0])
+TARGET = np.radians([3.0, 1.0, 2.0])
+
+
+def numpy_loop(c, eta, phi, duration=10.0, h=1e-3):
+    """MODEL.md §4 with the smc_sat law of §5, one numpy step at a time."""
+    n = int(round(duration / h))
+    x = np.zeros(6)
+    states = np.empty((n, 6))
+
+    def f(w):
+        return -GAMMA @ np.cross(w, I @ w)
+
+    def deriv(x, u):
+        acc = f(x[1::2]) + GAMMA @ u
+        return np.array([x[1], acc[0], x[3], acc[1], x[5], acc[2]])
+
+    for k in range(n):
+        e, ed = x[0::2] - TARGET, x[1::2]
+        s = c * e + ed
+        u = I @ (-c * ed - f(x[1::2]) - eta * np.clip(s / phi, -1.0, 1.0))
+        u = np.clip(u, -U_MAX, U_MAX)
+        states[k] = x
+        k1 = deriv(x, u)
+        k2 = deriv(x + 0.5 * h * k1, u)
+        k3 = deriv(x + 0.5 * h * k2, u)
+        k4 = deriv(x + h * k3, u)
+        x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return states
+
+
+def best_of(fn, reps):
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), float(np.median(times)), out
+
+
+def rust_time(reps: int) -> float | None:
+    root = Path(__file__).resolve().parents[2]
+    cmd = ["cargo", "run", "--quiet", "--release", "-p", "qtra-py", "--example", "time_run", "--",
+           "smc_sat", "step", str(reps)]
+    try:
+        out = subprocess.run(cmd, cwd=root, capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError) as e:
+        print(f"(rust timing unavailable: {e})")
+        return None
+    print("  " + out.strip())
+    m = re.search(r"best ([0-9.]+) ms", out)
+    return float(m.group(1)) * 1e-3 if m else None
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--reps", type=int, default=20)
+    ap.add_argument("--numpy-reps", type=int, default=2)
+    ap.add_argument("--rust", action="store_true", help="also time runner::run inside Rust (needs cargo)")
+    ap.add_argument("--quick", action="store_true", help="1 s runs, few repetitions (a smoke test)")
+    args = ap.parse_args()
+    duration = 1.0 if args.quick else 10.0
+    reps, nreps = (3, 1) if args.quick else (args.reps, args.numpy_reps)
+
+    g = qtra.default_gains("smc_sat")
+    c, eta, phi = (np.asarray(g[k], float) for k in ("c", "eta", "phi"))
+    qtra.simulate("smc_sat", "step", duration=duration)  # warm-up (page faults, imports)
+    q_best, q_med, res = best_of(lambda: qtra.simulate("smc_sat", "step", duration=duration), reps)
+    n_best, n_med, states = best_of(lambda: numpy_loop(c, eta, phi, duration), nreps)
+    err = float(np.abs(states - res.state).max())
+    print(f"closed loop smc_sat/step, {duration:g} s at 1 kHz ({len(res)} steps):")
+    print(f"  qtra.simulate : best {q_best * 1e3:8.3f} ms  median {q_med * 1e3:8.3f} ms  ({reps} reps)")
+    print(f"  numpy loop    : best {n_best * 1e3:8.1f} ms  median {n_med * 1e3:8.1f} ms  ({nreps} reps)")
+    print(f"  speed-up      : {n_best / q_best:8.0f}x   (same trajectory: max |Δx| = {err:.2e})")
+    if args.rust:
+        r = rust_time(max(reps, 20))
+        if r is not None and not args.quick:
+            print(f"  python / rust : {q_best / r:8.3f}x  (qtra.simulate best over runner::run best)")
+    if err > 1e-9:
+        raise SystemExit(f"numpy loop and qtra disagree by {err:.3e} rad")
+
+
+if __name__ == "__main__":
+    main()

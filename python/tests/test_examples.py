@@ -1,0 +1,87 @@
+"""Every example in python/examples runs (reduced sizes, --quick) and writes
+what it says; the reproduce command runs end to end."""
+
+import csv
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run(args, cwd, timeout=300):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
+
+
+def test_every_example_is_listed_here():
+    assert {p.name for p in EXAMPLES.glob("*.py")} == set(EXAMPLE_OUTPUTS)
+
+
+EXAMPLE_OUTPUTS = {
+    "quickstart.py": ["quickstart.png"],
+    "monte_carlo.py": ["monte_carlo.png"],
+    "bench_vs_numpy.py": [],
+}
+
+
+@pytest.mark.parametrize("name", sorted(EXAMPLE_OUTPUTS))
+def test_example_runs_quick(name, tmp_path):
+    args = [str(EXAMPLES / name), "--quick"]
+    if EXAMPLE_OUTPUTS[name]:
+        args += ["--out", str(tmp_path)]
+    p = run(args, tmp_path)
+    assert p.returncode == 0, p.stdout + p.stderr
+    for out in EXAMPLE_OUTPUTS[name]:
+        f = tmp_path / out
+        assert f.exists() and f.stat().st_size > 10_000, out
+        assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_qtra_reproduce_quick(tmp_path):
+    import qtra
+
+    t0 = time.perf_counter()
+    p = run(["-m", "qtra.cli", "reproduce", "--quick", "--out", str(tmp_path / "res")], tmp_path)
+    elapsed = time.perf_counter() - t0
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert elapsed < 60, elapsed
+    out = tmp_path / "res"
+    for i, s in zip((7, 8, 9, 10), qtra.SCENARIOS):
+        for name in (f"figure{i}_{s}.png", f"control_{s}.png"):
+            assert (out / name).stat().st_size > 20_000, name
+    if "annsmc" in qtra.CONTROLLERS:
+        assert (out / "mu_step.png").exists()
+    rows = list(csv.DictReader(open(out / "metrics.csv")))
+    assert len(rows) == len(qtra.SCENARIOS) * len(qtra.METRICS) * 3
+    assert set(qtra.CONTROLLERS) <= set(rows[0])
+    assert all(r["best"] == "" or set(r["best"].split()) <= set(qtra.CONTROLLERS) for r in rows)
+    # The best of a row really is the smallest finite value of that row.
+    for r in rows:
+        vals = {c: float(r[c]) for c in qtra.CONTROLLERS}
+        finite = {c: v for c, v in vals.items() if v == v}
+        if finite:
+            assert vals[r["best"].split()[0]] == min(finite.values()), r
+    md = (out / "metrics.md").read_text()
+    assert "**" in md and "## step" in md and "## tracking" in md
+    assert (out / "gains.json").exists()
+    # The one-screen summary.
+    lines = p.stdout.strip().splitlines()
+    assert len(lines) <= 30 and "done in" in lines[-1]
+    if "mcap" in getattr(qtra, "FEATURES", ()):
+        logs = sorted((out / "logs").glob("*.mcap"))
+        assert len(logs) == len(qtra.SCENARIOS) * len(qtra.CONTROLLERS)
+
+
+def test_console_script_is_installed():
+    import shutil
+
+    exe = shutil.which("qtra")
+    if exe is None:
+        pytest.skip("qtra console script not on PATH (package not pip-installed)")
+    p = subprocess.run([exe, "reproduce", "--help"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and "--quick" in p.stdout and "--tune" in p.stdout

@@ -174,7 +174,7 @@ def signal_figure(
     controller without it) are left out; rows share their y range."""
     shown = [r for r in results if np.isfinite(getattr(r, attr)).any()]
     ncol = max(1, len(shown))
-    fig = Figure(figsize=(max(6.0, 2.6 * ncol), 6.5), layout="constrained")
+    fig = Figure(figsize=(max(8.5, 2.6 * ncol), 6.5), layout="constrained")
     axes = np.atleast_2d(fig.subplots(3, ncol, sharex=True, sharey="row", squeeze=False))
     fig.suptitle(title, fontsize=13)
     for j, res in enumerate(shown):
@@ -206,6 +206,6 @@ def mu_figure(results: Sequence[SimResult], title: str | None = None) -> Figure:
     """μ_N of eq (22) for the controllers that have it."""
     scenario = results[0].scenario if results else ""
     return signal_figure(
-        results, "mu", "μ_N", title or f"Adaptive switching factor μ_N — {SCENARIO_TITLES.get(scenario, scenario)}",
+        results, "mu", "μ_N", title or f"μ_N, eq (22) — {SCENARIO_TITLES.get(scenario, scenario)}",
         names=("roll", "pitch", "yaw"),
     )

@@ -26,6 +26,7 @@ EXAMPLE_OUTPUTS = {
     "quickstart.py": ["quickstart.png"],
     "monte_carlo.py": ["monte_carlo.png"],
     "bench_vs_numpy.py": [],
+    "compare_allocators.py": ["compare_allocators.png"],
 }
 
 

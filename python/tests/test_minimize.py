@@ -105,3 +105,20 @@ def test_bad_minimize_arguments(kwargs, match):
     args.update(kwargs)
     with pytest.raises(qtra.QtraError, match=match):
         qtra.minimize(args.pop("function"), args.pop("dim"), **args)
+
+
+def test_minimize_works_in_a_forked_child():
+    import os
+
+    if not hasattr(os, "fork"):
+        pytest.skip("needs os.fork")
+    parent = qtra.minimize("sphere", 4, evaluations=1000, seed=1)  # the pool is used before the fork
+    pid = os.fork()
+    if pid == 0:
+        ok = False
+        try:
+            ok = qtra.minimize("sphere", 4, evaluations=1000, seed=1).fun == parent.fun
+        finally:
+            os._exit(0 if ok else 1)
+    _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0

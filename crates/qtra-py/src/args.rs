@@ -87,3 +87,10 @@ pub fn vector(arg: &str, obj: &Bound<'_, PyAny>) -> Result<(Vec<f64>, Vec<usize>
     let values: Vec<f64> = ro.as_array().iter().copied().collect();
     Ok((values, shape))
 }
+
+/// The thread count for a parallel call: the user's, or every core. Always
+/// a number, so that each call gets its own rayon pool (see `batch`'s note
+/// on fork safety) instead of rayon's global one.
+pub fn pool_size(threads: Option<usize>) -> usize {
+    threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+}

@@ -144,11 +144,10 @@ pub fn simulate_many<'py>(
             Ok((sink.0.finish(), sink.1.max))
         };
         let results = py.detach(|| -> Result<Vec<(Metrics, [f64; 3])>, Error> {
-            let mut builder = rayon::ThreadPoolBuilder::new();
-            if let Some(n) = threads {
-                builder = builder.num_threads(n);
-            }
-            let pool = builder.build().map_err(|e| Error::Internal(format!("thread pool: {e}")))?;
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(args::pool_size(threads))
+                .build()
+                .map_err(|e| Error::Internal(format!("thread pool: {e}")))?;
             let r = pool.install(|| (0..m).into_par_iter().map(run_one).collect::<Result<Vec<_>, _>>());
             Ok(r?)
         })?;

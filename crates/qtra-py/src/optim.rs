@@ -97,7 +97,8 @@ pub fn minimize<'py>(
         let method_name = args::choice("method", method, &["mcbdcs", "pso"])?;
         let method = Method::from_name(method_name)?;
         let seed = args::seed("seed", seed)?;
-        let threads = args::threads(threads)?;
+        // A dedicated pool per call, never rayon's global one: fork-safe.
+        let threads = Some(args::pool_size(args::threads(threads)?));
 
         let r: OptResult = if let Ok(name) = function.cast::<PyString>() {
             let name = name.to_cow().map_err(|_| Error::Arg("function name must be valid text".into()))?;

@@ -168,3 +168,25 @@ def test_rigid_body_plant_records_its_actuators():
     # Different truth model, same controller: close but not identical.
     assert not np.array_equal(res.state, nominal.state)
     assert np.abs(res.state[-1, 0::2] - nominal.state[-1, 0::2]).max() < np.radians(0.5)
+
+
+def test_stubs_and_all_cover_the_native_module():
+    """Every public name of qtra._qtra is in the hand-written stub and is
+    re-exported by qtra (its __all__)."""
+    import ast
+    import pathlib
+
+    from qtra import _qtra
+
+    stub = pathlib.Path(qtra.__file__).with_name("_qtra.pyi")
+    tree = ast.parse(stub.read_text())
+    declared = set()
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            declared.add(node.name)
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            declared.add(node.target.id)
+    public = {n for n in dir(_qtra) if not n.startswith("_")} | {"__version__"}
+    assert public <= declared, public - declared
+    assert public - {"__version__"} <= set(qtra.__all__) | {"__version__"}, public - set(qtra.__all__)
+    assert (pathlib.Path(qtra.__file__).with_name("py.typed")).exists()

@@ -30,6 +30,7 @@ from qtra import _qtra
 from qtra._qtra import (
     ALLOC_STATUS,
     CONTROLLERS,
+    FEATURES,
     METRICS,
     PLANTS,
     SCENARIOS,
@@ -47,6 +48,7 @@ __all__ = [
     "PLANTS",
     "METRICS",
     "ALLOC_STATUS",
+    "FEATURES",
     "QtraError",
     "SimResult",
     "BatchResult",

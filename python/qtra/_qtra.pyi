@@ -13,6 +13,7 @@ SCENARIOS: tuple[str, ...]
 PLANTS: tuple[str, ...]
 METRICS: tuple[str, ...]
 ALLOC_STATUS: tuple[str, ...]
+FEATURES: tuple[str, ...]  # optional parts built in: 'mcap', 'socp', 'tune'
 
 class QtraError(ValueError):
     """Invalid input; the message names the argument and the offending value."""

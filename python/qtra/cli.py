@@ -36,7 +36,7 @@ FIGURE_NUMBER = {"step": 7, "noise": 8, "disturbance": 9, "tracking": 10}
 
 
 def _has_mcap() -> bool:
-    return "mcap" in getattr(qtra, "FEATURES", ())
+    return "mcap" in qtra.FEATURES
 
 
 def _tune_all(scenarios: tuple[str, ...], quick: bool, progress: bool) -> dict[str, dict]:

@@ -73,7 +73,7 @@ def test_qtra_reproduce_quick(tmp_path):
     # The one-screen summary.
     lines = p.stdout.strip().splitlines()
     assert len(lines) <= 30 and "done in" in lines[-1]
-    if "mcap" in getattr(qtra, "FEATURES", ()):
+    if "mcap" in qtra.FEATURES:
         logs = sorted((out / "logs").glob("*.mcap"))
         assert len(logs) == len(qtra.SCENARIOS) * len(qtra.CONTROLLERS)
 

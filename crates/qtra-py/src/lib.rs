@@ -29,6 +29,9 @@ mod sim;
 
 pub use error::{Error, QtraError};
 
+/// Optional parts of this build, as `qtra.FEATURES`.
+pub const FEATURES: &[&str] = &[];
+
 /// The native half of `qtra`; import `qtra`, not this.
 #[pymodule]
 fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -38,6 +41,9 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SCENARIOS", sim::tuple(py, sim::scenario_names())?)?;
     m.add("PLANTS", sim::tuple(py, sim::plant_names())?)?;
     m.add("ALLOC_STATUS", sim::tuple(py, sim::ALLOC_STATUS.iter().map(|s| s.name()).collect())?)?;
+    // Optional parts this build has: "mcap" (simulate(log=...)), "socp"
+    // (allocate(method="socp")), "tune" (qtra.tune).
+    m.add("FEATURES", sim::tuple(py, FEATURES.to_vec())?)?;
     m.add("METRICS", sim::tuple(py, qtra_core::metrics::NAMES.to_vec())?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<sim::SimResult>()?;

@@ -20,7 +20,7 @@ and the value. The public surface is ``shared/spec/API.md``.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 
 import numpy as np
@@ -28,13 +28,17 @@ import numpy.typing as npt
 
 from qtra import _qtra
 from qtra._qtra import (
+    ALLOC_STATUS,
     CONTROLLERS,
+    FEATURES,
     METRICS,
     PLANTS,
     SCENARIOS,
     BatchResult,
     QtraError,
     SimResult,
+    AllocResult,
+    MinimizeResult,
     __version__,
 )
 
@@ -43,12 +47,19 @@ __all__ = [
     "SCENARIOS",
     "PLANTS",
     "METRICS",
+    "ALLOC_STATUS",
+    "FEATURES",
     "QtraError",
     "SimResult",
     "BatchResult",
     "simulate",
     "simulate_many",
     "default_gains",
+    "allocate",
+    "effectiveness",
+    "AllocResult",
+    "minimize",
+    "MinimizeResult",
     "__version__",
 ]
 
@@ -128,3 +139,64 @@ def default_gains(controller: str) -> dict[str, np.ndarray]:
     return _qtra.default_gains(controller)
 
 
+
+
+def allocate(
+    wrench: Sequence[float] | npt.ArrayLike,
+    *,
+    method: str = "socp",
+    failed_rotor: int | None = None,
+) -> AllocResult:
+    """Control allocation of the tilt-rotor (MODEL.md §3).
+
+    Args:
+        wrench: the desired [Fz, Mx, My, Mz] (N, N·m).
+        method: ``"socp"`` (clarabel, the constrained optimum) or ``"fast"``
+            (the core's no-alloc pseudo-inverse with priority desaturation,
+            the real-time fallback).
+        failed_rotor: None or the index 0-3 of a rotor that produces nothing.
+
+    Returns:
+        An :class:`AllocResult` with ``thrusts`` (4,) N, ``tilts`` (4,) rad,
+        ``achieved`` (4,) the wrench actually produced, ``undelivered`` (4,)
+        and ``status`` (one of :data:`ALLOC_STATUS`).
+    """
+    return _qtra.allocate(wrench, method, failed_rotor)
+
+
+def effectiveness() -> dict[str, object]:
+    """The effectiveness matrix (rows Fz, Mx, My, Mz, Fx; columns the rotors'
+    vertical and horizontal thrust components), the rotor geometry and the
+    limits that allocation uses."""
+    return _qtra.effectiveness()
+
+
+def minimize(
+    function: str | Callable[[np.ndarray], float],
+    dim: int,
+    *,
+    bounds: tuple[float, float] | tuple[npt.ArrayLike, npt.ArrayLike] = (-5.12, 5.12),
+    evaluations: int = 20000,
+    method: str = "mcbdcs",
+    seed: int = 0,
+    threads: int | None = None,
+) -> MinimizeResult:
+    """Minimise a function on a box with M-CBDCS (MODEL.md §8) or the
+    single-swarm global-best PSO baseline.
+
+    Args:
+        function: a built-in test function ("sphere", "rosenbrock",
+            "rastrigin", "ackley", "griewank"), evaluated in Rust, or a Python
+            callable taking a (dim,) array and returning a float.
+        dim: the dimension.
+        bounds: (lo, hi), each a number or a length-dim sequence.
+        evaluations: the evaluation budget.
+        method: "mcbdcs" or "pso".
+        seed: the same seed gives the same result for any ``threads``.
+        threads: worker threads; None uses all cores.
+
+    Returns:
+        A :class:`MinimizeResult` with ``.x``, ``.fun``, ``.evaluations`` and
+        ``.history`` (the best cost after each iteration).
+    """
+    return _qtra.minimize(function, dim, bounds, evaluations, method, seed, threads)

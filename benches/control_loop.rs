@@ -1,10 +1,17 @@
 //! Real-time control-loop timing: one closed-loop step (controller + RK4 on
-//! the nominal plant) and a whole 10 s / 1 kHz run, per controller.
-//! `cargo bench --bench control_loop`
+//! the nominal plant) and a whole 10 s / 1 kHz run, per controller (every
+//! entry of `ControllerKind::ALL`, so new controllers join by themselves);
+//! the RK4 step of both plants (the rigid body's 14-state ẋ alone, and its
+//! `Plant::step`, which also runs the fast allocator); the closed loop on the
+//! rigid-body plant. `cargo bench --bench control_loop`; the allocators have
+//! their own `benches/alloc.rs`, M-CBDCS `benches/mcbdcs.rs`; tails are in
+//! `benches/latency.rs`. Results and machine: `BENCHMARKS.md`.
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use qtra::core::nalgebra;
+use qtra::core::plant::RigidBodyDynamics;
 use qtra::core::prelude::*;
 
 fn simulation(kind: ControllerKind, scenario: Scenario, duration: f64) -> Simulation<AnyController, NominalPlant> {
@@ -46,6 +53,52 @@ fn rk4_nominal(c: &mut Criterion) {
     c.bench_function("rk4_step/nominal", |b| b.iter(|| plant.step(black_box(0.3), &u, 1e-3)));
 }
 
+fn rk4_rigid_body(c: &mut Criterion) {
+    let params = Params::default();
+    let scenario = Scenario::new(ScenarioKind::Disturbance);
+    let mut plant = RigidBodyPlant::new(&params, &scenario).unwrap();
+    plant.reset(&State::from([0.01, 0.1, -0.02, 0.05, 0.03, -0.1]));
+    let u = Vec3::new(1.0, -0.5, 0.2);
+    // ẋ of the rigid body alone: the plant's own dynamics, rebuilt here from
+    // its public parts, at its current state and held commands.
+    let model = NominalModel::new(params.inertia.scaled_diagonal(scenario.plant_inertia_scale));
+    let eff = Effectiveness::from_params(&params).unwrap();
+    let dynamics = RigidBodyDynamics {
+        model: &model,
+        eff: &eff,
+        k_thrust: params.k_thrust,
+        motor_tau: params.motor_tau,
+        servo_tau: params.servo_tau,
+        tilt_rate_max: params.tilt_rate_max,
+        failed: None,
+        disturbance: |t| scenario.disturbance_at(t),
+    };
+    plant.step(0.0, &u, 1e-3);
+    let x = *plant.state();
+    // Commands = the actuators' present values (a step near trim).
+    let (speeds, tilts) = (plant.rotor_speeds(), plant.tilts());
+    let cmd = nalgebra::SVector::<f64, 8>::from_fn(|i, _| if i < 4 { speeds[i] } else { tilts[i - 4] });
+    c.bench_function("rk4_step/rigid_body", |b| {
+        b.iter(|| rk4_step(&dynamics, black_box(0.3), black_box(&x), &cmd, 1e-3))
+    });
+    c.bench_function("plant_step/rigid_body (allocation + RK4)", |b| b.iter(|| plant.step(black_box(0.3), &u, 1e-3)));
+}
+
+fn rigid_body_loop(c: &mut Criterion) {
+    let mut group = c.benchmark_group("closed_loop_step_rigid_body");
+    group.throughput(Throughput::Elements(1));
+    let params = Params::default();
+    let scenario = Scenario::new(ScenarioKind::Disturbance);
+    for kind in ControllerKind::ALL {
+        let controller = AnyGains::default_for(kind).build(&params.inertia).unwrap();
+        let plant = RigidBodyPlant::new(&params, &scenario).unwrap();
+        let config = SimConfig { duration: 1.0e5, ..SimConfig::default() };
+        let mut sim = Simulation::new(controller, plant, scenario, &params, config).unwrap();
+        group.bench_function(kind.name(), |b| b.iter(|| black_box(sim.step())));
+    }
+    group.finish();
+}
+
 fn full_run(c: &mut Criterion) {
     let mut group = c.benchmark_group("run_10s_1kHz");
     group.sample_size(20);
@@ -67,5 +120,5 @@ fn full_run(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, closed_loop_step, controller_update, rk4_nominal, full_run);
+criterion_group!(benches, closed_loop_step, controller_update, rk4_nominal, rk4_rigid_body, rigid_body_loop, full_run);
 criterion_main!(benches);

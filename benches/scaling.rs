@@ -4,6 +4,10 @@
 //!   number of hidden units H = 4, 8, 16, 32, 64 (the const-generic
 //!   [`Rbf<H>`] of eq (27)): forward pass h(X), Wᵀh for three channels, and
 //!   the full analytic gradient (what tuning by gradient would need);
+//! - `units`: the const-generic controllers themselves, `Annsmc<H>` and
+//!   `Cnnsmc<H>` with their default layouts, at the same H: `update` alone
+//!   (fed a recorded closed loop of the same controller) and the whole
+//!   closed-loop step (a 10 s Case 3 run divided by its 10⁴ steps);
 //! - `duration`: one closed-loop run (construction, N steps into the
 //!   streaming metrics, `finish`) against duration 0.1 … 1000 s at 1 kHz,
 //!   per controller, plus `runner::run` (which also stores the trajectory,
@@ -76,6 +80,70 @@ fn rbf_point<const H: usize>(reps: usize) -> Value {
     json!({ "hidden_units": H, "forward_3ch_ns": forward, "gradient_3ch_ns": gradient })
 }
 
+/// `update` and closed-loop step of one controller type, ns.
+fn controller_point<C: Controller + Clone>(name: &str, units: usize, controller: C, reps: usize) -> Value {
+    let params = Params::default();
+    let scenario = Scenario::new(ScenarioKind::Disturbance);
+    let config = SimConfig::default();
+    let fresh = || {
+        let plant = NominalPlant::new(&params, &scenario).unwrap();
+        Simulation::new(controller.clone(), plant, scenario, &params, config).unwrap()
+    };
+    let steps = config.steps();
+    // The closed loop's own inputs, so that `update` sees real data.
+    let mut inputs = Vec::with_capacity(steps);
+    let mut recording = fresh();
+    while let Some(s) = recording.step() {
+        inputs.push((s.y, s.reference));
+    }
+    let mut c = controller.clone();
+    let update = per_call(reps, steps, |i| {
+        if i == 0 {
+            c.reset();
+        }
+        let (y, r) = &inputs[i];
+        black_box(c.update(black_box(y), r, config.dt));
+    });
+    let step = per_call(reps, 1, |_| {
+        let mut sim = fresh();
+        while let Some(s) = sim.step() {
+            black_box(s);
+        }
+    }) / steps as f64;
+    println!("{name:<7} H = {units:>2}: update {update:>7.1} ns   closed-loop step {step:>7.1} ns");
+    json!({ "controller": name, "hidden_units": units, "update_ns": update, "step_ns": step })
+}
+
+fn units_point<const H: usize>(reps: usize) -> Vec<Value> {
+    let inertia = Params::default().inertia;
+    vec![
+        controller_point("annsmc", H, Annsmc::new(AnnsmcGains::<H>::default(), &inertia).unwrap(), reps),
+        controller_point("cnnsmc", H, Cnnsmc::new(CnnsmcGains::<H>::default(), &inertia).unwrap(), reps),
+    ]
+}
+
+/// The primitives the RBF units are made of, ns per call (throughput, 1024
+/// independent inputs): `libm::exp` (what the no_std core uses), std's
+/// `f64::exp` (the platform libm), one division.
+fn primitives(reps: usize) -> Value {
+    let xs: Vec<f64> = (0..1024).map(|i| -0.02 * i as f64).collect();
+    let n = xs.len();
+    let libm_exp = per_call(reps, 100_000, |i| {
+        black_box(libm::exp(black_box(xs[i % n])));
+    });
+    let std_exp = per_call(reps, 100_000, |i| {
+        black_box(black_box(xs[i % n]).exp());
+    });
+    let div = per_call(reps, 100_000, |i| {
+        black_box(black_box(xs[i % n]) / black_box(0.7));
+    });
+    let empty = per_call(reps, 100_000, |i| {
+        black_box(black_box(xs[i % n]));
+    });
+    println!("libm::exp {libm_exp:.1} ns, f64::exp {std_exp:.1} ns, division {div:.1} ns, empty loop {empty:.1} ns");
+    json!({ "libm_exp_ns": libm_exp, "std_exp_ns": std_exp, "div_ns": div, "empty_ns": empty })
+}
+
 /// One metrics-only run of `duration` s: construction, N steps, finish.
 fn run_once(kind: ControllerKind, scenario: &Scenario, duration: f64) {
     let mut sim = common::simulation(kind, *scenario, duration);
@@ -119,6 +187,7 @@ fn duration_points(reps: usize) -> Vec<Value> {
 
 fn main() {
     let reps = if common::quick() { 5 } else { 21 };
+    let primitives = primitives(reps);
     let rbf = vec![
         rbf_point::<4>(reps),
         rbf_point::<8>(reps),
@@ -126,9 +195,17 @@ fn main() {
         rbf_point::<32>(reps),
         rbf_point::<64>(reps),
     ];
+    let units: Vec<Value> = [
+        units_point::<4>(reps),
+        units_point::<8>(reps),
+        units_point::<16>(reps),
+        units_point::<32>(reps),
+        units_point::<64>(reps),
+    ]
+    .concat();
     let duration = duration_points(if common::quick() { 3 } else { 7 });
     common::write_json(
         "scaling.json",
-        &json!({ "bench": "scaling", "machine": common::machine(), "rbf": rbf, "duration": duration }),
+        &json!({ "bench": "scaling", "machine": common::machine(), "primitives": primitives, "rbf": rbf, "units": units, "duration": duration }),
     );
 }

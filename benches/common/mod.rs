@@ -94,3 +94,31 @@ pub fn sched_policy() -> &'static str {
         _ => "unknown",
     }
 }
+
+/// The tuning problem the M-CBDCS benches time: smc_sat's nine gains
+/// (c, η, φ_b per channel) in a box around the shipped ones, cost = the sum
+/// over channels of ITAE + 10⁻³·chattering of a `duration` s Case 1 run at
+/// 1 kHz on the nominal plant — a closed-loop cost as `MODEL.md` §8
+/// describes (its own problem, so the benches do not depend on which
+/// fitness the tuner ships).
+pub fn tuning_problem(duration: f64) -> qtra::tune::FnProblem<impl Fn(&[f64]) -> f64 + Sync> {
+    let lo = [1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 0.005, 0.005, 0.005];
+    let hi = [20.0, 20.0, 20.0, 10.0, 10.0, 10.0, 0.2, 0.2, 0.2];
+    let bounds = qtra::tune::Bounds::new(lo.to_vec(), hi.to_vec()).unwrap();
+    qtra::tune::FnProblem::new(bounds, move |x: &[f64]| {
+        let params = Params::default();
+        let scenario = Scenario::new(ScenarioKind::Step);
+        let gains = SmcSatGains {
+            c: Vec3::new(x[0], x[1], x[2]),
+            eta: Vec3::new(x[3], x[4], x[5]),
+            phi: Vec3::new(x[6], x[7], x[8]),
+        };
+        let Ok(controller) = SmcSat::new(gains, &params.inertia) else { return f64::INFINITY };
+        let plant = NominalPlant::new(&params, &scenario).unwrap();
+        let config = SimConfig { duration, ..SimConfig::default() };
+        let m = qtra::core::runner::run_metrics(controller, plant, &scenario, &params, config).unwrap();
+        let itae: f64 = m.get("itae").unwrap().iter().sum();
+        let chattering: f64 = m.get("chattering").unwrap().iter().sum();
+        itae + 1e-3 * chattering
+    })
+}

@@ -11,7 +11,8 @@
 //!
 //! `floor --controller smc_sat --steps 10000` (defaults) on Case 1 (`step`),
 //! or `--scenario disturbance`. Without valgrind it also prints wall-clock
-//! ns per call, for the instructions-per-cycle estimate.
+//! ns per call, for the instructions-per-cycle estimate; `floor --clock`
+//! estimates the core clock from a chain of dependent adds.
 
 mod common;
 
@@ -48,7 +49,45 @@ fn floor_rk4(p: &mut NominalPlant, n: usize) {
     black_box(p.attitude());
 }
 
+/// The core clock, estimated from a chain of dependent integer adds (one
+/// cycle each on every x86 core since the P6): cycles per ns = GHz. There is
+/// no cycle counter under this VM (`perf stat` reports "not supported").
+#[cfg(target_arch = "x86_64")]
+fn clock_ghz() -> f64 {
+    let chain = |n: u64| {
+        let mut x = 0u64;
+        let one = black_box(1u64);
+        let t0 = Instant::now();
+        for _ in 0..n {
+            // 100 register-register adds, each depending on the previous one
+            // (an add of an immediate can be folded at rename on recent cores).
+            unsafe {
+                core::arch::asm!(
+                    ".rept 100", "add {x}, {one}", ".endr",
+                    x = inout(reg) x,
+                    one = in(reg) one,
+                    options(nomem, nostack),
+                );
+            }
+        }
+        black_box(x);
+        t0.elapsed().as_nanos() as f64
+    };
+    let n = 2_000_000;
+    let best = (0..7).map(|_| chain(n)).fold(f64::INFINITY, f64::min);
+    (n * 100) as f64 / best
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn clock_ghz() -> f64 {
+    f64::NAN
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "--clock") {
+        println!("clock ≈ {:.2} GHz (dependent-add chain, best of 7)", clock_ghz());
+        return;
+    }
     let name = arg("--controller").unwrap_or_else(|| "smc_sat".into());
     let kind = ControllerKind::from_name(&name).unwrap_or_else(|| panic!("unknown controller {name}"));
     let scenario_name = arg("--scenario").unwrap_or_else(|| "step".into());

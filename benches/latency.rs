@@ -17,7 +17,8 @@
 //! every sample (clamped at 0); raw figures are kept beside the corrected
 //! ones. The timings go into a preallocated buffer, and a counting global
 //! allocator checks that the timed loop allocated nothing; the histograms
-//! (hdrhistogram, 3 significant digits) are filled afterwards.
+//! (hdrhistogram, 3 significant digits) are filled afterwards. Every 2¹⁶
+//! steps the loop sleeps 30 ms, untimed (see [`PAUSE_EVERY`]).
 //!
 //! `cargo bench --bench latency` (`-- --quick` for 10⁵ steps). Writes
 //! `latency_<policy>.json` to `$QTRA_BENCH_OUT` (default
@@ -40,6 +41,22 @@ static GLOBAL: common::Counting = common::Counting;
 
 /// The period of a 1 kHz loop, ns.
 const BUDGET_NS: u64 = 1_000_000;
+
+/// Every this many steps the bench sleeps (untimed) for [`PAUSE`]: a busy
+/// loop under SCHED_FIFO would otherwise exceed the kernel's real-time
+/// budget (`sched_rt_runtime_us`, 95 % of each second) and be throttled
+/// for 50 ms — an artefact a real 1 kHz task, idle between periods, never meets.
+const PAUSE_EVERY: usize = 1 << 16;
+/// See [`PAUSE_EVERY`].
+const PAUSE: std::time::Duration = std::time::Duration::from_millis(30);
+
+/// The untimed pause of [`PAUSE_EVERY`].
+#[inline]
+fn maybe_pause(k: usize) {
+    if k % PAUSE_EVERY == PAUSE_EVERY - 1 {
+        std::thread::sleep(PAUSE);
+    }
+}
 
 /// Median cost of one `Instant::now()` pair, and its minimum, ns.
 fn timer_overhead(n: usize, buf: &mut Vec<u64>) -> (u64, u64) {
@@ -124,6 +141,7 @@ fn time_update(kind: ControllerKind, scenario: &Scenario, n: usize, buf: &mut Ve
         if k >= warm {
             buf.push((t1 - t0).as_nanos() as u64);
         }
+        maybe_pause(k);
     }
     common::allocations() - before
 }
@@ -143,6 +161,7 @@ fn time_step(kind: ControllerKind, scenario: &Scenario, n: usize, buf: &mut Vec<
         if k >= warm {
             buf.push((t1 - t0).as_nanos() as u64);
         }
+        maybe_pause(k);
     }
     common::allocations() - before
 }

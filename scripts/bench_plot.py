@@ -59,7 +59,7 @@ def latency(d, out):
         ax.set_xlabel("latency, ns (timer overhead subtracted)")
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("P(latency > x)")
-    axes[1].legend(fontsize=6, ncol=2)
+    axes[0].legend(fontsize=6, ncol=2, loc="lower left")
     save(fig, out, "latency_ccdf.png")
 
 
@@ -112,6 +112,7 @@ def tune(d, out):
     c = data["communities"]
     axes[1].plot([x["communities"] for x in c], [x["s_per_iteration"] * 1e3 for x in c], "o-")
     axes[1].set_xlabel("communities (40 particles)")
+    axes[1].set_ylabel("ms per iteration (1 thread)")
     axes[1].set_ylim(bottom=0)
     t = data["threads"]
     labels = [f"{x['particles']}p/{x['communities']}c" for x in t]

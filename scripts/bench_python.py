@@ -196,12 +196,14 @@ def main():
 
     base = runs.get("qtra_python_simulate", runs.get("qtra_rust_runner"))
     print(f"\nsmc_sat / step / nominal, {args.duration} s at 1 kHz ({n} steps); load {result['loadavg_at_start']}")
-    print(f"{'run':<30} {'median s':>10} {'× qtra':>9} {'max|Δangle|':>12} {'max|Δrate|':>12}")
+    print(f"{'run':<30} {'median s':>10} {'× qtra':>9} {'min s':>10} {'× qtra':>9} {'max|Δangle|':>12} {'max|Δrate|':>12}")
     for key, r in runs.items():
         ratio = r["median_s"] / base["median_s"] if base else float("nan")
+        ratio_min = r["min_s"] / base["min_s"] if base else float("nan")
         r["ratio_vs_qtra"] = ratio
-        print(f"{key:<30} {r['median_s']:>10.4g} {ratio:>9.0f} {r.get('err_angle', float('nan')):>12.2e} "
-              f"{r.get('err_rate', float('nan')):>12.2e}")
+        r["ratio_vs_qtra_min"] = ratio_min
+        print(f"{key:<30} {r['median_s']:>10.4g} {ratio:>9.0f} {r['min_s']:>10.4g} {ratio_min:>9.0f} "
+              f"{r.get('err_angle', float('nan')):>12.2e} {r.get('err_rate', float('nan')):>12.2e}")
     if "numpy_loop" in runs and "max_abs_diff_vs_qtra" in runs["numpy_loop"]:
         print(f"numpy loop vs qtra trajectory: max |Δx| = {runs['numpy_loop']['max_abs_diff_vs_qtra']:.2e}")
     result["ratio_base"] = "qtra_python_simulate" if "qtra_python_simulate" in runs else "qtra_rust_runner"

@@ -7,7 +7,8 @@
 //! Time per iteration is the difference of a 25- and a 5-iteration run
 //! divided by 20, which removes the start-up (pool, initial population);
 //! each run length's minimum over the repetitions (the least disturbed run
-//! of a shared machine). Parallel efficiency = t₁ / (threads · t_threads).
+//! of a shared machine); after each run the bench idles as long as the run
+//! took (see `run_time`). Parallel efficiency = t₁ / (threads · t_threads).
 //!
 //! `cargo bench --bench tune_scaling` (`-- --quick`: 1 repetition).
 
@@ -25,7 +26,12 @@ fn run_time(particles: usize, communities: usize, threads: usize, iterations: us
     let t0 = Instant::now();
     let r = minimize(&problem, method, budget, 0, Some(threads)).unwrap();
     std::hint::black_box(r.fun);
-    t0.elapsed().as_secs_f64()
+    let t = t0.elapsed();
+    // Idle as long as the run took: under SCHED_FIFO a busy process would
+    // exceed the kernel's real-time budget (95 % of each second) and be
+    // stopped for 50 ms in the middle of some run.
+    std::thread::sleep(t);
+    t.as_secs_f64()
 }
 
 /// Seconds per iteration: (min T₂₅ − min T₅) / 20 over `reps` runs of each.
@@ -47,7 +53,7 @@ fn point(particles: usize, communities: usize, threads: usize, reps: usize) -> V
 }
 
 fn main() {
-    let reps = if common::quick() { 1 } else { 3 };
+    let reps = if common::quick() { 1 } else { 5 };
     let particles: Vec<Value> = [10, 20, 40, 80, 160].iter().map(|&p| point(p, 4, 1, reps)).collect();
     let communities: Vec<Value> = [1, 2, 4, 8].iter().map(|&q| point(40, q, 1, reps)).collect();
     let mut threads = Vec::new();

@@ -136,7 +136,7 @@ def python_compare(d, out):
     ax.barh(names, [runs[n]["median_s"] for n in names], color=["C0" if n.startswith("qtra") else "C1" for n in names])
     ax.set_xscale("log")
     for i, n in enumerate(names):
-        ax.text(runs[n]["median_s"], i, f" {runs[n]['ratio_vs_qtra']:.0f}×", va="center", fontsize=7)
+        ax.text(runs[n]["median_s"], i, f" {runs[n]['ratio_vs_qtra']:.3g}×", va="center", fontsize=7)
     ax.set_xlabel(f"wall time of a {data['duration_s']:g} s / 1 kHz smc_sat run, s (median)")
     ax.invert_yaxis()
     ax.tick_params(axis="y", labelsize=7)

@@ -144,6 +144,54 @@ fn primitives(reps: usize) -> Value {
     json!({ "libm_exp_ns": libm_exp, "std_exp_ns": std_exp, "div_ns": div, "empty_ns": empty })
 }
 
+/// The forward pass of three H = 4 networks as the core computes it, and
+/// with the two changes `BENCHMARKS.md` proposes, written out here (the
+/// core is not changed): multiplying by precomputed inverse widths instead
+/// of dividing, and std's `f64::exp` instead of `libm::exp`. The outputs are
+/// checked to agree to 1e-12 first.
+fn forward_variants(reps: usize) -> Value {
+    let nets = [network::<4>(), network::<4>(), network::<4>()];
+    let inv: Vec<[f64; 4]> = nets.iter().map(|n| n.widths.map(|b| 1.0 / b)).collect();
+    let xs: Vec<[f64; 2]> =
+        (0..1024).map(|i| [0.05 * (i as f64 * 0.01).sin(), 0.5 * (i as f64 * 0.013).cos()]).collect();
+    let variant = |net: &Rbf<4>, inv: &[f64; 4], x: &[f64; 2], exp: fn(f64) -> f64| -> f64 {
+        let mut y = 0.0;
+        for ((c, ib), w) in net.centers.iter().zip(inv).zip(&net.weights) {
+            let z0 = (x[0] - c[0]) * ib;
+            let z1 = (x[1] - c[1]) * ib;
+            y += w * exp(-0.5 * (z0 * z0 + z1 * z1));
+        }
+        y
+    };
+    let std_exp: fn(f64) -> f64 = f64::exp;
+    let libm_exp: fn(f64) -> f64 = libm::exp;
+    for x in &xs {
+        for k in 0..3 {
+            let core = nets[k].output(x);
+            assert!((variant(&nets[k], &inv[k], x, libm_exp) - core).abs() < 1e-12);
+            assert!((variant(&nets[k], &inv[k], x, std_exp) - core).abs() < 1e-12);
+        }
+    }
+    let batch = 50_000;
+    let core = per_call(reps, batch, |i| {
+        for (k, net) in nets.iter().enumerate() {
+            black_box(net.output(black_box(&xs[(i + 341 * k) & 1023])));
+        }
+    });
+    let inverse = per_call(reps, batch, |i| {
+        for (k, net) in nets.iter().enumerate() {
+            black_box(variant(net, &inv[k], black_box(&xs[(i + 341 * k) & 1023]), libm_exp));
+        }
+    });
+    let inverse_std = per_call(reps, batch, |i| {
+        for (k, net) in nets.iter().enumerate() {
+            black_box(variant(net, &inv[k], black_box(&xs[(i + 341 * k) & 1023]), std_exp));
+        }
+    });
+    println!("H = 4 forward ×3: core {core:.1} ns, inverse widths {inverse:.1} ns, inverse widths + std exp {inverse_std:.1} ns");
+    json!({ "core_ns": core, "inverse_widths_ns": inverse, "inverse_widths_std_exp_ns": inverse_std })
+}
+
 /// One metrics-only run of `duration` s: construction, N steps, finish.
 fn run_once(kind: ControllerKind, scenario: &Scenario, duration: f64) {
     let mut sim = common::simulation(kind, *scenario, duration);
@@ -188,6 +236,7 @@ fn duration_points(reps: usize) -> Vec<Value> {
 fn main() {
     let reps = if common::quick() { 5 } else { 21 };
     let primitives = primitives(reps);
+    let variants = forward_variants(reps);
     let rbf = vec![
         rbf_point::<4>(reps),
         rbf_point::<8>(reps),
@@ -206,6 +255,6 @@ fn main() {
     let duration = duration_points(if common::quick() { 3 } else { 7 });
     common::write_json(
         "scaling.json",
-        &json!({ "bench": "scaling", "machine": common::machine(), "primitives": primitives, "rbf": rbf, "units": units, "duration": duration }),
+        &json!({ "bench": "scaling", "machine": common::machine(), "primitives": primitives, "forward_variants": variants, "rbf": rbf, "units": units, "duration": duration }),
     );
 }

@@ -84,6 +84,21 @@ fn rk4_rigid_body(c: &mut Criterion) {
     c.bench_function("plant_step/rigid_body (allocation + RK4)", |b| b.iter(|| plant.step(black_box(0.3), &u, 1e-3)));
 }
 
+/// The real-time allocator of the rigid-body plant alone, on a hover wrench
+/// with a small torque and one at the torque limits u_max (the SOCP allocator
+/// of `qtra-alloc` and the allocation helper's own benches: `benches/alloc.rs`).
+fn fast_allocation(c: &mut Criterion) {
+    let params = Params::default();
+    let allocator = FastAllocator::from_params(&params).unwrap();
+    let weight = params.mass * params.g;
+    let mut group = c.benchmark_group("fast_allocation");
+    for (name, torque) in [("inside", [1.0, -0.5, 0.2]), ("at_torque_limits", [12.0, -12.0, 4.0])] {
+        let wrench = Wrench::new(weight, torque[0], torque[1], torque[2]);
+        group.bench_function(name, |b| b.iter(|| black_box(allocator.allocate(black_box(&wrench)))));
+    }
+    group.finish();
+}
+
 fn rigid_body_loop(c: &mut Criterion) {
     let mut group = c.benchmark_group("closed_loop_step_rigid_body");
     group.throughput(Throughput::Elements(1));
@@ -120,5 +135,14 @@ fn full_run(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, closed_loop_step, controller_update, rk4_nominal, rk4_rigid_body, rigid_body_loop, full_run);
+criterion_group!(
+    benches,
+    closed_loop_step,
+    controller_update,
+    rk4_nominal,
+    rk4_rigid_body,
+    fast_allocation,
+    rigid_body_loop,
+    full_run
+);
 criterion_main!(benches);

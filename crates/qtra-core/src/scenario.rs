@@ -208,6 +208,29 @@ impl SensorFault {
     }
 }
 
+/// What happens to a rotor of the rigid-body plant at a fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RotorFaultKind {
+    /// The rotor stops producing thrust and the failure is detected: the
+    /// allocator is told and redistributes over the other three.
+    Failed,
+    /// The motor sticks at the speed and tilt it has at the fault and keeps
+    /// them; nothing detects it, so the allocator still counts on the rotor
+    /// (the controllers see it only through the attitude).
+    Stuck,
+}
+
+/// A rotor fault from `start` (s) to the end of the run (rigid-body plant only).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorFault {
+    /// What happens.
+    pub kind: RotorFaultKind,
+    /// The rotor, 0..4 (the allocation's numbering).
+    pub rotor: usize,
+    /// First faulty instant, s.
+    pub start: f64,
+}
+
 /// One simulated situation: reference, noise, disturbance, plant mismatch.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scenario {
@@ -226,6 +249,8 @@ pub struct Scenario {
     pub x0: State,
     /// A sensor fault, if any (fault injection, beyond the paper).
     pub sensor_fault: Option<SensorFault>,
+    /// A rotor fault, if any (rigid-body plant only; fault injection).
+    pub rotor_fault: Option<RotorFault>,
 }
 
 /// Degrees to radians, element-wise.
@@ -244,6 +269,7 @@ impl Scenario {
             plant_inertia_scale: 1.0,
             x0: State::zeros(),
             sensor_fault: None,
+            rotor_fault: None,
         };
         match kind {
             ScenarioKind::Step => step,
@@ -308,6 +334,16 @@ impl Scenario {
             if f.end.is_nan() || f.end < f.start {
                 return Err(Error::invalid("sensor_fault.end", ">= sensor_fault.start", f.end));
             }
+        }
+        if let Some(f) = &self.rotor_fault {
+            if f.rotor >= crate::allocation::ROTORS {
+                return Err(Error::OutOfRange {
+                    arg: "rotor_fault.rotor",
+                    rule: "a rotor index 0-3",
+                    value: f.rotor as i64,
+                });
+            }
+            crate::error::finite("rotor_fault.start", f.start)?;
         }
         finite_all("x0", self.x0.as_slice())
     }

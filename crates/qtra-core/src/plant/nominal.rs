@@ -25,6 +25,14 @@ impl NominalPlant {
     pub fn new(params: &Params, scenario: &Scenario) -> Result<Self, Error> {
         params.validate()?;
         scenario.validate()?;
+        if let Some(f) = &scenario.rotor_fault {
+            // The nominal plant has no rotors: refuse rather than ignore it.
+            return Err(Error::OutOfRange {
+                arg: "rotor_fault.rotor",
+                rule: "absent: the nominal plant has no rotors (use rigid_body)",
+                value: f.rotor as i64,
+            });
+        }
         let inertia = params.inertia.scaled_diagonal(scenario.plant_inertia_scale);
         inertia.validate()?;
         Ok(NominalPlant { model: NominalModel::new(inertia), scenario: *scenario, x: scenario.x0 })

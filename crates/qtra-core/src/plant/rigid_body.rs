@@ -32,6 +32,9 @@
 //!
 //! A failed rotor (see [`RigidBodyPlant::fail_rotor`]) produces no thrust
 //! from then on; the allocator is told and redistributes over the other three.
+//! The scenario's [`RotorFault`] schedules one mid-flight: `Failed` is that
+//! (detected) failure, `Stuck` a motor frozen at its speed and tilt that
+//! nothing detects, so the allocation keeps counting on it.
 
 use nalgebra::SVector;
 
@@ -40,7 +43,7 @@ use crate::error::Error;
 use crate::integrate::{rk4_step, Dynamics};
 use crate::model::{interleave, NominalModel};
 use crate::params::Params;
-use crate::scenario::Scenario;
+use crate::scenario::{RotorFault, RotorFaultKind, Scenario};
 use crate::{State, Vec3};
 
 use super::{Actuators, Plant};
@@ -164,6 +167,10 @@ pub struct RigidBodyPlant {
     x: RigidBodyState,
     cmd: Commands,
     last: Option<Actuators>,
+    /// The scheduled rotor fault has struck (it lasts to the end of the run).
+    rotor_fault_on: bool,
+    /// A stuck rotor and the speed (rad/s) and tilt (rad) it is stuck at.
+    stuck: Option<(usize, f64, f64)>,
 }
 
 impl RigidBodyPlant {
@@ -185,6 +192,8 @@ impl RigidBodyPlant {
             x: RigidBodyState::zeros(),
             cmd: Commands::zeros(),
             last: None,
+            rotor_fault_on: false,
+            stuck: None,
         };
         plant.reset(&scenario.x0);
         Ok(plant)
@@ -244,6 +253,22 @@ impl RigidBodyPlant {
         self.params.mass * self.params.g / c
     }
 
+    /// The scheduled rotor fault, if it strikes at `t`.
+    fn strike(&mut self, t: f64) {
+        let Some(RotorFault { kind, rotor, start }) = self.scenario.rotor_fault else { return };
+        if self.rotor_fault_on || t < start {
+            return;
+        }
+        self.rotor_fault_on = true;
+        match kind {
+            // The index was validated with the scenario.
+            RotorFaultKind::Failed => {
+                let _ = self.fail_rotor(Some(rotor));
+            }
+            RotorFaultKind::Stuck => self.stuck = Some((rotor, self.x[SPEED + rotor], self.x[TILT + rotor])),
+        }
+    }
+
     fn dynamics(&self) -> RigidBodyDynamics<'_, impl Fn(f64) -> Vec3 + '_> {
         let scenario = &self.scenario;
         RigidBodyDynamics {
@@ -291,7 +316,13 @@ impl Plant for RigidBodyPlant {
 
     #[inline]
     fn step(&mut self, t: f64, u: &Vec3, h: f64) {
+        self.strike(t);
         self.last = self.allocate(u).or(self.last);
+        if let Some((i, speed, tilt)) = self.stuck {
+            // The motor ignores its command (the record keeps what was asked).
+            self.cmd[i] = speed;
+            self.cmd[ROTORS + i] = tilt;
+        }
         let x = rk4_step(&self.dynamics(), t, &self.x, &self.cmd, h);
         self.x = x;
     }
@@ -299,6 +330,14 @@ impl Plant for RigidBodyPlant {
     /// Attitude from `x0` (Euler rates turned into body rates), actuators at
     /// the hover trim of that attitude.
     fn reset(&mut self, x0: &State) {
+        if self.rotor_fault_on {
+            // Undo the scheduled fault: the run starts healthy again.
+            if let Some(RotorFault { kind: RotorFaultKind::Failed, .. }) = self.scenario.rotor_fault {
+                let _ = self.fail_rotor(None);
+            }
+            self.rotor_fault_on = false;
+            self.stuck = None;
+        }
         let (phi, theta, psi) = (x0[0], x0[2], x0[4]);
         let omega = body_rates(phi, theta, &Vec3::new(x0[1], x0[3], x0[5]));
         self.x = RigidBodyState::zeros();

@@ -1,0 +1,80 @@
+//! The Monte-Carlo robustness study (issue 9): every controller on both
+//! plants, N runs each with the plant inertia ±20 %, sensor-noise and
+//! disturbance seeds; success = attitude within 0.5° of the reference after
+//! 3 s. See `study.rs` for the draws.
+//!
+//! ```text
+//! cargo run --release --example monte_carlo -- [RUNS=1000] [OUT_DIR=docs]
+//! python3 scripts/monte_carlo_plot.py docs/monte_carlo_runs.csv docs/monte_carlo.png
+//! ```
+//!
+//! Writes `OUT_DIR/monte_carlo_runs.csv` (one row per run) and prints the
+//! Markdown table with the wall time and thread count.
+
+use std::io::Write;
+use std::time::Instant;
+
+mod study;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let runs: u64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(1000);
+    let out = std::path::PathBuf::from(args.next().unwrap_or_else(|| "docs".into()));
+    let threads = rayon::current_num_threads();
+    let start = Instant::now();
+    let results = study::study(runs)?;
+    let wall = start.elapsed().as_secs_f64();
+
+    std::fs::create_dir_all(&out)?;
+    let path = out.join("monte_carlo_runs.csv");
+    let mut f = std::io::BufWriter::new(std::fs::File::create(&path)?);
+    writeln!(f, "plant,controller,seed,inertia_scale,max_err_roll_rad,max_err_pitch_rad,max_err_yaw_rad,iae_roll,iae_pitch,iae_yaw,success")?;
+    for r in &results {
+        let e = r.max_error;
+        let i = r.iae;
+        writeln!(
+            f,
+            "{},{},{},{:.6},{:e},{:e},{:e},{:e},{:e},{:e},{}",
+            r.plant.name(),
+            r.controller.name(),
+            r.seed,
+            r.inertia_scale,
+            e[0],
+            e[1],
+            e[2],
+            i[0],
+            i[1],
+            i[2],
+            r.success() as u8
+        )?;
+    }
+    f.flush()?;
+
+    println!(
+        "{} runs per controller and plant, {} runs of {} s at 1 kHz in {:.1} s wall on {} threads ({:.2} ms per run-thread)\n",
+        runs,
+        results.len(),
+        study::DURATION,
+        wall,
+        threads,
+        1e3 * wall * threads as f64 / results.len() as f64
+    );
+    println!("| plant | controller | success (|e| < 0.5° for t ≥ 3 s) | worst-channel error after 3 s: median / p95 / max (°) | mean IAE (sum of channels) |");
+    println!("|---|---|---|---|---|");
+    for c in study::summarise(&results) {
+        println!(
+            "| {} | {} | {}/{} ({:.1} %) | {:.3} / {:.3} / {:.3} | {:.4} |",
+            c.plant.name(),
+            c.controller.name(),
+            c.successes,
+            c.runs,
+            100.0 * c.successes as f64 / c.runs as f64,
+            c.error_deg[0],
+            c.error_deg[1],
+            c.error_deg[2],
+            c.mean_iae
+        );
+    }
+    eprintln!("wrote {}", path.display());
+    Ok(())
+}

@@ -1,0 +1,59 @@
+//! The Monte-Carlo study in CI size (issue 9): 20 runs of every controller
+//! on both plants. The full 1 000-run study is
+//! `cargo run --release --example monte_carlo` (`docs/monte_carlo.md`).
+
+#[path = "../examples/monte_carlo/study.rs"]
+#[allow(dead_code)]
+mod study;
+
+use qtra::core::controller::ControllerKind;
+use qtra::core::plant::PlantKind;
+
+const RUNS: u64 = 20;
+
+#[test]
+fn the_draws_stay_inside_the_study_ranges() {
+    for seed in 0..200 {
+        let s = study::scenario(seed);
+        assert!((0.8..=1.2).contains(&s.plant_inertia_scale), "{}", s.plant_inertia_scale);
+        let d = s.disturbance.unwrap();
+        assert!((4.0..=7.0).contains(&d.t_b));
+        assert!(s.validate().is_ok());
+    }
+    // Different seeds draw different worlds.
+    assert_ne!(study::scenario(1).plant_inertia_scale, study::scenario(2).plant_inertia_scale);
+}
+
+#[test]
+fn twenty_runs_per_controller_and_plant_are_finite_and_reproducible() {
+    let runs = study::study(RUNS).unwrap();
+    assert_eq!(runs.len(), (RUNS as usize) * ControllerKind::ALL.len() * PlantKind::ALL.len());
+    // One thread gives bit-identical results (runs are independent and seeded).
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let again = pool.install(|| study::study(3)).unwrap();
+    for r in &again {
+        let same =
+            runs.iter().find(|x| x.plant == r.plant && x.controller == r.controller && x.seed == r.seed).unwrap();
+        assert_eq!(same.max_error.map(f64::to_bits), r.max_error.map(f64::to_bits));
+    }
+    for r in &runs {
+        assert!(r.max_error.iter().all(|e| e.is_finite()), "{:?} diverged", r);
+    }
+    let cells = study::summarise(&runs);
+    for c in &cells {
+        eprintln!(
+            "{} {}: {}/{} within 0.5 deg after 3 s, worst error median {:.3} p95 {:.3} max {:.3} deg",
+            c.plant.name(),
+            c.controller.name(),
+            c.successes,
+            c.runs,
+            c.error_deg[0],
+            c.error_deg[1],
+            c.error_deg[2]
+        );
+    }
+    // The boundary-layer SMC on the nominal model holds 0.5° in every run.
+    let smc_sat =
+        cells.iter().find(|c| c.plant == PlantKind::Nominal && c.controller == ControllerKind::SmcSat).unwrap();
+    assert_eq!(smc_sat.successes, smc_sat.runs);
+}

@@ -1,15 +1,29 @@
 //! The tuning command line.
 //!
 //! ```text
-//! qtra-tune compare [--seeds 11] [--evals 20000] [--dims 10,30]
+//! qtra-tune tune    [--out data/tuned.json] [--evals 2400] [--seed 0] [--threads N]
+//!                   [--controllers annsmc,cnnsmc,dipid,smc,smc_sat,stsmc] [--method mcbdcs]
+//! qtra-tune compare [--seeds 11] [--evals 20000] [--dims 10,30] [--functions a,b]
+//! qtra-tune speed   [--evals 400] [--controller smc_sat]
+//! qtra-tune eq28    [--evals 2400] [--seed 0]
 //! ```
+//!
+//! `tune` writes the shipped parameter sets with a progress line per
+//! controller on stderr; `compare` prints the M-CBDCS vs PSO table at equal
+//! budgets; `speed` measures closed-loop evaluations per second on 1 and 2
+//! threads and the parallel efficiency; `eq28` fits ANNSMC's networks to
+//! eq (28) on samples from closed-loop runs of the shipped ANNSMC and
+//! reports the fitness and the closed-loop cost before and after.
 #![warn(missing_docs)]
 
 use std::process::ExitCode;
 
+use qtra_core::controller::{AnyGains, ControllerKind};
+use qtra_core::scenario::ScenarioKind;
 use qtra_core::Error;
 use qtra_tune::functions::TestFunction;
-use qtra_tune::{minimize, Budget, McbdcsSettings, Method};
+use qtra_tune::shipped::{Entry, TunedFile};
+use qtra_tune::{minimize, supervised, tuning, Budget, McbdcsSettings, Method, Observer, ProgressLine};
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
     args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(default)
@@ -27,6 +41,7 @@ fn median(v: &mut [f64]) -> f64 {
 
 fn compare(args: &[String]) -> Result<(), Error> {
     let seeds: u64 = arg(args, "--seeds", 11);
+    let first: u64 = arg(args, "--first-seed", 0);
     let evals: usize = arg(args, "--evals", 20_000);
     let dims: String = arg(args, "--dims", "10,30".to_string());
     let mut settings = McbdcsSettings::default();
@@ -47,7 +62,6 @@ fn compare(args: &[String]) -> Result<(), Error> {
             "vmax_fraction" => settings.vmax_fraction = x,
             "elite" => settings.elite = x != 0.0,
             "reseed" => settings.reseed = x != 0.0,
-            "reseed_near_elite" => settings.reseed_near_elite = x != 0.0,
             _ => return Err(Error::UnknownName { arg: "--set key", expected: "an McbdcsSettings field" }),
         }
     }
@@ -59,7 +73,7 @@ fn compare(args: &[String]) -> Result<(), Error> {
             let p = f.problem(dim)?;
             let mut m = Vec::new();
             let mut s = Vec::new();
-            for seed in 0..seeds {
+            for seed in first..first + seeds {
                 m.push(minimize(&p, Method::Mcbdcs(settings), Budget::evaluations(evals), seed, None)?.fun);
                 s.push(minimize(&p, Method::from_name("pso")?, Budget::evaluations(evals), seed, None)?.fun);
             }
@@ -76,7 +90,128 @@ fn compare(args: &[String]) -> Result<(), Error> {
             );
         }
     }
-    println!("\n{seeds} seeds (0..{seeds}), {evals} evaluations each, 40 particles; M-CBDCS defaults, PSO w=0.729, c1=c2=1.494.");
+    println!("\n{seeds} seeds ({first}..{}), {evals} evaluations each, 40 particles; M-CBDCS defaults, PSO w=0.729, c1=c2=1.494.", first + seeds);
+    Ok(())
+}
+
+const ALL_SCENARIOS: [ScenarioKind; 4] =
+    [ScenarioKind::Step, ScenarioKind::Noise, ScenarioKind::Disturbance, ScenarioKind::Tracking];
+
+fn tune_cmd(args: &[String]) -> Result<(), Error> {
+    let out: String = arg(args, "--out", "data/tuned.json".to_string());
+    let evals: usize = arg(args, "--evals", 2400);
+    let seed: u64 = arg(args, "--seed", 0);
+    let threads: usize = arg(args, "--threads", 0);
+    let threads = (threads > 0).then_some(threads);
+    let method = Method::from_name(&arg(args, "--method", "mcbdcs".to_string()))?;
+    let names: String =
+        arg(args, "--controllers", ControllerKind::ALL.iter().map(|k| k.name()).collect::<Vec<_>>().join(","));
+    let mut file = TunedFile {
+        format: 1,
+        command: format!("cargo run --release -p qtra-tune --bin qtra-tune -- {}", args.join(" ")),
+        method: method.name().into(),
+        seed,
+        evaluations: evals,
+        particles: method.particles(),
+        communities: match method {
+            Method::Mcbdcs(s) => s.communities,
+            Method::Pso(_) => 1,
+        },
+        scenarios: ALL_SCENARIOS.iter().map(|s| s.name().to_string()).collect(),
+        cost: "J = (1/S) sum_scenarios sum_channels [ITAE/|A| + 1e-3 chattering/u_max + saturation share], nominal plant, 10 s at 1 kHz, noise seed 0 (qtra_tune::tuning)".into(),
+        note: "tuned with the same optimizer, budget and seed for every controller".into(),
+        controllers: Default::default(),
+    };
+    println!("| controller | dim | default cost | tuned cost | itae | chattering | saturation | evals | s | evals/s |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for name in names.split(',') {
+        let kind = ControllerKind::from_name(name)
+            .ok_or(Error::UnknownName { arg: "controller", expected: "annsmc, cnnsmc, dipid, smc, smc_sat, stsmc" })?;
+        let observers: Vec<Box<dyn Observer>> = vec![Box::new(ProgressLine::new(format!("{name:>8}")))];
+        let t = tuning::tune(kind, &ALL_SCENARIOS, method, Budget::evaluations(evals), seed, threads, observers)?;
+        let secs = t.run.elapsed.as_secs_f64();
+        println!(
+            "| {name} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {} | {:.1} | {:.0} |",
+            t.run.x.len(),
+            t.default_cost.total,
+            t.cost.total,
+            t.cost.itae,
+            t.cost.chattering,
+            t.cost.saturation,
+            t.run.evaluations,
+            secs,
+            t.run.evaluations as f64 / secs
+        );
+        let gains =
+            t.gains.keys().iter().map(|(k, _)| (k.to_string(), t.gains.get(k).unwrap_or(&[]).to_vec())).collect();
+        let terms = [("itae", t.cost.itae), ("chattering", t.cost.chattering), ("saturation", t.cost.saturation)];
+        file.controllers.insert(
+            name.to_string(),
+            Entry {
+                gains,
+                cost: t.cost.total,
+                default_cost: t.default_cost.total,
+                cost_terms: terms.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
+                evaluations: t.run.evaluations,
+                seconds: (secs * 10.0).round() / 10.0,
+            },
+        );
+    }
+    let text = serde_json::to_string_pretty(&file).expect("plain data serialises");
+    std::fs::write(&out, text + "\n").map_err(|_| Error::UnknownName { arg: "--out", expected: "a writable path" })?;
+    eprintln!("wrote {out}");
+    Ok(())
+}
+
+fn speed(args: &[String]) -> Result<(), Error> {
+    let evals: usize = arg(args, "--evals", 400);
+    let name: String = arg(args, "--controller", "smc_sat".to_string());
+    let kind = ControllerKind::from_name(&name)
+        .ok_or(Error::UnknownName { arg: "controller", expected: "annsmc, cnnsmc, dipid, smc, smc_sat, stsmc" })?;
+    let cost = tuning::ClosedLoopCost::new(tuning::GainSpace::new(kind)?, &ALL_SCENARIOS)?;
+    let mut rates = Vec::new();
+    for threads in [1, 2] {
+        let r = minimize(&cost, Method::default(), Budget::evaluations(evals), 0, Some(threads))?;
+        // Each evaluation is one closed-loop run per scenario.
+        let rate = r.evaluations as f64 / r.elapsed.as_secs_f64();
+        println!(
+            "{name}: {threads} thread(s): {} evaluations ({} closed-loop runs of 10 s at 1 kHz) in {:.2} s = {rate:.1} evals/s",
+            r.evaluations,
+            r.evaluations * ALL_SCENARIOS.len(),
+            r.elapsed.as_secs_f64()
+        );
+        rates.push((rate, r.fun));
+    }
+    println!(
+        "parallel efficiency on 2 threads: {:.1} % (same result: {})",
+        100.0 * rates[1].0 / (2.0 * rates[0].0),
+        rates[0].1.to_bits() == rates[1].1.to_bits()
+    );
+    Ok(())
+}
+
+fn eq28(args: &[String]) -> Result<(), Error> {
+    let evals: usize = arg(args, "--evals", 2400);
+    let seed: u64 = arg(args, "--seed", 0);
+    let AnyGains::Annsmc(base) = qtra_tune::shipped_gains(ControllerKind::Annsmc) else {
+        unreachable!("annsmc's gains");
+    };
+    let observers: Vec<Box<dyn Observer>> = vec![Box::new(ProgressLine::new("    eq28"))];
+    let f = supervised::tune_eq28(
+        base,
+        &ALL_SCENARIOS,
+        Method::default(),
+        Budget::evaluations(evals),
+        seed,
+        None,
+        observers,
+    )?;
+    let cost = tuning::ClosedLoopCost::new(tuning::GainSpace::new(ControllerKind::Annsmc)?, &ALL_SCENARIOS)?;
+    println!("eq (28) on N = {} samples (4 scenarios, one per 10 ms), {evals} evaluations, seed {seed}:", f.samples);
+    println!("| networks | eq (28) fitness | closed-loop cost J |");
+    println!("|---|---|---|");
+    println!("| shipped annsmc | {:.5} | {:.4} |", f.base_fitness, cost.breakdown(&AnyGains::Annsmc(base)).total);
+    println!("| eq (28)-fitted | {:.5} | {:.4} |", f.fitness, cost.breakdown(&AnyGains::Annsmc(f.gains)).total);
     Ok(())
 }
 
@@ -84,8 +219,11 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let r = match args.first().map(String::as_str) {
         Some("compare") => compare(&args),
+        Some("tune") => tune_cmd(&args),
+        Some("speed") => speed(&args),
+        Some("eq28") => eq28(&args),
         _ => {
-            eprintln!("usage: qtra-tune compare [--seeds N] [--evals N] [--dims 10,30]");
+            eprintln!("usage: qtra-tune tune|compare|speed [options] (see the crate docs of the binary)");
             return ExitCode::from(2);
         }
     };

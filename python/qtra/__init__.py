@@ -55,6 +55,7 @@ __all__ = [
     "simulate",
     "simulate_many",
     "default_gains",
+    "read_log",
     "allocate",
     "effectiveness",
     "AllocResult",
@@ -92,7 +93,11 @@ def simulate(
         gains: overrides of the controller's shipped parameters, key -> values
             (see :func:`default_gains` for the keys); unknown keys and wrong
             shapes raise :class:`QtraError`.
-        log: a path to also write the run as MCAP.
+        log: a path to also write the run as MCAP (Foxglove opens it; read it
+            back with :func:`read_log`). The file is created before the run: an
+            unwritable path raises :class:`QtraError`. Should writing fail later
+            (a full disk), a ``RuntimeWarning`` says so and the results are
+            still returned; the file keeps every chunk written before.
 
     Returns:
         A :class:`SimResult` with arrays ``t`` (N,), ``state``, ``measured``,
@@ -132,6 +137,17 @@ def simulate_many(
     return _qtra.simulate_many(
         controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after
     )
+
+
+def read_log(path: str | os.PathLike[str]) -> SimResult:
+    """Load a log written by ``simulate(..., log=path)`` back into a :class:`SimResult`.
+
+    The arrays equal the ones the run returned (NaN where the run had NaN);
+    controller, scenario, plant, dt, duration, seed and gains come from the
+    log's metadata. A file that is not a complete qtra MCAP log raises
+    :class:`QtraError`.
+    """
+    return _qtra.read_log(path)
 
 
 def default_gains(controller: str) -> dict[str, np.ndarray]:

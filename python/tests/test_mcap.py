@@ -243,3 +243,82 @@ def test_a_file_cut_at_any_byte_streams_every_complete_chunk(logs):
         except Exception:  # noqa: BLE001 - the cut itself: EndOfFile, a short record...
             pass
         assert got == expected, f"cut at {cut} of {len(data)}"
+
+
+# --- through the bindings: simulate(log=...) and read_log --------------------
+
+def _bindings_with_log():
+    try:
+        import qtra  # type: ignore
+    except ImportError:
+        pytest.skip("qtra bindings not installed")
+    if "mcap" not in getattr(qtra, "FEATURES", ()):
+        pytest.skip("this build of qtra has no MCAP logging")
+    return qtra
+
+
+@pytest.mark.parametrize(
+    "controller,scenario,plant",
+    [("annsmc", "tracking", "nominal"), ("dipid", "noise", "nominal"), ("stsmc", "disturbance", "rigid_body")],
+)
+def test_simulate_log_reads_back_equal_to_the_returned_arrays(tmp_path, controller, scenario, plant):
+    qtra = _bindings_with_log()
+    import numpy as np
+
+    if plant not in qtra.PLANTS:
+        pytest.skip(f"no {plant} plant in this build")
+    path = tmp_path / "run.mcap"
+    res = qtra.simulate(controller, scenario, plant=plant, duration=1.5, seed=4, log=path)
+    back = qtra.read_log(path)
+    for name in ("t", "state", "measured", "reference", "control", "sliding", "sliding_rate", "mu", "integrator"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(res, name), err_msg=name)
+    np.testing.assert_array_equal(back.fault, res.fault)
+    np.testing.assert_array_equal(back.saturated, res.saturated)
+    for name in ("rotor_speed", "tilt", "rotor_speed_cmd", "tilt_cmd", "undelivered", "allocation_status"):
+        a, b = getattr(res, name, None), getattr(back, name, None)
+        if a is None:
+            assert b is None, name
+        else:
+            np.testing.assert_array_equal(b, a, err_msg=name)
+    assert set(back.metrics) == set(res.metrics)
+    for k in res.metrics:
+        np.testing.assert_array_equal(back.metrics[k], res.metrics[k], err_msg=k)
+    for k in res.gains:
+        np.testing.assert_array_equal(np.ravel(back.gains[k]), np.ravel(res.gains[k]), err_msg=k)
+    assert (back.controller, back.scenario, back.plant, back.seed) == (controller, scenario, plant, 4)
+    # And the file is what the outside reader expects.
+    with open(path, "rb") as f:
+        counts = make_reader(f).get_summary().statistics.channel_message_counts
+    assert sorted(counts.values())[-1] == len(res)
+
+
+def test_an_unwritable_log_path_is_refused_before_the_run():
+    qtra = _bindings_with_log()
+    with pytest.raises(qtra.QtraError, match="log"):
+        qtra.simulate("smc", "step", duration=0.1, log="/nonexistent_dir_qtra/run.mcap")
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+def test_a_full_disk_warns_and_still_returns_the_results():
+    qtra = _bindings_with_log()
+    with pytest.warns(RuntimeWarning, match="No space left"):
+        res = qtra.simulate("smc_sat", "step", duration=0.5, log="/dev/full")
+    assert len(res) == 500 and res.metrics["iae"].shape == (3,)
+
+
+def test_read_log_refuses_what_is_not_a_qtra_log(tmp_path):
+    qtra = _bindings_with_log()
+    bad = tmp_path / "not.mcap"
+    bad.write_text("t,phi\n0,0\n")
+    with pytest.raises(qtra.QtraError, match="not an MCAP file"):
+        qtra.read_log(bad)
+    with pytest.raises(qtra.QtraError, match="path"):
+        qtra.read_log(tmp_path / "missing.mcap")
+    # Cut short: read_log wants a complete log.
+    good = tmp_path / "good.mcap"
+    qtra.simulate("smc", "step", duration=1.0, log=good)
+    data = good.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(qtra.QtraError, match="truncated"):
+        qtra.read_log(cut)

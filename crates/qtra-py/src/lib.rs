@@ -30,7 +30,7 @@ mod sim;
 pub use error::{Error, QtraError};
 
 /// Optional parts of this build, as `qtra.FEATURES`.
-pub const FEATURES: &[&str] = &[];
+pub const FEATURES: &[&str] = &["mcap"];
 
 /// The native half of `qtra`; import `qtra`, not this.
 #[pymodule]
@@ -50,6 +50,7 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<batch::BatchResult>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::default_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::read_log, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
     m.add_class::<alloc::AllocResult>()?;
     m.add_class::<optim::MinimizeResult>()?;

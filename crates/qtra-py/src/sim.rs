@@ -168,12 +168,80 @@ pub struct Job {
     pub plant: PlantKind,
 }
 
-/// The output log path, if any (MCAP logging lands with the mcap crate).
-fn log_path(log: &Bound<'_, PyAny>) -> Result<Option<std::path::PathBuf>, Error> {
+/// A path argument (`str` or `os.PathLike`).
+fn path_arg(arg: &str, obj: &Bound<'_, PyAny>) -> Result<std::path::PathBuf, Error> {
+    obj.extract::<std::path::PathBuf>()
+        .map_err(|_| Error::Arg(format!("{arg} must be a path (str or os.PathLike), got {}", args::show(obj))))
+}
+
+/// The MCAP log of `simulate(log=...)`: the file is created before the run,
+/// so that an unwritable path is refused without simulating.
+fn log_file(log: &Bound<'_, PyAny>) -> Result<Option<std::fs::File>, Error> {
     if log.is_none() {
         return Ok(None);
     }
-    Err(Error::Arg(format!("log: MCAP logging is not available in this build yet, got {}", args::show(log))))
+    let path = path_arg("log", log)?;
+    let file = std::fs::File::create(&path)
+        .map_err(|e| Error::Arg(format!("log: cannot create the MCAP file {}: {e}", args::show(log))))?;
+    Ok(Some(file))
+}
+
+/// Writes the finished run to `file` (GIL released). A failure here (a full
+/// disk…) does not lose the run: it becomes a `RuntimeWarning` and the
+/// results are returned; the file keeps every chunk written before it.
+fn write_log(
+    py: Python<'_>,
+    file: std::fs::File,
+    traj: &Trajectory,
+    job: &Job,
+    log: &Bound<'_, PyAny>,
+) -> PyResult<()> {
+    let info = qtra_mcap::RunInfo::new(job_controller_name(job), job_scenario_name(job), job.plant.name(), &job.config)
+        .with_gains(&job.gains);
+    let written = py.detach(|| qtra_mcap::write_run_to(file, traj, &info, qtra_mcap::WriterOptions::default()));
+    if let Err(e) = written {
+        let msg = format!("log: the MCAP log {} was not completed: {e}; the results are returned", args::show(log));
+        let msg = std::ffi::CString::new(msg).unwrap_or_default();
+        let category = py.get_type::<pyo3::exceptions::PyRuntimeWarning>();
+        PyErr::warn(py, category.as_any(), &msg, 1)?;
+    }
+    Ok(())
+}
+
+fn job_controller_name(job: &Job) -> &'static str {
+    job.gains.kind().name()
+}
+
+fn job_scenario_name(job: &Job) -> &'static str {
+    job.scenario.kind.name()
+}
+
+/// Reads a log written by `simulate(..., log=path)` back into a
+/// `SimResult` (`qtra.read_log`).
+#[pyfunction]
+pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimResult, Error> {
+    guard(|| {
+        let p = path_arg("path", path)?;
+        let (traj, info) =
+            py.detach(|| qtra_mcap::read_run(&p)).map_err(|e| Error::Arg(format!("path {}: {e}", args::show(path))))?;
+        let bad =
+            |what: &str, v: &str| Error::Arg(format!("path {}: unknown {what} {v:?} in the log", args::show(path)));
+        let kind = ControllerKind::from_name(&info.controller).ok_or_else(|| bad("controller", &info.controller))?;
+        let scenario_kind = ScenarioKind::from_name(&info.scenario).ok_or_else(|| bad("scenario", &info.scenario))?;
+        let plant = PlantKind::from_name(&info.plant).ok_or_else(|| bad("plant", &info.plant))?;
+        let mut gains = AnyGains::default_for(kind);
+        for (k, v) in &info.gains {
+            gains.set(k, v)?;
+        }
+        let job = Job {
+            gains,
+            scenario: Scenario::new(scenario_kind),
+            params: Params::default(),
+            config: info.config(),
+            plant,
+        };
+        SimResult::new(py, traj, &job, kind, scenario_kind)
+    })
 }
 
 /// One closed-loop run; the arguments are those of `qtra.simulate`
@@ -197,7 +265,6 @@ pub fn simulate<'py>(
         let plant = plant_kind(plant)?;
         let config = config(dt, duration, seed)?;
         let gains = gains_for(kind, gains)?;
-        let _log = log_path(log)?;
         let job = Job { gains, scenario: Scenario::new(scenario_kind), params: Params::default(), config, plant };
         // dt and duration by the core's rules, against this plant's dt
         // limit; then the binding's cap on recorded samples, before anything
@@ -211,7 +278,11 @@ pub fn simulate<'py>(
                 job.config.duration, job.config.dt
             )));
         }
+        let log_file = log_file(log)?;
         let traj = py.detach(|| run_job(&job))?;
+        if let Some(file) = log_file {
+            write_log(py, file, &traj, &job, log).map_err(|e| Error::Arg(e.to_string()))?;
+        }
         SimResult::new(py, traj, &job, kind, scenario_kind)
     })
 }

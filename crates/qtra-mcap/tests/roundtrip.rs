@@ -75,6 +75,10 @@ fn each_topic_has_one_message_per_sample_at_simulation_time() {
     let opts = WriterOptions { chunk_bytes: 16 * 1024, ..WriterOptions::default() };
     let (stats, bytes) = write_run_to(Vec::new(), &traj, &info, opts).unwrap();
     assert!(stats.chunks > 10, "small chunks expected, got {}", stats.chunks);
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert_eq!(stats.chunks as usize, summary.chunk_indexes.len());
+    assert_eq!(stats.messages, summary.stats.as_ref().unwrap().message_count);
+    assert_eq!(stats.bytes as usize, bytes.len());
     let n = traj.len();
     let mut per_topic: HashMap<String, Vec<(u32, u64)>> = HashMap::new();
     let mut attitude: Vec<AttitudeMsg> = Vec::new();

@@ -1,5 +1,6 @@
 //! Prints the `MODEL.md` §7 metrics of every controller on every scenario of
-//! the nominal plant: `cargo run --release --example metrics_table`.
+//! the nominal plant with the shipped (M-CBDCS-tuned) gains of
+//! `data/tuned.json`: `cargo run --release --example metrics_table`.
 
 use qtra::core::prelude::*;
 use qtra::core::runner::run_metrics;
@@ -27,7 +28,8 @@ fn main() -> Result<(), Error> {
         println!("|---|{}", "---|".repeat(shown.len()));
         for ck in ControllerKind::ALL {
             let plant = NominalPlant::new(&params, &scenario)?;
-            let m = run_metrics(AnyGains::default_for(ck).build(&params.inertia)?, plant, &scenario, &params, config)?;
+            let m =
+                run_metrics(qtra::tune::shipped_gains(ck).build(&params.inertia)?, plant, &scenario, &params, config)?;
             print!("| {} |", ck.name());
             for name in shown {
                 let v = m.get(name).expect("known metric");

@@ -81,6 +81,10 @@ def tune():
     print()
 
 
+def ratio(x):
+    return f"{x:.0f}" if x >= 10 else f"{x:.2g}"
+
+
 def python():
     d = load("python_compare.json")
     if not d:
@@ -91,8 +95,8 @@ def python():
     print("| run | median s | × qtra | min s | × qtra | max abs error, angles | rates |")
     print("|---|---:|---:|---:|---:|---:|---:|")
     for k, r in runs.items():
-        print(f"| {k} | {r['median_s']:.4g} | {r['median_s'] / base['median_s']:.0f} | {r['min_s']:.4g} | "
-              f"{r['min_s'] / base['min_s']:.0f} | {r.get('err_angle', float('nan')):.1e} | "
+        print(f"| {k} | {r['median_s']:.4g} | {ratio(r['median_s'] / base['median_s'])} | {r['min_s']:.4g} | "
+              f"{ratio(r['min_s'] / base['min_s'])} | {r.get('err_angle', float('nan')):.1e} | "
               f"{r.get('err_rate', float('nan')):.1e} |")
     print()
 

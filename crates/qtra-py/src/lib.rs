@@ -20,12 +20,17 @@
 
 use pyo3::prelude::*;
 
+mod alloc;
 mod args;
 mod batch;
 mod error;
+mod optim;
 mod sim;
 
 pub use error::{Error, QtraError};
+
+/// Optional parts of this build, as `qtra.FEATURES`.
+pub const FEATURES: &[&str] = &[];
 
 /// The native half of `qtra`; import `qtra`, not this.
 #[pymodule]
@@ -35,6 +40,10 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONTROLLERS", sim::tuple(py, sim::controller_names())?)?;
     m.add("SCENARIOS", sim::tuple(py, sim::scenario_names())?)?;
     m.add("PLANTS", sim::tuple(py, sim::plant_names())?)?;
+    m.add("ALLOC_STATUS", sim::tuple(py, sim::ALLOC_STATUS.iter().map(|s| s.name()).collect())?)?;
+    // Optional parts this build has: "mcap" (simulate(log=...)), "socp"
+    // (allocate(method="socp")), "tune" (qtra.tune).
+    m.add("FEATURES", sim::tuple(py, FEATURES.to_vec())?)?;
     m.add("METRICS", sim::tuple(py, qtra_core::metrics::NAMES.to_vec())?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<sim::SimResult>()?;
@@ -42,5 +51,10 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::default_gains, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
+    m.add_class::<alloc::AllocResult>()?;
+    m.add_class::<optim::MinimizeResult>()?;
+    m.add_function(wrap_pyfunction!(optim::minimize, m)?)?;
+    m.add_function(wrap_pyfunction!(alloc::allocate, m)?)?;
+    m.add_function(wrap_pyfunction!(alloc::effectiveness, m)?)?;
     Ok(())
 }

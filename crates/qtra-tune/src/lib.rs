@@ -39,7 +39,7 @@ pub mod pso;
 pub mod shipped;
 pub mod solver;
 pub mod supervised;
-mod swarm;
+pub mod swarm;
 pub mod tuning;
 
 pub use mcbdcs::{Mcbdcs, McbdcsSettings};

@@ -145,6 +145,39 @@ mod tests {
     }
 
     #[test]
+    fn every_controller_has_a_tuned_set_no_worse_than_its_defaults() {
+        let f = shipped();
+        assert!(f.command.contains("qtra-tune") && f.evaluations > 0, "provenance recorded");
+        for kind in ControllerKind::ALL {
+            let e = f.controllers.get(kind.name()).unwrap_or_else(|| panic!("{} not tuned", kind.name()));
+            assert!(
+                e.cost.is_finite() && e.cost <= e.default_cost,
+                "{}: {} vs {}",
+                kind.name(),
+                e.cost,
+                e.default_cost
+            );
+            assert_eq!(e.evaluations, f.evaluations, "same budget for every controller");
+            assert_ne!(shipped_gains(kind), AnyGains::default_for(kind));
+        }
+    }
+
+    #[test]
+    fn the_recorded_cost_is_what_the_cost_function_gives_today() {
+        // Guards against shipping numbers the code no longer reproduces.
+        use crate::tuning::{ClosedLoopCost, GainSpace};
+        use qtra_core::scenario::ScenarioKind;
+        let f = shipped();
+        let kind = ControllerKind::SmcSat;
+        let scenarios: Vec<ScenarioKind> =
+            f.scenarios.iter().map(|s| ScenarioKind::from_name(s).expect("scenario name")).collect();
+        let cost = ClosedLoopCost::new(GainSpace::new(kind).unwrap(), &scenarios).unwrap();
+        let e = &f.controllers[kind.name()];
+        let j = cost.breakdown(&shipped_gains(kind)).total;
+        assert!((j - e.cost).abs() <= 1e-9 * e.cost, "{j} vs {}", e.cost);
+    }
+
+    #[test]
     fn absent_controllers_fall_back_to_the_core_defaults() {
         let f = TunedFile::parse(r#"{"format": 1, "controllers": {}}"#).unwrap();
         assert!(f.gains(ControllerKind::Smc).is_none());

@@ -11,16 +11,18 @@
 //! coordinate (per-channel gains: 3), searched between the key's `lo` and
 //! `hi` on a linear or a log10 scale. Keys not listed keep the controller's
 //! default (for instance DIPID's `i_max`). Adding a controller is one arm of
-//! [`tunables`].
+//! [`tunables`]. The ranges were widened once, after a first shipped run
+//! put DIPID's kd and ki, CNNSMC's γ and some ANNSMC widths on the box's
+//! edges.
 //!
 //! | controller | key: range (scale) |
 //! |---|---|
-//! | dipid | kp: 1–1000 (log), ki: 0.01–1000 (log), kd: 1–100 (log) |
+//! | dipid | kp: 1–1e4 (log), ki: 1e-3–1e4 (log), kd: 1–1000 (log) |
 //! | smc | c: 0.5–50 (log), eta: 0.001–20 (log) |
 //! | smc_sat | c: 0.5–50 (log), eta: 0.01–50 (log), phi: 1e-4–1 (log) |
 //! | stsmc | c: 0.5–50 (log), k1: 0.01–50 (log), k2: 0.01–50 (log) |
-//! | annsmc | c: 0.5–50 (log), eta: 0.01–20 (log), centers: s ∈ ±0.5, ṡ ∈ ±5 (linear), widths: 0.02–5 (log), weights: 0–3 (linear) — 54 coordinates |
-//! | cnnsmc | c: 0.5–50 (log), eta: 0.001–20 (log), gamma: 0.1–1000 (log), w_max: 0.001–10 (log); centres and widths fixed |
+//! | annsmc | c: 0.5–50 (log), eta: 0.01–20 (log), centers: s ∈ ±0.5, ṡ ∈ ±5 (linear), widths: 0.02–10 (log), weights: 0–3 (linear) — 54 coordinates |
+//! | cnnsmc | c: 0.5–50 (log), eta: 0.001–20 (log), gamma: 0.1–1e4 (log), w_max: 0.001–10 (log); centres and widths fixed |
 //!
 //! ## The closed-loop cost
 //!
@@ -87,7 +89,7 @@ macro_rules! lin {
     };
 }
 
-const DIPID: &[Tunable] = &[log!("kp", 1.0, 1000.0), log!("ki", 0.01, 1000.0), log!("kd", 1.0, 100.0)];
+const DIPID: &[Tunable] = &[log!("kp", 1.0, 1e4), log!("ki", 1e-3, 1e4), log!("kd", 1.0, 1000.0)];
 const SMC: &[Tunable] = &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0)];
 const SMC_SAT: &[Tunable] = &[log!("c", 0.5, 50.0), log!("eta", 0.01, 50.0), log!("phi", 1e-4, 1.0)];
 const STSMC: &[Tunable] = &[log!("c", 0.5, 50.0), log!("k1", 0.01, 50.0), log!("k2", 0.01, 50.0)];
@@ -99,13 +101,13 @@ const ANNSMC: &[Tunable] = &[
     log!("c", 0.5, 50.0),
     log!("eta", 0.01, 20.0),
     lin!("centers", -0.5, 0.5; -5.0, 5.0),
-    log!("widths", 0.02, 5.0),
+    log!("widths", 0.02, 10.0),
     lin!("weights", 0.0, 3.0),
 ];
 /// CNNSMC: its gains c, η, γ and W_max; the centres and widths stay the
 /// fixed layout (`MODEL.md` §5: the classical network is not tuned).
 const CNNSMC: &[Tunable] =
-    &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0), log!("gamma", 0.1, 1000.0), log!("w_max", 0.001, 10.0)];
+    &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0), log!("gamma", 0.1, 1e4), log!("w_max", 0.001, 10.0)];
 
 /// The tunables of a controller (the table of the module docs).
 pub fn tunables(kind: ControllerKind) -> &'static [Tunable] {

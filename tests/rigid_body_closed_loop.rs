@@ -109,8 +109,9 @@ fn plant_names_round_trip_and_unknown_is_none() {
 #[test]
 fn saturation_feedback_stops_dipid_winding_up() {
     // A torque limit far below what the step needs: with the feedback the
-    // integrator only moves in the direction that unloads the limit.
-    use qtra::core::closed_loop::saturation;
+    // integrator only moves in the direction that unloads the limit. (The
+    // loop feeds back only the actuators' shortfall; here the test plays the
+    // actuators and reports the clamp itself.)
     let params = Params { u_max: Vec3::new(0.5, 0.5, 0.2), ..Params::default() };
     let scenario = Scenario::new(ScenarioKind::Step);
     let gains = DipidGains { ki: Vec3::repeat(64.0), i_max: Vec3::repeat(10.0), ..DipidGains::default() };
@@ -122,7 +123,8 @@ fn saturation_feedback_stops_dipid_winding_up() {
         let _ = free.update(&y, &r, 1e-3);
         let raw = fed.update(&y, &r, 1e-3);
         let u = raw.zip_map(&params.u_max, |v, m| v.clamp(-m, m));
-        let (upper, lower) = saturation(&raw, &u, None);
+        let upper = [raw[0] > u[0], raw[1] > u[1], raw[2] > u[2]];
+        let lower = [raw[0] < u[0], raw[1] < u[1], raw[2] < u[2]];
         fed.set_saturation(upper, lower);
     }
     // e < 0 on every channel (below the step): ∫e runs negative and u up into

@@ -163,29 +163,54 @@ fn tune_cmd(args: &[String]) -> Result<(), Error> {
     Ok(())
 }
 
+/// CPU seconds (user + system) this process has used, from
+/// `/proc/self/stat` (Linux; `None` elsewhere). Assumes 100 ticks/s, the
+/// Linux default.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn speed(args: &[String]) -> Result<(), Error> {
     let evals: usize = arg(args, "--evals", 400);
+    let repeats: usize = arg(args, "--repeats", 3);
     let name: String = arg(args, "--controller", "smc_sat".to_string());
     let kind = ControllerKind::from_name(&name)
         .ok_or(Error::UnknownName { arg: "controller", expected: "annsmc, cnnsmc, dipid, smc, smc_sat, stsmc" })?;
     let cost = tuning::ClosedLoopCost::new(tuning::GainSpace::new(kind)?, &ALL_SCENARIOS)?;
-    let mut rates = Vec::new();
-    for threads in [1, 2] {
-        let r = minimize(&cost, Method::default(), Budget::evaluations(evals), 0, Some(threads))?;
-        // Each evaluation is one closed-loop run per scenario.
-        let rate = r.evaluations as f64 / r.elapsed.as_secs_f64();
+    // Best of `repeats` wall times per thread count, alternating 1 and 2 so
+    // that a change in the machine's load hits both alike.
+    let mut best = [f64::INFINITY; 2];
+    let mut cpu = [f64::INFINITY; 2];
+    let mut fun = [0u64; 2];
+    for _ in 0..repeats.max(1) {
+        for (i, threads) in [1, 2].into_iter().enumerate() {
+            let c0 = cpu_seconds();
+            let r = minimize(&cost, Method::default(), Budget::evaluations(evals), 0, Some(threads))?;
+            if let (Some(a), Some(b)) = (c0, cpu_seconds()) {
+                cpu[i] = cpu[i].min(b - a);
+            }
+            best[i] = best[i].min(r.elapsed.as_secs_f64());
+            fun[i] = r.fun.to_bits();
+        }
+    }
+    for (i, threads) in [1, 2].into_iter().enumerate() {
         println!(
-            "{name}: {threads} thread(s): {} evaluations ({} closed-loop runs of 10 s at 1 kHz) in {:.2} s = {rate:.1} evals/s",
-            r.evaluations,
-            r.evaluations * ALL_SCENARIOS.len(),
-            r.elapsed.as_secs_f64()
+            "{name}: {threads} thread(s): {evals} evaluations ({} closed-loop runs of 10 s at 1 kHz): best of {repeats} {:.2} s = {:.1} evals/s, CPU {:.2} s",
+            evals * ALL_SCENARIOS.len(),
+            best[i],
+            evals as f64 / best[i],
+            cpu[i]
         );
-        rates.push((rate, r.fun));
     }
     println!(
-        "parallel efficiency on 2 threads: {:.1} % (same result: {})",
-        100.0 * rates[1].0 / (2.0 * rates[0].0),
-        rates[0].1.to_bits() == rates[1].1.to_bits()
+        "parallel efficiency on 2 threads: {:.1} % (wall), CPU time 2 vs 1 thread: {:.3}x, same result: {}",
+        100.0 * best[0] / (2.0 * best[1]),
+        cpu[1] / cpu[0],
+        fun[0] == fun[1]
     );
     Ok(())
 }

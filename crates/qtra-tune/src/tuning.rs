@@ -398,6 +398,64 @@ pub fn tune_with<'a>(
     Ok(Tuned { gains, cost: cost.breakdown(&gains), default_cost, run })
 }
 
+/// Which fitness a tuning run minimises (`qtra.tune(..., fitness=...)`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fitness {
+    /// [`ClosedLoopCost`] over the controller's [`tunables`].
+    ClosedLoop,
+    /// Eq (28) over ANNSMC's networks ([`crate::supervised`]); ANNSMC only.
+    Supervised,
+}
+
+impl Fitness {
+    /// `"closed_loop"` or `"supervised"`.
+    pub fn from_name(name: &str) -> Result<Self, Error> {
+        match name {
+            "closed_loop" => Ok(Fitness::ClosedLoop),
+            "supervised" => Ok(Fitness::Supervised),
+            _ => Err(Error::UnknownName { arg: "fitness", expected: "closed_loop, supervised" }),
+        }
+    }
+}
+
+/// The one entry point the front ends call: tunes `kind` with `fitness`.
+/// With [`Fitness::Supervised`] (ANNSMC only) the networks of the shipped
+/// ANNSMC gains are fitted to eq (28) on samples from `scenarios`, and the
+/// returned costs are still the closed-loop ones, so results of both
+/// fitnesses compare directly; `run` is then the eq (28) run.
+#[allow(clippy::too_many_arguments)]
+pub fn tune_controller<'a>(
+    kind: ControllerKind,
+    scenarios: &[ScenarioKind],
+    fitness: Fitness,
+    method: Method,
+    budget: Budget,
+    seed: u64,
+    threads: Option<usize>,
+    observers: Vec<Box<dyn Observer + 'a>>,
+) -> Result<Tuned, Error> {
+    match fitness {
+        Fitness::ClosedLoop => tune(kind, scenarios, method, budget, seed, threads, observers),
+        Fitness::Supervised => {
+            if kind != ControllerKind::Annsmc {
+                return Err(Error::UnknownName { arg: "fitness \"supervised\" controller", expected: "annsmc" });
+            }
+            let AnyGains::Annsmc(base) = crate::shipped_gains(kind) else {
+                unreachable!("annsmc's shipped gains are annsmc's");
+            };
+            let f = crate::supervised::tune_eq28(base, scenarios, method, budget, seed, threads, observers)?;
+            let cost = ClosedLoopCost::new(GainSpace::new(kind)?, scenarios)?;
+            let gains = AnyGains::Annsmc(f.gains);
+            Ok(Tuned {
+                gains,
+                cost: cost.breakdown(&gains),
+                default_cost: cost.breakdown(&AnyGains::default_for(kind)),
+                run: f.run,
+            })
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -420,6 +478,24 @@ mod tests {
                 assert_eq!(g.get("i_max"), AnyGains::default_for(kind).get("i_max"));
             }
         }
+    }
+
+    #[test]
+    fn supervised_fitness_is_for_annsmc_only() {
+        assert_eq!(Fitness::from_name("supervised").unwrap(), Fitness::Supervised);
+        assert_eq!(Fitness::from_name("itae").unwrap_err().arg(), "fitness");
+        let e = tune_controller(
+            ControllerKind::Smc,
+            &[ScenarioKind::Step],
+            Fitness::Supervised,
+            Method::default(),
+            Budget::evaluations(10),
+            0,
+            Some(1),
+            Vec::new(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("annsmc"), "{e}");
     }
 
     #[test]

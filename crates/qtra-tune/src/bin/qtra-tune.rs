@@ -17,13 +17,14 @@
 #![warn(missing_docs)]
 
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use qtra_core::controller::{AnyGains, ControllerKind};
 use qtra_core::scenario::ScenarioKind;
 use qtra_core::Error;
 use qtra_tune::functions::TestFunction;
 use qtra_tune::shipped::{Entry, TunedFile};
-use qtra_tune::{minimize, supervised, tuning, Budget, McbdcsSettings, Method, Observer, ProgressLine};
+use qtra_tune::{minimize, supervised, tuning, Budget, McbdcsSettings, Method, Observer, Problem, ProgressLine};
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
     args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(default)
@@ -212,7 +213,39 @@ fn speed(args: &[String]) -> Result<(), Error> {
         cpu[1] / cpu[0],
         fun[0] == fun[1]
     );
+    // Load balance, which a busy machine cannot distort: how the 2-thread
+    // run's evaluations were shared between the two workers. The efficiency
+    // an idle machine would show is bounded by balance / CPU ratio.
+    let counted = Counted { inner: &cost, per_thread: [AtomicUsize::new(0), AtomicUsize::new(0)] };
+    minimize(&counted, Method::default(), Budget::evaluations(evals), 0, Some(2))?;
+    let n: Vec<usize> = counted.per_thread.iter().map(|a| a.load(Ordering::Relaxed)).collect();
+    let balance = (n[0] + n[1]) as f64 / (2.0 * n[0].max(n[1]) as f64);
+    println!(
+        "2-thread load balance: evaluations per worker {} / {} = {:.1} %; balance / CPU ratio = {:.1} %",
+        n[0],
+        n[1],
+        100.0 * balance,
+        100.0 * balance * cpu[0] / cpu[1]
+    );
     Ok(())
+}
+
+/// Counts evaluations per rayon worker.
+struct Counted<'a> {
+    inner: &'a tuning::ClosedLoopCost,
+    per_thread: [AtomicUsize; 2],
+}
+
+impl Problem for Counted<'_> {
+    fn bounds(&self) -> &qtra_tune::Bounds {
+        self.inner.bounds()
+    }
+    fn cost(&self, x: &[f64]) -> f64 {
+        if let Some(i) = rayon::current_thread_index() {
+            self.per_thread[i.min(1)].fetch_add(1, Ordering::Relaxed);
+        }
+        self.inner.cost(x)
+    }
 }
 
 fn eq28(args: &[String]) -> Result<(), Error> {

@@ -92,6 +92,10 @@ fn evaluation_budget_is_spent_exactly() {
 fn iteration_budget_and_history_agree() {
     let p = TestFunction::Sphere.problem(4).unwrap();
     for method in methods() {
+        // An iteration budget alone (the Python `tune(iterations=…)` form).
+        let alone = Budget { iterations: 23, ..Budget::evaluations(usize::MAX) };
+        let r = minimize(&p, method, alone, 3, None).unwrap();
+        assert_eq!((r.iterations, r.evaluations), (23, 23 * 40), "{}", method.name());
         let budget = Budget { iterations: 23, ..Budget::evaluations(1_000_000) };
         let r = minimize(&p, method, budget, 3, None).unwrap();
         assert_eq!(r.iterations, 23, "{}", method.name());

@@ -30,7 +30,8 @@
 //!   of [`crate::swarm`]. An MC particle's social attractor is the elite: the
 //!   best of all MC bests as snapshot at the last synchronisation, or its own
 //!   community best once that is better (exploitation; with `elite = false`
-//!   only the community best — measured worse on every test function). A CC
+//!   only the community best — measured worse on four of the five test
+//!   functions, all but Griewank). A CC
 //!   particle picks one MC exemplar per move (a
 //!   community best of a uniformly drawn MC, as snapshot at the last
 //!   synchronisation) and, per dimension with probability P_m
@@ -68,7 +69,9 @@
 //!   (narrowly) while keeping Rastrigin and Ackley clearly better. Three MCs
 //!   of four (threshold 0.75) help Rosenbrock more and hurt Rastrigin; K = 3
 //!   or 10 and P_m = 0.2 or 0.5 were no better; re-seeding near the MC bests
-//!   instead of uniformly lost on Rastrigin.
+//!   instead of uniformly lost on Rastrigin. At 30-D the same defaults
+//!   beat PSO on four functions and lose on Rosenbrock (median 72 vs 27 at
+//!   20 000 evaluations): the rising inertia is tuned for 10-D budgets.
 //! - **Step 8.** [`crate::solver::OptResult::x`] holds the best parameters.
 //! - **Steps 9–11** (the network's online adaptation from them) are the
 //!   controller's own business in `qtra-core` (annsmc's leakage-driven

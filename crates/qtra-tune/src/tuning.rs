@@ -11,16 +11,18 @@
 //! coordinate (per-channel gains: 3), searched between the key's `lo` and
 //! `hi` on a linear or a log10 scale. Keys not listed keep the controller's
 //! default (for instance DIPID's `i_max`). Adding a controller is one arm of
-//! [`tunables`].
+//! [`tunables`]. The ranges were widened once, after a first shipped run
+//! put DIPID's kd and ki, CNNSMC's γ and some ANNSMC widths on the box's
+//! edges.
 //!
 //! | controller | key: range (scale) |
 //! |---|---|
-//! | dipid | kp: 1–1000 (log), ki: 0.01–1000 (log), kd: 1–100 (log) |
+//! | dipid | kp: 1–1e4 (log), ki: 1e-3–1e4 (log), kd: 1–1000 (log) |
 //! | smc | c: 0.5–50 (log), eta: 0.001–20 (log) |
 //! | smc_sat | c: 0.5–50 (log), eta: 0.01–50 (log), phi: 1e-4–1 (log) |
 //! | stsmc | c: 0.5–50 (log), k1: 0.01–50 (log), k2: 0.01–50 (log) |
-//! | annsmc | c: 0.5–50 (log), eta: 0.01–20 (log), centers: s ∈ ±0.5, ṡ ∈ ±5 (linear), widths: 0.02–5 (log), weights: 0–3 (linear) — 54 coordinates |
-//! | cnnsmc | c: 0.5–50 (log), eta: 0.001–20 (log), gamma: 0.1–1000 (log), w_max: 0.001–10 (log); centres and widths fixed |
+//! | annsmc | c: 0.5–50 (log), eta: 0.01–20 (log), centers: s ∈ ±0.5, ṡ ∈ ±5 (linear), widths: 0.02–10 (log), weights: 0–3 (linear) — 54 coordinates |
+//! | cnnsmc | c: 0.5–50 (log), eta: 0.001–20 (log), gamma: 0.1–1e4 (log), w_max: 0.001–10 (log); centres and widths fixed |
 //!
 //! ## The closed-loop cost
 //!
@@ -87,7 +89,7 @@ macro_rules! lin {
     };
 }
 
-const DIPID: &[Tunable] = &[log!("kp", 1.0, 1000.0), log!("ki", 0.01, 1000.0), log!("kd", 1.0, 100.0)];
+const DIPID: &[Tunable] = &[log!("kp", 1.0, 1e4), log!("ki", 1e-3, 1e4), log!("kd", 1.0, 1000.0)];
 const SMC: &[Tunable] = &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0)];
 const SMC_SAT: &[Tunable] = &[log!("c", 0.5, 50.0), log!("eta", 0.01, 50.0), log!("phi", 1e-4, 1.0)];
 const STSMC: &[Tunable] = &[log!("c", 0.5, 50.0), log!("k1", 0.01, 50.0), log!("k2", 0.01, 50.0)];
@@ -99,13 +101,13 @@ const ANNSMC: &[Tunable] = &[
     log!("c", 0.5, 50.0),
     log!("eta", 0.01, 20.0),
     lin!("centers", -0.5, 0.5; -5.0, 5.0),
-    log!("widths", 0.02, 5.0),
+    log!("widths", 0.02, 10.0),
     lin!("weights", 0.0, 3.0),
 ];
 /// CNNSMC: its gains c, η, γ and W_max; the centres and widths stay the
 /// fixed layout (`MODEL.md` §5: the classical network is not tuned).
 const CNNSMC: &[Tunable] =
-    &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0), log!("gamma", 0.1, 1000.0), log!("w_max", 0.001, 10.0)];
+    &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0), log!("gamma", 0.1, 1e4), log!("w_max", 0.001, 10.0)];
 
 /// The tunables of a controller (the table of the module docs).
 pub fn tunables(kind: ControllerKind) -> &'static [Tunable] {
@@ -396,6 +398,64 @@ pub fn tune_with<'a>(
     Ok(Tuned { gains, cost: cost.breakdown(&gains), default_cost, run })
 }
 
+/// Which fitness a tuning run minimises (`qtra.tune(..., fitness=...)`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fitness {
+    /// [`ClosedLoopCost`] over the controller's [`tunables`].
+    ClosedLoop,
+    /// Eq (28) over ANNSMC's networks ([`crate::supervised`]); ANNSMC only.
+    Supervised,
+}
+
+impl Fitness {
+    /// `"closed_loop"` or `"supervised"`.
+    pub fn from_name(name: &str) -> Result<Self, Error> {
+        match name {
+            "closed_loop" => Ok(Fitness::ClosedLoop),
+            "supervised" => Ok(Fitness::Supervised),
+            _ => Err(Error::UnknownName { arg: "fitness", expected: "closed_loop, supervised" }),
+        }
+    }
+}
+
+/// The one entry point the front ends call: tunes `kind` with `fitness`.
+/// With [`Fitness::Supervised`] (ANNSMC only) the networks of the shipped
+/// ANNSMC gains are fitted to eq (28) on samples from `scenarios`, and the
+/// returned costs are still the closed-loop ones, so results of both
+/// fitnesses compare directly; `run` is then the eq (28) run.
+#[allow(clippy::too_many_arguments)]
+pub fn tune_controller<'a>(
+    kind: ControllerKind,
+    scenarios: &[ScenarioKind],
+    fitness: Fitness,
+    method: Method,
+    budget: Budget,
+    seed: u64,
+    threads: Option<usize>,
+    observers: Vec<Box<dyn Observer + 'a>>,
+) -> Result<Tuned, Error> {
+    match fitness {
+        Fitness::ClosedLoop => tune(kind, scenarios, method, budget, seed, threads, observers),
+        Fitness::Supervised => {
+            if kind != ControllerKind::Annsmc {
+                return Err(Error::UnknownName { arg: "fitness \"supervised\" controller", expected: "annsmc" });
+            }
+            let AnyGains::Annsmc(base) = crate::shipped_gains(kind) else {
+                unreachable!("annsmc's shipped gains are annsmc's");
+            };
+            let f = crate::supervised::tune_eq28(base, scenarios, method, budget, seed, threads, observers)?;
+            let cost = ClosedLoopCost::new(GainSpace::new(kind)?, scenarios)?;
+            let gains = AnyGains::Annsmc(f.gains);
+            Ok(Tuned {
+                gains,
+                cost: cost.breakdown(&gains),
+                default_cost: cost.breakdown(&AnyGains::default_for(kind)),
+                run: f.run,
+            })
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -418,6 +478,24 @@ mod tests {
                 assert_eq!(g.get("i_max"), AnyGains::default_for(kind).get("i_max"));
             }
         }
+    }
+
+    #[test]
+    fn supervised_fitness_is_for_annsmc_only() {
+        assert_eq!(Fitness::from_name("supervised").unwrap(), Fitness::Supervised);
+        assert_eq!(Fitness::from_name("itae").unwrap_err().arg(), "fitness");
+        let e = tune_controller(
+            ControllerKind::Smc,
+            &[ScenarioKind::Step],
+            Fitness::Supervised,
+            Method::default(),
+            Budget::evaluations(10),
+            0,
+            Some(1),
+            Vec::new(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("annsmc"), "{e}");
     }
 
     #[test]

@@ -17,13 +17,14 @@
 #![warn(missing_docs)]
 
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use qtra_core::controller::{AnyGains, ControllerKind};
 use qtra_core::scenario::ScenarioKind;
 use qtra_core::Error;
 use qtra_tune::functions::TestFunction;
 use qtra_tune::shipped::{Entry, TunedFile};
-use qtra_tune::{minimize, supervised, tuning, Budget, McbdcsSettings, Method, Observer, ProgressLine};
+use qtra_tune::{minimize, supervised, tuning, Budget, McbdcsSettings, Method, Observer, Problem, ProgressLine};
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
     args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(default)
@@ -163,31 +164,88 @@ fn tune_cmd(args: &[String]) -> Result<(), Error> {
     Ok(())
 }
 
+/// CPU seconds (user + system) this process has used, from
+/// `/proc/self/stat` (Linux; `None` elsewhere). Assumes 100 ticks/s, the
+/// Linux default.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn speed(args: &[String]) -> Result<(), Error> {
     let evals: usize = arg(args, "--evals", 400);
+    let repeats: usize = arg(args, "--repeats", 3);
     let name: String = arg(args, "--controller", "smc_sat".to_string());
     let kind = ControllerKind::from_name(&name)
         .ok_or(Error::UnknownName { arg: "controller", expected: "annsmc, cnnsmc, dipid, smc, smc_sat, stsmc" })?;
     let cost = tuning::ClosedLoopCost::new(tuning::GainSpace::new(kind)?, &ALL_SCENARIOS)?;
-    let mut rates = Vec::new();
-    for threads in [1, 2] {
-        let r = minimize(&cost, Method::default(), Budget::evaluations(evals), 0, Some(threads))?;
-        // Each evaluation is one closed-loop run per scenario.
-        let rate = r.evaluations as f64 / r.elapsed.as_secs_f64();
+    // Best of `repeats` wall times per thread count, alternating 1 and 2 so
+    // that a change in the machine's load hits both alike.
+    let mut best = [f64::INFINITY; 2];
+    let mut cpu = [f64::INFINITY; 2];
+    let mut fun = [0u64; 2];
+    for _ in 0..repeats.max(1) {
+        for (i, threads) in [1, 2].into_iter().enumerate() {
+            let c0 = cpu_seconds();
+            let r = minimize(&cost, Method::default(), Budget::evaluations(evals), 0, Some(threads))?;
+            if let (Some(a), Some(b)) = (c0, cpu_seconds()) {
+                cpu[i] = cpu[i].min(b - a);
+            }
+            best[i] = best[i].min(r.elapsed.as_secs_f64());
+            fun[i] = r.fun.to_bits();
+        }
+    }
+    for (i, threads) in [1, 2].into_iter().enumerate() {
         println!(
-            "{name}: {threads} thread(s): {} evaluations ({} closed-loop runs of 10 s at 1 kHz) in {:.2} s = {rate:.1} evals/s",
-            r.evaluations,
-            r.evaluations * ALL_SCENARIOS.len(),
-            r.elapsed.as_secs_f64()
+            "{name}: {threads} thread(s): {evals} evaluations ({} closed-loop runs of 10 s at 1 kHz): best of {repeats} {:.2} s = {:.1} evals/s, CPU {:.2} s",
+            evals * ALL_SCENARIOS.len(),
+            best[i],
+            evals as f64 / best[i],
+            cpu[i]
         );
-        rates.push((rate, r.fun));
     }
     println!(
-        "parallel efficiency on 2 threads: {:.1} % (same result: {})",
-        100.0 * rates[1].0 / (2.0 * rates[0].0),
-        rates[0].1.to_bits() == rates[1].1.to_bits()
+        "parallel efficiency on 2 threads: {:.1} % (wall), CPU time 2 vs 1 thread: {:.3}x, same result: {}",
+        100.0 * best[0] / (2.0 * best[1]),
+        cpu[1] / cpu[0],
+        fun[0] == fun[1]
+    );
+    // Load balance, which a busy machine cannot distort: how the 2-thread
+    // run's evaluations were shared between the two workers. The efficiency
+    // an idle machine would show is bounded by balance / CPU ratio.
+    let counted = Counted { inner: &cost, per_thread: [AtomicUsize::new(0), AtomicUsize::new(0)] };
+    minimize(&counted, Method::default(), Budget::evaluations(evals), 0, Some(2))?;
+    let n: Vec<usize> = counted.per_thread.iter().map(|a| a.load(Ordering::Relaxed)).collect();
+    let balance = (n[0] + n[1]) as f64 / (2.0 * n[0].max(n[1]) as f64);
+    println!(
+        "2-thread load balance: evaluations per worker {} / {} = {:.1} %; balance / CPU ratio = {:.1} %",
+        n[0],
+        n[1],
+        100.0 * balance,
+        100.0 * balance * cpu[0] / cpu[1]
     );
     Ok(())
+}
+
+/// Counts evaluations per rayon worker.
+struct Counted<'a> {
+    inner: &'a tuning::ClosedLoopCost,
+    per_thread: [AtomicUsize; 2],
+}
+
+impl Problem for Counted<'_> {
+    fn bounds(&self) -> &qtra_tune::Bounds {
+        self.inner.bounds()
+    }
+    fn cost(&self, x: &[f64]) -> f64 {
+        if let Some(i) = rayon::current_thread_index() {
+            self.per_thread[i.min(1)].fetch_add(1, Ordering::Relaxed);
+        }
+        self.inner.cost(x)
+    }
 }
 
 fn eq28(args: &[String]) -> Result<(), Error> {

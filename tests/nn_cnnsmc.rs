@@ -19,7 +19,7 @@ proptest! {
     #[test]
     fn weights_stay_in_the_projection_box_on_every_step(
         seed in any::<u64>(),
-        gamma in 0.0f64..2000.0,
+        gamma in 0.0f64..20000.0,
         w_max in 0.05f64..2.0,
         width in 0.01f64..1.0,
         scale in 0.0f64..2.0,

@@ -95,13 +95,17 @@ impl<const H: usize> CnnsmcGains<H> {
 
 impl<const H: usize> Default for CnnsmcGains<H> {
     /// c and η of [`SmcGains::default`](super::SmcGains) (so the baseline
-    /// differs from plain SMC only by the network), γ = 50 (the best of
-    /// 5, 20, 50, 100 on the four cases by settling time and IAE, so the
-    /// baseline is not handicapped), W_max = η/H
-    /// (|ℜ̂| ≤ η), the [`CnnsmcGains::layout`] centres and widths.
+    /// differs from plain SMC only by the network), W_max = η/H (|ℜ̂| ≤ η),
+    /// the [`CnnsmcGains::layout`] centres and widths, and γ = 2000: of
+    /// γ ∈ {50, 100, 200, 500, 1000, 2000, 5000} the one with the lowest sum
+    /// over the four cases' headline metrics (settling time on `step`, RMS
+    /// error after 1 s on `noise`, IAE on `disturbance`, max tracking error
+    /// on `tracking`, each channel normalised by plain SMC's): 9.37 against
+    /// 11.29 for γ = 50 and 9.60 for γ = 5000. A strong baseline, not a
+    /// strawman: at that gain the network is a fast disturbance estimator.
     fn default() -> Self {
         let eta = Vec3::repeat(2.0);
-        CnnsmcGains::layout(Vec3::repeat(5.0), eta, Vec3::repeat(50.0), eta / H as f64)
+        CnnsmcGains::layout(Vec3::repeat(5.0), eta, Vec3::repeat(2000.0), eta / H as f64)
     }
 }
 

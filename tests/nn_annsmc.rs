@@ -42,22 +42,35 @@ fn chattering(gains: AnyGains, kind: ScenarioKind) -> [f64; 3] {
 
 /// The paper's central claim at equal c and η (`MODEL.md` §7 chattering
 /// index on `step`): ANNSMC below half of plain SMC, on every channel, for
-/// the shipped defaults, for `MODEL.md`'s default leakage reading (λ = 0)
-/// and for other surfaces and switching gains.
+/// the shipped defaults, for `MODEL.md`'s default leakage reading (λ = 0),
+/// for other surfaces and switching gains, and with eq (23)'s ℜ_k fed
+/// forward (ρ = 1).
 #[test]
 fn annsmc_chatters_less_than_half_of_smc_at_equal_c_and_eta() {
-    for (c, eta, lambda) in [(5.0, 2.0, 20.0), (5.0, 2.0, 0.0), (3.0, 1.0, 20.0), (8.0, 3.0, 20.0)] {
+    for (c, eta, lambda, rho) in [
+        (5.0, 2.0, 20.0, 0.0),
+        (5.0, 2.0, 0.0, 0.0),
+        (3.0, 1.0, 20.0, 0.0),
+        (8.0, 3.0, 20.0, 0.0),
+        (5.0, 2.0, 20.0, 1.0),
+    ] {
         let g = AnnsmcGains {
             c: Vec3::repeat(c),
             eta: Vec3::repeat(eta),
             lambda: Vec3::repeat(lambda),
+            rho: Vec3::repeat(rho),
             ..Default::default()
         };
         let smc = SmcGains { c: g.c, eta: g.eta };
         let a = chattering(AnyGains::Annsmc(g), ScenarioKind::Step);
         let s = chattering(AnyGains::Smc(smc), ScenarioKind::Step);
         for k in 0..3 {
-            assert!(a[k] < 0.5 * s[k], "c={c} eta={eta} lambda={lambda} channel {k}: annsmc {} vs smc {}", a[k], s[k]);
+            assert!(
+                a[k] < 0.5 * s[k],
+                "c={c} eta={eta} lambda={lambda} rho={rho} channel {k}: annsmc {} vs smc {}",
+                a[k],
+                s[k]
+            );
         }
     }
 }
@@ -114,6 +127,31 @@ fn residual_and_mu_learn_a_constant_matched_disturbance() {
         );
         let ideal = d[k].abs() / g.eta[k] + g.margin[k];
         assert!((mu_end[k] - ideal).abs() < 0.05, "channel {k}: mu {} vs ideal {ideal}", mu_end[k]);
+    }
+}
+
+/// With eq (23)'s ℜ_k fed forward (ρ = 1) the residual still estimates the
+/// whole disturbance, and the switching term only covers the margin.
+#[test]
+fn fed_forward_residual_leaves_only_the_margin_to_the_switching_term() {
+    let d = Vec3::new(0.6, -0.4, 0.25);
+    let scenario = Scenario {
+        disturbance: Some(Disturbance { a: Vec3::zeros(), omega: 0.0, b: d, t_b: 0.0 }),
+        ..Scenario::new(ScenarioKind::Step)
+    };
+    let g = AnnsmcGains { rho: Vec3::repeat(1.0), ..Default::default() };
+    let config = SimConfig { duration: 4.0, ..Default::default() };
+    let mut mu_end = Vec3::zeros();
+    let sim = simulate(annsmc(g), scenario, config, |s| mu_end = s.status.mu);
+    let residual = sim.controller().residual();
+    for k in 0..3 {
+        assert!(
+            (residual[k] - d[k]).abs() < 0.05 * d[k].abs() + 0.01,
+            "channel {k}: residual {} vs {}",
+            residual[k],
+            d[k]
+        );
+        assert!((mu_end[k] - g.margin[k]).abs() < 0.03, "channel {k}: mu {} vs margin {}", mu_end[k], g.margin[k]);
     }
 }
 
@@ -191,6 +229,7 @@ proptest! {
         w_max in 0.2f64..5.0,
         width in 0.05f64..3.0,
         tau_s in 0.0f64..0.1,
+        rho in 0.0f64..=1.0,
         w0 in 0.0f64..1.0,
         scale in 0.0f64..2.0,
     ) {
@@ -204,6 +243,7 @@ proptest! {
             widths: [[width; 4]; 3],
             weights: [[w0 * w_max; 4]; 3],
             tau_s: Vec3::repeat(tau_s),
+            rho: Vec3::repeat(rho),
             ..Default::default()
         };
         let d = Disturbance::CASE3;

@@ -53,6 +53,14 @@
 //! 1.10 / 0.82 / 0.93 s against 0.83 / 0.80 / 0.84 s and has 39 % more
 //! disturbance-case IAE on roll, at 3–12 % less step chattering.
 //!
+//! **Eq (23)'s ℜ_k** (optional, ρ > 0). `MODEL.md` §5 writes the law with
+//! ℜ̂ = 0; the paper's eq (23) keeps −ℜ_k in the bracket and Remark 2 says
+//! the controller estimates it. The residual is that estimate, so ρ ∈ [0, 1]
+//! feeds ρ·ℜ̃ forward: u = Γ⁻¹(v_eq − ρ·ℜ̃ − μ_N·η·sgn(s)). The residual
+//! then adds back the whole correction commanded at k−1, so it still
+//! estimates all of ℜ, and μ* asks the switching term to cover only what is
+//! left, (1 − ρ)|ℜ̃|. ρ = 0 (default) is `MODEL.md`'s law.
+//!
 //! The leakage κ|ε|W is Narendra's e-modification: it vanishes when the
 //! network is exact and otherwise pulls the weights back, bounding them
 //! (at a fixed X, Wᵀh ≤ ‖h‖²/κ) independently of the projection.
@@ -105,6 +113,9 @@ pub struct AnnsmcGains<const H: usize = 4> {
     pub mu_max: Vec3,
     /// Time constant τ_s ≥ 0 of the ṡ filter, s (0 = raw difference).
     pub tau_s: Vec3,
+    /// Fraction ρ ∈ [0, 1] of the residual estimate ℜ̃ fed into the
+    /// equivalent control as eq (23)'s ℜ_k (0 = `MODEL.md`'s law, ℜ̂ = 0).
+    pub rho: Vec3,
 }
 
 impl<const H: usize> AnnsmcGains<H> {
@@ -123,6 +134,12 @@ impl<const H: usize> AnnsmcGains<H> {
         positive_all("w_max", self.w_max.as_slice())?;
         positive_all("mu_max", self.mu_max.as_slice())?;
         non_negative_all("tau_s", self.tau_s.as_slice())?;
+        non_negative_all("rho", self.rho.as_slice())?;
+        for (k, &r) in self.rho.iter().enumerate() {
+            if r > 1.0 {
+                return Err(Error::invalid_at("rho", k, "<= 1", r));
+            }
+        }
         for (k, w) in self.weights.iter().enumerate() {
             for (j, &wj) in w.iter().enumerate() {
                 if wj > self.w_max[k] {
@@ -186,6 +203,7 @@ impl<const H: usize> Default for AnnsmcGains<H> {
             w_max: Vec3::repeat(3.0),
             mu_max: Vec3::repeat(3.0),
             tau_s: Vec3::repeat(0.05),
+            rho: Vec3::zeros(),
         }
     }
 }
@@ -195,7 +213,7 @@ impl<const H: usize> Default for AnnsmcGains<H> {
 struct Memory {
     /// s_{k−1}; NaN before the first committed step.
     s_prev: Vec3,
-    /// μ_{N,k−1}·η·sgn(s_{k−1}), the switching acceleration last commanded.
+    /// ρ·ℜ̃_{k−1} + μ_{N,k−1}·η·sgn(s_{k−1}), the correction last commanded.
     switching_prev: Vec3,
     /// Filtered ṡ estimate, rad/s².
     s_dot: Vec3,
@@ -278,9 +296,12 @@ impl<const H: usize> Controller for Annsmc<H> {
             let raw = net.output_of(&hid);
             let mu_max = g.mu_max[k];
             mu[k] = raw.clamp(0.0, mu_max);
-            switching[k] = mu[k] * eta * sgn(s);
-            // Online adaptation with the approximation error as leakage.
-            let ideal = ((next.residual[k].abs() + g.lambda[k] * s.abs()) / eta + g.margin[k]).min(mu_max);
+            let feed = g.rho[k] * next.residual[k];
+            switching[k] = feed + mu[k] * eta * sgn(s);
+            // Online adaptation with the approximation error as leakage: the
+            // switching term must dominate what the feed-forward leaves.
+            let left = (1.0 - g.rho[k]) * next.residual[k].abs();
+            let ideal = ((left + g.lambda[k] * s.abs()) / eta + g.margin[k]).min(mu_max);
             let err = ideal - mu[k];
             let leak = g.kappa[k] * err.abs();
             let w_max = g.w_max[k];
@@ -444,6 +465,9 @@ mod tests {
             Annsmc::new(g, &Inertia::default()).unwrap_err(),
             Error::invalid_at("weights", 8, "<= w_max of its channel", 5.0)
         );
+        let mut g = AnnsmcGains::<4>::default();
+        g.rho[2] = 1.5;
+        assert_eq!(Annsmc::new(g, &Inertia::default()).unwrap_err(), Error::invalid_at("rho", 2, "<= 1", 1.5));
         let mut g = AnnsmcGains::<4>::default();
         g.tau_s[0] = f64::NAN;
         assert_eq!(Annsmc::new(g, &Inertia::default()).unwrap_err().arg(), "tau_s");

@@ -71,7 +71,7 @@ impl AnyGains {
     pub fn key_list(&self) -> &'static str {
         match self.kind() {
             ControllerKind::Annsmc => {
-                "c, eta, centers, widths, weights, gamma, kappa, margin, lambda, w_max, mu_max, tau_s"
+                "c, eta, centers, widths, weights, gamma, kappa, margin, lambda, w_max, mu_max, tau_s, rho"
             }
             ControllerKind::Cnnsmc => "c, eta, centers, widths, weights, gamma, w_max",
             ControllerKind::Dipid => "kp, ki, kd, i_max",
@@ -99,6 +99,7 @@ impl AnyGains {
             (AnyGains::Annsmc(g), "w_max") => g.w_max.as_slice(),
             (AnyGains::Annsmc(g), "mu_max") => g.mu_max.as_slice(),
             (AnyGains::Annsmc(g), "tau_s") => g.tau_s.as_slice(),
+            (AnyGains::Annsmc(g), "rho") => g.rho.as_slice(),
             (AnyGains::Cnnsmc(g), "c") => g.c.as_slice(),
             (AnyGains::Cnnsmc(g), "eta") => g.eta.as_slice(),
             (AnyGains::Cnnsmc(g), "centers") => g.centers.as_flattened().as_flattened(),
@@ -137,6 +138,7 @@ impl AnyGains {
             (AnyGains::Annsmc(g), "w_max") => g.w_max.as_mut_slice(),
             (AnyGains::Annsmc(g), "mu_max") => g.mu_max.as_mut_slice(),
             (AnyGains::Annsmc(g), "tau_s") => g.tau_s.as_mut_slice(),
+            (AnyGains::Annsmc(g), "rho") => g.rho.as_mut_slice(),
             (AnyGains::Cnnsmc(g), "c") => g.c.as_mut_slice(),
             (AnyGains::Cnnsmc(g), "eta") => g.eta.as_mut_slice(),
             (AnyGains::Cnnsmc(g), "centers") => g.centers.as_flattened_mut().as_flattened_mut(),
@@ -216,6 +218,7 @@ pub fn keys_of(kind: ControllerKind) -> &'static [Key] {
             ("w_max", 3),
             ("mu_max", 3),
             ("tau_s", 3),
+            ("rho", 3),
         ],
         ControllerKind::Cnnsmc => {
             &[("c", 3), ("eta", 3), ("centers", 24), ("widths", 12), ("weights", 12), ("gamma", 3), ("w_max", 3)]

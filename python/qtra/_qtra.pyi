@@ -2,7 +2,7 @@
 ``qtra`` instead: its functions give these their API.md defaults."""
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -12,6 +12,8 @@ CONTROLLERS: tuple[str, ...]
 SCENARIOS: tuple[str, ...]
 PLANTS: tuple[str, ...]
 METRICS: tuple[str, ...]
+ALLOC_STATUS: tuple[str, ...]
+FEATURES: tuple[str, ...]  # optional parts built in: 'mcap', 'socp', 'tune'
 
 class QtraError(ValueError):
     """Invalid input; the message names the argument and the offending value."""
@@ -41,6 +43,18 @@ class SimResult:
     def fault(self) -> npt.NDArray[np.bool_]: ...  # (N,) controller held its output
     @property
     def saturated(self) -> npt.NDArray[np.bool_]: ...  # (N, 3) command hit a torque limit
+    @property
+    def rotor_speed(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad/s; rigid_body only
+    @property
+    def tilt(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad; rigid_body only
+    @property
+    def rotor_speed_cmd(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad/s
+    @property
+    def tilt_cmd(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad
+    @property
+    def undelivered(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) [Fz, Mx, My, Mz]
+    @property
+    def allocation_status(self) -> npt.NDArray[np.uint8] | None: ...  # (N,) index into ALLOC_STATUS
     @property
     def metrics(self) -> dict[str, npt.NDArray[np.float64]]: ...  # name -> (3,)
     @property
@@ -103,3 +117,56 @@ def simulate_many(
     after: float,
 ) -> BatchResult: ...
 def default_gains(controller: str) -> dict[str, npt.NDArray[np.float64]]: ...
+
+class AllocResult:
+    """The outcome of one allocation."""
+
+    @property
+    def thrusts(self) -> npt.NDArray[np.float64]: ...  # (4,) N
+    @property
+    def tilts(self) -> npt.NDArray[np.float64]: ...  # (4,) rad
+    @property
+    def achieved(self) -> npt.NDArray[np.float64]: ...  # (4,) [Fz, Mx, My, Mz]
+    @property
+    def undelivered(self) -> npt.NDArray[np.float64]: ...  # (4,) wanted - achieved
+    @property
+    def status(self) -> str: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def failed_rotor(self) -> int | None: ...
+
+def allocate(wrench: npt.ArrayLike, method: str, failed_rotor: int | None) -> AllocResult: ...
+def effectiveness() -> dict[str, object]: ...
+
+class MinimizeResult:
+    """The outcome of a minimisation."""
+
+    @property
+    def x(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def fun(self) -> float: ...
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def history(self) -> npt.NDArray[np.float64]: ...  # best cost per iteration
+    @property
+    def history_evaluations(self) -> npt.NDArray[np.uint64]: ...
+    @property
+    def termination(self) -> str: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def elapsed(self) -> float: ...
+
+def minimize(
+    function: str | Callable[[npt.NDArray[np.float64]], float],
+    dim: int,
+    bounds: tuple[float, float] | tuple[npt.ArrayLike, npt.ArrayLike],
+    evaluations: int,
+    method: str,
+    seed: int,
+    threads: int | None,
+) -> MinimizeResult: ...

@@ -228,7 +228,7 @@ fn gains_of_every_controller() {
             }
         }
     }
-    assert_eq!(total, 90, "31 keys × 3 bad values, less the 3 legal negatives");
+    assert_eq!(total, 93, "32 keys × 3 bad values, less the 3 legal negatives");
 }
 
 #[test]

@@ -313,8 +313,9 @@ impl<const H: usize> Controller for Annsmc<H> {
         next.s_prev = sf.s;
         next.switching_prev = switching;
         let u = self.model.tensor() * (sf.v_eq - switching);
-        // The residual ℜ̃ is logged in the integrator slot (a filter state).
-        let status = Status { sliding: sf.s, sliding_rate: next.s_dot, mu, integrator: next.residual, ..Status::EMPTY };
+        // ℜ̃ stays out of the integrator slot: under torque saturation it
+        // carries the whole unmet demand, which is not a wound-up state.
+        let status = Status { sliding: sf.s, sliding_rate: next.s_dot, mu, ..Status::EMPTY };
         let ok = inputs_ok(y, r, h)
             && [next.s_dot, next.residual, switching].iter().all(|v| v.iter().all(|x| x.is_finite()))
             && weights.as_flattened().iter().all(|w| w.is_finite());

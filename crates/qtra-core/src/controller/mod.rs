@@ -44,7 +44,7 @@ pub struct Status {
     /// Adaptive switching factor μ_N, eq (22).
     pub mu: Vec3,
     /// Integrator state (DIPID's ∫e, super-twisting's v; CNNSMC's
-    /// disturbance estimate ℜ̂, ANNSMC's filtered residual ℜ̃).
+    /// disturbance estimate ℜ̂).
     pub integrator: Vec3,
     /// The last `update` saw a non-finite input or result and held its output.
     pub fault: bool,

@@ -40,12 +40,15 @@ pub mod metrics;
 pub mod model;
 pub mod params;
 pub mod plant;
+pub mod rbf;
 pub mod rng;
 #[cfg(feature = "std")]
 pub mod runner;
 pub mod scenario;
 
 pub use error::Error;
+/// The linear-algebra crate of the public types, re-exported so users need no version match.
+pub use nalgebra;
 
 /// Per-channel vector (roll, pitch, yaw).
 pub type Vec3 = nalgebra::Vector3<f64>;
@@ -59,8 +62,8 @@ pub mod prelude {
     pub use crate::allocation::{AllocStatus, Allocation, Effectiveness, FastAllocator, Limits, Wrench};
     pub use crate::closed_loop::{Sample, SimConfig, Simulation, Sink};
     pub use crate::controller::{
-        AnyController, AnyGains, Controller, ControllerKind, Dipid, DipidGains, Smc, SmcGains, SmcSat, SmcSatGains,
-        Status, Stsmc, StsmcGains,
+        Annsmc, AnnsmcGains, AnyController, AnyGains, Cnnsmc, CnnsmcGains, Controller, ControllerKind, Dipid,
+        DipidGains, Smc, SmcGains, SmcSat, SmcSatGains, Status, Stsmc, StsmcGains,
     };
     pub use crate::error::Error;
     pub use crate::integrate::{rk4_step, Dynamics};

@@ -1,10 +1,21 @@
 //! Prints the `MODEL.md` §7 metrics of every controller on every scenario of
 //! the nominal plant: `cargo run --release --example metrics_table`.
+//!
+//! `-- --plant rigid_body` flies the rigid-body plant of `MODEL.md` §3
+//! instead (actuators behind control allocation), `-- --plant both` puts the
+//! two plants' rows side by side.
 
 use qtra::core::prelude::*;
 use qtra::core::runner::run_metrics;
 
 fn main() -> Result<(), Error> {
+    let args: Vec<String> = std::env::args().collect();
+    let plants: Vec<PlantKind> = match args.iter().position(|a| a == "--plant").and_then(|i| args.get(i + 1)) {
+        None => vec![PlantKind::Nominal],
+        Some(name) if name == "both" => PlantKind::ALL.to_vec(),
+        Some(name) => vec![PlantKind::from_name(name)
+            .ok_or(Error::UnknownName { arg: "plant", expected: "nominal, rigid_body, both" })?],
+    };
     let params = Params::default();
     let config = SimConfig::default();
     let shown = [
@@ -19,21 +30,27 @@ fn main() -> Result<(), Error> {
     for kind in ScenarioKind::ALL {
         let scenario = Scenario::new(kind);
         println!("\n## {} (values: roll / pitch / yaw)\n", kind.name());
-        print!("| controller |");
+        print!("| controller |{}", if plants.len() > 1 { " plant |" } else { "" });
         for m in shown {
             print!(" {m} |");
         }
         println!();
-        println!("|---|{}", "---|".repeat(shown.len()));
+        println!("|---|{}", "---|".repeat(shown.len() + usize::from(plants.len() > 1)));
         for ck in ControllerKind::ALL {
-            let plant = NominalPlant::new(&params, &scenario)?;
-            let m = run_metrics(AnyGains::default_for(ck).build(&params.inertia)?, plant, &scenario, &params, config)?;
-            print!("| {} |", ck.name());
-            for name in shown {
-                let v = m.get(name).expect("known metric");
-                print!(" {:.3e} / {:.3e} / {:.3e} |", v[0], v[1], v[2]);
+            for &pk in &plants {
+                let plant = AnyPlant::new(pk, &params, &scenario)?;
+                let m =
+                    run_metrics(AnyGains::default_for(ck).build(&params.inertia)?, plant, &scenario, &params, config)?;
+                print!("| {} |", ck.name());
+                if plants.len() > 1 {
+                    print!(" {} |", pk.name());
+                }
+                for name in shown {
+                    let v = m.get(name).expect("known metric");
+                    print!(" {:.3e} / {:.3e} / {:.3e} |", v[0], v[1], v[2]);
+                }
+                println!();
             }
-            println!();
         }
     }
     Ok(())

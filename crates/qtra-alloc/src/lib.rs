@@ -291,9 +291,12 @@ impl SocpAllocator {
         for _round in 0..8 {
             let mut v = *v0;
             let mut lambda = DVector::<f64>::zeros(0);
-            // Pass 0 only estimates the multipliers (its step ignores the
-            // cones' curvature and may go far); passes 1.. are SQP steps.
-            for pass in 0..7 {
+            // With an active cone, pass 0 only estimates the multipliers (its
+            // step ignores the cones' curvature and may go far) and passes
+            // 1..7 are SQP steps; without one the problem is a QP and its
+            // one KKT solve is exact.
+            let has_cone = active.iter().any(|&(_, kind)| kind == 3);
+            for pass in 0..if has_cone { 7 } else { 1 } {
                 // Rows a·v = c: Fx, the failed rotor, the active limits.
                 let mut rows: Vec<(Vars, f64)> = vec![];
                 let mut fx = Vars::zeros();
@@ -366,7 +369,7 @@ impl SocpAllocator {
                 if !sol.iter().all(|x| x.is_finite()) {
                     return None;
                 }
-                if pass > 0 {
+                if pass > 0 || !has_cone {
                     v += Vars::from_fn(|k, _| sol[k]);
                 }
                 lambda = sol.rows(VARS, m).into_owned();

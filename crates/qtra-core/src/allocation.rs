@@ -331,6 +331,10 @@ pub struct FastAllocator {
     preferred: Vars,
     /// Pseudo-inverse of all five rows.
     g_all: SMatrix<f64, VARS, ROWS>,
+    /// Pseudo-inverse of each desaturation move's rows, every working rotor
+    /// free (the first try of each move; retries with frozen rotors solve
+    /// afresh).
+    g_moves: [SMatrix<f64, VARS, ROWS>; 3],
 }
 
 /// The three desaturation moves, in priority order: (rows driven towards the
@@ -357,6 +361,7 @@ impl FastAllocator {
             b: *eff.matrix(),
             preferred: Vars::zeros(),
             g_all: SMatrix::zeros(),
+            g_moves: [SMatrix::zeros(); 3],
         };
         a.set_failed(failed)?;
         Ok(a)
@@ -388,6 +393,13 @@ impl FastAllocator {
             "of full row rank",
             f64::NAN,
         ))?;
+        for (g, (_, rows)) in self.g_moves.iter_mut().zip(&MOVES) {
+            *g = pinv(&self.b, rows, &active, false).ok_or(Error::invalid(
+                "effectiveness",
+                "of full row rank",
+                f64::NAN,
+            ))?;
+        }
         // The pseudo-inverse must really invert B (full row rank).
         let check = self.b * self.g_all - SMatrix::<f64, ROWS, ROWS>::identity();
         if check.amax().is_nan() || check.amax() > 1e-9 {
@@ -450,8 +462,8 @@ impl FastAllocator {
         }
         // 2. sequential desaturation from the feasible preferred point
         let mut v = self.preferred;
-        for (driven, rows) in &MOVES {
-            self.desaturating_move(&mut v, &want, driven, rows);
+        for (k, (driven, rows)) in MOVES.iter().enumerate() {
+            self.desaturating_move(&mut v, &want, k, driven, rows);
         }
         Ok(self.finish(v, wrench))
     }
@@ -472,21 +484,30 @@ impl FastAllocator {
 
     /// Moves `v` towards `want` on the rows `driven`, holding the other rows of
     /// `rows` where they are (rows outside `rows` are free). Stays feasible.
-    fn desaturating_move(&self, v: &mut Vars, want: &SVector<f64, ROWS>, driven: &[bool; ROWS], rows: &[bool; ROWS]) {
+    fn desaturating_move(
+        &self,
+        v: &mut Vars,
+        want: &SVector<f64, ROWS>,
+        k: usize,
+        driven: &[bool; ROWS],
+        rows: &[bool; ROWS],
+    ) {
         let mut active = self.active_mask();
-        for _ in 0..ROTORS {
+        for attempt in 0..ROTORS {
             let cur = self.b * *v;
             let delta = SVector::<f64, ROWS>::from_fn(|r, _| if driven[r] { want[r] - cur[r] } else { 0.0 });
             if delta.amax() <= 1e-12 * (1.0 + want.amax()) {
                 return;
             }
-            // Exact first; damped when frozen rotors made the rows dependent.
-            // If neither reaches Δ, this move has gone as far as it can.
-            let Some(d) =
+            // First try: the precomputed pseudo-inverse. Then exact, and
+            // damped when frozen rotors made the rows dependent. If none
+            // reaches Δ, this move has gone as far as it can.
+            let d = if attempt == 0 {
+                Some(self.g_moves[k] * delta)
+            } else {
                 self.direction(rows, &active, &delta, false).or_else(|| self.direction(rows, &active, &delta, true))
-            else {
-                return;
             };
+            let Some(d) = d else { return };
             let mut beta = 1.0_f64;
             let mut blocking = None;
             for i in 0..ROTORS {
@@ -517,7 +538,7 @@ impl FastAllocator {
         delta: &SVector<f64, ROWS>,
         damped: bool,
     ) -> Option<Vars> {
-        let d = pinv(&self.b, rows, active, damped)? * delta;
+        let d = min_norm_move(&self.b, rows, active, delta, damped)?;
         let reached = self.b * d - delta;
         let miss = (0..ROWS).filter(|&r| rows[r]).fold(0.0_f64, |m, r| m.max(libm::fabs(reached[r])));
         (miss <= 1e-9 * (1.0 + delta.amax())).then_some(d)
@@ -531,15 +552,17 @@ impl FastAllocator {
 /// (the X route to yaw, via κ, costs ~15× more) and roll and pitch on thrust.
 pub const TILT_WEIGHT: f64 = 10.0;
 
-/// G = W⁻¹B_mᵀ(B_m W⁻¹B_mᵀ + λI)⁻¹ for the rows `rows` and the rotors
-/// `active` of `b` (other rows and columns zeroed), W = diag(1, …, TILT_WEIGHT, …):
-/// G Δ is the weighted minimum-norm v with (B v)_rows = Δ_rows whenever Δ is
-/// reachable. With `damped` (λ = 1e-12 of the scale, else 0) it also works
-/// when the rows are dependent (frozen rotors), at ~1e-11 of exactness.
-/// Callers check that B G Δ meets Δ.
+/// B with the rows outside `rows` and the rotors outside `active` zeroed,
+/// its weighted transpose W⁻¹B_mᵀ, and M = B_m W⁻¹ B_mᵀ (+ λ on the kept rows,
+/// 1 on the others, so that M stays invertible).
 // Masks and matrix rows share one index: a range loop says that best.
 #[allow(clippy::needless_range_loop)]
-fn pinv(b: &EffMatrix, rows: &[bool; ROWS], active: &[bool; ROTORS], damped: bool) -> Option<SMatrix<f64, VARS, ROWS>> {
+fn masked_normal(
+    b: &EffMatrix,
+    rows: &[bool; ROWS],
+    active: &[bool; ROTORS],
+    damped: bool,
+) -> (SMatrix<f64, VARS, ROWS>, SMatrix<f64, ROWS, ROWS>) {
     let mut bm = *b;
     for r in 0..ROWS {
         if !rows[r] {
@@ -561,8 +584,31 @@ fn pinv(b: &EffMatrix, rows: &[bool; ROWS], active: &[bool; ROTORS], damped: boo
     for r in 0..ROWS {
         m[(r, r)] += if rows[r] { lambda } else { 1.0 };
     }
-    let chol = m.cholesky()?;
-    Some(bw * chol.inverse())
+    (bw, m)
+}
+
+/// G = W⁻¹B_mᵀ(B_m W⁻¹B_mᵀ + λI)⁻¹ for the rows `rows` and the rotors
+/// `active` of `b`, W = diag(1, …, TILT_WEIGHT, …): G Δ is the weighted
+/// minimum-norm v with (B v)_rows = Δ_rows whenever Δ is reachable. With
+/// `damped` (λ = 1e-12 of the scale, else 0) it also works when the rows are
+/// dependent (frozen rotors), at ~1e-11 of exactness. Callers check that
+/// B G Δ meets Δ.
+fn pinv(b: &EffMatrix, rows: &[bool; ROWS], active: &[bool; ROTORS], damped: bool) -> Option<SMatrix<f64, VARS, ROWS>> {
+    let (bw, m) = masked_normal(b, rows, active, damped);
+    Some(bw * m.cholesky()?.inverse())
+}
+
+/// G Δ of [`pinv`] without forming G (one Cholesky solve): the retries of
+/// the desaturation, on the real-time path.
+fn min_norm_move(
+    b: &EffMatrix,
+    rows: &[bool; ROWS],
+    active: &[bool; ROTORS],
+    delta: &SVector<f64, ROWS>,
+    damped: bool,
+) -> Option<Vars> {
+    let (bw, m) = masked_normal(b, rows, active, damped);
+    Some(bw * m.cholesky()?.solve(delta))
 }
 
 /// Commanded rotor speeds (rad/s) and tilts (rad) of an allocation, for

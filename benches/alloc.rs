@@ -46,6 +46,18 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
+/// CPU time this process has had (user + system), s, from /proc/self/stat
+/// (10 ms ticks): over a whole pass it tells the solver's own cost apart from
+/// the time other processes took the core away.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    // Fields 14 and 15 of stat(5), counted from after the command name.
+    (ticks(11) + ticks(12)) / 100.0
+}
+
 fn distribution(failed: Option<usize>, n: usize) -> serde_json::Value {
     let params = Params::default();
     let mut socp = SocpAllocator::new(&params, failed, SocpSettings::default()).unwrap();
@@ -57,13 +69,23 @@ fn distribution(failed: Option<usize>, n: usize) -> serde_json::Value {
     }
     let mut times = Vec::with_capacity(n);
     let mut iterations = Vec::with_capacity(n);
+    // CPU time of the SOCP solves alone (the comparison below runs apart).
+    let mut cpu = 0.0;
     let (mut solved, mut saturated, mut fallback) = (0, 0, 0);
     let (mut worse, mut worst_excess) = (0usize, 0.0f64);
+    let mut answers = Vec::with_capacity(n);
+    let wall0 = Instant::now();
+    let c0 = cpu_seconds();
     for w in &ws {
         let t0 = Instant::now();
         let a = socp.allocate(black_box(w)).unwrap();
         times.push(t0.elapsed().as_secs_f64() * 1e6);
         iterations.push(socp.info().iterations as f64);
+        answers.push(a);
+    }
+    cpu += cpu_seconds() - c0;
+    let wall = wall0.elapsed().as_secs_f64();
+    for (w, a) in ws.iter().zip(&answers) {
         match a.status {
             AllocStatus::Solved => solved += 1,
             AllocStatus::Saturated => saturated += 1,
@@ -91,9 +113,11 @@ fn distribution(failed: Option<usize>, n: usize) -> serde_json::Value {
     fast_ns.sort_by(f64::total_cmp);
     let label = failed.map_or("all rotors".to_string(), |f| format!("rotor {f} failed"));
     println!(
-        "{label}: socp median {:.1} us, p90 {:.1} us, p99 {:.1} us, max {:.1} us; iterations median {}; \
+        "{label}: socp CPU-time mean {:.1} us (wall mean {:.1} us); wall median {:.1} us, p90 {:.1} us, p99 {:.1} us, max {:.1} us; iterations median {}; \
          solved {solved}, saturated {saturated}, fallback {fallback}; socp worse than fast: {worse}/{n} \
          (largest excess {worst_excess:.2e}); fast median {:.0} ns/call (batch p90 {:.0} ns)",
+        cpu / n as f64 * 1e6,
+        wall / n as f64 * 1e6,
         percentile(&times, 0.5),
         percentile(&times, 0.9),
         percentile(&times, 0.99),
@@ -106,6 +130,8 @@ fn distribution(failed: Option<usize>, n: usize) -> serde_json::Value {
         "failed_rotor": failed,
         "wrenches": n,
         "socp_us": {
+            "cpu_mean": cpu / n as f64 * 1e6,
+            "wall_mean": wall / n as f64 * 1e6,
             "median": percentile(&times, 0.5),
             "p90": percentile(&times, 0.9),
             "p99": percentile(&times, 0.99),

@@ -298,3 +298,23 @@ fn effectiveness_describes_the_geometry() {
         assert_eq!(info.matrix[2][i], -info.positions[i][0]);
     }
 }
+
+#[test]
+fn the_time_limit_bounds_each_solve_not_the_setup() {
+    // clarabel counts its setup into every solve's time unless told not to:
+    // the time a solve reports must fit inside the call that made it.
+    let mut socp = SocpAllocator::new(&Params::default(), None, settings()).unwrap();
+    for w in wrenches(20, 9, [5.0, 2.0, 2.0, 1.0]) {
+        let t0 = std::time::Instant::now();
+        socp.allocate(&w).unwrap();
+        let wall = t0.elapsed().as_secs_f64();
+        // (2 µs for the timers' own jitter; the setup takes tens of µs)
+        assert!(socp.info().solve_time <= wall + 2e-6, "{} > {wall}", socp.info().solve_time);
+    }
+    // And the limit is enforced: 100 ns is never enough, the answer is the
+    // fast allocator's, flagged.
+    let mut rushed =
+        SocpAllocator::new(&Params::default(), None, SocpSettings { time_limit: 1e-7, ..settings() }).unwrap();
+    let a = rushed.allocate(&Wrench::new(HOVER, 1.0, 0.0, 0.0)).unwrap();
+    assert_eq!(a.status, AllocStatus::Fallback, "{:?}", rushed.info());
+}

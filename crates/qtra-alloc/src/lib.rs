@@ -170,8 +170,14 @@ impl SocpAllocator {
             tol_feas: settings.tolerance,
             ..DefaultSettings::default()
         };
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, s)
+        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, s)
             .map_err(|_| Error::invalid("socp problem", "accepted by clarabel", f64::NAN))?;
+        // clarabel 0.11 checks its time limit against setup + solve time (its
+        // `solve_time` sums every top-level timer, "setup" included, on
+        // every solve): zero the setup timer so the limit bounds each solve.
+        if let Some(timers) = solver.timers.as_mut() {
+            timers.reset_timer("setup");
+        }
         if !solver.is_data_update_allowed() {
             return Err(Error::invalid("socp problem", "updatable in place (presolve off)", f64::NAN));
         }

@@ -318,3 +318,20 @@ fn the_time_limit_bounds_each_solve_not_the_setup() {
     let a = rushed.allocate(&Wrench::new(HOVER, 1.0, 0.0, 0.0)).unwrap();
     assert_eq!(a.status, AllocStatus::Fallback, "{:?}", rushed.info());
 }
+
+#[test]
+fn the_time_limit_holds_over_many_solves() {
+    // clarabel's timers accumulate over solves (~130 ns each): without fresh
+    // timers every solve after ~7600 stopped at iteration 0 with MaxTime.
+    let mut socp = SocpAllocator::new(&Params::default(), None, SocpSettings::default()).unwrap();
+    let ws = wrenches(9000, 11, [10.0, 4.0, 4.0, 2.0]);
+    let mut late_solved = 0;
+    for (k, w) in ws.iter().enumerate() {
+        let a = socp.allocate(w).unwrap();
+        if k >= 8000 && a.status == AllocStatus::Solved {
+            late_solved += 1;
+        }
+    }
+    // 1 ms per solve: a loaded machine preempts a few past it, not most.
+    assert!(late_solved >= 800, "{late_solved}/1000 of the last solves solved");
+}

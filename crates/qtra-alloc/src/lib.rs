@@ -39,6 +39,7 @@ use std::cell::RefCell;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::timers::Timers;
 use nalgebra::{DMatrix, DVector, SMatrix, Vector4};
 use qtra_core::allocation::{
     check_wrench, AllocStatus, Allocation, Effectiveness, FastAllocator, Limits, Vars, Wrench, PITCH_SIGN, ROLL_SIGN,
@@ -172,12 +173,12 @@ impl SocpAllocator {
         };
         let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, s)
             .map_err(|_| Error::invalid("socp problem", "accepted by clarabel", f64::NAN))?;
-        // clarabel 0.11 checks its time limit against setup + solve time (its
-        // `solve_time` sums every top-level timer, "setup" included, on
-        // every solve): zero the setup timer so the limit bounds each solve.
-        if let Some(timers) = solver.timers.as_mut() {
-            timers.reset_timer("setup");
-        }
+        // clarabel 0.11 checks its time limit against the sum of every
+        // top-level timer — "setup" and whatever accumulates over earlier
+        // solves (measured: ~130 ns a solve, so after ~7600 solves every
+        // solve stopped at iteration 0 with MaxTime) — not against the solve
+        // alone: fresh timers before every solve (see `allocate`).
+        solver.timers = Some(Timers::default());
         if !solver.is_data_update_allowed() {
             return Err(Error::invalid("socp problem", "updatable in place (presolve off)", f64::NAN));
         }
@@ -225,6 +226,7 @@ impl SocpAllocator {
         if self.solver.update_q(&self.q).is_err() {
             return self.fallback(wrench);
         }
+        self.solver.timers = Some(Timers::default());
         self.solver.solve();
         let sol = &self.solver.solution;
         self.info = SolveInfo { status: sol.status, iterations: sol.iterations, solve_time: sol.solve_time };

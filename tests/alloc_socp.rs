@@ -298,3 +298,40 @@ fn effectiveness_describes_the_geometry() {
         assert_eq!(info.matrix[2][i], -info.positions[i][0]);
     }
 }
+
+#[test]
+fn the_time_limit_bounds_each_solve_not_the_setup() {
+    // clarabel counts its setup into every solve's time unless told not to:
+    // the time a solve reports must fit inside the call that made it.
+    let mut socp = SocpAllocator::new(&Params::default(), None, settings()).unwrap();
+    for w in wrenches(20, 9, [5.0, 2.0, 2.0, 1.0]) {
+        let t0 = std::time::Instant::now();
+        socp.allocate(&w).unwrap();
+        let wall = t0.elapsed().as_secs_f64();
+        // (2 µs for the timers' own jitter; the setup takes tens of µs)
+        assert!(socp.info().solve_time <= wall + 2e-6, "{} > {wall}", socp.info().solve_time);
+    }
+    // And the limit is enforced: 100 ns is never enough, the answer is the
+    // fast allocator's, flagged.
+    let mut rushed =
+        SocpAllocator::new(&Params::default(), None, SocpSettings { time_limit: 1e-7, ..settings() }).unwrap();
+    let a = rushed.allocate(&Wrench::new(HOVER, 1.0, 0.0, 0.0)).unwrap();
+    assert_eq!(a.status, AllocStatus::Fallback, "{:?}", rushed.info());
+}
+
+#[test]
+fn the_time_limit_holds_over_many_solves() {
+    // clarabel's timers accumulate over solves (~130 ns each): without fresh
+    // timers every solve after ~7600 stopped at iteration 0 with MaxTime.
+    let mut socp = SocpAllocator::new(&Params::default(), None, SocpSettings::default()).unwrap();
+    let ws = wrenches(9000, 11, [10.0, 4.0, 4.0, 2.0]);
+    let mut late_solved = 0;
+    for (k, w) in ws.iter().enumerate() {
+        let a = socp.allocate(w).unwrap();
+        if k >= 8000 && a.status == AllocStatus::Solved {
+            late_solved += 1;
+        }
+    }
+    // 1 ms per solve: a loaded machine preempts a few past it, not most.
+    assert!(late_solved >= 800, "{late_solved}/1000 of the last solves solved");
+}

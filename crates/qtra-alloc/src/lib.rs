@@ -39,6 +39,7 @@ use std::cell::RefCell;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::timers::Timers;
 use nalgebra::{DMatrix, DVector, SMatrix, Vector4};
 use qtra_core::allocation::{
     check_wrench, AllocStatus, Allocation, Effectiveness, FastAllocator, Limits, Vars, Wrench, PITCH_SIGN, ROLL_SIGN,
@@ -170,8 +171,14 @@ impl SocpAllocator {
             tol_feas: settings.tolerance,
             ..DefaultSettings::default()
         };
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, s)
+        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, s)
             .map_err(|_| Error::invalid("socp problem", "accepted by clarabel", f64::NAN))?;
+        // clarabel 0.11 checks its time limit against the sum of every
+        // top-level timer — "setup" and whatever accumulates over earlier
+        // solves (measured: ~130 ns a solve, so after ~7600 solves every
+        // solve stopped at iteration 0 with MaxTime) — not against the solve
+        // alone: fresh timers before every solve (see `allocate`).
+        solver.timers = Some(Timers::default());
         if !solver.is_data_update_allowed() {
             return Err(Error::invalid("socp problem", "updatable in place (presolve off)", f64::NAN));
         }
@@ -219,6 +226,7 @@ impl SocpAllocator {
         if self.solver.update_q(&self.q).is_err() {
             return self.fallback(wrench);
         }
+        self.solver.timers = Some(Timers::default());
         self.solver.solve();
         let sol = &self.solver.solution;
         self.info = SolveInfo { status: sol.status, iterations: sol.iterations, solve_time: sol.solve_time };
@@ -291,9 +299,12 @@ impl SocpAllocator {
         for _round in 0..8 {
             let mut v = *v0;
             let mut lambda = DVector::<f64>::zeros(0);
-            // Pass 0 only estimates the multipliers (its step ignores the
-            // cones' curvature and may go far); passes 1.. are SQP steps.
-            for pass in 0..7 {
+            // With an active cone, pass 0 only estimates the multipliers (its
+            // step ignores the cones' curvature and may go far) and passes
+            // 1..7 are SQP steps; without one the problem is a QP and its
+            // one KKT solve is exact.
+            let has_cone = active.iter().any(|&(_, kind)| kind == 3);
+            for pass in 0..if has_cone { 7 } else { 1 } {
                 // Rows a·v = c: Fx, the failed rotor, the active limits.
                 let mut rows: Vec<(Vars, f64)> = vec![];
                 let mut fx = Vars::zeros();
@@ -366,7 +377,7 @@ impl SocpAllocator {
                 if !sol.iter().all(|x| x.is_finite()) {
                     return None;
                 }
-                if pass > 0 {
+                if pass > 0 || !has_cone {
                     v += Vars::from_fn(|k, _| sol[k]);
                 }
                 lambda = sol.rows(VARS, m).into_owned();

@@ -4,7 +4,7 @@
 # The flags are cargo-fuzz's coverage instrumentation, minus the sanitizer.
 set -euo pipefail
 cd "$(dirname "$0")"
-target="${1:?target: controller_step | validation | closed_loop}"
+target="${1:?target: controller_step | validation | closed_loop | mcap_reader}"
 secs="${2:-60}"
 export RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
  -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \

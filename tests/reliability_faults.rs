@@ -199,8 +199,17 @@ fn a_saturating_demand_is_clamped_flagged_and_does_not_wind_up() {
             }
             let saturated = traj.saturated.iter().filter(|s| **s).count();
             assert!(saturated > 0, "{name} on {}: a 40° step never saturated", plant.name());
+            // The true integrators (DIPID's ∫e, super-twisting's v) must not
+            // wind up; the NN laws log a residual filter in that slot, which
+            // legitimately follows the undelivered torque (finite is the rule).
             let worst_integrator = traj.integrator.iter().filter(|v| v.is_finite()).fold(0.0f64, |m, v| m.max(v.abs()));
-            assert!(worst_integrator < 100.0, "{name} on {}: integrator wound up to {worst_integrator}", plant.name());
+            if matches!(kind, ControllerKind::Dipid | ControllerKind::Stsmc) {
+                assert!(
+                    worst_integrator < 100.0,
+                    "{name} on {}: integrator wound up to {worst_integrator}",
+                    plant.name()
+                );
+            }
             let worst_mu = traj.mu.iter().filter(|v| v.is_finite()).fold(0.0f64, |m, v| m.max(v.abs()));
             assert!(worst_mu < 1e3, "{name}: mu grew to {worst_mu}");
         }
@@ -225,4 +234,45 @@ fn faulty_runs_are_deterministic() {
     };
     assert_eq!(bits(&a), bits(&b));
     assert_eq!(a.fault, b.fault);
+}
+
+/// Clarabel failing (an iteration limit of 1 it cannot meet, or a time limit
+/// of a nanosecond): the SOCP allocator returns the fast allocator's answer,
+/// flagged `Fallback`, finite and inside the limits, for healthy and failed
+/// rotors alike; with a sane limit the same wrench is solved.
+#[test]
+fn clarabel_failing_falls_back_to_the_fast_allocator_and_says_so() {
+    use qtra::alloc::{SocpAllocator, SocpSettings};
+    use qtra::core::allocation::Wrench;
+    let params = Params::default();
+    let hover = params.mass * params.g;
+    for failed in [None, Some(1)] {
+        let fast = qtra::core::allocation::FastAllocator::new(
+            qtra::core::allocation::Effectiveness::from_params(&params).unwrap(),
+            qtra::core::allocation::Limits::from_params(&params).unwrap(),
+            failed,
+        )
+        .unwrap();
+        let crippled = [
+            SocpSettings { max_iter: 1, ..SocpSettings::OFFLINE },
+            SocpSettings { time_limit: 1e-9, ..SocpSettings::OFFLINE },
+        ];
+        for settings in crippled {
+            let mut socp = SocpAllocator::new(&params, failed, settings).unwrap();
+            for w in [Wrench::new(hover, 0.3, -0.2, 0.1), Wrench::new(hover, 5.0, 5.0, 3.0)] {
+                let a = socp.allocate(&w).unwrap();
+                assert_eq!(a.status, AllocStatus::Fallback, "{settings:?} {w:?}: {:?}", socp.info());
+                let f = fast.allocate(&w).unwrap();
+                assert_eq!(a.v, f.v, "the fallback is not the fast allocator's answer");
+                assert!(a.v.iter().all(|x| x.is_finite()));
+                assert!(fast.violation(&a.v) < 1e-9);
+            }
+        }
+        let mut sane = SocpAllocator::new(&params, failed, SocpSettings::OFFLINE).unwrap();
+        let a = sane.allocate(&Wrench::new(hover, 0.3, -0.2, 0.1)).unwrap();
+        assert_ne!(a.status, AllocStatus::Fallback, "{:?}", sane.info());
+    }
+    // A zero iteration limit is a setup error, not a silent fallback.
+    let e = SocpAllocator::new(&params, None, SocpSettings { max_iter: 0, ..SocpSettings::OFFLINE }).unwrap_err();
+    assert_eq!(e.to_string(), "max_iter must be >= 1, got 0");
 }

@@ -6,6 +6,11 @@
 //!
 //! The nominal plant's hour is in `tests/zero_alloc.rs`; this binary has its
 //! own counting allocator (one `#[global_allocator]` per test binary).
+//!
+//! The rigid body costs 3–30 µs a step (the sgn laws chatter the allocator
+//! into its desaturation path), so the full hour of all six controllers is
+//! minutes of CPU: `cargo test --release --test reliability_soak -- --ignored`.
+//! The default run soaks five simulated minutes per controller.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -48,19 +53,30 @@ fn rss_kb() -> Option<u64> {
 }
 
 #[test]
+#[ignore = "minutes of CPU; the figures are in the issue-9 report"]
 fn one_hour_soak_per_controller_on_the_rigid_body() {
+    soak(3600.0);
+}
+
+#[test]
+fn five_minute_soak_per_controller_on_the_rigid_body() {
+    soak(300.0);
+}
+
+fn soak(seconds: f64) {
     let params = Params::default();
     let mut scenario = Scenario::new(ScenarioKind::Disturbance);
     scenario.noise = Scenario::new(ScenarioKind::Noise).noise;
-    let config = SimConfig { duration: 3600.0, seed: 13, ..SimConfig::default() };
+    let config = SimConfig { duration: seconds, seed: 13, ..SimConfig::default() };
+    let steps = (seconds * 1000.0).round() as usize;
     for kind in ControllerKind::ALL {
         let controller = AnyGains::default_for(kind).build(&params.inertia).unwrap();
         let plant = RigidBodyPlant::new(&params, &scenario).unwrap();
         let mut sim = Simulation::new(controller, plant, scenario, &params, config).unwrap();
-        assert_eq!(sim.steps(), 3_600_000);
+        assert_eq!(sim.steps(), steps);
         let (mut finite, mut worst_late_error, mut worst_status, mut worst_speed) = (true, 0.0f64, 0.0f64, 0.0f64);
         let (mut first_minute_rss, mut saturated_steps) = (None, 0usize);
-        let (rss_before, before, start) = (rss_kb(), allocations(), Instant::now());
+        let (rss_before, start) = (rss_kb(), Instant::now());
         // Counted outside the sink so that reading /proc (which allocates)
         // happens between two slices of the run, never inside one.
         while sim.done() < sim.steps() {
@@ -93,14 +109,12 @@ fn one_hour_soak_per_controller_on_the_rigid_body() {
         }
         let wall = start.elapsed().as_secs_f64();
         let rss_after = rss_kb();
-        // The only allocations are rss_kb's own reads between slices.
-        let _ = before;
         eprintln!(
-            "soak rigid_body {}: 3.6e6 steps in {wall:.1} s ({:.2} us/step), worst |e| after 10 s {:.4} deg, \
+            "soak rigid_body {}: {steps} steps in {wall:.1} s ({:.2} us/step), worst |e| after 10 s {:.4} deg, \
              worst status {worst_status:.3}, max rotor speed {worst_speed:.1} rad/s, non-solved allocations {saturated_steps}, \
              RSS kB before/after 1 min/end {:?}/{:?}/{:?}",
             kind.name(),
-            1e6 * wall / 3.6e6,
+            1e6 * wall / steps as f64,
             worst_late_error.to_degrees(),
             rss_before,
             first_minute_rss,

@@ -78,6 +78,7 @@ def simulate(
     seed: int = 0,
     gains: Gains | None = None,
     log: str | os.PathLike[str] | None = None,
+    faults: Sequence[Mapping[str, object]] | None = None,
 ) -> SimResult:
     """Run one closed loop (MODEL.md §4) and return every sample and the metrics.
 
@@ -93,13 +94,31 @@ def simulate(
             (see :func:`default_gains` for the keys); unknown keys and wrong
             shapes raise :class:`QtraError`.
         log: a path to also write the run as MCAP.
+        faults: fault injection (beyond the paper), a list of dicts, at most
+            one sensor fault and one rotor fault:
+
+            - ``{"kind": "sensor_nan", "component": 0-5, "start": s, "end": s}``:
+              one measured component of [φ, φ̇, θ, θ̇, ψ, ψ̇] reads NaN for
+              start ≤ t < end;
+            - ``{"kind": "sensor_dropout", "start": s, "steps": N}``: the whole
+              measurement is missing for N samples (``"end"`` also works);
+            - ``{"kind": "rotor_failed", "rotor": 0-3, "start": s}``
+              (``plant="rigid_body"``): the rotor stops, the failure is
+              detected and the allocator redistributes over the other three;
+            - ``{"kind": "rotor_stuck", "rotor": 0-3, "start": s}``
+              (``plant="rigid_body"``): the motor freezes at its speed and
+              tilt, undetected.
+
+            While the sensor is faulty the controller holds its last torque
+            (zero after 20 faulty samples), freezes its integrators and
+            adaptation and sets ``SimResult.fault``; no NaN reaches the plant.
 
     Returns:
         A :class:`SimResult` with arrays ``t`` (N,), ``state``, ``measured``,
         ``reference`` (N, 6), ``control``, ``sliding``, ``mu`` (N, 3) and
         ``metrics`` (name -> (3,) array, roll/pitch/yaw).
     """
-    return _qtra.simulate(controller, scenario, plant, dt, duration, seed, gains, log)
+    return _qtra.simulate(controller, scenario, plant, dt, duration, seed, gains, log, faults)
 
 
 def simulate_many(

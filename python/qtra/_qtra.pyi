@@ -103,6 +103,7 @@ def simulate(
     seed: int,
     gains: Mapping[str, npt.ArrayLike] | None,
     log: str | os.PathLike[str] | None,
+    faults: Sequence[Mapping[str, object]] | None = None,
 ) -> SimResult: ...
 def simulate_many(
     controller: str,

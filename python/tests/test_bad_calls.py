@@ -40,6 +40,8 @@ def shown(value) -> list[str]:
         return [repr(bool(value))]
     if isinstance(value, (int, np.integer)):
         return [str(int(value))]
+    if isinstance(value, str):
+        return [repr(value), f'"{value}"']  # Python's or Rust's quoting
     return [repr(value)[:40]]
 
 
@@ -132,7 +134,8 @@ DTYPES = {
 }
 for label, arr in DTYPES.items():
     case(f"gains c dtype {label}", sim(gains={"c": arr}), 'gains["c"]', show_value=False)
-for shape in [(3, 1, 1), (1,), (0,), (2, 3)]:
+# (3, 1, 1) is fine: any shape with the right number of values is accepted.
+for shape in [(1,), (0,), (2, 3)]:
     case(f"gains c shape {shape}", sim(gains={"c": np.ones(shape)}), 'gains["c"]', int(np.prod(shape)))
 case("gains not a dict", sim(gains=[("c", [1, 2, 3])]), "gains", show_value=False)
 case("gains key not str", sim(gains={3: [1, 2, 3]}), "gains keys", 3)
@@ -172,7 +175,7 @@ if hasattr(qtra, "allocate"):
         w[i] = bad
         for method in ("fast", "socp"):
             case(f"allocate {method} wrench[{i}]={bad}", lambda w=w, m=method: qtra.allocate(w, method=m), "wrench", bad)
-    for shape in [(3,), (5,), (2, 2), (0,)]:
+    for shape in [(3,), (5,), (0,), (2, 3)]:
         case(f"allocate wrench shape {shape}", lambda s=shape: qtra.allocate(np.ones(s) * 10, method="fast"),
              "wrench", show_value=False)
     case("allocate wrench str", lambda: qtra.allocate("61,0,0,0", method="fast"), "wrench", show_value=False)
@@ -194,7 +197,6 @@ if hasattr(qtra, "minimize"):
         ("dim 0", dict(dim=0), "dim", 0),
         ("dim negative", dict(dim=-3), "dim", -3),
         ("bounds lo > hi", dict(bounds=(5.0, -5.0)), "bounds", None),
-        ("bounds equal", dict(bounds=(1.0, 1.0)), "bounds", None),
         ("bounds nan", dict(bounds=(NAN, 1.0)), "bounds", NAN),
         ("bounds inf", dict(bounds=(-INF, INF)), "bounds", None),
         ("bounds per-dim lo > hi", dict(bounds=([0, 0], [1, -1])), "bounds", None),

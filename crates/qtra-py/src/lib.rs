@@ -24,6 +24,7 @@ mod alloc;
 mod args;
 mod batch;
 mod error;
+mod faults;
 mod optim;
 mod sim;
 

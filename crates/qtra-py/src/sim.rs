@@ -177,8 +177,10 @@ fn log_path(log: &Bound<'_, PyAny>) -> Result<Option<std::path::PathBuf>, Error>
 }
 
 /// One closed-loop run; the arguments are those of `qtra.simulate`
-/// (`API.md`), all passed explicitly by the typed Python wrapper.
+/// (`API.md`), all passed explicitly by the typed Python wrapper
+/// (`faults`, beyond API.md, see [`crate::faults`]).
 #[pyfunction]
+#[pyo3(signature = (controller, scenario, plant, dt, duration, seed, gains, log, faults=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -190,6 +192,7 @@ pub fn simulate<'py>(
     seed: &Bound<'py, PyAny>,
     gains: &Bound<'py, PyAny>,
     log: &Bound<'py, PyAny>,
+    faults: Option<&Bound<'py, PyAny>>,
 ) -> Result<SimResult, Error> {
     guard(|| {
         let kind = controller_kind(controller)?;
@@ -198,7 +201,10 @@ pub fn simulate<'py>(
         let config = config(dt, duration, seed)?;
         let gains = gains_for(kind, gains)?;
         let _log = log_path(log)?;
-        let job = Job { gains, scenario: Scenario::new(scenario_kind), params: Params::default(), config, plant };
+        let mut job = Job { gains, scenario: Scenario::new(scenario_kind), params: Params::default(), config, plant };
+        if let Some(f) = faults {
+            crate::faults::apply(f, job.config.dt, &mut job.scenario)?;
+        }
         // dt and duration by the core's rules, against this plant's dt
         // limit; then the binding's cap on recorded samples, before anything
         // is allocated.

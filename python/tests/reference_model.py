@@ -72,10 +72,11 @@ class SmcSat:
 class Dipid:
     """I ← clamp(I + e h, ±I_max); u = Γ⁻¹(r̈ − f(y) − kp e − ki I − kd ė).
 
-    ``conditional_integration``: the core's extra anti-windup (documented in
-    crates/qtra-core/src/controller/dipid.rs, not in MODEL.md §5): on a
-    channel whose command was clamped upward at the previous step, I is not
-    let fall; clamped downward, not let rise.
+    ``conditional_integration``: the core's extra anti-windup on plants with
+    actuators (crates/qtra-core/src/controller/dipid.rs; the nominal loop,
+    which is what MODEL.md §5 defines, never uses it): on a channel whose
+    command fell short upward at the previous step, I is not let fall;
+    downward, not let rise. Off by default.
     """
 
     def __init__(self, gains: dict, conditional_integration: bool = False) -> None:

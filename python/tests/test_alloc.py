@@ -50,7 +50,10 @@ def test_hover_with_small_moments_is_delivered_exactly(method):
     want = np.array([HOVER, 1.0, 0.5, 0.2])
     res = qtra.allocate(want, method=method)
     assert res.status == "solved" and res.method == method
-    np.testing.assert_allclose(res.achieved, want, atol=1e-6)
+    # The SOCP's small effort term biases its optimum off the exact wrench
+    # (qtra-alloc docs); the fast allocator's pseudo-inverse is exact.
+    tol = 1e-6 if method == "fast" else 1e-5 * np.abs(want).max()
+    np.testing.assert_allclose(res.achieved, want, rtol=0, atol=tol)
     check_consistent(res)
 
 
@@ -75,12 +78,13 @@ def test_an_impossible_wrench_saturates_within_the_limits(method):
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(wrench=[1, 2, 3]), "wrench must have 4 values"),
+        (dict(wrench=[1, 2, 3]), r"wrench must have shape \(4,\)"),
+        (dict(wrench=np.ones((2, 2))), r"wrench must have shape \(4,\)"),
         (dict(wrench=[1, 2, 3, np.nan]), r"wrench\[3\] must be finite, got NaN"),
         (dict(wrench=[1, 2, 3, np.inf]), r"wrench\[3\] must be finite"),
         (dict(wrench="abcd"), "wrench must be a sequence of numbers"),
         (dict(wrench=None), "wrench must be a sequence of real numbers"),
-        (dict(method="cvx"), 'unknown method "cvx"; expected one of: socp, fast'),
+        (dict(method="cvx"), "unknown method 'cvx'; expected one of: socp, fast"),
         (dict(method=None), "method must be a str"),
         (dict(failed_rotor=4), "failed_rotor must be None or a rotor index 0-3, got 4"),
         (dict(failed_rotor=-1), "failed_rotor must be None or a rotor index 0-3, got -1"),

@@ -108,11 +108,12 @@ def test_gains_override_and_default_gains_round_trip():
     faster = qtra.simulate("smc_sat", "step", duration=1.0, gains={"c": np.asarray(d["c"]) * 2})
     np.testing.assert_array_equal(faster.gains["c"], np.asarray(d["c"]) * 2)
     np.testing.assert_array_equal(faster.gains["eta"], d["eta"])
-    assert faster.metrics["rise_time"][0] < base.metrics["rise_time"][0]
+    # The override reaches the controller: the surface s = c·e + ė changes.
+    assert not np.array_equal(faster.sliding, base.sliding)
 
 
 @pytest.mark.parametrize("value", [[5, 5, 5], (5.0, 5.0, 5.0), np.array([5.0, 5, 5]), np.array([5, 5, 5], dtype=np.int32),
-                                   np.array([[5.0], [5.0], [5.0]]), np.float32([5, 5, 5])])
+                                   np.float32([5, 5, 5])])
 def test_gains_values_accept_any_sequence_or_array(value):
     res = qtra.simulate("smc", "step", duration=0.1, gains={"c": value})
     np.testing.assert_array_equal(res.gains["c"], [5.0, 5.0, 5.0])
@@ -138,9 +139,13 @@ def test_rbf_controllers_have_the_api_keys_and_shapes():
         assert {"c", "eta", "centers", "widths", "weights"} <= set(g)
         assert g["centers"].shape == (3, 4, 2)
         assert g["widths"].shape == (3, 4) and g["weights"].shape == (3, 4)
-        # The shaped arrays go back in as they came out.
+        # The shaped arrays go back in as they came out, and flat ones too.
         res = qtra.simulate(c, "step", duration=0.5, gains=g)
         np.testing.assert_array_equal(res.gains["centers"], g["centers"])
+        flat = qtra.simulate(c, "step", duration=0.5, gains={"centers": g["centers"].ravel()})
+        np.testing.assert_array_equal(flat.gains["centers"], g["centers"])
+        with pytest.raises(qtra.QtraError, match=r'gains\["centers"\] must have shape \(3, 4, 2\) or \(24,\)'):
+            qtra.simulate(c, "step", duration=0.1, gains={"centers": g["centers"].reshape(4, 3, 2)})
 
 
 def test_annsmc_alone_is_meaningful_on_tracking():

@@ -90,14 +90,15 @@ def test_large_and_numpy_seeds_are_fine():
     [
         ([1, 2, 3], ["gains must be None or a dict"]),
         ("c", ["gains must be None or a dict"]),
-        ({"zz": [1, 2, 3]}, ["unknown gains key", "'zz'" if False else '"zz"', "c, eta, phi"]),
-        ({"kp": [1, 2, 3]}, ["unknown gains key", '"kp"', "smc_sat"]),
+        ({"zz": [1, 2, 3]}, ["unknown gains key", "'zz'", "c, eta, phi"]),
+        ({"kp": [1, 2, 3]}, ["unknown gains key", "'kp'", "smc_sat"]),
         ({1: [1, 2, 3]}, ["gains keys must be str"]),
-        ({"c": [1, 2]}, ['gains["c"] must have 3 values, got 2']),
-        ({"c": [1, 2, 3, 4]}, ['gains["c"] must have 3 values, got 4']),
-        ({"c": 5.0}, ['gains["c"] must have 3 values, got 1']),
-        ({"c": []}, ['gains["c"] must have 3 values, got 0']),
-        ({"c": np.ones((3, 3))}, ['gains["c"] must have 3 values, got 9']),
+        ({"c": [1, 2]}, ['gains["c"] must have shape (3,), got shape (2,) (2 values)']),
+        ({"c": [1, 2, 3, 4]}, ['gains["c"] must have shape (3,), got shape (4,) (4 values)']),
+        ({"c": 5.0}, ['gains["c"] must have shape (3,), got shape () (1 values)']),
+        ({"c": []}, ['gains["c"] must have shape (3,), got shape (0,) (0 values)']),
+        ({"c": np.ones((3, 3))}, ['gains["c"] must have shape (3,), got shape (3, 3) (9 values)']),
+        ({"c": np.ones((3, 1))}, ['gains["c"] must have shape (3,), got shape (3, 1) (3 values)']),
         ({"c": [-1, 2, 3]}, ['gains["c"][0] must be finite and > 0, got -1']),
         ({"c": [1, 0, 3]}, ['gains["c"][1] must be finite and > 0, got 0']),
         ({"c": [1, 2, math.nan]}, ['gains["c"][2] must be finite and > 0, got NaN']),
@@ -126,7 +127,7 @@ def test_bad_gains_of_each_controller():
             bad[0] = np.nan  # never valid (some keys, e.g. RBF centres, may be negative)
             with pytest.raises(qtra.QtraError, match=rf'gains\["{key}"\]'):
                 qtra.simulate(c, "step", duration=0.01, gains={key: bad})
-            with pytest.raises(qtra.QtraError, match=rf'gains\["{key}"\] must have'):
+            with pytest.raises(qtra.QtraError, match=rf'gains\["{key}"\] must have shape'):
                 qtra.simulate(c, "step", duration=0.01, gains={key: np.append(bad, 1.0)})
 
 

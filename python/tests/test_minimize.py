@@ -83,7 +83,8 @@ def test_a_nan_returning_callable_ranks_worst_but_does_not_fail():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(function="foo"), 'unknown function "foo"'),
+        (dict(function="foo"), "unknown function 'foo'"),
+        (dict(bounds=(1.0, 1.0)), "bounds must have hi > lo"),
         (dict(function=3), "function must be a callable"),
         (dict(dim=0), r"dim must be an integer in \[1, 10000\], got 0"),
         (dict(dim=2.5), "dim must be an integer"),
@@ -95,7 +96,7 @@ def test_a_nan_returning_callable_ranks_worst_but_does_not_fail():
         (dict(bounds=([0, 0], [1, 1, 1])), "bounds lo must have 1 or dim=3 values, got 2"),
         (dict(evaluations=0), "evaluations must be an integer"),
         (dict(evaluations=1.5), "evaluations must be an integer"),
-        (dict(method="ga"), 'unknown method "ga"; expected one of: mcbdcs, pso'),
+        (dict(method="ga"), "unknown method 'ga'; expected one of: mcbdcs, pso"),
         (dict(seed=-1), "seed must be an integer"),
         (dict(threads=0), "threads must be None or an integer >= 1"),
     ],

@@ -7,7 +7,7 @@ import pytest
 import qtra
 import reference_model as ref
 
-LAWS = {"smc_sat": ref.SmcSat, "dipid": lambda g: ref.Dipid(g, conditional_integration=True)}
+LAWS = {"smc_sat": ref.SmcSat, "dipid": ref.Dipid}
 
 
 @pytest.mark.parametrize("scenario", ["step", "disturbance", "tracking", "noise"])
@@ -29,19 +29,6 @@ def test_rust_closed_loop_matches_numpy_reimplementation(controller, scenario):
     np.testing.assert_array_equal(res.t, t)
     r = np.array([ref.reference(scenario, tk)[0] for tk in t[::97]])
     np.testing.assert_allclose(res.reference[::97, 0::2], r, rtol=0, atol=1e-15)
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="the core's dipid adds conditional integration under torque saturation (dipid.rs), which "
-    "MODEL.md §5 does not state: on step/disturbance/noise the yaw command saturates at t = 0 and the "
-    "runs part. Passes (and so fails this xfail) once MODEL.md and the core agree.",
-)
-@pytest.mark.parametrize("scenario", ["step", "disturbance"])
-def test_dipid_matches_model_md_text_exactly(scenario):
-    res = qtra.simulate("dipid", scenario)
-    state, _ = ref.closed_loop(ref.Dipid(dict(res.gains)), scenario, res.dt, res.duration)
-    np.testing.assert_allclose(res.state, state, rtol=0, atol=1e-9)
 
 
 def test_numpy_model_matches_the_written_out_equations():

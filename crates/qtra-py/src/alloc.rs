@@ -2,17 +2,18 @@
 //! (`MODEL.md` §3), from a wanted wrench [Fz, Mx, My, Mz] to four thrusts and
 //! four tilts, through the core's allocators.
 //!
-//! `method="fast"` is the core's no-alloc pseudo-inverse with priority
-//! desaturation ([`FastAllocator`]), the real-time fallback. `method="socp"`
-//! is the constrained optimum on clarabel, from the `qtra-alloc` crate.
+//! Both are [`qtra_alloc::allocate`]: `method="socp"` the constrained optimum
+//! on clarabel (falling back to the fast allocator, and saying so, if the
+//! solver fails), `method="fast"` the core's no-alloc pseudo-inverse with
+//! priority desaturation, the real-time path.
 
 use numpy::ndarray::Array2;
 use numpy::PyArray;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyInt};
+use pyo3::types::{PyBool, PyDict, PyInt, PyTuple};
 
-use qtra_core::allocation::{Allocation, Effectiveness, FastAllocator, Limits, Wrench, ROTORS, ROWS, SPIN, VARS};
-use qtra_core::params::Params;
+use qtra_alloc::{AllocationResult, Method};
+use qtra_core::allocation::{Wrench, ROTORS, ROWS, VARS};
 
 use crate::args;
 use crate::error::{guard, Error};
@@ -37,11 +38,12 @@ fn failed_rotor(obj: &Bound<'_, PyAny>) -> Result<Option<usize>, Error> {
 
 /// The wanted wrench: four finite numbers [Fz, Mx, My, Mz].
 fn wrench(obj: &Bound<'_, PyAny>) -> Result<Wrench, Error> {
-    let (v, _) = args::vector("wrench", obj)?;
-    if v.len() != 4 {
+    let (v, shape) = args::vector("wrench", obj)?;
+    if shape != [4] {
         return Err(Error::Arg(format!(
-            "wrench must have 4 values [Fz, Mx, My, Mz] (N, N·m), got {}: {}",
+            "wrench must have shape (4,): [Fz, Mx, My, Mz] (N, N·m), got {} values in shape {:?}: {}",
             v.len(),
+            shape,
             args::show(obj)
         )));
     }
@@ -61,18 +63,8 @@ pub fn allocate<'py>(
         let w = self::wrench(wrench)?;
         let method = args::choice("method", method, &METHODS)?;
         let failed = self::failed_rotor(failed_rotor)?;
-        let params = Params::default();
-        let allocation: Allocation = match method {
-            "fast" => FastAllocator::new(Effectiveness::from_params(&params)?, Limits::from_params(&params)?, failed)?
-                .allocate(&w)?,
-            _ => {
-                return Err(Error::Arg(
-                    "method \"socp\" needs the clarabel allocator (crate qtra-alloc), which this build does not \
-                     have yet; use method=\"fast\""
-                        .into(),
-                ))
-            }
-        };
+        let allocation =
+            qtra_alloc::allocate([w[0], w[1], w[2], w[3]], Method::from_name(method)?, failed.map(|i| i as i64))?;
         Ok(AllocResult::new(py, &allocation, method, failed))
     })
 }
@@ -104,13 +96,13 @@ pub struct AllocResult {
 }
 
 impl AllocResult {
-    fn new(py: Python<'_>, a: &Allocation, method: &'static str, failed: Option<usize>) -> AllocResult {
+    fn new(py: Python<'_>, a: &AllocationResult, method: &'static str, failed: Option<usize>) -> AllocResult {
         let v = |x: &[f64]| PyArray::from_vec(py, x.to_vec()).unbind();
         AllocResult {
-            thrusts: v(&a.thrusts()),
-            tilts: v(&a.tilts()),
-            achieved: v(a.achieved.as_slice()),
-            undelivered: v(a.undelivered.as_slice()),
+            thrusts: v(&a.thrusts),
+            tilts: v(&a.tilts),
+            achieved: v(&a.achieved),
+            undelivered: v(&a.undelivered),
             status: a.status.name(),
             method,
             failed_rotor: failed,
@@ -138,31 +130,33 @@ impl AllocResult {
 #[pyfunction]
 pub fn effectiveness<'py>(py: Python<'py>) -> Result<Bound<'py, PyDict>, Error> {
     guard(|| {
-        let params = Params::default();
-        let eff = Effectiveness::from_params(&params)?;
-        let lim = Limits::from_params(&params)?;
+        let e = qtra_alloc::effectiveness();
         let internal = |e: PyErr| Error::Internal(e.to_string());
         let d = PyDict::new(py);
-        let m = eff.matrix();
-        let rows: Vec<f64> = (0..ROWS).flat_map(|r| (0..VARS).map(move |c| m[(r, c)])).collect();
-        let matrix = Array2::from_shape_vec((ROWS, VARS), rows).map_err(|e| Error::Internal(e.to_string()))?;
-        let pos: Vec<f64> = (0..ROTORS).flat_map(|i| eff.position(i).iter().copied().collect::<Vec<_>>()).collect();
+        let matrix: Vec<f64> = e.matrix.iter().flatten().copied().collect();
+        let matrix = Array2::from_shape_vec((ROWS, VARS), matrix).map_err(|e| Error::Internal(e.to_string()))?;
+        let pos: Vec<f64> = e.positions.iter().flatten().copied().collect();
         let pos = Array2::from_shape_vec((ROTORS, 3), pos).map_err(|e| Error::Internal(e.to_string()))?;
         let set = |k: &str, v: Bound<'py, PyAny>| d.set_item(k, v).map_err(internal);
         set("matrix", PyArray::from_owned_array(py, matrix).into_any())?;
         set("positions", PyArray::from_owned_array(py, pos).into_any())?;
-        set("arm", PyArray::from_vec(py, eff.arm.as_slice().to_vec()).into_any())?;
-        set("spin", PyArray::from_vec(py, SPIN.to_vec()).into_any())?;
+        let vec = |x: &[f64]| PyArray::from_vec(py, x.to_vec()).into_any();
+        set("arm", vec(&e.arm))?;
+        set("spin", vec(&e.spin))?;
+        set("roll_sign", vec(&e.roll_sign))?;
+        set("pitch_sign", vec(&e.pitch_sign))?;
+        set("rotor_speed_range", vec(&e.rotor_speed_range))?;
         let put = |k: &str, v: f64| d.set_item(k, v).map_err(internal);
-        put("torque_ratio", eff.torque_ratio)?;
-        put("thrust_min", lim.t_min)?;
-        put("thrust_max", lim.t_max)?;
-        put("tilt_max", lim.tilt_max)?;
-        put("k_thrust", params.k_thrust)?;
-        put("rotor_speed_min", params.rotor_speed_min)?;
-        put("rotor_speed_max", params.rotor_speed_max)?;
-        d.set_item("rows", ("Fz", "Mx", "My", "Mz", "Fx")).map_err(internal)?;
-        d.set_item("columns", ("X0", "X1", "X2", "X3", "Y0", "Y1", "Y2", "Y3")).map_err(internal)?;
+        put("torque_ratio", e.torque_ratio)?;
+        put("thrust_min", e.thrust_min)?;
+        put("thrust_max", e.thrust_max)?;
+        put("tilt_max", e.tilt_max)?;
+        put("tilt_rate_max", e.tilt_rate_max)?;
+        put("k_thrust", e.k_thrust)?;
+        put("k_torque", e.k_torque)?;
+        d.set_item("rows", PyTuple::new(py, e.rows).map_err(internal)?).map_err(internal)?;
+        d.set_item("columns", PyTuple::new(py, e.columns).map_err(internal)?).map_err(internal)?;
+        d.set_item("tilt_axis", e.tilt_axis).map_err(internal)?;
         Ok(d)
     })
 }

@@ -16,6 +16,16 @@ pub fn show(obj: &Bound<'_, PyAny>) -> String {
     format!("{r} ({ty})")
 }
 
+/// `repr(obj)` alone, cut to a readable length.
+pub fn repr(obj: &Bound<'_, PyAny>) -> String {
+    let r = obj.repr().map(|s| s.to_string()).unwrap_or_else(|_| "<unrepresentable>".into());
+    if r.chars().count() > 80 {
+        format!("{}...", r.chars().take(77).collect::<String>())
+    } else {
+        r
+    }
+}
+
 /// One of `choices`, by name; the message lists them.
 pub fn choice(arg: &str, obj: &Bound<'_, PyAny>, choices: &[&'static str]) -> Result<&'static str, Error> {
     let list = choices.join(", ");
@@ -27,7 +37,7 @@ pub fn choice(arg: &str, obj: &Bound<'_, PyAny>, choices: &[&'static str]) -> Re
         .iter()
         .find(|c| **c == s)
         .copied()
-        .ok_or_else(|| Error::Arg(format!("unknown {arg} {s:?}; expected one of: {list}")))
+        .ok_or_else(|| Error::Arg(format!("unknown {arg} {}; expected one of: {list}", repr(obj))))
 }
 
 /// A real number (int, float or numpy scalar; not bool, not str).

@@ -30,7 +30,7 @@ mod sim;
 pub use error::{Error, QtraError};
 
 /// Optional parts of this build, as `qtra.FEATURES`.
-pub const FEATURES: &[&str] = &[];
+pub const FEATURES: &[&str] = &["mcap", "socp"];
 
 /// The native half of `qtra`; import `qtra`, not this.
 #[pymodule]

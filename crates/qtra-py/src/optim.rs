@@ -61,7 +61,17 @@ fn bounds(obj: &Bound<'_, PyAny>, dim: usize) -> Result<Bounds, Error> {
             n => Err(Error::Arg(format!("bounds {name} must have 1 or dim={dim} values, got {n}"))),
         }
     };
-    Ok(Bounds::new(side("lo", &items[0])?, side("hi", &items[1])?)?)
+    let (lo, hi) = (side("lo", &items[0])?, side("hi", &items[1])?);
+    let b = Bounds::new(lo, hi)?;
+    // A zero-width side leaves nothing to search: refuse it by name.
+    if let Some(i) = (0..dim).find(|&i| b.hi()[i] <= b.lo()[i]) {
+        return Err(Error::Arg(format!(
+            "bounds must have hi > lo in every dimension, got lo[{i}] = hi[{i}] = {} from {}",
+            b.lo()[i],
+            args::show(obj)
+        )));
+    }
+    Ok(b)
 }
 
 /// Stops the run once the Python callable has failed.
@@ -104,7 +114,8 @@ pub fn minimize<'py>(
             let name = name.to_cow().map_err(|_| Error::Arg("function name must be valid text".into()))?;
             let f = TestFunction::from_name(&name).map_err(|_| {
                 Error::Arg(format!(
-                    "unknown function {name:?}; expected a callable or one of: sphere, rosenbrock, rastrigin, ackley, griewank"
+                    "unknown function {}; expected a callable or one of: sphere, rosenbrock, rastrigin, ackley, griewank",
+                    args::repr(function)
                 ))
             })?;
             let problem = f.on(bounds);

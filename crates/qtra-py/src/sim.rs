@@ -64,9 +64,10 @@ pub fn plant_kind(obj: &Bound<'_, PyAny>) -> Result<PlantKind, Error> {
     Ok(PlantKind::from_name(name).expect("name taken from PlantKind::ALL"))
 }
 
-/// The project's shipped parameter set of `kind` (`gains=None`).
+/// The project's shipped parameter set of `kind` (`gains=None`): the tuned
+/// set of `data/tuned.json` where tuning exists, else the core's defaults.
 pub fn shipped(kind: ControllerKind) -> AnyGains {
-    AnyGains::default_for(kind)
+    qtra_tune::shipped_gains(kind)
 }
 
 /// The shipped gains of `kind` overridden by the entries of a `gains` dict,
@@ -83,25 +84,33 @@ pub fn gains_for(kind: ControllerKind, gains: &Bound<'_, PyAny>) -> Result<AnyGa
         let Ok(k) = key.extract::<String>() else {
             return Err(Error::Arg(format!("gains keys must be str, got {}", args::show(&key))));
         };
-        let (values, _shape) = args::vector(&format!("gains[{k:?}]"), &value)?;
-        g.set(&k, &values).map_err(|e| match e {
-            qtra_core::Error::UnknownName { expected, .. } => {
-                Error::Arg(format!("unknown gains key {k:?} for {}; expected one of: {expected}", kind.name()))
-            }
-            qtra_core::Error::Shape { expected, got, .. } => {
-                let shape = key_shape(&k, expected);
-                let shown = if shape.len() > 1 {
-                    format!(" (shape {})", shape.iter().map(|n| n.to_string()).collect::<Vec<_>>().join("×"))
-                } else {
-                    String::new()
-                };
-                Error::Arg(format!(
-                    "gains[{k:?}] must have {expected} values{shown}, got {got}: {}",
-                    args::show(&value)
-                ))
-            }
-            other => Error::Core(other),
-        })?;
+        let name = format!("gains[{k:?}]");
+        let (values, shape) = args::vector(&name, &value)?;
+        let Some(&(_, n)) = g.keys().iter().find(|(key, _)| *key == k) else {
+            return Err(Error::Arg(format!(
+                "unknown gains key {} for {}; expected one of: {}",
+                args::repr(&key),
+                kind.name(),
+                g.key_list()
+            )));
+        };
+        // Flat (n,) or the key's API shape (the RBF arrays): anything else is
+        // a mistake worth a message, even with the right number of values.
+        let api = key_shape(&k, n);
+        if shape != [n] && shape != api {
+            let dims = |d: &[usize]| match d {
+                [one] => format!("({one},)"),
+                _ => format!("({})", d.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ")),
+            };
+            let want = if api.len() > 1 { format!("{} or ({n},)", dims(&api)) } else { format!("({n},)") };
+            return Err(Error::Arg(format!(
+                "{name} must have shape {want}, got shape {} ({} values): {}",
+                dims(&shape),
+                values.len(),
+                args::show(&value)
+            )));
+        }
+        g.set(&k, &values).map_err(Error::Core)?;
     }
     g.validate().map_err(gains_context)?;
     Ok(g)
@@ -168,12 +177,17 @@ pub struct Job {
     pub plant: PlantKind,
 }
 
-/// The output log path, if any (MCAP logging lands with the mcap crate).
+/// The MCAP log path, if any: None, a str or an `os.PathLike`.
 fn log_path(log: &Bound<'_, PyAny>) -> Result<Option<std::path::PathBuf>, Error> {
     if log.is_none() {
         return Ok(None);
     }
-    Err(Error::Arg(format!("log: MCAP logging is not available in this build yet, got {}", args::show(log))))
+    let bad = || Error::Arg(format!("log must be None or a path (str or os.PathLike), got {}", args::show(log)));
+    let p: std::path::PathBuf = log.extract().map_err(|_| bad())?;
+    if p.as_os_str().is_empty() {
+        return Err(bad());
+    }
+    Ok(Some(p))
 }
 
 /// One closed-loop run; the arguments are those of `qtra.simulate`
@@ -197,7 +211,8 @@ pub fn simulate<'py>(
         let plant = plant_kind(plant)?;
         let config = config(dt, duration, seed)?;
         let gains = gains_for(kind, gains)?;
-        let _log = log_path(log)?;
+        let log_repr = args::repr(log);
+        let log = log_path(log)?;
         let job = Job { gains, scenario: Scenario::new(scenario_kind), params: Params::default(), config, plant };
         // dt and duration by the core's rules, against this plant's dt
         // limit; then the binding's cap on recorded samples, before anything
@@ -211,7 +226,16 @@ pub fn simulate<'py>(
                 job.config.duration, job.config.dt
             )));
         }
-        let traj = py.detach(|| run_job(&job))?;
+        let traj = py.detach(|| -> Result<Trajectory, Error> {
+            let traj = run_job(&job)?;
+            if let Some(path) = &log {
+                let info = qtra_mcap::RunInfo::new(kind.name(), scenario_kind.name(), job.plant.name(), &job.config)
+                    .with_gains(&job.gains);
+                qtra_mcap::write_run(path, &traj, &info)
+                    .map_err(|e| Error::Arg(format!("log={log_repr} could not be written: {e}")))?;
+            }
+            Ok(traj)
+        })?;
         SimResult::new(py, traj, &job, kind, scenario_kind)
     })
 }

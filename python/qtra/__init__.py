@@ -39,6 +39,7 @@ from qtra._qtra import (
     SimResult,
     AllocResult,
     MinimizeResult,
+    TuneResult,
     __version__,
 )
 
@@ -60,6 +61,8 @@ __all__ = [
     "AllocResult",
     "minimize",
     "MinimizeResult",
+    "tune",
+    "TuneResult",
     "__version__",
 ]
 
@@ -200,3 +203,36 @@ def minimize(
         ``.history`` (the best cost after each iteration).
     """
     return _qtra.minimize(function, dim, bounds, evaluations, method, seed, threads)
+
+
+def tune(
+    controller: str,
+    scenarios: Sequence[str] = ("step",),
+    *,
+    particles: int = 40,
+    communities: int = 4,
+    iterations: int = 60,
+    seed: int = 0,
+    threads: int | None = None,
+    fitness: str = "closed_loop",
+    progress: bool = False,
+) -> TuneResult:
+    """Tune a controller's gains with M-CBDCS (MODEL.md §8).
+
+    Args:
+        controller: a name from :data:`CONTROLLERS`.
+        scenarios: the scenarios the fitness flies (names from :data:`SCENARIOS`).
+        particles, communities: the swarm (n particles in q communities).
+        iterations: the iteration budget.
+        seed: the same seed gives the same result for any ``threads``.
+        threads: worker threads; None uses all cores.
+        fitness: ``"closed_loop"`` (ITAE with chattering and saturation
+            penalties, every controller) or ``"eq28"`` (the supervised
+            fitness of eq (28) on ANNSMC's networks; annsmc only).
+        progress: show a progress line on stderr.
+
+    Returns:
+        A :class:`TuneResult` with ``.gains`` (for ``simulate(gains=...)``),
+        ``.best_fitness`` and ``.history`` (best fitness per iteration).
+    """
+    return _qtra.tune(controller, scenarios, particles, communities, iterations, seed, threads, fitness, progress)

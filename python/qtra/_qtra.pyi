@@ -170,3 +170,37 @@ def minimize(
     seed: int,
     threads: int | None,
 ) -> MinimizeResult: ...
+
+class TuneResult:
+    """The outcome of a tuning run."""
+
+    @property
+    def gains(self) -> dict[str, npt.NDArray[np.float64]]: ...
+    @property
+    def best_fitness(self) -> float: ...
+    @property
+    def default_fitness(self) -> float: ...
+    @property
+    def history(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def controller(self) -> str: ...
+    @property
+    def fitness(self) -> str: ...
+    @property
+    def elapsed(self) -> float: ...
+
+def tune(
+    controller: str,
+    scenarios: Sequence[str],
+    particles: int,
+    communities: int,
+    iterations: int,
+    seed: int,
+    threads: int | None,
+    fitness: str,
+    progress: bool,
+) -> TuneResult: ...

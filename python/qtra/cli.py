@@ -41,13 +41,13 @@ def _has_mcap() -> bool:
 
 def _tune_all(scenarios: tuple[str, ...], quick: bool, progress: bool) -> dict[str, dict]:
     """Re-runs M-CBDCS for every controller that has tuning; returns gains."""
-    tunable = getattr(qtra, "TUNABLE", ())
     gains: dict[str, dict] = {}
-    for c in tunable:
-        kwargs = dict(particles=12, communities=3, iterations=8) if quick else {}
-        tr = qtra.tune(c, scenarios=scenarios, progress=progress, **kwargs)  # type: ignore[attr-defined]
-        gains[c] = {k: list(map(float, v)) for k, v in tr.gains.items()}
-        print(f"tuned {c}: best fitness {tr.best_fitness:.6g}", file=sys.stderr)
+    kwargs = dict(particles=8, communities=2, iterations=3) if quick else {}
+    bar = report.Progress(len(qtra.CONTROLLERS), "tune    ")
+    for c in qtra.CONTROLLERS:
+        tr = qtra.tune(c, scenarios=scenarios, progress=progress, **kwargs)
+        gains[c] = tr.gains
+        bar.update(f"{c}: fitness {tr.best_fitness:.4g} (start {tr.default_fitness:.4g})")
     return gains
 
 
@@ -60,10 +60,7 @@ def reproduce(out: Path, quick: bool = False, tune: bool = False) -> int:
 
     tuned: dict[str, dict] = {}
     if tune:
-        if not hasattr(qtra, "tune"):
-            print("qtra reproduce --tune: this build has no tuning (qtra.tune)", file=sys.stderr)
-            return 2
-        tuned = _tune_all(("step",), quick, progress=sys.stderr.isatty())
+        tuned = _tune_all(("step",), quick, progress=False)
 
     logs = out / "logs"
     if _has_mcap():

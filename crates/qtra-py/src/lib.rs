@@ -26,11 +26,12 @@ mod batch;
 mod error;
 mod optim;
 mod sim;
+mod tune;
 
 pub use error::{Error, QtraError};
 
 /// Optional parts of this build, as `qtra.FEATURES`.
-pub const FEATURES: &[&str] = &["mcap", "socp"];
+pub const FEATURES: &[&str] = &["mcap", "socp", "tune"];
 
 /// The native half of `qtra`; import `qtra`, not this.
 #[pymodule]
@@ -54,6 +55,8 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<alloc::AllocResult>()?;
     m.add_class::<optim::MinimizeResult>()?;
     m.add_function(wrap_pyfunction!(optim::minimize, m)?)?;
+    m.add_class::<tune::TuneResult>()?;
+    m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::effectiveness, m)?)?;
     Ok(())

@@ -1,0 +1,178 @@
+//! `tune`: M-CBDCS on a controller's gains (`qtra_tune::tuning`, `MODEL.md`
+//! §8), GIL released, on a per-call rayon pool (fork-safe).
+//!
+//! `fitness="closed_loop"`: the closed-loop cost of `qtra_tune::tuning`
+//! (ITAE plus chattering and saturation penalties over the scenarios), for
+//! any controller. `fitness="eq28"`: the supervised fitness of eq (28) on
+//! ANNSMC's networks (`qtra_tune::supervised`), annsmc only.
+
+use numpy::PyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyString};
+
+use qtra_core::controller::AnyGains;
+use qtra_core::scenario::ScenarioKind;
+use qtra_tune::{Budget, McbdcsSettings, Method, Observer, OptResult, ProgressLine};
+
+use crate::args;
+use crate::error::{guard, Error};
+use crate::optim::count;
+use crate::sim::{controller_kind, gains_dict, scenario_names, shipped};
+
+/// `scenarios`: a non-empty sequence of scenario names (a bare str is refused).
+fn scenarios(obj: &Bound<'_, PyAny>) -> Result<Vec<ScenarioKind>, Error> {
+    let list = scenario_names().join(", ");
+    let bad = || Error::Arg(format!("scenarios must be a sequence of names from: {list}; got {}", args::show(obj)));
+    if obj.is_instance_of::<PyString>() {
+        return Err(Error::Arg(format!(
+            "scenarios must be a sequence of names, e.g. ({},), got the str {}",
+            args::repr(obj),
+            args::repr(obj)
+        )));
+    }
+    let mut out = Vec::new();
+    for item in obj.try_iter().map_err(|_| bad())? {
+        let item = item.map_err(|_| bad())?;
+        let name = args::choice("scenario", &item, &scenario_names())?;
+        out.push(ScenarioKind::from_name(name).expect("from ScenarioKind::ALL"));
+    }
+    if out.is_empty() {
+        return Err(Error::Arg("scenarios must name at least one scenario, got an empty sequence".into()));
+    }
+    Ok(out)
+}
+
+/// Tunes a controller; the arguments are those of `qtra.tune` (`API.md`).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn tune<'py>(
+    py: Python<'py>,
+    controller: &Bound<'py, PyAny>,
+    scenarios: &Bound<'py, PyAny>,
+    particles: &Bound<'py, PyAny>,
+    communities: &Bound<'py, PyAny>,
+    iterations: &Bound<'py, PyAny>,
+    seed: &Bound<'py, PyAny>,
+    threads: &Bound<'py, PyAny>,
+    fitness: &Bound<'py, PyAny>,
+    progress: &Bound<'py, PyAny>,
+) -> Result<TuneResult, Error> {
+    guard(|| {
+        let kind = controller_kind(controller)?;
+        let scenarios = self::scenarios(scenarios)?;
+        let particles = count("particles", particles, 100_000)? as usize;
+        let communities = count("communities", communities, 100_000)? as usize;
+        if communities > particles {
+            return Err(Error::Arg(format!("communities must be <= particles ({particles}), got {communities}")));
+        }
+        let iterations = count("iterations", iterations, 1_000_000)? as usize;
+        let seed = args::seed("seed", seed)?;
+        let threads = Some(args::pool_size(args::threads(threads)?));
+        let fitness = args::choice("fitness", fitness, &["closed_loop", "eq28"])?;
+        if !progress.is_instance_of::<PyBool>() {
+            return Err(Error::Arg(format!("progress must be True or False, got {}", args::show(progress))));
+        }
+        let progress = progress.is_truthy().unwrap_or(false);
+        let settings = McbdcsSettings { particles, communities, ..McbdcsSettings::default() };
+        settings.validate()?;
+        let method = Method::Mcbdcs(settings);
+        // The evaluation cap only sizes the progress bar: the initial population
+        // plus one move of every particle per iteration.
+        let budget = Budget { iterations, evaluations: particles.saturating_mul(iterations + 1), ..Budget::default() };
+        let observers = || -> Vec<Box<dyn Observer>> {
+            if progress {
+                vec![Box::new(ProgressLine::new(format!("tune {}", kind.name())))]
+            } else {
+                Vec::new()
+            }
+        };
+        let (gains, best, default, run) = match fitness {
+            "closed_loop" => {
+                let t = py
+                    .detach(|| qtra_tune::tuning::tune(kind, &scenarios, method, budget, seed, threads, observers()))?;
+                (t.gains, t.cost.total, t.default_cost.total, t.run)
+            }
+            _ => {
+                let AnyGains::Annsmc(base) = shipped(kind) else {
+                    return Err(Error::Arg(format!(
+                        "fitness 'eq28' fits ANNSMC's RBF networks (eq 28): controller must be 'annsmc', got {}",
+                        args::repr(controller)
+                    )));
+                };
+                let f = py.detach(|| {
+                    qtra_tune::supervised::tune_eq28(base, &scenarios, method, budget, seed, threads, observers())
+                })?;
+                (AnyGains::Annsmc(f.gains), f.fitness, f.base_fitness, f.run)
+            }
+        };
+        let gains = gains_dict(py, &gains).map_err(|e| Error::Internal(e.to_string()))?.unbind();
+        Ok(TuneResult::new(py, gains, best, default, run, kind.name(), fitness))
+    })
+}
+
+/// The outcome of `qtra.tune`.
+#[pyclass(frozen, module = "qtra", name = "TuneResult")]
+pub struct TuneResult {
+    /// The best gains, key -> array, ready for `simulate(gains=...)`.
+    #[pyo3(get)]
+    gains: Py<PyDict>,
+    /// Their fitness (lower is better).
+    #[pyo3(get)]
+    best_fitness: f64,
+    /// The fitness of the starting gains under the same function (the core's
+    /// defaults for closed_loop, the shipped networks for eq28).
+    #[pyo3(get)]
+    default_fitness: f64,
+    /// Best fitness after each iteration.
+    #[pyo3(get)]
+    history: Py<PyArray<f64, numpy::Ix1>>,
+    /// Fitness evaluations spent.
+    #[pyo3(get)]
+    evaluations: usize,
+    /// Iterations run.
+    #[pyo3(get)]
+    iterations: usize,
+    /// Controller name.
+    #[pyo3(get)]
+    controller: &'static str,
+    /// "closed_loop" or "eq28".
+    #[pyo3(get)]
+    fitness: &'static str,
+    /// Wall time, s.
+    #[pyo3(get)]
+    elapsed: f64,
+}
+
+impl TuneResult {
+    fn new(
+        py: Python<'_>,
+        gains: Py<PyDict>,
+        best: f64,
+        default: f64,
+        run: OptResult,
+        controller: &'static str,
+        fitness: &'static str,
+    ) -> TuneResult {
+        TuneResult {
+            gains,
+            best_fitness: best,
+            default_fitness: default,
+            history: PyArray::from_vec(py, run.history.iter().map(|h| h.best).collect()).unbind(),
+            evaluations: run.evaluations,
+            iterations: run.iterations,
+            controller,
+            fitness,
+            elapsed: run.elapsed.as_secs_f64(),
+        }
+    }
+}
+
+#[pymethods]
+impl TuneResult {
+    fn __repr__(&self) -> String {
+        format!(
+            "TuneResult(controller={:?}, fitness={:?}, best_fitness={:e}, default_fitness={:e}, evaluations={})",
+            self.controller, self.fitness, self.best_fitness, self.default_fitness, self.evaluations
+        )
+    }
+}

@@ -27,6 +27,7 @@ EXAMPLE_OUTPUTS = {
     "monte_carlo.py": ["monte_carlo.png"],
     "bench_vs_numpy.py": [],
     "compare_allocators.py": ["compare_allocators.png"],
+    "tune_annsmc.py": ["tune_annsmc.png"],
 }
 
 

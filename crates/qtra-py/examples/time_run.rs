@@ -1,5 +1,5 @@
 //! The Rust side of the "Python costs at most 1.2× Rust" bar: the exact run
-//! that `qtra.simulate(controller, scenario)` performs — shipped gains,
+//! that `qtra.simulate(controller, scenario)` performs — shipped (tuned) gains,
 //! nominal plant, 10 s at 1 kHz, every sample recorded plus the metrics —
 //! timed with `Instant`, best of R repetitions (the minimum is the least
 //! noisy estimate on a shared machine). `python/examples/bench_simulate.py`
@@ -27,7 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut checksum = 0.0;
     for _ in 0..reps {
         let t0 = Instant::now();
-        let gains = AnyGains::default_for(kind);
+        let gains = qtra_tune::shipped_gains(kind);
         let traj =
             run(gains.build(&params.inertia)?, NominalPlant::new(&params, &scenario)?, &scenario, &params, config)?;
         times.push(t0.elapsed().as_secs_f64());

@@ -64,9 +64,10 @@ pub fn plant_kind(obj: &Bound<'_, PyAny>) -> Result<PlantKind, Error> {
     Ok(PlantKind::from_name(name).expect("name taken from PlantKind::ALL"))
 }
 
-/// The project's shipped parameter set of `kind` (`gains=None`).
+/// The project's shipped parameter set of `kind` (`gains=None`): the tuned
+/// set of `data/tuned.json` where tuning exists, else the core's defaults.
 pub fn shipped(kind: ControllerKind) -> AnyGains {
-    AnyGains::default_for(kind)
+    qtra_tune::shipped_gains(kind)
 }
 
 /// The shipped gains of `kind` overridden by the entries of a `gains` dict,
@@ -83,25 +84,33 @@ pub fn gains_for(kind: ControllerKind, gains: &Bound<'_, PyAny>) -> Result<AnyGa
         let Ok(k) = key.extract::<String>() else {
             return Err(Error::Arg(format!("gains keys must be str, got {}", args::show(&key))));
         };
-        let (values, _shape) = args::vector(&format!("gains[{k:?}]"), &value)?;
-        g.set(&k, &values).map_err(|e| match e {
-            qtra_core::Error::UnknownName { expected, .. } => {
-                Error::Arg(format!("unknown gains key {k:?} for {}; expected one of: {expected}", kind.name()))
-            }
-            qtra_core::Error::Shape { expected, got, .. } => {
-                let shape = key_shape(&k, expected);
-                let shown = if shape.len() > 1 {
-                    format!(" (shape {})", shape.iter().map(|n| n.to_string()).collect::<Vec<_>>().join("×"))
-                } else {
-                    String::new()
-                };
-                Error::Arg(format!(
-                    "gains[{k:?}] must have {expected} values{shown}, got {got}: {}",
-                    args::show(&value)
-                ))
-            }
-            other => Error::Core(other),
-        })?;
+        let name = format!("gains[{k:?}]");
+        let (values, shape) = args::vector(&name, &value)?;
+        let Some(&(_, n)) = g.keys().iter().find(|(key, _)| *key == k) else {
+            return Err(Error::Arg(format!(
+                "unknown gains key {} for {}; expected one of: {}",
+                args::repr(&key),
+                kind.name(),
+                g.key_list()
+            )));
+        };
+        // Flat (n,) or the key's API shape (the RBF arrays): anything else is
+        // a mistake worth a message, even with the right number of values.
+        let api = key_shape(&k, n);
+        if shape != [n] && shape != api {
+            let dims = |d: &[usize]| match d {
+                [one] => format!("({one},)"),
+                _ => format!("({})", d.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ")),
+            };
+            let want = if api.len() > 1 { format!("{} or ({n},)", dims(&api)) } else { format!("({n},)") };
+            return Err(Error::Arg(format!(
+                "{name} must have shape {want}, got shape {} ({} values): {}",
+                dims(&shape),
+                values.len(),
+                args::show(&value)
+            )));
+        }
+        g.set(&k, &values).map_err(Error::Core)?;
     }
     g.validate().map_err(gains_context)?;
     Ok(g)

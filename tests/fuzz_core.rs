@@ -186,6 +186,16 @@ proptest! {
         let config = SimConfig { dt, duration, seed: 1 };
         let Ok(mut sim) = Simulation::new(c, p, s, &params, config) else { return Ok(()) };
         prop_assert!(sim.steps() >= 1);
+        // A wild but valid duration can ask for up to 1e8 steps: validation is
+        // what is fuzzed here, so such runs are only checked up to the first
+        // 2000 steps (the soak tests cover long runs).
+        if sim.steps() > 2000 {
+            for _ in 0..2000 {
+                let smp = sim.step().expect("steps remain");
+                prop_assert!(smp.u.iter().all(|v| v.is_finite()), "non-finite torque {:?}", smp.u);
+            }
+            return Ok(());
+        }
         let mut n = 0;
         sim.run(&mut |smp: &Sample| {
             n += 1;

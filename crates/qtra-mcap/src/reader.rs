@@ -79,7 +79,12 @@ fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
     if !bytes.starts_with(mcap::MAGIC) {
         return Err(LogError::NotMcap { len: bytes.len() });
     }
-    let options = if lenient { Options::IgnoreEndMagic.into() } else { Default::default() };
+    // Chunk CRCs are checked before a chunk's records are parsed: a damaged
+    // chunk can decompress to garbage whose record lengths the parser would
+    // trust (a flipped bit once asked for a 9e18-byte allocation and aborted
+    // the process). The writer always stores the CRCs.
+    let options =
+        if lenient { Options::ValidateChunkCrcs | Options::IgnoreEndMagic } else { Options::ValidateChunkCrcs.into() };
     let records = ChunkFlattener::new_with_options(bytes, options).map_err(LogError::Mcap)?;
     let mut topics: HashMap<u16, String> = HashMap::new();
     let mut metadata: Option<BTreeMap<String, String>> = None;

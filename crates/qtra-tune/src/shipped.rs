@@ -164,17 +164,20 @@ mod tests {
 
     #[test]
     fn the_recorded_cost_is_what_the_cost_function_gives_today() {
-        // Guards against shipping numbers the code no longer reproduces.
+        // Guards against shipping numbers the code no longer reproduces: a
+        // change to a control law or the loop (the anti-windup feedback once)
+        // must be followed by re-tuning, for every controller.
         use crate::tuning::{ClosedLoopCost, GainSpace};
         use qtra_core::scenario::ScenarioKind;
         let f = shipped();
-        let kind = ControllerKind::SmcSat;
         let scenarios: Vec<ScenarioKind> =
             f.scenarios.iter().map(|s| ScenarioKind::from_name(s).expect("scenario name")).collect();
-        let cost = ClosedLoopCost::new(GainSpace::new(kind).unwrap(), &scenarios).unwrap();
-        let e = &f.controllers[kind.name()];
-        let j = cost.breakdown(&shipped_gains(kind)).total;
-        assert!((j - e.cost).abs() <= 1e-9 * e.cost, "{j} vs {}", e.cost);
+        for kind in ControllerKind::ALL {
+            let cost = ClosedLoopCost::new(GainSpace::new(kind).unwrap(), &scenarios).unwrap();
+            let e = &f.controllers[kind.name()];
+            let j = cost.breakdown(&shipped_gains(kind)).total;
+            assert!((j - e.cost).abs() <= 1e-9 * e.cost, "{}: {j} vs {}", kind.name(), e.cost);
+        }
     }
 
     #[test]

@@ -79,10 +79,9 @@ fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
     if !bytes.starts_with(mcap::MAGIC) {
         return Err(LogError::NotMcap { len: bytes.len() });
     }
-    // Chunk CRCs are checked before a chunk's records are parsed: a damaged
-    // chunk can decompress to garbage whose record lengths the parser would
-    // trust (a flipped bit once asked for a 9e18-byte allocation and aborted
-    // the process). The writer always stores the CRCs.
+    // Ask the crate to check chunk CRCs (the writer always stores them), so a
+    // damaged chunk is refused rather than parsed. It does not cover every
+    // case yet: see the ignored `the_reader_never_panics_on_a_damaged_log`.
     let options =
         if lenient { Options::ValidateChunkCrcs | Options::IgnoreEndMagic } else { Options::ValidateChunkCrcs.into() };
     let records = ChunkFlattener::new_with_options(bytes, options).map_err(LogError::Mcap)?;

@@ -165,16 +165,13 @@ proptest! {
     /// or recovered, never a panic, and what is recovered is a prefix of
     /// well-formed samples.
     ///
-    /// OPEN BUG (found by this test, not fixed): one flipped bit inside a
-    /// chunk's zstd payload (flips = [(0.0740394248407272, 1)], cut =
+    /// This test found a process abort: one flipped bit inside a chunk's
+    /// zstd payload (flips = [(0.0740394248407272, 1)], cut =
     /// 0.5164895602524399 on this log: byte 15293, inside the chunk at 14327)
-    /// decompresses to garbage whose record lengths the mcap crate trusts,
-    /// and the process aborts allocating ~4e18 bytes. The reader asks the
-    /// crate to validate chunk CRCs, which is not enough: the fix is to
-    /// decompress and CRC-check each chunk in qtra-mcap before the crate
-    /// parses it. Run with `-- --ignored` (`QTRA_FORK=1` to survive the abort).
+    /// decompressed to garbage whose record lengths the mcap crate trusted,
+    /// allocating ~4e18 bytes. The reader now inflates and CRC-checks every
+    /// chunk before the crate parses it (the regression file keeps the case).
     #[test]
-    #[ignore = "aborts: the mcap crate allocates from a damaged chunk's record lengths (open bug)"]
     fn the_reader_never_panics_on_a_damaged_log(
         flips in prop::collection::vec((0.0f64..1.0, any::<u8>()), 0..8),
         cut in 0.0f64..1.0,

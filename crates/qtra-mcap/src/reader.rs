@@ -63,6 +63,68 @@ pub fn recover_run_bytes(bytes: &[u8]) -> Result<Recovered, LogError> {
     read(bytes, true)
 }
 
+/// The largest chunk a reader will inflate (the writer closes chunks at
+/// 256 KiB; anything claiming more than this is damaged, not big).
+const MAX_CHUNK_BYTES: u64 = 256 << 20;
+
+/// The offset of the first chunk record that is damaged (its payload does
+/// not inflate to its stated size or CRC), with the reason. Top-level
+/// records are walked by their lengths; a record running past the end is
+/// left to the crate, which reports truncation.
+fn first_damaged_chunk(bytes: &[u8]) -> Option<(usize, String)> {
+    let u64_at = |b: &[u8], i: usize| b.get(i..i + 8).map(|s| u64::from_le_bytes(s.try_into().expect("8 bytes")));
+    let u32_at = |b: &[u8], i: usize| b.get(i..i + 4).map(|s| u32::from_le_bytes(s.try_into().expect("4 bytes")));
+    let mut pos = mcap::MAGIC.len();
+    while pos + 9 <= bytes.len() {
+        let (op, len) = (bytes[pos], u64_at(bytes, pos + 1)?);
+        let body_start = pos + 9;
+        let body_end = body_start.checked_add(usize::try_from(len).ok()?)?;
+        let body = bytes.get(body_start..body_end)?;
+        if op == 0x06 {
+            if let Err(why) = check_chunk(body, &u64_at, &u32_at) {
+                return Some((pos, format!("damaged chunk at byte {pos}: {why}")));
+            }
+        }
+        pos = body_end;
+    }
+    None
+}
+
+type U64At = dyn Fn(&[u8], usize) -> Option<u64>;
+type U32At = dyn Fn(&[u8], usize) -> Option<u32>;
+
+/// A chunk body: start, end, uncompressed size, CRC, compression, records.
+fn check_chunk(body: &[u8], u64_at: &U64At, u32_at: &U32At) -> Result<(), String> {
+    let short = || "header shorter than its fields".to_string();
+    let size = u64_at(body, 16).ok_or_else(short)?;
+    let crc = u32_at(body, 24).ok_or_else(short)?;
+    let name_len = u32_at(body, 28).ok_or_else(short)? as usize;
+    let name = body.get(32..32 + name_len).ok_or_else(short)?;
+    let at = 32 + name_len;
+    let rec_len = u64_at(body, at).ok_or_else(short)?;
+    let records = usize::try_from(rec_len).ok().and_then(|n| body.get(at + 8..at + 8 + n)).ok_or_else(short)?;
+    if size > MAX_CHUNK_BYTES {
+        return Err(format!("claims {size} uncompressed bytes"));
+    }
+    let inflated;
+    let data: &[u8] = match name {
+        b"" => records,
+        b"zstd" => {
+            inflated = zstd::bulk::decompress(records, size as usize).map_err(|e| format!("zstd: {e}"))?;
+            &inflated
+        }
+        // Another compression: left to the crate.
+        _ => return Ok(()),
+    };
+    if data.len() as u64 != size {
+        return Err(format!("inflates to {} bytes, header says {size}", data.len()));
+    }
+    if crc != 0 && crc32fast::hash(data) != crc {
+        return Err("CRC mismatch".into());
+    }
+    Ok(())
+}
+
 fn read_file(path: &Path) -> Result<Vec<u8>, LogError> {
     std::fs::read(path).map_err(|source| LogError::Open { path: path.to_path_buf(), source })
 }
@@ -79,9 +141,15 @@ fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
     if !bytes.starts_with(mcap::MAGIC) {
         return Err(LogError::NotMcap { len: bytes.len() });
     }
-    // Ask the crate to check chunk CRCs (the writer always stores them), so a
-    // damaged chunk is refused rather than parsed. It does not cover every
-    // case yet: see the ignored `the_reader_never_panics_on_a_damaged_log`.
+    // Every chunk is decompressed and CRC-checked here first: the mcap crate
+    // trusts the record lengths inside a chunk, and a damaged zstd payload
+    // that decompresses to garbage once made it allocate ~4e18 bytes and
+    // abort the process. The records before the first damaged chunk are read.
+    let (bytes, damage) = match first_damaged_chunk(bytes) {
+        Some((at, why)) => (&bytes[..at], Some(why)),
+        None => (bytes, None),
+    };
+    let lenient = lenient || damage.is_some();
     let options =
         if lenient { Options::ValidateChunkCrcs | Options::IgnoreEndMagic } else { Options::ValidateChunkCrcs.into() };
     let records = ChunkFlattener::new_with_options(bytes, options).map_err(LogError::Mcap)?;
@@ -110,6 +178,9 @@ fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
             Record::DataEnd(_) => complete = true,
             _ => {}
         }
+    }
+    if damage.is_some() {
+        error = damage;
     }
     // A lenient read past the data end that met no error is complete too.
     let complete = complete && error.is_none();

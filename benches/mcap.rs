@@ -4,7 +4,9 @@
 //! sink. `cargo bench --bench mcap`
 //!
 //! Compare `mcap_10s_1khz/simulate_*` with `mcap_10s_1khz/log_*`: the issue's
-//! bar is log ≤ 1 × simulate.
+//! bar is log ≤ 1 × simulate. Every log is measured in both encodings
+//! (`json`, `cdr`); `simulate_and_stream_*` is the whole run with the writer
+//! thread logging beside it, to compare with `simulate_*` itself.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -12,7 +14,9 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion};
 use qtra::core::prelude::*;
 use qtra::core::runner::{run, Trajectory};
-use qtra::mcap::{read_run_bytes, write_run_to, write_run_with, Overflow, RunInfo, StreamSink, WriterOptions};
+use qtra::mcap::{
+    read_run_bytes, write_run_to, write_run_with, Encoding, Overflow, RunInfo, StreamSink, WriterOptions,
+};
 
 fn simulate(plant: PlantKind) -> Trajectory {
     let params = Params::default();
@@ -36,43 +40,47 @@ fn mcap_10s(c: &mut Criterion) {
         let traj = simulate(plant);
         let info = info(plant);
         group.bench_function(format!("simulate_{name}"), |b| b.iter(|| black_box(simulate(plant))));
-        group.bench_function(format!("log_to_memory_{name}"), |b| {
-            b.iter(|| {
-                let out = Vec::with_capacity(4 << 20);
-                black_box(write_run_to(out, &traj, &info, WriterOptions::default()).unwrap())
-            })
-        });
-        let path = dir.join(format!("qtra-bench-{}-{name}.mcap", std::process::id()));
-        group.bench_function(format!("log_to_file_{name}"), |b| {
-            b.iter(|| black_box(write_run_with(&path, &traj, &info, WriterOptions::default()).unwrap()))
-        });
-        let two = WriterOptions { compression_threads: 1, ..WriterOptions::default() };
-        group.bench_function(format!("log_to_memory_zstd_worker_{name}"), |b| {
-            b.iter(|| black_box(write_run_to(Vec::with_capacity(4 << 20), &traj, &info, two).unwrap()))
-        });
-        let (stats, bytes) = write_run_to(Vec::new(), &traj, &info, WriterOptions::default()).unwrap();
-        eprintln!(
-            "{name}: {} samples, {} messages, {} chunks, {} bytes",
-            stats.samples, stats.messages, stats.chunks, stats.bytes
-        );
-        group.bench_function(format!("read_back_{name}"), |b| b.iter(|| black_box(read_run_bytes(&bytes).unwrap())));
-        std::fs::remove_file(&path).ok();
+        for encoding in Encoding::ALL {
+            let e = encoding.name();
+            let opts = WriterOptions { encoding, ..WriterOptions::default() };
+            group.bench_function(format!("log_to_memory_{e}_{name}"), |b| {
+                b.iter(|| black_box(write_run_to(Vec::with_capacity(4 << 20), &traj, &info, opts).unwrap()))
+            });
+            let path = dir.join(format!("qtra-bench-{}-{name}.mcap", std::process::id()));
+            group.bench_function(format!("log_to_file_{e}_{name}"), |b| {
+                b.iter(|| black_box(write_run_with(&path, &traj, &info, opts).unwrap()))
+            });
+            std::fs::remove_file(&path).ok();
+            let (stats, bytes) = write_run_to(Vec::new(), &traj, &info, opts).unwrap();
+            eprintln!(
+                "{name} {e}: {} samples, {} messages, {} chunks, {} bytes",
+                stats.samples, stats.messages, stats.chunks, stats.bytes
+            );
+            group.bench_function(format!("read_back_{e}_{name}"), |b| {
+                b.iter(|| black_box(read_run_bytes(&bytes).unwrap()))
+            });
+        }
     }
     // Simulate and log at once: the loop hands samples to the writer thread.
     let params = Params::default();
     let scenario = Scenario::new(ScenarioKind::Tracking);
-    let info = info(PlantKind::Nominal);
-    group.bench_function("simulate_and_stream_nominal", |b| {
-        b.iter(|| {
-            let controller = AnyGains::default_for(ControllerKind::SmcSat).build(&params.inertia).unwrap();
-            let plant = AnyPlant::new(PlantKind::Nominal, &params, &scenario).unwrap();
-            let mut sim = Simulation::new(controller, plant, scenario, &params, SimConfig::default()).unwrap();
-            let out: Box<dyn std::io::Write + Send> = Box::new(Vec::with_capacity(4 << 20));
-            let mut sink = StreamSink::new(out, &info, 4096, Overflow::Block, WriterOptions::default()).unwrap();
-            sim.run(&mut sink);
-            black_box(sink.finish(None).unwrap())
-        })
-    });
+    for plant in PlantKind::ALL {
+        let info = info(plant);
+        for encoding in Encoding::ALL {
+            let opts = WriterOptions { encoding, ..WriterOptions::default() };
+            group.bench_function(format!("simulate_and_stream_{}_{}", encoding.name(), plant.name()), |b| {
+                b.iter(|| {
+                    let controller = AnyGains::default_for(ControllerKind::SmcSat).build(&params.inertia).unwrap();
+                    let plant = AnyPlant::new(plant, &params, &scenario).unwrap();
+                    let mut sim = Simulation::new(controller, plant, scenario, &params, SimConfig::default()).unwrap();
+                    let out: Box<dyn std::io::Write + Send> = Box::new(Vec::with_capacity(4 << 20));
+                    let mut sink = StreamSink::new(out, &info, 4096, Overflow::Block, opts).unwrap();
+                    sim.run(&mut sink);
+                    black_box(sink.finish(None).unwrap())
+                })
+            });
+        }
+    }
     group.finish();
 }
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping, Sequence
-
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -83,6 +83,7 @@ def simulate(
     gains: Gains | None = None,
     log: str | os.PathLike[str] | None = None,
     faults: Sequence[Mapping[str, object]] | None = None,
+    log_encoding: Literal["json", "cdr"] = "json",
 ) -> SimResult:
     """Run one closed loop (MODEL.md §4) and return every sample and the metrics.
 
@@ -102,6 +103,11 @@ def simulate(
             unwritable path raises :class:`QtraError`. Should writing fail later
             (a full disk), a ``RuntimeWarning`` says so and the results are
             still returned; the file keeps every chunk written before.
+        log_encoding: how the log encodes its messages: ``"json"`` (JSON with
+            JSON Schemas, readable by anything) or ``"cdr"`` (ROS 2 messages,
+            CDR-encoded: the same fields, a fraction of the time and size,
+            infinities kept; decode it outside qtra with ``mcap-ros2-support``).
+            Foxglove opens both.
         faults: fault injection (beyond the paper), a list of dicts, at most
             one sensor fault and one rotor fault:
 
@@ -126,7 +132,7 @@ def simulate(
         ``reference`` (N, 6), ``control``, ``sliding``, ``mu`` (N, 3) and
         ``metrics`` (name -> (3,) array, roll/pitch/yaw).
     """
-    return _qtra.simulate(controller, scenario, plant, dt, duration, seed, gains, log, faults)
+    return _qtra.simulate(controller, scenario, plant, dt, duration, seed, gains, log, faults, log_encoding)
 
 
 def simulate_many(

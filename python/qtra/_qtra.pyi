@@ -3,6 +3,7 @@
 
 import os
 from collections.abc import Callable, Mapping, Sequence
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -104,6 +105,7 @@ def simulate(
     gains: Mapping[str, npt.ArrayLike] | None,
     log: str | os.PathLike[str] | None,
     faults: Sequence[Mapping[str, object]] | None = None,
+    log_encoding: Literal["json", "cdr"] | None = None,
 ) -> SimResult: ...
 def simulate_many(
     controller: str,

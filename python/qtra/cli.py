@@ -51,7 +51,7 @@ def _tune_all(scenarios: tuple[str, ...], quick: bool, progress: bool) -> dict[s
     return gains
 
 
-def reproduce(out: Path, quick: bool = False, tune: bool = False) -> int:
+def reproduce(out: Path, quick: bool = False, tune: bool = False, log_encoding: str = "json") -> int:
     """Runs the main job into ``out``; returns the exit code."""
     t_start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
@@ -71,7 +71,9 @@ def reproduce(out: Path, quick: bool = False, tune: bool = False) -> int:
         runs[s] = {}
         for c in controllers:
             log = logs / f"{s}_{c}.mcap" if _has_mcap() else None
-            runs[s][c] = qtra.simulate(c, s, duration=duration, gains=tuned.get(c), log=log)
+            runs[s][c] = qtra.simulate(
+                c, s, duration=duration, gains=tuned.get(c), log=log, log_encoding=log_encoding
+            )
             bar.update(f"{c}/{s}")
 
     figures = []
@@ -128,10 +130,16 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--out", type=Path, default=Path("results"), help="output directory (default: results/)")
     rep.add_argument("--quick", action="store_true", help="short runs (3 s) for a smoke test")
     rep.add_argument("--tune", action="store_true", help="re-run M-CBDCS tuning first instead of shipped parameters")
+    rep.add_argument(
+        "--log-encoding",
+        choices=("json", "cdr"),
+        default="json",
+        help="MCAP message encoding: json (default) or cdr (ROS 2 messages: smaller, faster)",
+    )
     args = parser.parse_args(argv)
     if args.command == "reproduce":
         try:
-            return reproduce(args.out, quick=args.quick, tune=args.tune)
+            return reproduce(args.out, quick=args.quick, tune=args.tune, log_encoding=args.log_encoding)
         except qtra.QtraError as e:
             print(f"qtra reproduce: {e}", file=sys.stderr)
             return 1

@@ -77,6 +77,9 @@ for v in ["Step", "hover", "", "tracking2"]:
     case(f"scenario={v!r}", sim(scenario=v), "scenario", v)
 for v in ["rigid", "Nominal", "", "rigidbody"]:
     case(f"plant={v!r}", sim(plant=v), "plant", v)
+for v in ["JSON", "protobuf", "", "ros2"]:
+    case(f"log_encoding={v!r}", sim(log_encoding=v), "log_encoding", v)
+case("log_encoding=3", sim(log_encoding=3), "log_encoding", 3)
 case("default_gains('nope')", lambda: qtra.default_gains("nope"), "controller", "nope")
 case("simulate_many controller", lambda: qtra.simulate_many("lqr", "step", duration=0.01), "controller", "lqr")
 

@@ -211,6 +211,95 @@ def test_rigid_body_actuators(logs):
     assert statuses <= {"solved", "saturated", "fallback"} and statuses
 
 
+# --- the binary encoding: ROS 2 messages, CDR, read by mcap-ros2-support -----
+
+def _decoded(path: Path):
+    """(schema, channel, message, decoded) with the ROS 2 decoder Foxglove's ecosystem uses."""
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        yield from reader.iter_decoded_messages(log_time_order=False)
+
+
+def _same(cdr_value: float, json_obj: dict, key: str) -> bool:
+    """A JSON log leaves NaN out; the CDR log keeps it."""
+    if key not in json_obj:
+        return math.isnan(cdr_value)
+    return cdr_value == json_obj[key] and math.copysign(1, cdr_value) == math.copysign(1, json_obj[key])
+
+
+@pytest.fixture(scope="module")
+def cdr_logs(tmp_path_factory) -> dict[tuple[str, str, str], Path]:
+    qtra = _bindings_with_log()
+    d = tmp_path_factory.mktemp("mcap-cdr")
+    out = {}
+    for controller, scenario, plant in CASES:
+        if plant not in qtra.PLANTS:
+            continue
+        path = d / f"{controller}-{scenario}-{plant}.mcap"
+        qtra.simulate(controller, scenario, plant=plant, duration=2.0, seed=3, log=path, log_encoding="cdr")
+        out[(controller, scenario, plant)] = path
+    return out
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_a_cdr_log_decodes_to_the_values_of_the_json_log(logs, cdr_logs, case):
+    if case not in cdr_logs:
+        pytest.skip(f"no {case[2]} plant in this build")
+    json_msgs = {(c.topic, m.sequence): json.loads(m.data) for _, c, m in _messages(logs[case])}
+    n = 0
+    expected_schema = {
+        "/attitude": "qtra_msgs/msg/Attitude",
+        "/control": "qtra_msgs/msg/Control",
+        "/actuators": "qtra_msgs/msg/Actuators",
+        "/tf": "foxglove_msgs/msg/FrameTransform",
+        "/metrics": "qtra_msgs/msg/Metrics",
+    }
+    for schema, channel, message, d in _decoded(cdr_logs[case]):
+        topic = channel.topic
+        assert (channel.message_encoding, schema.encoding) == ("cdr", "ros2msg")
+        assert schema.name == expected_schema[topic]
+        j = json_msgs[(topic, message.sequence)]
+        n += 1
+        if topic == "/attitude":
+            assert d.t == j["t"]
+            for part in ("state", "measured", "reference"):
+                for k in ("roll", "roll_rate", "pitch", "pitch_rate", "yaw", "yaw_rate"):
+                    assert _same(getattr(getattr(d, part), k), j[part], k), (part, k, message.sequence)
+        elif topic == "/control":
+            for part in ("u", "sliding", "sliding_rate", "mu", "integrator"):
+                for k in ("roll", "pitch", "yaw"):
+                    assert _same(getattr(getattr(d, part), k), j[part], k), (part, k)
+            assert d.fault == j["fault"]
+            assert {k: getattr(d.saturated, k) for k in ("roll", "pitch", "yaw")} == j["saturated"]
+        elif topic == "/actuators":
+            for part in ("rotor_speed", "tilt", "rotor_speed_cmd", "tilt_cmd"):
+                assert [getattr(getattr(d, part), f"rotor{i}") for i in range(4)] == [j[part][f"rotor{i}"] for i in range(4)]
+            assert d.status == j["status"]
+        elif topic == "/tf":
+            assert d.timestamp.sec * 1_000_000_000 + d.timestamp.nanosec == message.log_time
+            assert (d.parent_frame_id, d.child_frame_id) == ("world", "body")
+            assert [d.rotation.x, d.rotation.y, d.rotation.z, d.rotation.w] == [j["rotation"][k] for k in "xyzw"]
+        elif topic == "/metrics":
+            for name, axes in j.items():
+                for k in ("roll", "pitch", "yaw"):
+                    assert _same(getattr(getattr(d, name), k), axes, k), (name, k)
+    assert n == len(json_msgs)
+
+
+def test_a_cdr_log_is_smaller_and_reads_back_exactly(tmp_path):
+    qtra = _bindings_with_log()
+    import numpy as np
+
+    res = qtra.simulate("annsmc", "noise", duration=1.0, seed=2, log=tmp_path / "c.mcap", log_encoding="cdr")
+    qtra.simulate("annsmc", "noise", duration=1.0, seed=2, log=tmp_path / "j.mcap")
+    back = qtra.read_log(tmp_path / "c.mcap")
+    for name in ("t", "state", "measured", "reference", "control", "sliding", "mu", "integrator"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(res, name), err_msg=name)
+    assert (tmp_path / "c.mcap").stat().st_size < (tmp_path / "j.mcap").stat().st_size
+
+
 def _attitude_per_chunk(data: bytes) -> list[tuple[int, int]]:
     """(end offset, /attitude messages in the chunk) of every chunk, in file order."""
     summary = make_reader(io.BytesIO(data)).get_summary()

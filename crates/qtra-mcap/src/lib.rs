@@ -1,9 +1,12 @@
 //! # qtra-mcap
 //!
-//! MCAP telemetry of qtra runs: files that open in [Foxglove] (JSON messages
-//! with JSON Schemas, a `foxglove.FrameTransform` for the 3D panel), survive
-//! a crash up to the last flushed chunk, and read back into the arrays they
-//! were written from.
+//! MCAP telemetry of qtra runs: files that open in [Foxglove], survive a
+//! crash up to the last flushed chunk, and read back into the arrays they
+//! were written from. Two encodings of the same messages ([`Encoding`]):
+//! JSON with JSON Schemas and a `foxglove.FrameTransform` on `/tf` (the
+//! default, [`messages`]), or ROS 2 messages in CDR with a
+//! `foxglove_msgs/msg/FrameTransform` ([`cdr`]) — a third of the time,
+//! for long or many runs. The reader takes either.
 //!
 //! | topic | content | when |
 //! |---|---|---|
@@ -15,7 +18,7 @@
 //! | metadata `qtra.run` | controller, scenario, plant, dt, duration, seed, gains | at the head |
 //!
 //! Log time = simulation time, round(t_k·10⁹) ns. The message layout and the
-//! encoding of NaN (left out; read back as NaN) are in [`messages`].
+//! JSON encoding of NaN (left out; read back as NaN) are in [`messages`].
 //!
 //! The control loop never touches the log: [`write_run`] logs a finished
 //! [`Trajectory`], and [`StreamSink`] hands samples over a bounded channel
@@ -62,6 +65,7 @@
 //! [`Trajectory`]: qtra_core::runner::Trajectory
 #![warn(missing_docs)]
 
+pub mod cdr;
 pub mod error;
 pub mod info;
 pub mod messages;
@@ -74,4 +78,4 @@ pub use error::LogError;
 pub use info::RunInfo;
 pub use reader::{read_run, read_run_bytes, recover_run, recover_run_bytes, Recovered};
 pub use stream::{Overflow, StreamSink};
-pub use writer::{write_run, write_run_to, write_run_with, LogWriter, WriteStats, WriterOptions};
+pub use writer::{write_run, write_run_to, write_run_with, Encoding, LogWriter, WriteStats, WriterOptions};

@@ -1,5 +1,5 @@
-//! The JSON messages of a qtra log, their JSON Schemas, and the row type
-//! they are built from.
+//! The messages of a qtra log, their JSON encoding and JSON Schemas, and the
+//! row type they are built from (their CDR encoding is in [`crate::cdr`]).
 //!
 //! | topic | schema | one message |
 //! |---|---|---|

@@ -14,11 +14,15 @@ use mcap::read::{ChunkFlattener, Options};
 use mcap::records::Record;
 use qtra_core::runner::Trajectory;
 
+use serde::de::DeserializeOwned;
+
+use crate::cdr::Cdr;
 use crate::error::LogError;
 use crate::info::{RunInfo, METADATA_NAME};
 use crate::messages::{
     ActuatorsMsg, AttitudeMsg, ControlMsg, MetricsMsg, TOPIC_ACTUATORS, TOPIC_ATTITUDE, TOPIC_CONTROL, TOPIC_METRICS,
 };
+use crate::writer::Encoding;
 
 /// A log read as far as it goes.
 #[derive(Debug, Clone)]
@@ -153,10 +157,10 @@ fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
     let options =
         if lenient { Options::ValidateChunkCrcs | Options::IgnoreEndMagic } else { Options::ValidateChunkCrcs.into() };
     let records = ChunkFlattener::new_with_options(bytes, options).map_err(LogError::Mcap)?;
-    let mut topics: HashMap<u16, String> = HashMap::new();
+    let mut topics: HashMap<u16, (String, Option<Encoding>)> = HashMap::new();
     let mut metadata: Option<BTreeMap<String, String>> = None;
     let mut cols = Columns::default();
-    let mut complete = false;
+    let (mut data_end, mut footer) = (false, false);
     let mut error = None;
     for record in records {
         let record = match record {
@@ -169,21 +173,26 @@ fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
         match record {
             Record::Metadata(m) if m.name == METADATA_NAME => metadata = Some(m.metadata),
             Record::Channel(c) => {
-                topics.insert(c.id, c.topic);
+                let encoding = Encoding::ALL.into_iter().find(|e| e.name() == c.message_encoding);
+                topics.insert(c.id, (c.topic, encoding));
             }
             Record::Message { header, data } => {
-                let topic = topics.get(&header.channel_id).map(String::as_str).unwrap_or("");
-                decode(&mut cols, topic, header.sequence, &data)?;
+                // Channels of encodings we do not write are someone else's additions.
+                if let Some((topic, Some(encoding))) = topics.get(&header.channel_id) {
+                    decode(&mut cols, topic, *encoding, header.sequence, &data)?;
+                }
             }
-            Record::DataEnd(_) => complete = true,
+            Record::DataEnd(_) => data_end = true,
+            Record::Footer(_) => footer = true,
             _ => {}
         }
     }
     if damage.is_some() {
         error = damage;
     }
-    // A lenient read past the data end that met no error is complete too.
-    let complete = complete && error.is_none();
+    // Complete means the whole file: a cut inside the summary section loses
+    // no message but is not the file that was written.
+    let complete = data_end && footer && bytes.ends_with(mcap::MAGIC) && error.is_none();
     let metadata = metadata.ok_or_else(|| match &error {
         Some(e) if cols.traj.is_empty() => {
             LogError::Truncated { samples: 0, reason: format!("no qtra.run metadata before the break: {e}") }
@@ -218,12 +227,20 @@ fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
     Ok(Recovered { trajectory: traj, info, complete, error })
 }
 
-fn decode(cols: &mut Columns, topic: &str, seq: u32, data: &[u8]) -> Result<(), LogError> {
-    let bad = |e: serde_json::Error| LogError::format(topic, format!("message {seq}: {e}"));
+/// One message in either encoding.
+fn parse<M: DeserializeOwned + Cdr>(encoding: Encoding, data: &[u8]) -> Result<M, String> {
+    match encoding {
+        Encoding::Json => serde_json::from_slice(data).map_err(|e| e.to_string()),
+        Encoding::Cdr => M::decode(data),
+    }
+}
+
+fn decode(cols: &mut Columns, topic: &str, encoding: Encoding, seq: u32, data: &[u8]) -> Result<(), LogError> {
+    let bad = |e: String| LogError::format(topic, format!("message {seq} ({}): {e}", encoding.name()));
     let t = &mut cols.traj;
     match topic {
         TOPIC_ATTITUDE => {
-            let m: AttitudeMsg = serde_json::from_slice(data).map_err(bad)?;
+            let m: AttitudeMsg = parse(encoding, data).map_err(bad)?;
             t.t.push(m.t);
             t.state.extend_from_slice(&m.state.to_array());
             t.measured.extend_from_slice(&m.measured.to_array());
@@ -231,7 +248,7 @@ fn decode(cols: &mut Columns, topic: &str, seq: u32, data: &[u8]) -> Result<(), 
             cols.attitude_seq.push(seq);
         }
         TOPIC_CONTROL => {
-            let m: ControlMsg = serde_json::from_slice(data).map_err(bad)?;
+            let m: ControlMsg = parse(encoding, data).map_err(bad)?;
             t.control.extend_from_slice(&m.u.to_array());
             t.sliding.extend_from_slice(&m.sliding.to_array());
             t.sliding_rate.extend_from_slice(&m.sliding_rate.to_array());
@@ -242,7 +259,7 @@ fn decode(cols: &mut Columns, topic: &str, seq: u32, data: &[u8]) -> Result<(), 
             cols.control_seq.push(seq);
         }
         TOPIC_ACTUATORS => {
-            let m: ActuatorsMsg = serde_json::from_slice(data).map_err(bad)?;
+            let m: ActuatorsMsg = parse(encoding, data).map_err(bad)?;
             t.rotor_speed.extend_from_slice(&m.rotor_speed.to_array());
             t.tilt.extend_from_slice(&m.tilt.to_array());
             t.rotor_speed_cmd.extend_from_slice(&m.rotor_speed_cmd.to_array());
@@ -252,7 +269,7 @@ fn decode(cols: &mut Columns, topic: &str, seq: u32, data: &[u8]) -> Result<(), 
             cols.actuators_seq.push(seq);
         }
         TOPIC_METRICS => {
-            let m: MetricsMsg = serde_json::from_slice(data).map_err(bad)?;
+            let m: MetricsMsg = parse(encoding, data).map_err(bad)?;
             t.metrics = Some(m.0);
         }
         // `/tf` is derived from the state; unknown topics are someone

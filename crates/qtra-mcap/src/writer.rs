@@ -34,6 +34,7 @@ use qtra_core::metrics::Metrics;
 use qtra_core::runner::Trajectory;
 use serde::Serialize;
 
+use crate::cdr::{self, Cdr};
 use crate::error::LogError;
 use crate::info::{RunInfo, METADATA_NAME};
 use crate::messages::{self, log_time_ns, MetricsMsg, Row};
@@ -48,6 +49,8 @@ pub struct WriterOptions {
     /// … or once it spans this much log (simulation) time, s (default 1 s):
     /// a slow run still reaches the disk at least once per simulated second.
     pub chunk_span: f64,
+    /// How messages are encoded (default [`Encoding::Json`]).
+    pub encoding: Encoding,
     /// zstd level, 1 (fastest) … 19; 0 is zstd's default (3). Default 1.
     pub zstd_level: u32,
     /// zstd worker threads: 0 compresses on the writing thread (default);
@@ -63,7 +66,14 @@ pub struct WriterOptions {
 
 impl Default for WriterOptions {
     fn default() -> Self {
-        WriterOptions { chunk_bytes: 256 * 1024, chunk_span: 1.0, zstd_level: 1, compression_threads: 0, sync: false }
+        WriterOptions {
+            chunk_bytes: 256 * 1024,
+            chunk_span: 1.0,
+            encoding: Encoding::Json,
+            zstd_level: 1,
+            compression_threads: 0,
+            sync: false,
+        }
     }
 }
 
@@ -82,6 +92,49 @@ impl WriterOptions {
             });
         }
         Ok(())
+    }
+}
+
+/// How a log encodes its messages. Foxglove opens both; they hold the same
+/// fields under the same names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Encoding {
+    /// JSON text with JSON Schemas ([`crate::messages`]): readable by
+    /// anything, `foxglove.FrameTransform` on `/tf`. NaN fields are left out.
+    #[default]
+    Json,
+    /// ROS 2 messages (`ros2msg` schemas), CDR-encoded ([`crate::cdr`]):
+    /// a third of the bytes and a fraction of the time; NaN kept as NaN;
+    /// `foxglove_msgs/msg/FrameTransform` on `/tf`.
+    Cdr,
+}
+
+impl Encoding {
+    /// Both encodings.
+    pub const ALL: [Encoding; 2] = [Encoding::Json, Encoding::Cdr];
+
+    /// `"json"` or `"cdr"`: the MCAP message encoding, and the API's name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Encoding::Json => "json",
+            Encoding::Cdr => cdr::MESSAGE_ENCODING,
+        }
+    }
+
+    /// The MCAP schema encoding that goes with it.
+    pub const fn schema_encoding(self) -> &'static str {
+        match self {
+            Encoding::Json => "jsonschema",
+            Encoding::Cdr => cdr::SCHEMA_ENCODING,
+        }
+    }
+
+    /// By [`name`](Self::name); anything else is an error naming `log_encoding`.
+    pub fn from_name(name: &str) -> Result<Self, qtra_core::Error> {
+        Encoding::ALL
+            .into_iter()
+            .find(|e| e.name() == name)
+            .ok_or(qtra_core::Error::UnknownName { arg: "log_encoding", expected: "json, cdr" })
     }
 }
 
@@ -185,15 +238,25 @@ impl<W: Write> LogWriter<W> {
         let mut ids = [0u16; 5];
         let mut actuators_schema = 0;
         let no_meta = Default::default();
-        for (i, (topic, name, schema)) in messages::schemas().into_iter().enumerate() {
-            let data = serde_json::to_vec(&schema).map_err(|e| LogError::format(topic, e.to_string()))?;
-            let schema_id = w.add_schema(name, "jsonschema", &data).map_err(mcap_err)?;
+        let schemas: Vec<(&str, &str, Vec<u8>)> = match options.encoding {
+            Encoding::Json => messages::schemas()
+                .into_iter()
+                .map(|(topic, name, schema)| Ok((topic, name, serde_json::to_vec(&schema)?)))
+                .collect::<Result<_, serde_json::Error>>()
+                .map_err(|e| LogError::format("schema", e.to_string()))?,
+            Encoding::Cdr => {
+                cdr::schemas().into_iter().map(|(topic, name, text)| (topic, name, text.into_bytes())).collect()
+            }
+        };
+        let encoding = options.encoding.name();
+        for (i, (topic, name, data)) in schemas.into_iter().enumerate() {
+            let schema_id = w.add_schema(name, options.encoding.schema_encoding(), &data).map_err(mcap_err)?;
             if topic == messages::TOPIC_ACTUATORS {
                 // A plant without actuators gets no empty topic: the channel
                 // is added with the first actuator record.
                 actuators_schema = schema_id;
             } else {
-                ids[i] = w.add_channel(schema_id, topic, "json", &no_meta).map_err(mcap_err)?;
+                ids[i] = w.add_channel(schema_id, topic, encoding, &no_meta).map_err(mcap_err)?;
             }
         }
         // Put the schemas and channels on disk now: a log cut short later
@@ -259,7 +322,12 @@ impl<W: Write> LogWriter<W> {
             if self.channels.actuators == 0 {
                 let w = self.mcap.as_mut().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
                 self.channels.actuators = w
-                    .add_channel(c.actuators_schema, messages::TOPIC_ACTUATORS, "json", &Default::default())
+                    .add_channel(
+                        c.actuators_schema,
+                        messages::TOPIC_ACTUATORS,
+                        self.options.encoding.name(),
+                        &Default::default(),
+                    )
                     .map_err(|e| map_mcap(e, &self.bytes))?;
             }
             self.put(self.channels.actuators, seq, ns, &a)?;
@@ -286,9 +354,20 @@ impl<W: Write> LogWriter<W> {
         Ok(())
     }
 
-    fn put<M: Serialize>(&mut self, channel_id: u16, sequence: u32, log_time: u64, msg: &M) -> Result<(), LogError> {
+    fn put<M: Serialize + Cdr>(
+        &mut self,
+        channel_id: u16,
+        sequence: u32,
+        log_time: u64,
+        msg: &M,
+    ) -> Result<(), LogError> {
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, msg).map_err(|e| LogError::format("message", e.to_string()))?;
+        match self.options.encoding {
+            Encoding::Json => {
+                serde_json::to_writer(&mut self.buf, msg).map_err(|e| LogError::format("message", e.to_string()))?
+            }
+            Encoding::Cdr => msg.encode(&mut self.buf),
+        }
         let header = MessageHeader { channel_id, sequence, log_time, publish_time: log_time };
         let w = self.mcap.as_mut().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
         w.write_to_known_channel(&header, &self.buf).map_err(|e| map_mcap(e, &self.bytes))?;

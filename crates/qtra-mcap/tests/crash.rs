@@ -99,6 +99,27 @@ fn cuts_at_chunk_boundaries_and_around_them() {
     check_cut(f.bytes.len());
 }
 
+#[test]
+fn a_cut_between_summary_records_is_not_complete() {
+    // Cut at every top-level record boundary after the data end: no message
+    // is lost, but the file is not whole, and `complete` must say so.
+    let f = fixture();
+    let (mut pos, mut boundaries) = (mcap::MAGIC.len(), Vec::new());
+    while pos + 9 <= f.bytes.len() {
+        let len = u64::from_le_bytes(f.bytes[pos + 1..pos + 9].try_into().unwrap()) as usize;
+        pos += 9 + len;
+        boundaries.push(pos);
+    }
+    let data_end = f.chunk_ends.last().unwrap().0;
+    let tail: Vec<usize> = boundaries.into_iter().filter(|&b| b > data_end && b < f.bytes.len()).collect();
+    assert!(tail.len() > 10, "summary records expected, got {}", tail.len());
+    for cut in tail {
+        let r = recover_run_bytes(&f.bytes[..cut]).unwrap();
+        assert_eq!(r.trajectory.len(), f.traj.len(), "cut at {cut}");
+        assert!(!r.complete, "cut at {cut} of {} reads as complete", f.bytes.len());
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
     #[test]

@@ -9,25 +9,32 @@ use std::collections::HashMap;
 use common::{assert_same, real_run, run_on};
 use mcap::MessageStream;
 use qtra_core::prelude::*;
+use qtra_mcap::cdr::Cdr;
 use qtra_mcap::messages::{AttitudeMsg, FrameTransform, TOPIC_ATTITUDE, TOPIC_CONTROL, TOPIC_METRICS, TOPIC_TF};
 use qtra_mcap::quat::{matrix_of, matrix_zyx, Quat};
-use qtra_mcap::{read_run, read_run_bytes, write_run, write_run_to, WriterOptions};
+use qtra_mcap::{read_run, read_run_bytes, write_run_to, write_run_with, Encoding, WriterOptions};
+
+fn with(encoding: Encoding) -> WriterOptions {
+    WriterOptions { encoding, ..WriterOptions::default() }
+}
 
 #[test]
 fn every_controller_on_every_scenario_reads_back_bit_for_bit() {
     let dir = std::env::temp_dir().join(format!("qtra-mcap-rt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for kind in ControllerKind::ALL {
-        for sc in ScenarioKind::ALL {
-            let (traj, info) = real_run(kind, sc, 1.5, 7);
-            let path = dir.join(format!("{}-{}.mcap", kind.name(), sc.name()));
-            let stats = write_run(&path, &traj, &info).unwrap();
-            assert_eq!(stats.samples, 1500);
-            assert_eq!(stats.bytes, std::fs::metadata(&path).unwrap().len());
-            let (back, info_back) = read_run(&path).unwrap();
-            assert_same(&traj, &back);
-            assert_eq!(info_back, info);
-            assert!(back.metrics.is_some());
+    for encoding in Encoding::ALL {
+        for kind in ControllerKind::ALL {
+            for sc in ScenarioKind::ALL {
+                let (traj, info) = real_run(kind, sc, 1.5, 7);
+                let path = dir.join(format!("{}-{}-{}.mcap", kind.name(), sc.name(), encoding.name()));
+                let stats = write_run_with(&path, &traj, &info, with(encoding)).unwrap();
+                assert_eq!(stats.samples, 1500);
+                assert_eq!(stats.bytes, std::fs::metadata(&path).unwrap().len());
+                let (back, info_back) = read_run(&path).unwrap();
+                assert_same(&traj, &back);
+                assert_eq!(info_back, info);
+                assert!(back.metrics.is_some());
+            }
         }
     }
     std::fs::remove_dir_all(&dir).ok();
@@ -37,15 +44,17 @@ fn every_controller_on_every_scenario_reads_back_bit_for_bit() {
 fn the_rigid_body_logs_its_actuators_and_reads_them_back() {
     let (traj, info) = run_on(PlantKind::RigidBody, ControllerKind::SmcSat, ScenarioKind::Disturbance, 1.0, 2);
     assert_eq!(traj.allocation_status.len(), traj.len());
-    let (_, bytes) = write_run_to(Vec::new(), &traj, &info, WriterOptions::default()).unwrap();
-    let (back, info_back) = read_run_bytes(&bytes).unwrap();
-    assert_eq!(info_back.plant, "rigid_body");
-    assert_same(&traj, &back);
-    let n = MessageStream::new(&bytes)
-        .unwrap()
-        .filter(|m| m.as_ref().unwrap().channel.topic == qtra_mcap::messages::TOPIC_ACTUATORS)
-        .count();
-    assert_eq!(n, traj.len());
+    for encoding in Encoding::ALL {
+        let (_, bytes) = write_run_to(Vec::new(), &traj, &info, with(encoding)).unwrap();
+        let (back, info_back) = read_run_bytes(&bytes).unwrap();
+        assert_eq!(info_back.plant, "rigid_body");
+        assert_same(&traj, &back);
+        let n = MessageStream::new(&bytes)
+            .unwrap()
+            .filter(|m| m.as_ref().unwrap().channel.topic == qtra_mcap::messages::TOPIC_ACTUATORS)
+            .count();
+        assert_eq!(n, traj.len());
+    }
 }
 
 #[test]
@@ -63,16 +72,39 @@ fn nan_status_fields_read_back_as_nan() {
     // DIPID has no sliding variable: its s, ṡ and μ are NaN in memory.
     let (traj, info) = real_run(ControllerKind::Dipid, ScenarioKind::Step, 0.2, 0);
     assert!(traj.sliding.iter().all(|v| v.is_nan()));
-    let (_, bytes) = write_run_to(Vec::new(), &traj, &info, WriterOptions::default()).unwrap();
+    for encoding in Encoding::ALL {
+        let (_, bytes) = write_run_to(Vec::new(), &traj, &info, with(encoding)).unwrap();
+        let (back, _) = read_run_bytes(&bytes).unwrap();
+        assert!(back.sliding.iter().all(|v| v.is_nan()));
+        assert_same(&traj, &back);
+    }
+}
+
+#[test]
+fn cdr_keeps_infinities_and_nan_bits_json_cannot() {
+    let (mut traj, info) = real_run(ControllerKind::SmcSat, ScenarioKind::Step, 0.05, 0);
+    traj.mu[0] = f64::INFINITY;
+    traj.mu[1] = f64::NEG_INFINITY;
+    traj.integrator[2] = f64::from_bits(0x7ff8_0000_dead_beef);
+    let (_, bytes) = write_run_to(Vec::new(), &traj, &info, with(Encoding::Cdr)).unwrap();
     let (back, _) = read_run_bytes(&bytes).unwrap();
-    assert!(back.sliding.iter().all(|v| v.is_nan()));
-    assert_same(&traj, &back);
+    assert_eq!(back.mu[..2], [f64::INFINITY, f64::NEG_INFINITY]);
+    assert_eq!(back.integrator[2].to_bits(), 0x7ff8_0000_dead_beef);
+    let (_, bytes) = write_run_to(Vec::new(), &traj, &info, with(Encoding::Json)).unwrap();
+    let (back, _) = read_run_bytes(&bytes).unwrap();
+    assert!(back.mu[0].is_nan() && back.mu[1].is_nan(), "JSON has no infinity: it reads back as NaN");
 }
 
 #[test]
 fn each_topic_has_one_message_per_sample_at_simulation_time() {
+    for encoding in Encoding::ALL {
+        each_topic_at_simulation_time(encoding);
+    }
+}
+
+fn each_topic_at_simulation_time(encoding: Encoding) {
     let (traj, info) = real_run(ControllerKind::SmcSat, ScenarioKind::Tracking, 2.0, 3);
-    let opts = WriterOptions { chunk_bytes: 16 * 1024, ..WriterOptions::default() };
+    let opts = WriterOptions { chunk_bytes: 16 * 1024, ..with(encoding) };
     let (stats, bytes) = write_run_to(Vec::new(), &traj, &info, opts).unwrap();
     assert!(stats.chunks > 10, "small chunks expected, got {}", stats.chunks);
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
@@ -85,15 +117,26 @@ fn each_topic_has_one_message_per_sample_at_simulation_time() {
     let mut tf = Vec::new();
     for m in MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        assert_eq!(m.channel.message_encoding, "json");
+        assert_eq!(m.channel.message_encoding, encoding.name());
         let schema = m.channel.schema.as_ref().unwrap();
-        assert_eq!(schema.encoding, "jsonschema");
+        assert_eq!(schema.encoding, encoding.schema_encoding());
         per_topic.entry(m.channel.topic.clone()).or_default().push((m.sequence, m.log_time));
         match m.channel.topic.as_str() {
-            TOPIC_ATTITUDE => attitude.push(serde_json::from_slice(&m.data).unwrap()),
+            TOPIC_ATTITUDE => attitude.push(match encoding {
+                Encoding::Json => serde_json::from_slice(&m.data).unwrap(),
+                Encoding::Cdr => AttitudeMsg::decode(&m.data).unwrap(),
+            }),
             TOPIC_TF => {
-                assert_eq!(schema.name, "foxglove.FrameTransform");
-                let f: FrameTransform = serde_json::from_slice(&m.data).unwrap();
+                let f: FrameTransform = match encoding {
+                    Encoding::Json => {
+                        assert_eq!(schema.name, "foxglove.FrameTransform");
+                        serde_json::from_slice(&m.data).unwrap()
+                    }
+                    Encoding::Cdr => {
+                        assert_eq!(schema.name, "foxglove_msgs/msg/FrameTransform");
+                        FrameTransform::decode(&m.data).unwrap()
+                    }
+                };
                 assert_eq!(f.timestamp.to_ns(), m.log_time);
                 tf.push(f.rotation);
             }

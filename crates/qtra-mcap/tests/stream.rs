@@ -5,7 +5,7 @@ mod common;
 use common::{assert_same, real_run};
 use qtra_core::prelude::*;
 use qtra_core::runner::Trajectory;
-use qtra_mcap::{read_run_bytes, write_run_to, Overflow, RunInfo, StreamSink, WriterOptions};
+use qtra_mcap::{read_run_bytes, write_run_to, Encoding, Overflow, RunInfo, StreamSink, WriterOptions};
 
 fn simulate_into<S: Sink>(kind: ControllerKind, sc: ScenarioKind, duration: f64, sink: &mut S) {
     let params = Params::default();
@@ -40,24 +40,27 @@ impl std::io::Write for Shared {
 #[test]
 fn a_blocking_stream_writes_the_same_bytes_as_the_post_run_writer() {
     let (traj, info): (Trajectory, RunInfo) = real_run(ControllerKind::Stsmc, ScenarioKind::Noise, 3.0, 5);
-    let (_, after) = write_run_to(Vec::new(), &traj, &info, WriterOptions::default()).unwrap();
+    for encoding in Encoding::ALL {
+        let options = WriterOptions { encoding, ..WriterOptions::default() };
+        let (_, after) = write_run_to(Vec::new(), &traj, &info, options).unwrap();
 
-    let shared = Shared::default();
-    let scenario = Scenario::new(ScenarioKind::Noise);
-    let mut sink = (
-        MetricsAccumulator::new(&scenario, 1e-3, 3000),
-        StreamSink::new(Box::new(shared.clone()), &info, 8, Overflow::Block, WriterOptions::default()).unwrap(),
-    );
-    simulate_into(ControllerKind::Stsmc, ScenarioKind::Noise, 3.0, &mut sink);
-    let (metrics, log) = sink;
-    let stats = log.finish(Some(&metrics.finish())).unwrap();
-    assert_eq!(stats.dropped, 0);
-    assert_eq!(stats.samples, 3000);
-    let streamed = shared.0.lock().unwrap().clone();
-    assert_eq!(streamed.len() as u64, stats.bytes);
-    assert!(streamed == after, "streamed and post-run logs differ");
-    let (back, _) = read_run_bytes(&streamed).unwrap();
-    assert_same(&traj, &back);
+        let shared = Shared::default();
+        let scenario = Scenario::new(ScenarioKind::Noise);
+        let mut sink = (
+            MetricsAccumulator::new(&scenario, 1e-3, 3000),
+            StreamSink::new(Box::new(shared.clone()), &info, 8, Overflow::Block, options).unwrap(),
+        );
+        simulate_into(ControllerKind::Stsmc, ScenarioKind::Noise, 3.0, &mut sink);
+        let (metrics, log) = sink;
+        let stats = log.finish(Some(&metrics.finish())).unwrap();
+        assert_eq!(stats.dropped, 0);
+        assert_eq!(stats.samples, 3000);
+        let streamed = shared.0.lock().unwrap().clone();
+        assert_eq!(streamed.len() as u64, stats.bytes);
+        assert!(streamed == after, "streamed and post-run {} logs differ", encoding.name());
+        let (back, _) = read_run_bytes(&streamed).unwrap();
+        assert_same(&traj, &back);
+    }
 }
 
 /// A `Write` that is slow, so that a one-slot buffer overflows.

@@ -195,6 +195,14 @@ fn log_file(log: &Bound<'_, PyAny>) -> Result<Option<std::fs::File>, Error> {
     Ok(Some(file))
 }
 
+/// `log_encoding`: `"json"` (default) or `"cdr"`.
+fn log_encoding_arg(obj: Option<&Bound<'_, PyAny>>) -> Result<qtra_mcap::Encoding, Error> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(qtra_mcap::Encoding::default()) };
+    let bad = || Error::Arg(format!("log_encoding must be one of \"json\", \"cdr\", got {}", args::show(obj)));
+    let name: String = obj.extract().map_err(|_| bad())?;
+    qtra_mcap::Encoding::from_name(&name).map_err(|_| bad())
+}
+
 /// Writes the finished run to `file` (GIL released). A failure here (a full
 /// disk…) does not lose the run: it becomes a `RuntimeWarning` and the
 /// results are returned; the file keeps every chunk written before it.
@@ -204,10 +212,12 @@ fn write_log(
     traj: &Trajectory,
     job: &Job,
     log: &Bound<'_, PyAny>,
+    encoding: qtra_mcap::Encoding,
 ) -> PyResult<()> {
     let info = qtra_mcap::RunInfo::new(job_controller_name(job), job_scenario_name(job), job.plant.name(), &job.config)
         .with_gains(&job.gains);
-    let written = py.detach(|| qtra_mcap::write_run_to(file, traj, &info, qtra_mcap::WriterOptions::default()));
+    let options = qtra_mcap::WriterOptions { encoding, ..qtra_mcap::WriterOptions::default() };
+    let written = py.detach(|| qtra_mcap::write_run_to(file, traj, &info, options));
     if let Err(e) = written {
         let msg = format!("log: the MCAP log {} was not completed: {e}; the results are returned", args::show(log));
         let msg = std::ffi::CString::new(msg).unwrap_or_default();
@@ -257,7 +267,7 @@ pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimRes
 /// (`API.md`), all passed explicitly by the typed Python wrapper
 /// (`faults`, beyond API.md, see [`crate::faults`]).
 #[pyfunction]
-#[pyo3(signature = (controller, scenario, plant, dt, duration, seed, gains, log, faults=None))]
+#[pyo3(signature = (controller, scenario, plant, dt, duration, seed, gains, log, faults=None, log_encoding=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -270,8 +280,10 @@ pub fn simulate<'py>(
     gains: &Bound<'py, PyAny>,
     log: &Bound<'py, PyAny>,
     faults: Option<&Bound<'py, PyAny>>,
+    log_encoding: Option<&Bound<'py, PyAny>>,
 ) -> Result<SimResult, Error> {
     guard(|| {
+        let encoding = log_encoding_arg(log_encoding)?;
         let kind = controller_kind(controller)?;
         let scenario_kind = scenario_kind(scenario)?;
         let plant = plant_kind(plant)?;
@@ -296,7 +308,7 @@ pub fn simulate<'py>(
         let log_file = log_file(log)?;
         let traj = py.detach(|| run_job(&job))?;
         if let Some(file) = log_file {
-            write_log(py, file, &traj, &job, log).map_err(|e| Error::Arg(e.to_string()))?;
+            write_log(py, file, &traj, &job, log, encoding).map_err(|e| Error::Arg(e.to_string()))?;
         }
         SimResult::new(py, traj, &job, kind, scenario_kind)
     })

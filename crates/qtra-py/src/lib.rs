@@ -9,7 +9,7 @@
 //!
 //! Errors: every refusal of the core ([`qtra_core::Error`]) and every bad
 //! Python argument becomes `qtra.QtraError` (a `ValueError`) through the one
-//! `From<Error> for PyErr` in [`error`]. Each entry point also runs under a
+//! `From<Error> for PyErr` in `error.rs`. Each entry point also runs under a
 //! `catch_unwind` guard, as a last line of defence only: inputs are validated
 //! before they reach Rust code that could panic, so a `PanicException` is a
 //! bug, never an answer.

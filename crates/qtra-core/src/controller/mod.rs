@@ -98,13 +98,13 @@ pub enum ControllerKind {
     Annsmc,
     /// Classical RBF-network SMC: fixed centres and widths, Ẇ = γ·s·h(X).
     Cnnsmc,
-    /// Dynamic inversion with PID on the error (the paper's [31]).
+    /// Dynamic inversion with PID on the error (the paper's ref. \[31\]).
     Dipid,
     /// Plain SMC with sgn switching, eq (19)–(21).
     Smc,
     /// SMC with a boundary layer sat(s/φ).
     SmcSat,
-    /// Super-twisting SMC (the paper's [30]).
+    /// Super-twisting SMC (the paper's ref. \[30\]).
     Stsmc,
 }
 

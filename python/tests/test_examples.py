@@ -79,6 +79,8 @@ def test_qtra_reproduce_quick(tmp_path):
     if "mcap" in qtra.FEATURES:
         logs = sorted((out / "logs").glob("*.mcap"))
         assert len(logs) == len(qtra.SCENARIOS) * len(qtra.CONTROLLERS)
+        back = qtra.read_log(logs[0])
+        assert len(back) == 3000 and (back.scenario, back.controller) == tuple(logs[0].stem.split("_", 1))
 
 
 def test_console_script_is_installed():
@@ -89,3 +91,6 @@ def test_console_script_is_installed():
         pytest.skip("qtra console script not on PATH (package not pip-installed)")
     p = subprocess.run([exe, "reproduce", "--help"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0 and "--quick" in p.stdout and "--tune" in p.stdout
+    assert "--log-encoding" in p.stdout
+    bad = subprocess.run([exe, "reproduce", "--log-encoding", "xml"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "xml" in bad.stderr and "--log-encoding" in bad.stderr

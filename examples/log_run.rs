@@ -3,10 +3,10 @@
 //!
 //! ```text
 //! cargo run --release --example log_run -- OUT.mcap [CONTROLLER] [SCENARIO] [DURATION_S]
-//!     [--plant=nominal|rigid_body] [--stream] [--sim-only] [--zstd-level=N] [--zstd-threads=N]
+//!     [--plant=nominal|rigid_body] [--encoding=json|cdr] [--stream] [--sim-only] [--zstd-level=N]
 //! ```
 //!
-//! Defaults: `smc_sat`, `step`, nominal plant, 10 s at 1 kHz, zstd level 1 on the writing thread. `--stream` logs through the
+//! Defaults: `smc_sat`, `step`, nominal plant, 10 s at 1 kHz, JSON, zstd level 1. `--stream` logs through the
 //! [`StreamSink`](qtra::mcap::StreamSink) writer thread while the loop runs
 //! instead of after it.
 
@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use qtra::core::prelude::*;
 use qtra::core::runner::{run, Trajectory};
-use qtra::mcap::{write_run_with, LogError, Overflow, RunInfo, StreamSink, WriterOptions};
+use qtra::mcap::{write_run_with, Encoding, LogError, Overflow, RunInfo, StreamSink, WriterOptions};
 
 /// CPU time of this thread, s, or `None` off Linux: on a shared machine
 /// wall time also counts the time spent waiting for a core, CPU time does
@@ -46,16 +46,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let stream = args.iter().any(|a| a == "--stream");
     // Simulate only (for instruction-count comparisons: `perf stat`).
     let sim_only = args.iter().any(|a| a == "--sim-only");
-    let threads: u32 = args.iter().find_map(|a| a.strip_prefix("--zstd-threads=")).map_or(Ok(0), |s| s.parse())?;
-    let level: u32 = args.iter().find_map(|a| a.strip_prefix("--zstd-level=")).map_or(Ok(1), |s| s.parse())?;
+    let level: i32 = args.iter().find_map(|a| a.strip_prefix("--zstd-level=")).map_or(Ok(1), |s| s.parse())?;
+    let encoding =
+        args.iter().find_map(|a| a.strip_prefix("--encoding=")).map_or(Ok(Encoding::Json), Encoding::from_name)?;
     let plant_kind = match args.iter().find_map(|a| a.strip_prefix("--plant=")) {
         None => PlantKind::Nominal,
         Some(p) => PlantKind::from_name(p).ok_or_else(|| format!("unknown plant {p:?}"))?,
     };
-    let options = WriterOptions { compression_threads: threads, zstd_level: level, ..WriterOptions::default() };
+    let options = WriterOptions { encoding, zstd_level: level, ..WriterOptions::default() };
     let pos: Vec<&String> = args.iter().filter(|a| !a.starts_with("--")).collect();
     let Some(out) = pos.first() else {
-        eprintln!("usage: log_run OUT.mcap [CONTROLLER] [SCENARIO] [DURATION_S] [--plant=P] [--stream] [--zstd-level=N] [--zstd-threads=N]");
+        eprintln!("usage: log_run OUT.mcap [CONTROLLER] [SCENARIO] [DURATION_S] [--plant=P] [--encoding=E] [--stream] [--zstd-level=N]");
         std::process::exit(2);
     };
     let controller = pos.get(1).map_or("smc_sat", |s| s.as_str());

@@ -86,7 +86,9 @@ def test_qtra_reproduce_quick(tmp_path):
 def test_console_script_is_installed():
     import shutil
 
-    exe = shutil.which("qtra")
+    # The script installed beside this interpreter, not another install on PATH.
+    beside = Path(sys.executable).with_name("qtra")
+    exe = str(beside) if beside.exists() else shutil.which("qtra")
     if exe is None:
         pytest.skip("qtra console script not on PATH (package not pip-installed)")
     p = subprocess.run([exe, "reproduce", "--help"], capture_output=True, text=True, timeout=60)

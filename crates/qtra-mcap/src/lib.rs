@@ -67,6 +67,7 @@
 
 pub mod cdr;
 pub mod error;
+mod format;
 pub mod info;
 pub mod messages;
 pub mod quat;

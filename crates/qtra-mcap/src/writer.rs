@@ -4,14 +4,15 @@
 //!
 //! 1. header (profile `""`, library `qtra-mcap`), then the `qtra.run`
 //!    metadata record with the run's parameters ([`RunInfo`]);
-//! 2. a first small chunk with every schema and channel record, flushed at
-//!    once so that even a log cut short names its topics;
-//! 3. zstd-compressed chunks of messages, log time = simulation time in ns;
+//! 2. every schema and channel record, flushed at once so that even a log
+//!    cut short names its topics;
+//! 3. zstd-compressed chunks of messages, log time = simulation time in ns,
+//!    each followed by its message indexes ([`crate::format`]);
 //! 4. `/metrics` (one message), then the summary and footer written by
 //!    [`LogWriter::finish`].
 //!
-//! **Crash safety.** Chunks are assembled in memory (`disable_seeking`, so
-//! any [`Write`] works, pipes included) and closed, written and flushed to
+//! **Crash safety.** Chunks are assembled in memory (the writer never
+//! seeks, so any [`Write`] works, pipes included) and closed, written and flushed to
 //! the OS as soon as they hold [`WriterOptions::chunk_bytes`] of messages or
 //! span [`WriterOptions::chunk_span`] of log time, and only between two
 //! samples. A process killed at any point therefore leaves a file whose every
@@ -22,20 +23,16 @@
 //! is left exactly as a crash would leave it.
 
 use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use std::io::{self, Write};
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
 
-use mcap::records::{MessageHeader, Metadata};
-use mcap::write::NoSeek;
-use mcap::{McapError, WriteOptions};
 use qtra_core::metrics::Metrics;
 use qtra_core::runner::Trajectory;
 use serde::Serialize;
 
 use crate::cdr::{self, Cdr};
 use crate::error::LogError;
+use crate::format::{self, op, Put};
 use crate::info::{RunInfo, METADATA_NAME};
 use crate::messages::{self, log_time_ns, MetricsMsg, Row};
 
@@ -43,20 +40,18 @@ use crate::messages::{self, log_time_ns, MetricsMsg, Row};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WriterOptions {
     /// Close, write and flush a chunk once its uncompressed messages reach
-    /// this many bytes (default 256 KiB, ≈ 0.1 s of a 1 kHz run). The bound
-    /// on what a crash can lose.
+    /// this many bytes (default 256 KiB, ≈ 0.1 s of a 1 kHz run in JSON,
+    /// ≈ 0.4 s in CDR). The bound on what a crash can lose.
     pub chunk_bytes: u64,
     /// … or once it spans this much log (simulation) time, s (default 1 s):
     /// a slow run still reaches the disk at least once per simulated second.
     pub chunk_span: f64,
     /// How messages are encoded (default [`Encoding::Json`]).
     pub encoding: Encoding,
-    /// zstd level, 1 (fastest) … 19; 0 is zstd's default (3). Default 1.
-    pub zstd_level: u32,
-    /// zstd worker threads: 0 compresses on the writing thread (default);
-    /// n ≥ 1 hands compression to n zstd workers, overlapping it with the
-    /// JSON encoding at the cost of as many more busy threads.
-    pub compression_threads: u32,
+    /// zstd level of the chunks: 1 … 22 trade speed for size as usual, and
+    /// zstd's fast levels below 1 (−1 … −7 here) go faster still; 0 is
+    /// zstd's default (3). Default 1. Measured in `BENCHMARKS.md` §6.
+    pub zstd_level: i32,
     /// [`write_run`] only: fsync the file after finishing it (default
     /// `false`). Every chunk reaches the OS as it closes, which is what
     /// survives a killed process; `sync` also survives a power cut, at the
@@ -66,28 +61,25 @@ pub struct WriterOptions {
 
 impl Default for WriterOptions {
     fn default() -> Self {
-        WriterOptions {
-            chunk_bytes: 256 * 1024,
-            chunk_span: 1.0,
-            encoding: Encoding::Json,
-            zstd_level: 1,
-            compression_threads: 0,
-            sync: false,
-        }
+        WriterOptions { chunk_bytes: 256 * 1024, chunk_span: 1.0, encoding: Encoding::Json, zstd_level: 1, sync: false }
     }
 }
 
+/// The zstd levels [`WriterOptions::zstd_level`] accepts (zstd's own range
+/// reaches −131072, where it barely compresses; below −7 is not useful here).
+pub const ZSTD_LEVELS: std::ops::RangeInclusive<i32> = -7..=22;
+
 impl WriterOptions {
-    /// `chunk_bytes` ≥ 1, `chunk_span` finite and > 0, `zstd_level` ≤ 22.
+    /// `chunk_bytes` ≥ 1, `chunk_span` finite and > 0, `zstd_level` in [`ZSTD_LEVELS`].
     pub fn validate(&self) -> Result<(), qtra_core::Error> {
         if self.chunk_bytes == 0 {
             return Err(qtra_core::Error::OutOfRange { arg: "chunk_bytes", rule: ">= 1", value: 0 });
         }
         qtra_core::error::positive("chunk_span", self.chunk_span)?;
-        if self.zstd_level > 22 {
+        if !ZSTD_LEVELS.contains(&self.zstd_level) {
             return Err(qtra_core::Error::OutOfRange {
                 arg: "zstd_level",
-                rule: "<= 22",
+                rule: "in -7 ..= 22",
                 value: i64::from(self.zstd_level),
             });
         }
@@ -104,7 +96,7 @@ pub enum Encoding {
     #[default]
     Json,
     /// ROS 2 messages (`ros2msg` schemas), CDR-encoded ([`crate::cdr`]):
-    /// a third of the bytes and a fraction of the time; NaN kept as NaN;
+    /// a third of the time; NaN and ±∞ kept as they are;
     /// `foxglove_msgs/msg/FrameTransform` on `/tf`.
     Cdr,
 }
@@ -145,7 +137,7 @@ pub struct WriteStats {
     pub samples: u64,
     /// Messages written, all topics.
     pub messages: u64,
-    /// Message chunks (the schema/channel chunk included).
+    /// Chunks written.
     pub chunks: u64,
     /// Bytes of the file.
     pub bytes: u64,
@@ -154,48 +146,67 @@ pub struct WriteStats {
     pub dropped: u64,
 }
 
-/// A [`Write`] that counts the bytes its inner writer accepted.
+/// A [`Write`] that counts the bytes its inner writer accepted (what a
+/// failed write leaves on disk).
 struct Counted<W> {
     inner: W,
-    bytes: Arc<AtomicU64>,
+    bytes: u64,
 }
 
-impl<W: Write> Write for Counted<W> {
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        let n = self.inner.write(buf)?;
-        self.bytes.fetch_add(n as u64, Ordering::Relaxed);
-        Ok(n)
+impl<W: Write> Counted<W> {
+    fn put(&mut self, buf: &[u8]) -> Result<(), LogError> {
+        let mut rest = buf;
+        while !rest.is_empty() {
+            match self.inner.write(rest) {
+                Ok(0) => return Err(self.error(io::ErrorKind::WriteZero.into())),
+                Ok(n) => {
+                    self.bytes += n as u64;
+                    rest = &rest[n..];
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(self.error(e)),
+            }
+        }
+        self.inner.flush().map_err(|e| self.error(e))
     }
 
-    fn flush(&mut self) -> io::Result<()> {
-        self.inner.flush()
+    fn error(&self, source: io::Error) -> LogError {
+        LogError::Write { bytes_written: self.bytes, source }
     }
 }
 
-type Inner<W> = NoSeek<BufWriter<Counted<W>>>;
-
-#[derive(Debug, Clone, Copy)]
-struct Channels {
-    attitude: u16,
-    control: u16,
-    tf: u16,
-    metrics: u16,
-    /// Added at the first sample with actuators (0 until then).
-    actuators: u16,
-    actuators_schema: u16,
-}
+/// Channel ids: fixed, one per topic (`/actuators` is added at its first
+/// record).
+const ATTITUDE: u16 = 1;
+const CONTROL: u16 = 2;
+const TF: u16 = 3;
+const METRICS: u16 = 4;
+const ACTUATORS: u16 = 5;
+const CHANNELS: usize = 6;
 
 /// Writes one run, sample by sample, to any [`Write`].
 pub struct LogWriter<W: Write> {
-    mcap: Option<mcap::Writer<Inner<W>>>,
-    bytes: Arc<AtomicU64>,
-    channels: Channels,
+    out: Option<Counted<W>>,
     options: WriterOptions,
     span_ns: u64,
     dt: f64,
-    buf: Vec<u8>,
-    chunk_start_ns: Option<u64>,
-    chunk_payload: u64,
+    zstd: zstd::bulk::Compressor<'static>,
+    schemas: Vec<format::Schema>,
+    channels: Vec<format::Channel>,
+    /// File offset and length of the metadata record.
+    metadata_at: (u64, u64),
+    /// Records of the open chunk, uncompressed.
+    chunk: Vec<u8>,
+    /// (log time, offset in `chunk`) of the open chunk's messages, per channel id.
+    index: [Vec<(u64, u64)>; CHANNELS],
+    chunk_bounds: Option<(u64, u64)>,
+    /// Reused buffers: the compressed chunk, and the chunk record with its
+    /// message indexes (written in one call).
+    compressed: Vec<u8>,
+    record: Vec<u8>,
+    chunk_indexes: Vec<format::ChunkIndex>,
+    counts: [u64; CHANNELS],
+    bounds: Option<(u64, u64)>,
     last_ns: Option<u64>,
     stats: WriteStats,
     failed: Option<String>,
@@ -217,28 +228,9 @@ impl<W: Write> LogWriter<W> {
         options.validate()?;
         qtra_core::error::positive("dt", info.dt)?;
         qtra_core::error::positive("duration", info.duration)?;
-        let bytes = Arc::new(AtomicU64::new(0));
-        let counted = Counted { inner: out, bytes: Arc::clone(&bytes) };
-        let sink = NoSeek::new(BufWriter::with_capacity(64 * 1024, counted));
-        let opts = WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_level(options.zstd_level)
-            // By default compress on the writing thread: the log must not
-            // take cores from the simulations (the streaming sink already
-            // runs on its own thread).
-            .compression_threads(options.compression_threads)
-            .disable_seeking(true)
-            .chunk_size(None)
-            .library(format!("qtra-mcap {}", env!("CARGO_PKG_VERSION")));
-        let mcap_err = |e: McapError| map_mcap(e, &bytes);
-        let mut w = opts.create(sink).map_err(mcap_err)?;
-        let steps = info.config().steps();
-        w.write_metadata(&Metadata { name: METADATA_NAME.into(), metadata: info.to_metadata(steps) })
-            .map_err(mcap_err)?;
-        let mut ids = [0u16; 5];
-        let mut actuators_schema = 0;
-        let no_meta = Default::default();
-        let schemas: Vec<(&str, &str, Vec<u8>)> = match options.encoding {
+        let zstd = zstd::bulk::Compressor::new(options.zstd_level)
+            .map_err(|e| LogError::Write { bytes_written: 0, source: io::Error::other(format!("zstd: {e}")) })?;
+        let defs: Vec<(&'static str, &'static str, Vec<u8>)> = match options.encoding {
             Encoding::Json => messages::schemas()
                 .into_iter()
                 .map(|(topic, name, schema)| Ok((topic, name, serde_json::to_vec(&schema)?)))
@@ -248,47 +240,76 @@ impl<W: Write> LogWriter<W> {
                 cdr::schemas().into_iter().map(|(topic, name, text)| (topic, name, text.into_bytes())).collect()
             }
         };
-        let encoding = options.encoding.name();
-        for (i, (topic, name, data)) in schemas.into_iter().enumerate() {
-            let schema_id = w.add_schema(name, options.encoding.schema_encoding(), &data).map_err(mcap_err)?;
-            if topic == messages::TOPIC_ACTUATORS {
-                // A plant without actuators gets no empty topic: the channel
-                // is added with the first actuator record.
-                actuators_schema = schema_id;
-            } else {
-                ids[i] = w.add_channel(schema_id, topic, encoding, &no_meta).map_err(mcap_err)?;
-            }
+        // Schema id = channel id = the topic's fixed id.
+        let id_of = |topic: &str| match topic {
+            messages::TOPIC_ATTITUDE => ATTITUDE,
+            messages::TOPIC_CONTROL => CONTROL,
+            messages::TOPIC_TF => TF,
+            messages::TOPIC_METRICS => METRICS,
+            _ => ACTUATORS,
+        };
+        let schemas: Vec<format::Schema> = defs
+            .into_iter()
+            .map(|(topic, name, data)| format::Schema {
+                id: id_of(topic),
+                name: name.to_string(),
+                encoding: options.encoding.schema_encoding(),
+                data,
+            })
+            .collect();
+        let mut head = Vec::with_capacity(16 * 1024);
+        head.extend_from_slice(mcap::MAGIC);
+        format::header(&mut head, "", &format!("qtra-mcap {}", env!("CARGO_PKG_VERSION")));
+        let metadata_offset = head.len() as u64;
+        format::metadata(&mut head, METADATA_NAME, &info.to_metadata(info.config().steps()));
+        let metadata_at = (metadata_offset, head.len() as u64 - metadata_offset);
+        let mut channels = Vec::new();
+        for s in &schemas {
+            format::schema(&mut head, s);
         }
-        // Put the schemas and channels on disk now: a log cut short later
-        // still says what its topics are.
-        w.flush().map_err(mcap_err)?;
-        let span_ns = log_time_ns(options.chunk_span.min(4.0e9));
+        for (topic, id) in [
+            (messages::TOPIC_ATTITUDE, ATTITUDE),
+            (messages::TOPIC_CONTROL, CONTROL),
+            (messages::TOPIC_TF, TF),
+            (messages::TOPIC_METRICS, METRICS),
+        ] {
+            // A plant without actuators gets no empty topic: that channel is
+            // added with the first actuator record.
+            let c = format::Channel { id, schema_id: id, topic, encoding: options.encoding.name() };
+            format::channel(&mut head, &c);
+            channels.push(c);
+        }
+        // Put the head on disk now: a log cut short later still says what
+        // its topics are.
+        let mut out = Counted { inner: out, bytes: 0 };
+        out.put(&head)?;
+        let chunk_cap = options.chunk_bytes.min(64 << 20) as usize + 4096;
         Ok(LogWriter {
-            mcap: Some(w),
-            bytes,
-            channels: Channels {
-                attitude: ids[0],
-                control: ids[1],
-                tf: ids[2],
-                metrics: ids[3],
-                actuators: 0,
-                actuators_schema,
-            },
+            out: Some(out),
+            span_ns: log_time_ns(options.chunk_span.min(4.0e9)),
             options,
-            span_ns,
             dt: info.dt,
-            buf: Vec::with_capacity(1024),
-            chunk_start_ns: None,
-            chunk_payload: 0,
+            zstd,
+            schemas,
+            channels,
+            metadata_at,
+            chunk: Vec::with_capacity(chunk_cap),
+            index: Default::default(),
+            chunk_bounds: None,
+            compressed: Vec::new(),
+            record: Vec::new(),
+            chunk_indexes: Vec::new(),
+            counts: [0; CHANNELS],
+            bounds: None,
             last_ns: None,
-            stats: WriteStats { chunks: 1, ..WriteStats::default() },
+            stats: WriteStats::default(),
             failed: None,
         })
     }
 
     /// Bytes the output has accepted so far.
     pub fn bytes_written(&self) -> u64 {
-        self.bytes.load(Ordering::Relaxed)
+        self.out.as_ref().map_or(self.stats.bytes, |o| o.bytes)
     }
 
     /// Counts so far (bytes: accepted by the output so far).
@@ -314,32 +335,30 @@ impl<W: Write> LogWriter<W> {
     fn write_row_inner(&mut self, row: &Row) -> Result<(), LogError> {
         let ns = log_time_ns(row.t);
         let seq = row.k as u32;
-        let start = *self.chunk_start_ns.get_or_insert(ns);
-        let c = self.channels;
-        self.put(c.attitude, seq, ns, &row.attitude())?;
-        self.put(c.control, seq, ns, &row.control())?;
+        self.put(ATTITUDE, seq, ns, &row.attitude())?;
+        self.put(CONTROL, seq, ns, &row.control())?;
         if let Some(a) = row.actuators() {
-            if self.channels.actuators == 0 {
-                let w = self.mcap.as_mut().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
-                self.channels.actuators = w
-                    .add_channel(
-                        c.actuators_schema,
-                        messages::TOPIC_ACTUATORS,
-                        self.options.encoding.name(),
-                        &Default::default(),
-                    )
-                    .map_err(|e| map_mcap(e, &self.bytes))?;
+            if self.channels.len() < CHANNELS - 1 {
+                let c = format::Channel {
+                    id: ACTUATORS,
+                    schema_id: ACTUATORS,
+                    topic: messages::TOPIC_ACTUATORS,
+                    encoding: self.options.encoding.name(),
+                };
+                format::channel(&mut self.chunk, &c);
+                self.channels.push(c);
             }
-            self.put(self.channels.actuators, seq, ns, &a)?;
+            self.put(ACTUATORS, seq, ns, &a)?;
         }
         if let Some(tf) = row.frame_transform(ns) {
-            self.put(c.tf, seq, ns, &tf)?;
+            self.put(TF, seq, ns, &tf)?;
         }
         self.stats.samples += 1;
         self.last_ns = Some(ns);
         // Close the chunk between samples, never inside one, so that a
         // recovered prefix always holds whole samples.
-        if self.chunk_payload >= self.options.chunk_bytes || ns.saturating_sub(start) >= self.span_ns {
+        let start = self.chunk_bounds.map_or(ns, |(s, _)| s);
+        if self.chunk.len() as u64 >= self.options.chunk_bytes || ns.saturating_sub(start) >= self.span_ns {
             self.flush_chunk()?;
         }
         Ok(())
@@ -354,42 +373,80 @@ impl<W: Write> LogWriter<W> {
         Ok(())
     }
 
-    fn put<M: Serialize + Cdr>(
-        &mut self,
-        channel_id: u16,
-        sequence: u32,
-        log_time: u64,
-        msg: &M,
-    ) -> Result<(), LogError> {
-        self.buf.clear();
+    /// Appends one message record to the open chunk, encoding `msg` in place.
+    fn put<M: Serialize + Cdr>(&mut self, channel: u16, sequence: u32, log_time: u64, msg: &M) -> Result<(), LogError> {
+        let at = format::begin_message(&mut self.chunk, channel, sequence, log_time);
         match self.options.encoding {
-            Encoding::Json => {
-                serde_json::to_writer(&mut self.buf, msg).map_err(|e| LogError::format("message", e.to_string()))?
-            }
-            Encoding::Cdr => msg.encode(&mut self.buf),
+            Encoding::Json => serde_json::to_writer(&mut self.chunk, msg).map_err(|e| {
+                self.chunk.truncate(at);
+                LogError::format("message", e.to_string())
+            })?,
+            Encoding::Cdr => msg.encode(&mut self.chunk),
         }
-        let header = MessageHeader { channel_id, sequence, log_time, publish_time: log_time };
-        let w = self.mcap.as_mut().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
-        w.write_to_known_channel(&header, &self.buf).map_err(|e| map_mcap(e, &self.bytes))?;
-        // A message record adds 31 bytes of framing to its data.
-        self.chunk_payload += self.buf.len() as u64 + 31;
+        format::end_message(&mut self.chunk, at);
+        self.index[usize::from(channel)].push((log_time, at as u64));
+        self.counts[usize::from(channel)] += 1;
+        let widen = |b: Option<(u64, u64)>| b.map_or((log_time, log_time), |(s, e)| (s.min(log_time), e.max(log_time)));
+        self.chunk_bounds = Some(widen(self.chunk_bounds));
+        self.bounds = Some(widen(self.bounds));
         self.stats.messages += 1;
         Ok(())
     }
 
-    /// Closes the current chunk (if it has messages), writes it and flushes
-    /// the output.
+    /// Closes the current chunk (if it has messages): compresses it, writes
+    /// it with its message indexes and flushes the output.
     pub fn flush_chunk(&mut self) -> Result<(), LogError> {
-        if self.chunk_payload == 0 {
-            return Ok(());
+        let Some((start_time, end_time)) = self.chunk_bounds else { return Ok(()) };
+        let r = self.write_chunk(start_time, end_time);
+        self.chunk.clear();
+        self.chunk_bounds = None;
+        for i in &mut self.index {
+            i.clear();
         }
-        let w = self.mcap.as_mut().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
-        let r = w.flush().map_err(|e| map_mcap(e, &self.bytes));
-        let r = self.check(r);
-        self.chunk_payload = 0;
-        self.chunk_start_ns = None;
+        self.check(r)
+    }
+
+    fn write_chunk(&mut self, start_time: u64, end_time: u64) -> Result<(), LogError> {
+        let out = self.out.as_mut().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
+        self.compressed.clear();
+        self.compressed.reserve(zstd::zstd_safe::compress_bound(self.chunk.len()));
+        self.zstd.compress_to_buffer(&self.chunk, &mut self.compressed).map_err(|e| LogError::Write {
+            bytes_written: out.bytes,
+            source: io::Error::other(format!("zstd: {e}")),
+        })?;
+        let offset = out.bytes;
+        self.record.clear();
+        format::chunk(
+            &mut self.record,
+            &format::Chunk {
+                start_time,
+                end_time,
+                uncompressed_size: self.chunk.len() as u64,
+                uncompressed_crc: crc32fast::hash(&self.chunk),
+                compression: "zstd",
+                records: &self.compressed,
+            },
+        );
+        let length = self.record.len() as u64;
+        let mut message_index_offsets = Vec::new();
+        for (id, entries) in self.index.iter().enumerate().filter(|(_, e)| !e.is_empty()) {
+            message_index_offsets.push((id as u16, offset + self.record.len() as u64));
+            format::message_index(&mut self.record, id as u16, entries);
+        }
+        out.put(&self.record)?;
+        self.chunk_indexes.push(format::ChunkIndex {
+            start_time,
+            end_time,
+            offset,
+            length,
+            message_index_offsets,
+            message_index_length: self.record.len() as u64 - length,
+            compression: "zstd",
+            compressed_size: self.compressed.len() as u64,
+            uncompressed_size: self.chunk.len() as u64,
+        });
         self.stats.chunks += 1;
-        r
+        Ok(())
     }
 
     fn check(&mut self, r: Result<(), LogError>) -> Result<(), LogError> {
@@ -413,22 +470,63 @@ impl<W: Write> LogWriter<W> {
                 Some(last) => last + log_time_ns(self.dt),
                 None => 0,
             };
-            let id = self.channels.metrics;
-            self.put(id, 0, ns, &MetricsMsg(*m))?;
+            self.put(METRICS, 0, ns, &MetricsMsg(*m))?;
         }
-        if self.chunk_payload > 0 {
-            self.stats.chunks += 1;
+        self.flush_chunk()?;
+        let mut out = self.out.take().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
+        let tail = self.summary(out.bytes);
+        out.put(&tail)?;
+        self.stats.bytes = out.bytes;
+        Ok((self.stats, out.inner))
+    }
+
+    /// The data end, summary, summary offsets, footer and closing magic of a
+    /// file whose data section ends at byte `data_len`.
+    fn summary(&self, data_len: u64) -> Vec<u8> {
+        let mut b = Vec::with_capacity(4096 + 100 * self.chunk_indexes.len());
+        // 0: the data section's CRC is not computed (the chunks carry theirs).
+        format::data_end(&mut b, 0);
+        let summary_start = data_len + b.len() as u64;
+        let mut groups: Vec<(u8, u64, u64)> = Vec::new();
+        let mut group = |b: &mut Vec<u8>, opcode: u8, write: &dyn Fn(&mut Vec<u8>)| {
+            let start = b.len();
+            write(b);
+            groups.push((opcode, data_len + start as u64, (b.len() - start) as u64));
+        };
+        group(&mut b, op::SCHEMA, &|b| self.schemas.iter().for_each(|s| format::schema(b, s)));
+        group(&mut b, op::CHANNEL, &|b| self.channels.iter().for_each(|c| format::channel(b, c)));
+        let counts: Vec<(u16, u64)> =
+            self.counts.iter().enumerate().filter(|(_, &n)| n > 0).map(|(id, &n)| (id as u16, n)).collect();
+        let (start_time, end_time) = self.bounds.unwrap_or((0, 0));
+        let stats = format::Statistics {
+            schemas: self.schemas.len() as u16,
+            channels: self.channels.len() as u32,
+            chunks: self.chunk_indexes.len() as u32,
+            start_time,
+            end_time,
+            counts: &counts,
+        };
+        group(&mut b, op::STATISTICS, &|b| format::statistics(b, &stats));
+        if !self.chunk_indexes.is_empty() {
+            group(&mut b, op::CHUNK_INDEX, &|b| self.chunk_indexes.iter().for_each(|c| format::chunk_index(b, c)));
         }
-        let mut w = self.mcap.take().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
-        w.finish().map_err(|e| map_mcap(e, &self.bytes))?;
-        let buffered = w.into_inner().into_inner();
-        let counted = buffered.into_inner().map_err(|e| LogError::Write {
-            bytes_written: self.bytes.load(Ordering::Relaxed),
-            source: e.into_error(),
-        })?;
-        let mut out = counted.inner;
-        out.flush().map_err(|source| LogError::Write { bytes_written: self.bytes_written(), source })?;
-        Ok((self.stats(), out))
+        let (offset, length) = self.metadata_at;
+        group(&mut b, op::METADATA_INDEX, &|b| format::metadata_index(b, offset, length, METADATA_NAME));
+        let summary_offset_start = data_len + b.len() as u64;
+        for (opcode, start, length) in groups {
+            format::summary_offset(&mut b, opcode, start, length);
+        }
+        // The footer's CRC covers the summary up to and including the
+        // footer's own first two fields.
+        let crc_from = (summary_start - data_len) as usize;
+        b.push(op::FOOTER);
+        b.u64(8 + 8 + 4);
+        b.u64(summary_start);
+        b.u64(summary_offset_start);
+        let crc = crc32fast::hash(&b[crc_from..]);
+        b.u32(crc);
+        b.extend_from_slice(mcap::MAGIC);
+        b
     }
 
     /// [`finish_into_inner`](Self::finish_into_inner) without the output.
@@ -437,25 +535,8 @@ impl<W: Write> LogWriter<W> {
     }
 }
 
-impl<W: Write> Drop for LogWriter<W> {
-    fn drop(&mut self) {
-        // The mcap writer's own Drop would finish the file silently; take it
-        // apart instead so that an unfinished log stays as a crash leaves it.
-        if let Some(w) = self.mcap.take() {
-            drop(w.into_inner());
-        }
-    }
-}
-
-fn map_mcap(e: McapError, bytes: &AtomicU64) -> LogError {
-    match e {
-        McapError::Io(source) => LogError::Write { bytes_written: bytes.load(Ordering::Relaxed), source },
-        McapError::AttemptedWriteAfterFailure => {
-            LogError::AfterFailure { first: "an earlier write to the output failed".into() }
-        }
-        other => LogError::Mcap(other),
-    }
-}
+// Dropped without `finish`, a writer writes nothing more: the open chunk is
+// lost and the file is left exactly as a crash leaves it.
 
 /// Logs a finished run to `path` (created or truncated) with the default
 /// [`WriterOptions`] and finishes the file.
@@ -513,4 +594,46 @@ fn check_run(traj: &Trajectory, info: &RunInfo) -> Result<(), LogError> {
         .into());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zstd_levels_are_checked_and_the_fast_ones_work() {
+        for bad in [-8, 23, i32::MIN] {
+            let o = WriterOptions { zstd_level: bad, ..WriterOptions::default() };
+            let e = o.validate().unwrap_err().to_string();
+            assert!(e.contains("zstd_level") && e.contains(&bad.to_string()), "{e}");
+        }
+        let info = RunInfo::new("smc", "step", "nominal", &qtra_core::closed_loop::SimConfig::default());
+        for level in [-7, -1, 0, 1, 22] {
+            let o = WriterOptions { zstd_level: level, encoding: Encoding::Cdr, ..WriterOptions::default() };
+            let mut w = LogWriter::new(Vec::new(), &info, o).unwrap();
+            for k in 0..50 {
+                let t = k as f64 * 1e-3;
+                let row = Row {
+                    k,
+                    t,
+                    state: [t.sin(), 0.0, 0.1, 0.0, -0.2, 0.0],
+                    measured: [0.0; 6],
+                    reference: [0.0; 6],
+                    control: [0.0; 3],
+                    sliding: [0.0; 3],
+                    sliding_rate: [0.0; 3],
+                    mu: [0.0; 3],
+                    integrator: [0.0; 3],
+                    fault: false,
+                    saturated: [false; 3],
+                    actuators: None,
+                };
+                w.write_row(&row).unwrap();
+            }
+            let (stats, bytes) = w.finish_into_inner(None).unwrap();
+            assert_eq!((stats.samples, stats.chunks, stats.bytes), (50, 1, bytes.len() as u64));
+            let r = crate::recover_run_bytes(&bytes).unwrap();
+            assert!(r.complete && r.trajectory.len() == 50, "level {level}");
+        }
+    }
 }

@@ -198,3 +198,32 @@ fn schemas_and_channels_are_written_once() {
     assert_eq!(m.metadata["controller"], "smc");
     assert_eq!(m.metadata["gains.c"], serde_json::to_string(info.gain("c").unwrap()).unwrap());
 }
+
+#[test]
+fn message_indexes_point_at_their_messages_and_the_summary_crc_holds() {
+    let (traj, info) = run_on(PlantKind::RigidBody, ControllerKind::Annsmc, ScenarioKind::Noise, 1.0, 5);
+    for encoding in Encoding::ALL {
+        let opts = WriterOptions { chunk_bytes: 32 * 1024, ..with(encoding) };
+        let (_, bytes) = write_run_to(Vec::new(), &traj, &info, opts).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        assert!(summary.chunk_indexes.len() > 3);
+        let mut indexed = 0;
+        for ci in &summary.chunk_indexes {
+            assert_eq!(ci.compression, "zstd");
+            for (channel, entries) in summary.read_message_indexes(&bytes, ci).unwrap() {
+                for e in entries {
+                    let m = summary.seek_message(&bytes, ci, &e).unwrap();
+                    assert_eq!((m.channel.id, m.log_time), (channel.id, e.log_time));
+                    indexed += 1;
+                }
+            }
+        }
+        let stats = summary.stats.as_ref().unwrap();
+        assert_eq!(indexed as u64, stats.message_count);
+        assert_eq!(stats.message_count, 4 * traj.len() as u64 + 1);
+        // Footer: the summary CRC covers the summary and the footer up to the CRC.
+        let footer = mcap::read::footer(&bytes).unwrap();
+        let crc_end = bytes.len() - mcap::MAGIC.len() - 4;
+        assert_eq!(footer.summary_crc, crc32fast::hash(&bytes[footer.summary_start as usize..crc_end]));
+    }
+}

@@ -483,6 +483,26 @@ impl Row {
         }
     }
 
+    /// A sample of state `state` with every other field zero (for tests).
+    #[cfg(test)]
+    pub(crate) fn with_state(k: usize, t: f64, state: [f64; 6]) -> Self {
+        Row {
+            k,
+            t,
+            state,
+            measured: [0.0; 6],
+            reference: [0.0; 6],
+            control: [0.0; 3],
+            sliding: [0.0; 3],
+            sliding_rate: [0.0; 3],
+            mu: [0.0; 3],
+            integrator: [0.0; 3],
+            fault: false,
+            saturated: [false; 3],
+            actuators: None,
+        }
+    }
+
     /// The `/attitude` message.
     pub fn attitude(&self) -> AttitudeMsg {
         AttitudeMsg {
@@ -806,21 +826,7 @@ mod tests {
 
     #[test]
     fn frame_transform_has_foxglove_field_names() {
-        let row = Row {
-            k: 0,
-            t: 1.25,
-            state: [0.1, 0.0, 0.2, 0.0, 0.3, 0.0],
-            measured: [0.0; 6],
-            reference: [0.0; 6],
-            control: [0.0; 3],
-            sliding: [0.0; 3],
-            sliding_rate: [0.0; 3],
-            mu: [0.0; 3],
-            integrator: [0.0; 3],
-            fault: false,
-            saturated: [false; 3],
-            actuators: None,
-        };
+        let row = Row::with_state(0, 1.25, [0.1, 0.0, 0.2, 0.0, 0.3, 0.0]);
         let v = serde_json::to_value(row.frame_transform(1_250_000_000).unwrap()).unwrap();
         assert_eq!(v["timestamp"], json!({"sec": 1, "nsec": 250_000_000}));
         assert_eq!(v["parent_frame_id"], "world");

@@ -613,22 +613,7 @@ mod tests {
             let mut w = LogWriter::new(Vec::new(), &info, o).unwrap();
             for k in 0..50 {
                 let t = k as f64 * 1e-3;
-                let row = Row {
-                    k,
-                    t,
-                    state: [t.sin(), 0.0, 0.1, 0.0, -0.2, 0.0],
-                    measured: [0.0; 6],
-                    reference: [0.0; 6],
-                    control: [0.0; 3],
-                    sliding: [0.0; 3],
-                    sliding_rate: [0.0; 3],
-                    mu: [0.0; 3],
-                    integrator: [0.0; 3],
-                    fault: false,
-                    saturated: [false; 3],
-                    actuators: None,
-                };
-                w.write_row(&row).unwrap();
+                w.write_row(&Row::with_state(k, t, [t.sin(), 0.0, 0.1, 0.0, -0.2, 0.0])).unwrap();
             }
             let (stats, bytes) = w.finish_into_inner(None).unwrap();
             assert_eq!((stats.samples, stats.chunks, stats.bytes), (50, 1, bytes.len() as u64));

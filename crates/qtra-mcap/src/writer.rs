@@ -283,7 +283,8 @@ impl<W: Write> LogWriter<W> {
         // its topics are.
         let mut out = Counted { inner: out, bytes: 0 };
         out.put(&head)?;
-        let chunk_cap = options.chunk_bytes.min(64 << 20) as usize + 4096;
+        // Room for a whole chunk (and the sample that closes it) up to 1 MiB; larger ones grow.
+        let chunk_cap = options.chunk_bytes.min(1 << 20) as usize + 4096;
         Ok(LogWriter {
             out: Some(out),
             span_ns: log_time_ns(options.chunk_span.min(4.0e9)),
@@ -338,7 +339,7 @@ impl<W: Write> LogWriter<W> {
         self.put(ATTITUDE, seq, ns, &row.attitude())?;
         self.put(CONTROL, seq, ns, &row.control())?;
         if let Some(a) = row.actuators() {
-            if self.channels.len() < CHANNELS - 1 {
+            if !self.channels.iter().any(|c| c.id == ACTUATORS) {
                 let c = format::Channel {
                     id: ACTUATORS,
                     schema_id: ACTUATORS,

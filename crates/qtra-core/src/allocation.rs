@@ -65,8 +65,16 @@
 //!    the move is redistributed over the others (the redistributed
 //!    pseudo-inverse). Every point visited is feasible, so no limit is ever
 //!    exceeded; the wrench not delivered is reported.
+//!
+//! The pseudo-inverses depend only on B, the failed rotor and which rotors
+//! are still free, so all of them — three moves × 16 sets of free rotors —
+//! are computed at construction and on [`FastAllocator::set_failed`]
+//! (≈ 25 µs); an allocation only looks them up: no factorisation, no
+//! square root or division for a rotor that blocks nothing. On the
+//! saturated path that is ≈ 6× faster than solving each redistributed
+//! system on the fly (`BENCHMARKS.md`, allocation).
 
-use nalgebra::{SMatrix, SVector, Vector4};
+use nalgebra::{ArrayStorage, SMatrix, SVector, Vector4};
 
 use crate::error::{finite_all, Error};
 use crate::params::Params;
@@ -211,22 +219,29 @@ impl Limits {
         a.max(b).max(c).max(0.0)
     }
 
-    /// The largest β ∈ [0, 1] keeping (X, Y) + β(dX, dY) inside the limits,
-    /// for a start inside them (a start outside by rounding gives 0 unless the
-    /// move heads back in).
+    /// min(β, the largest step keeping (X, Y) + step·(dX, dY) inside the
+    /// limits), for a start inside them (a start outside by rounding gives 0
+    /// unless the move heads back in). A limit is solved for (a division, a
+    /// square root for the cone) only when the point at β is past it: most
+    /// rotors block nothing, and this runs for every free rotor at every
+    /// desaturation step.
     #[inline]
-    fn max_step(&self, x: f64, y: f64, dx: f64, dy: f64) -> f64 {
+    fn step_limit(&self, x: f64, y: f64, dx: f64, dy: f64, beta: f64) -> f64 {
         let t = self.tan_tilt;
-        let mut beta = 1.0_f64;
-        // g + β·h ≥ 0 for the three half-planes.
+        let mut beta = beta;
+        // g + β·h ≥ 0 for the three half-planes; crossed before β only if
+        // heading out (h < 0) and g + β·h < 0.
         for (g, h) in [(x - self.t_min, dx), (t * x - y, t * dx - dy), (t * x + y, t * dx + dy)] {
-            if h < 0.0 {
+            if h < 0.0 && g + beta * h < 0.0 {
                 beta = beta.min((-g / h).max(0.0));
             }
         }
-        // (x + β dx)² + (y + β dy)² ≤ T²: a β² + 2 b β + c ≤ 0.
+        // (x + β dx)² + (y + β dy)² ≤ T²: a β² + 2 b β + c ≤ 0, convex in β
+        // with c ≤ 0 at the start, so the cone is crossed before β exactly
+        // when the point at β is outside it.
         let a = dx * dx + dy * dy;
-        if a > 0.0 {
+        let (px, py) = (x + beta * dx, y + beta * dy);
+        if a > 0.0 && px * px + py * py > self.t_max * self.t_max {
             let b = x * dx + y * dy;
             let c = x * x + y * y - self.t_max * self.t_max;
             let disc = b * b - a * c;
@@ -319,34 +334,74 @@ pub fn check_failed(failed: Option<usize>) -> Result<(), Error> {
 }
 
 /// The weighted pseudo-inverse with priority desaturation. `Copy`, no heap:
-/// everything is precomputed at construction (and on [`FastAllocator::set_failed`]).
+/// everything that depends only on the effectiveness and the failed rotor is
+/// precomputed at construction (and on [`FastAllocator::set_failed`]), so an
+/// allocation does no matrix factorisation at all.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FastAllocator {
     eff: Effectiveness,
     limits: Limits,
     failed: Option<usize>,
+    /// Bit i set: rotor i works.
+    working: u8,
     /// B with the failed rotor's columns zeroed.
     b: EffMatrix,
     /// Preferred point v_p.
     preferred: Vars,
-    /// Pseudo-inverse of all five rows.
-    g_all: SMatrix<f64, VARS, ROWS>,
-    /// Pseudo-inverse of each desaturation move's rows, every working rotor
-    /// free (the first try of each move; retries with frozen rotors solve
-    /// afresh).
-    g_moves: [SMatrix<f64, VARS, ROWS>; 3],
+    /// [Fz, Mx, My, Mz] of v_p (its Fx is 0: v_p has no tilt).
+    preferred_wrench: Wrench,
+    /// The pseudo-inverse of all five rows, its Fx column left out: the
+    /// first pass asks for Fx = 0 from a v_p with Fx = 0, so that column
+    /// always multiplies zero.
+    g_all: SMatrix<f64, VARS, 4>,
+    /// The redistributed pseudo-inverse of every desaturation move for
+    /// every set of still-free rotors (indexed by its bit mask): a move
+    /// that freezes a rotor only looks the next one up.
+    moves: [[MoveSolve; 1 << ROTORS]; 3],
 }
 
-/// The three desaturation moves, in priority order: (rows driven towards the
-/// wanted wrench, rows constrained = driven or held where they are). Rows in
-/// neither are free to change (they are dealt with by a later move).
-const MOVES: [([bool; ROWS], [bool; ROWS]); 3] = [
+/// One desaturation move's pseudo-inverse G for one set of free rotors,
+/// kept only where the move uses it: Δ is zero outside the driven rows, so
+/// G Δ needs only G's driven columns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct MoveSolve {
+    /// G's columns of the driven rows: the move is Σ_c Δ_c g_c.
+    g: [Vars; 2],
+    /// (B G − I)'s driven columns on the rows the move constrains (0 on
+    /// the free rows): Σ_c Δ_c miss_c is how far the move misses Δ. Zero to
+    /// rounding while the free rotors keep the constrained rows independent;
+    /// large when frozen rotors made them dependent and Δ may be out of reach.
+    miss: [SVector<f64, ROWS>; 2],
+    /// `miss` is rounding for every Δ: the check can be skipped.
+    exact: bool,
+}
+
+impl MoveSolve {
+    const ZERO: MoveSolve = MoveSolve {
+        g: [Vars::from_array_storage(ArrayStorage([[0.0; VARS]; 1])); 2],
+        miss: [SVector::<f64, ROWS>::from_array_storage(ArrayStorage([[0.0; ROWS]; 1])); 2],
+        exact: false,
+    };
+}
+
+/// One desaturation move: the rows driven towards the wanted wrench (one
+/// or two: `driven[..count]`), and the rows constrained (driven, or held
+/// where they are). Rows in neither are free to change (a later move deals
+/// with them).
+struct Move {
+    driven: [usize; 2],
+    count: usize,
+    rows: [bool; ROWS],
+}
+
+/// The three desaturation moves, in priority order.
+const MOVES: [Move; 3] = [
     // roll & pitch, Fx held at zero; Fz and Mz free
-    ([false, true, true, false, false], [false, true, true, false, true]),
+    Move { driven: [1, 2], count: 2, rows: [false, true, true, false, true] },
     // Fz; roll, pitch and Fx held; Mz free
-    ([true, false, false, false, false], [true, true, true, false, true]),
+    Move { driven: [0, 0], count: 1, rows: [true, true, true, false, true] },
     // Mz; everything else held
-    ([false, false, false, true, false], [true, true, true, true, true]),
+    Move { driven: [3, 0], count: 1, rows: [true, true, true, true, true] },
 ];
 
 impl FastAllocator {
@@ -358,10 +413,12 @@ impl FastAllocator {
             eff,
             limits,
             failed: None,
+            working: 0,
             b: *eff.matrix(),
             preferred: Vars::zeros(),
+            preferred_wrench: Wrench::zeros(),
             g_all: SMatrix::zeros(),
-            g_moves: [SMatrix::zeros(); 3],
+            moves: [[MoveSolve::ZERO; 1 << ROTORS]; 3],
         };
         a.set_failed(failed)?;
         Ok(a)
@@ -372,39 +429,53 @@ impl FastAllocator {
         FastAllocator::new(Effectiveness::from_params(params)?, Limits::from_params(params)?, None)
     }
 
-    /// Removes rotor `failed` from the effectiveness (or restores all four).
+    /// Removes rotor `failed` from the effectiveness (or restores all four),
+    /// and precomputes the pseudo-inverses of every desaturation step
+    /// (48 small Cholesky factorisations, a few µs).
     pub fn set_failed(&mut self, failed: Option<usize>) -> Result<(), Error> {
         check_failed(failed)?;
-        self.failed = failed;
-        self.b = *self.eff.matrix();
+        let mut b = *self.eff.matrix();
         let x_mid = 0.5 * (self.limits.t_min + self.limits.t_max);
-        self.preferred = Vars::zeros();
+        let mut preferred = Vars::zeros();
         for i in 0..ROTORS {
             if Some(i) == failed {
-                self.b.column_mut(i).fill(0.0);
-                self.b.column_mut(ROTORS + i).fill(0.0);
+                b.column_mut(i).fill(0.0);
+                b.column_mut(ROTORS + i).fill(0.0);
             } else {
-                self.preferred[i] = x_mid;
+                preferred[i] = x_mid;
             }
         }
-        let active = self.active_mask();
-        self.g_all = pinv(&self.b, &[true; ROWS], &active, false).ok_or(Error::invalid(
-            "effectiveness",
-            "of full row rank",
-            f64::NAN,
-        ))?;
-        for (g, (_, rows)) in self.g_moves.iter_mut().zip(&MOVES) {
-            *g = pinv(&self.b, rows, &active, false).ok_or(Error::invalid(
-                "effectiveness",
-                "of full row rank",
-                f64::NAN,
-            ))?;
-        }
+        let working = mask_bits(&core::array::from_fn(|i| Some(i) != failed));
+        let rank_error = |x: f64| Error::invalid("effectiveness", "of full row rank", x);
+        let g_all = pinv(&b, &[true; ROWS], &rotor_mask(working), false).ok_or(rank_error(f64::NAN))?;
         // The pseudo-inverse must really invert B (full row rank).
-        let check = self.b * self.g_all - SMatrix::<f64, ROWS, ROWS>::identity();
+        let check = b * g_all - SMatrix::<f64, ROWS, ROWS>::identity();
         if check.amax().is_nan() || check.amax() > 1e-9 {
-            return Err(Error::invalid("effectiveness", "of full row rank", check.amax()));
+            return Err(rank_error(check.amax()));
         }
+        let mut moves = [[MoveSolve::ZERO; 1 << ROTORS]; 3];
+        for (table, mv) in moves.iter_mut().zip(&MOVES) {
+            for (free, solve) in table.iter_mut().enumerate() {
+                let active = rotor_mask(free as u8 & working);
+                *solve = move_solve(&b, mv, &active);
+            }
+        }
+        // Each move's first try, with every working rotor free, must have
+        // its exact pseudo-inverse (as the first pass does).
+        for mv in &MOVES {
+            pinv(&b, &mv.rows, &rotor_mask(working), false).ok_or(rank_error(f64::NAN))?;
+        }
+        let preferred_full = b * preferred;
+        *self = FastAllocator {
+            failed,
+            working,
+            b,
+            preferred,
+            preferred_wrench: preferred_full.fixed_rows::<4>(0).into_owned(),
+            g_all: g_all.fixed_columns::<4>(0).into_owned(),
+            moves,
+            ..*self
+        };
         Ok(())
     }
 
@@ -433,10 +504,6 @@ impl FastAllocator {
         &self.b
     }
 
-    fn active_mask(&self) -> [bool; ROTORS] {
-        core::array::from_fn(|i| Some(i) != self.failed)
-    }
-
     /// The largest violation of any limit by `v` over the working rotors
     /// (and the failed rotor's distance from zero thrust), N.
     pub fn violation(&self, v: &Vars) -> f64 {
@@ -454,16 +521,18 @@ impl FastAllocator {
     #[inline]
     pub fn allocate(&self, wrench: &Wrench) -> Result<Allocation, Error> {
         check_wrench(wrench)?;
-        let want = SVector::<f64, ROWS>::new(wrench[0], wrench[1], wrench[2], wrench[3], 0.0);
         // 1. the pseudo-inverse solution, exact when inside the limits
-        let v = self.preferred + self.g_all * (want - self.b * self.preferred);
+        let v = self.preferred + self.g_all * (wrench - self.preferred_wrench);
         if self.inside(&v) {
             return Ok(self.finish(v, wrench));
         }
         // 2. sequential desaturation from the feasible preferred point
+        let want = SVector::<f64, ROWS>::new(wrench[0], wrench[1], wrench[2], wrench[3], 0.0);
         let mut v = self.preferred;
-        for (k, (driven, rows)) in MOVES.iter().enumerate() {
-            self.desaturating_move(&mut v, &want, k, driven, rows);
+        // A move is done once what it still wants is below this.
+        let done = 1e-12 * (1.0 + max_abs(want.as_slice()));
+        for k in 0..MOVES.len() {
+            self.desaturating_move(&mut v, &want, k, done);
         }
         Ok(self.finish(v, wrench))
     }
@@ -477,44 +546,58 @@ impl FastAllocator {
         let undelivered = wrench - achieved;
         // Rounding leaves ~1e-12 of any exact solution: anything above a
         // micro-newton (-metre) is a real shortfall.
-        let tol = 1e-6 * (1.0 + wrench.amax());
-        let status = if undelivered.amax() <= tol { AllocStatus::Solved } else { AllocStatus::Saturated };
+        let tol = 1e-6 * (1.0 + max_abs(wrench.as_slice()));
+        let status = if max_abs(undelivered.as_slice()) <= tol { AllocStatus::Solved } else { AllocStatus::Saturated };
         Allocation { v, achieved, undelivered, status }
     }
 
-    /// Moves `v` towards `want` on the rows `driven`, holding the other rows of
-    /// `rows` where they are (rows outside `rows` are free). Stays feasible.
-    fn desaturating_move(
-        &self,
-        v: &mut Vars,
-        want: &SVector<f64, ROWS>,
-        k: usize,
-        driven: &[bool; ROWS],
-        rows: &[bool; ROWS],
-    ) {
-        let mut active = self.active_mask();
-        for attempt in 0..ROTORS {
-            let cur = self.b * *v;
-            let delta = SVector::<f64, ROWS>::from_fn(|r, _| if driven[r] { want[r] - cur[r] } else { 0.0 });
-            if delta.amax() <= 1e-12 * (1.0 + want.amax()) {
+    /// Row `r` of B times `v`.
+    #[inline]
+    fn row_times(&self, r: usize, v: &Vars) -> f64 {
+        let mut s = 0.0;
+        for j in 0..VARS {
+            s += self.b[(r, j)] * v[j];
+        }
+        s
+    }
+
+    /// Moves `v` towards `want` on move `k`'s driven rows, holding its other
+    /// constrained rows where they are (the rest are free). Stays feasible:
+    /// each step goes as far as the first blocking rotor allows, that rotor
+    /// is frozen and the rest of the step is redistributed over the others.
+    fn desaturating_move(&self, v: &mut Vars, want: &SVector<f64, ROWS>, k: usize, done: f64) {
+        let mv = &MOVES[k];
+        let mut free = self.working;
+        for _attempt in 0..ROTORS {
+            // Δ is zero on the held rows; on the driven ones it is what is
+            // still wanted.
+            let mut delta = [0.0_f64; 2];
+            let mut size = 0.0_f64;
+            for (dc, &r) in delta.iter_mut().zip(&mv.driven[..mv.count]) {
+                *dc = want[r] - self.row_times(r, v);
+                size = size.max(libm::fabs(*dc));
+            }
+            if size <= done {
                 return;
             }
-            // First try: the precomputed pseudo-inverse. Then exact, and
-            // damped when frozen rotors made the rows dependent. If none
-            // reaches Δ, this move has gone as far as it can.
-            let d = if attempt == 0 {
-                Some(self.g_moves[k] * delta)
-            } else {
-                self.direction(rows, &active, &delta, false).or_else(|| self.direction(rows, &active, &delta, true))
-            };
-            let Some(d) = d else { return };
+            let solve = &self.moves[k][free as usize];
+            // With rotors frozen the constrained rows may have become
+            // dependent: a move that cannot reach Δ (to 1e-9 of its size)
+            // has gone as far as it can.
+            if !solve.exact {
+                let miss = solve.miss[0] * delta[0] + solve.miss[1] * delta[1];
+                if max_abs(miss.as_slice()) > 1e-9 * (1.0 + size) {
+                    return;
+                }
+            }
+            let d = if mv.count == 2 { solve.g[0] * delta[0] + solve.g[1] * delta[1] } else { solve.g[0] * delta[0] };
             let mut beta = 1.0_f64;
             let mut blocking = None;
             for i in 0..ROTORS {
-                if !active[i] {
+                if free & (1 << i) == 0 {
                     continue;
                 }
-                let bi = self.limits.max_step(v[i], v[ROTORS + i], d[i], d[ROTORS + i]);
+                let bi = self.limits.step_limit(v[i], v[ROTORS + i], d[i], d[ROTORS + i], beta);
                 if bi < beta {
                     beta = bi;
                     blocking = Some(i);
@@ -523,25 +606,71 @@ impl FastAllocator {
             *v += d * beta;
             match blocking {
                 None => return,
-                Some(i) => active[i] = false,
+                Some(i) => free &= !(1 << i),
             }
         }
     }
 }
 
-impl FastAllocator {
-    /// The move G Δ if it meets Δ on `rows` (to 1e-9 of its size).
-    fn direction(
-        &self,
-        rows: &[bool; ROWS],
-        active: &[bool; ROTORS],
-        delta: &SVector<f64, ROWS>,
-        damped: bool,
-    ) -> Option<Vars> {
-        let d = min_norm_move(&self.b, rows, active, delta, damped)?;
-        let reached = self.b * d - delta;
-        let miss = (0..ROWS).filter(|&r| rows[r]).fold(0.0_f64, |m, r| m.max(libm::fabs(reached[r])));
-        (miss <= 1e-9 * (1.0 + delta.amax())).then_some(d)
+/// max |x_i| (0 for none): nalgebra's `amax` goes through simba's generic
+/// SIMD comparisons, several times the cost on this path.
+#[inline]
+fn max_abs(x: &[f64]) -> f64 {
+    x.iter().fold(0.0_f64, |m, &v| m.max(libm::fabs(v)))
+}
+
+/// The rotors of bit mask `bits` as flags.
+fn rotor_mask(bits: u8) -> [bool; ROTORS] {
+    core::array::from_fn(|i| bits & (1 << i) != 0)
+}
+
+/// The bit mask of rotor flags.
+fn mask_bits(active: &[bool; ROTORS]) -> u8 {
+    (0..ROTORS).filter(|&i| active[i]).fold(0, |m, i| m | (1 << i))
+}
+
+/// Move `mv`'s pseudo-inverse over the rotors `active`: exact (undamped)
+/// when that reaches every Δ the runtime check would accept, otherwise
+/// damped (rows made dependent by frozen rotors), the runtime check then
+/// deciding per Δ whether the move can go on — the choice the allocator
+/// made per call when it solved these systems on the fly.
+///
+/// Entries below 1e-13 of their column's largest are set to zero. The
+/// aircraft's symmetry makes many of them zero exactly (the thrust move
+/// tilts nothing, for one); the inverse leaves ~1e-17 of noise there, and a
+/// rotor sitting on a tilt limit then looks as if that noise pushed it out:
+/// it stops a step at β = 0 and is frozen for nothing, which cost later,
+/// lower-priority moves (measured on 10⁵ saturated wrenches). A real entry
+/// that small moves the wrench by < 1e-13 of Δ, far inside the 1e-9 the
+/// move is held to; the miss is computed from the cleaned columns.
+fn move_solve(b: &EffMatrix, mv: &Move, active: &[bool; ROTORS]) -> MoveSolve {
+    let columns = |g: &SMatrix<f64, VARS, ROWS>| {
+        let mut s = MoveSolve::ZERO;
+        for c in 0..mv.count {
+            let r = mv.driven[c];
+            let col = g.column(r);
+            let scale = max_abs(col.as_slice());
+            s.g[c] = col.map(|x| if libm::fabs(x) <= 1e-13 * scale { 0.0 } else { x });
+            let reached = b * s.g[c];
+            s.miss[c] = SVector::<f64, ROWS>::from_fn(|row, _| {
+                if mv.rows[row] {
+                    reached[row] - if row == r { 1.0 } else { 0.0 }
+                } else {
+                    0.0
+                }
+            });
+        }
+        s
+    };
+    // |Σ_c Δ_c miss_c| ≤ count·max|miss|·|Δ|: below 1e-9·|Δ| for every Δ.
+    let exact = pinv(b, &mv.rows, active, false).map(|g| columns(&g)).filter(|s| {
+        let worst = s.miss.iter().fold(0.0_f64, |m, c| m.max(max_abs(c.as_slice())));
+        worst * mv.count as f64 <= 1e-9
+    });
+    match exact {
+        Some(s) => MoveSolve { exact: true, ..s },
+        // The damped system is positive definite: it always factorises.
+        None => pinv(b, &mv.rows, active, true).map_or(MoveSolve::ZERO, |g| columns(&g)),
     }
 }
 
@@ -596,19 +725,6 @@ fn masked_normal(
 fn pinv(b: &EffMatrix, rows: &[bool; ROWS], active: &[bool; ROTORS], damped: bool) -> Option<SMatrix<f64, VARS, ROWS>> {
     let (bw, m) = masked_normal(b, rows, active, damped);
     Some(bw * m.cholesky()?.inverse())
-}
-
-/// G Δ of [`pinv`] without forming G (one Cholesky solve): the retries of
-/// the desaturation, on the real-time path.
-fn min_norm_move(
-    b: &EffMatrix,
-    rows: &[bool; ROWS],
-    active: &[bool; ROTORS],
-    delta: &SVector<f64, ROWS>,
-    damped: bool,
-) -> Option<Vars> {
-    let (bw, m) = masked_normal(b, rows, active, damped);
-    Some(bw * m.cholesky()?.solve(delta))
 }
 
 /// Commanded rotor speeds (rad/s) and tilts (rad) of an allocation, for
@@ -706,6 +822,56 @@ mod tests {
         assert!(matches!(e, Error::Invalid { arg: "wrench", index: Some(1), .. }));
         let e = FastAllocator::from_params(&Params::default()).unwrap().set_failed(Some(4)).unwrap_err();
         assert!(matches!(e, Error::OutOfRange { arg: "failed_rotor", value: 4, .. }));
+    }
+
+    #[test]
+    fn precomputed_moves_are_the_fresh_solves_of_every_free_set() {
+        for failed in [None, Some(0), Some(3)] {
+            let a = fast(failed);
+            let working = a.working;
+            for (k, mv) in MOVES.iter().enumerate() {
+                for free in 0..(1u8 << ROTORS) {
+                    let active = rotor_mask(free & working);
+                    let s = &a.moves[k][free as usize];
+                    let g = pinv(a.matrix(), &mv.rows, &active, !s.exact).unwrap();
+                    for c in 0..mv.count {
+                        let fresh = g.column(mv.driven[c]);
+                        assert!((s.g[c] - fresh).amax() <= 1e-12 * (1.0 + fresh.amax()), "move {k} free {free:04b}");
+                        // A frozen (or failed) rotor does not move.
+                        for i in (0..ROTORS).filter(|&i| !active[i]) {
+                            assert_eq!((s.g[c][i], s.g[c][ROTORS + i]), (0.0, 0.0));
+                        }
+                    }
+                    // Exact means it reaches every Δ; with all working rotors
+                    // free every move is exact.
+                    if s.exact || free & working == working {
+                        assert!(s.exact, "move {k} free {free:04b}");
+                        assert!(s.miss.iter().all(|m| m.amax() <= 1e-12), "move {k} free {free:04b}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_thrust_move_tilts_nothing_exactly() {
+        // By symmetry the Fz move of all four rotors changes X only; the
+        // inverse's ~1e-17 of noise in the Y entries is cleaned to zero so
+        // that a rotor on its tilt limit is not stopped by it.
+        let a = fast(None);
+        let g = &a.moves[1][0b1111].g[0];
+        for i in 0..ROTORS {
+            assert_eq!(g[ROTORS + i], 0.0);
+            assert!((g[i] - 0.25).abs() < 1e-15);
+        }
+        // And a wrench that needs more thrust than the rotors give: every
+        // rotor ends at T_max, untilted, exactly on the limit.
+        let r = a.allocate(&Wrench::new(200.0, 0.0, 0.0, 0.0)).unwrap();
+        assert_eq!(r.status, AllocStatus::Saturated);
+        for i in 0..ROTORS {
+            assert!((r.thrusts()[i] - a.limits().t_max).abs() < 1e-12, "{:?}", r.thrusts());
+            assert_eq!(r.v[ROTORS + i], 0.0);
+        }
     }
 
     #[test]

@@ -178,7 +178,9 @@ fn hover_is_solved_inside_the_limits() {
 
 #[test]
 fn socp_matches_an_independent_barrier_solution() {
-    for failed in [None, Some(0), Some(2)] {
+    // Every rotor configuration: a failed rotor is substituted out of the
+    // problem clarabel solves, which must stay the same problem.
+    for failed in [None, Some(0), Some(1), Some(2), Some(3)] {
         let mut socp = SocpAllocator::new(&Params::default(), failed, settings()).unwrap();
         // Near hover and far into saturation.
         let mut ws = wrenches(25, 1, [10.0, 3.0, 3.0, 1.5]);

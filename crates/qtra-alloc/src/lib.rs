@@ -21,9 +21,14 @@
 //! (the fast allocator's priorities); the small effort term ε, about the same
 //! preferred point v_p as the fast allocator, makes the optimum unique.
 //!
-//! The problem is set up once per rotor configuration. Between solves only q
-//! changes (q = −2(B₄ᵀQw + εv_p)), written in place with clarabel's
-//! `update_q` (which needs presolve off). Verbose is off, iterations and time
+//! The problem is set up once per rotor configuration. A failed rotor's
+//! X_f = Y_f = 0 is substituted (clarabel sees 6 variables, not 8 with two
+//! equality rows), and Σ Y_i = 0 is its one zero-cone row. Between solves
+//! only q changes (q = −2(B₄ᵀQw + εv_p)), written in place with clarabel's
+//! `update_q` (which needs presolve off): nothing is rebuilt or allocated
+//! for the problem data per solve. Equilibration and iterative refinement
+//! are off (measured: ≈ 2.2× faster, the same answers; see the settings in
+//! [`SocpAllocator::with_fast`]). Verbose is off, iterations and time
 //! are limited, and the solver's status goes through an allow-list
 //! (`Solved`, `AlmostSolved`); anything else, or a solution outside the limits
 //! by more than 1e-7 N, falls back to the fast allocator and says so
@@ -129,6 +134,9 @@ pub struct SocpAllocator {
     q0: Vars,
     /// P/2 = B₄ᵀQB₄ + εI: the objective's quadratic form.
     hessian: SMatrix<f64, VARS, VARS>,
+    /// The components of v that are clarabel's variables: X then Y of the
+    /// working rotors (a failed rotor's are zero and left out).
+    columns: Vec<usize>,
     q: Vec<f64>,
     solver: DefaultSolver<f64>,
     info: SolveInfo,
@@ -156,14 +164,28 @@ impl SocpAllocator {
         let hessian = b4.transpose() * qm * b4 + SMatrix::<f64, VARS, VARS>::identity() * settings.effort;
         let bq2 = b4.transpose() * qm * 2.0;
         let q0 = fast.preferred() * (-2.0 * settings.effort);
-        let (p, a, b, cones) = problem(&fast, &hessian);
-        let q: Vec<f64> = q0.iter().copied().collect();
+        let columns = solver_columns(&fast);
+        let (p, a, b, cones) = problem(&fast, &hessian, &columns);
+        let q: Vec<f64> = columns.iter().map(|&j| q0[j]).collect();
         // Presolve off (and no zero dropping) so that q can be rewritten in
         // place; chordal decomposition exists only with the "sdp" feature, off.
+        //
+        // Equilibration and iterative refinement off: measured on 2000
+        // wrenches near hover (`benches/alloc.rs`' set), the problem is
+        // small and well scaled, Ruiz scaling only made the central path
+        // longer (median 9 → 6 interior-point iterations without it), and
+        // refinement (up to 10 extra solves with the 33×33 KKT factor per
+        // step, to 1e-13) was a third of the time and changed no answer: the
+        // convergence tests below still use clarabel's exact residuals, and
+        // the polish step solves the active set's KKT system exactly. The
+        // answers match the independent barrier solution to < 1e-7
+        // (`tests/alloc_socp.rs`, which asks for 1e-6).
         let s = DefaultSettings::<f64> {
             verbose: false,
             presolve_enable: false,
             input_sparse_dropzeros: false,
+            equilibrate_enable: false,
+            iterative_refinement_enable: false,
             max_iter: settings.max_iter,
             time_limit: settings.time_limit,
             tol_gap_abs: settings.tolerance,
@@ -188,6 +210,7 @@ impl SocpAllocator {
             bq2,
             q0,
             hessian,
+            columns,
             q,
             solver,
             info: SolveInfo { status: SolverStatus::Unsolved, iterations: 0, solve_time: 0.0 },
@@ -222,7 +245,9 @@ impl SocpAllocator {
     pub fn allocate(&mut self, wrench: &Wrench) -> Result<Allocation, Error> {
         check_wrench(wrench)?;
         let q = self.q0 - self.bq2 * wrench;
-        self.q.copy_from_slice(q.as_slice());
+        for (qk, &j) in self.q.iter_mut().zip(&self.columns) {
+            *qk = q[j];
+        }
         if self.solver.update_q(&self.q).is_err() {
             return self.fallback(wrench);
         }
@@ -230,17 +255,30 @@ impl SocpAllocator {
         self.solver.solve();
         let sol = &self.solver.solution;
         self.info = SolveInfo { status: sol.status, iterations: sol.iterations, solve_time: sol.solve_time };
-        if !ALLOWED_STATUSES.contains(&sol.status) || sol.x.len() != VARS || !sol.x.iter().all(|x| x.is_finite()) {
+        if !ALLOWED_STATUSES.contains(&sol.status)
+            || sol.x.len() != self.columns.len()
+            || !sol.x.iter().all(|x| x.is_finite())
+        {
             return self.fallback(wrench);
         }
-        let mut v = Vars::from_column_slice(&sol.x);
+        let mut v = Vars::zeros();
+        for (&x, &j) in sol.x.iter().zip(&self.columns) {
+            v[j] = x;
+        }
         if self.fast.violation(&v) > ACCEPT_VIOLATION {
             return self.fallback(wrench);
         }
-        if let Some(p) = self.polish(&v, wrench) {
+        // What is returned without a polish: the answer snapped onto the
+        // limits. The polish must beat that, not the unsnapped answer, which
+        // may sit up to 1e-7 N outside a limit and gain from it.
+        let mut snapped = v;
+        self.snap(&mut snapped);
+        let reference = self.objective(&snapped, wrench);
+        if let Some(p) = self.polish(&v, wrench, reference) {
             v = p;
+        } else {
+            v = snapped;
         }
-        self.snap(&mut v);
         // Never worse than the real-time allocator on this problem's own
         // objective: a reduced-accuracy answer (AlmostSolved) can be.
         let fast = self.fast.allocate(wrench)?;
@@ -267,12 +305,20 @@ impl SocpAllocator {
     /// the directions only ε curves that is ~1e-3 N off the optimum. Taking
     /// the limits within `NEAR` of active as equalities (each active cone
     /// linearised at the current point, n·(X, Y) = T_max, with its curvature
-    /// times its multiplier in the Lagrangian's Hessian: six SQP steps), the KKT system of the equality-constrained QP is solved
-    /// exactly. Limits whose multiplier has the wrong sign are dropped and it
-    /// is solved again; a limit the answer breaks is added. The answer is kept
-    /// only if it is feasible to 1e-8 N (then snapped onto the limits)
-    /// and no worse than the solver's.
-    fn polish(&self, v0: &Vars, wrench: &Wrench) -> Option<Vars> {
+    /// times its multiplier in the Lagrangian's Hessian: six SQP steps), the
+    /// KKT system of the equality-constrained QP is solved exactly. Limits
+    /// whose multiplier has the wrong sign are dropped and it is solved
+    /// again; a limit the answer breaks is added. The answer is kept only if
+    /// it is feasible to 1e-8 N and, snapped onto the limits, no worse (to
+    /// 1e-12 of the objective, its rounding) than `reference`, the solver's
+    /// answer snapped the same way. Comparing with the unsnapped answer, as
+    /// this did first, refused polishes that were right: that answer may sit
+    /// up to 1e-7 N outside a limit and gain from it (measured on 20 000
+    /// wrenches, half of them saturated, all five rotor configurations: 270
+    /// refused polishes with the settings of [`SocpAllocator::with_fast`],
+    /// 38 with clarabel's defaults; now 4, and there the polished point is
+    /// worse than the solver's by 1e-11 of the objective at most).
+    fn polish(&self, v0: &Vars, wrench: &Wrench, reference: f64) -> Option<Vars> {
         const NEAR: f64 = 1e-2;
         let lim = *self.fast.limits();
         let t = lim.tan_tilt();
@@ -405,9 +451,12 @@ impl SocpAllocator {
                         continue;
                     }
                     None => {
-                        let ok =
-                            self.fast.violation(&v) <= 1e-8 && self.objective(&v, wrench) <= self.objective(v0, wrench);
-                        return ok.then_some(v);
+                        // Both sides snapped onto the limits, the comparison
+                        // to the objective's rounding (1e-12 of it).
+                        let feasible = self.fast.violation(&v) <= 1e-8;
+                        self.snap(&mut v);
+                        let better = self.objective(&v, wrench) <= reference + 1e-12 * (1.0 + reference.abs());
+                        return (feasible && better).then_some(v);
                     }
                 }
             }
@@ -450,21 +499,32 @@ impl SocpAllocator {
     }
 }
 
+/// The components of v that clarabel solves for: X then Y of every working
+/// rotor. A failed rotor's X_f = Y_f = 0 is substituted rather than posed
+/// as two equality rows: the same problem with a KKT system of 25 rows
+/// instead of 35.
+fn solver_columns(fast: &FastAllocator) -> Vec<usize> {
+    let working: Vec<usize> = (0..ROTORS).filter(|&i| Some(i) != fast.failed()).collect();
+    working.iter().copied().chain(working.iter().map(|&i| ROTORS + i)).collect()
+}
+
 /// P (upper triangle), A, b and the cones of the SOCP (module docs), in
-/// clarabel's form  Av + s = b, s ∈ K.
+/// clarabel's form  Ax + s = b, s ∈ K, over the variables x = v[columns].
 fn problem(
     fast: &FastAllocator,
     hessian: &SMatrix<f64, VARS, VARS>,
+    columns: &[usize],
 ) -> (CscMatrix<f64>, CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>) {
+    let n = columns.len();
     let (mut pi, mut pj, mut pv) = (vec![], vec![], vec![]);
-    for j in 0..VARS {
-        for i in 0..=j {
-            pi.push(i);
-            pj.push(j);
-            pv.push(2.0 * hessian[(i, j)]);
+    for b in 0..n {
+        for a in 0..=b {
+            pi.push(a);
+            pj.push(b);
+            pv.push(2.0 * hessian[(columns[a], columns[b])]);
         }
     }
-    let p = CscMatrix::new_from_triplets(VARS, VARS, pi, pj, pv);
+    let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
 
     let lim = fast.limits();
     let t = lim.tan_tilt();
@@ -475,41 +535,37 @@ fn problem(
         aj.push(c);
         av.push(x);
     };
-    let active: Vec<usize> = (0..ROTORS).filter(|&i| Some(i) != fast.failed()).collect();
-    // Zero cone: Fx = −ΣY = 0 (sign irrelevant), the failed rotor's X and Y.
-    for &i in &active {
-        put(row, ROTORS + i, 1.0);
+    // Working rotor k (in `columns` order) has X at column k, Y at nw + k.
+    let nw = n / 2;
+    // Zero cone: Fx = −ΣY = 0 (sign irrelevant).
+    for k in 0..nw {
+        put(row, nw + k, 1.0);
     }
     b.push(0.0);
     row += 1;
-    if let Some(f) = fast.failed() {
-        put(row, f, 1.0);
-        put(row + 1, ROTORS + f, 1.0);
-        b.extend([0.0, 0.0]);
-        row += 2;
-    }
     let zeros = row;
-    // Nonnegative cone: s = b − Av ≥ 0.
-    for &i in &active {
-        put(row, i, -1.0); // X_i − T_min ≥ 0
-        put(row + 1, i, -t); // tX_i − Y_i ≥ 0
-        put(row + 1, ROTORS + i, 1.0);
-        put(row + 2, i, -t); // tX_i + Y_i ≥ 0
-        put(row + 2, ROTORS + i, -1.0);
+    // Nonnegative cone: s = b − Ax ≥ 0.
+    for k in 0..nw {
+        let (x, y) = (k, nw + k);
+        put(row, x, -1.0); // X_i − T_min ≥ 0
+        put(row + 1, x, -t); // tX_i − Y_i ≥ 0
+        put(row + 1, y, 1.0);
+        put(row + 2, x, -t); // tX_i + Y_i ≥ 0
+        put(row + 2, y, -1.0);
         b.extend([-lim.t_min, 0.0, 0.0]);
         row += 3;
     }
     let nonneg = row - zeros;
     // Second-order cones: s = (T_max, X_i, Y_i).
-    for &i in &active {
-        put(row + 1, i, -1.0);
-        put(row + 2, ROTORS + i, -1.0);
+    for k in 0..nw {
+        put(row + 1, k, -1.0);
+        put(row + 2, nw + k, -1.0);
         b.extend([lim.t_max, 0.0, 0.0]);
         row += 3;
     }
-    let a = CscMatrix::new_from_triplets(row, VARS, ai, aj, av);
+    let a = CscMatrix::new_from_triplets(row, n, ai, aj, av);
     let mut cones = vec![SupportedConeT::ZeroConeT(zeros), SupportedConeT::NonnegativeConeT(nonneg)];
-    cones.extend(active.iter().map(|_| SupportedConeT::SecondOrderConeT(3)));
+    cones.extend((0..nw).map(|_| SupportedConeT::SecondOrderConeT(3)));
     (p, a, b, cones)
 }
 

@@ -221,13 +221,19 @@ impl Limits {
 
     /// min(β, the largest step keeping (X, Y) + step·(dX, dY) inside the
     /// limits), for a start inside them (a start outside by rounding gives 0
-    /// unless the move heads back in). A limit is solved for (a division, a
-    /// square root for the cone) only when the point at β is past it: most
-    /// rotors block nothing, and this runs for every free rotor at every
-    /// desaturation step.
+    /// unless the move heads back in). This runs for every free rotor at
+    /// every desaturation step, and most rotors block nothing: when the
+    /// point at β is inside every limit, so is the whole step (the set is
+    /// convex) and nothing is solved; otherwise a limit is solved for (a
+    /// division, a square root for the cone) only when the point at β is
+    /// past it.
     #[inline]
     fn step_limit(&self, x: f64, y: f64, dx: f64, dy: f64, beta: f64) -> f64 {
         let t = self.tan_tilt;
+        let (ex, ey) = (x + beta * dx, y + beta * dy);
+        if ex >= self.t_min && libm::fabs(ey) <= t * ex && ex * ex + ey * ey <= self.t_max * self.t_max {
+            return beta;
+        }
         let mut beta = beta;
         // g + β·h ≥ 0 for the three half-planes; crossed before β only if
         // heading out (h < 0) and g + β·h < 0.
@@ -239,9 +245,9 @@ impl Limits {
         // (x + β dx)² + (y + β dy)² ≤ T²: a β² + 2 b β + c ≤ 0, convex in β
         // with c ≤ 0 at the start, so the cone is crossed before β exactly
         // when the point at β is outside it.
-        let a = dx * dx + dy * dy;
         let (px, py) = (x + beta * dx, y + beta * dy);
-        if a > 0.0 && px * px + py * py > self.t_max * self.t_max {
+        let a = dx * dx + dy * dy;
+        if px * px + py * py > self.t_max * self.t_max && a > 0.0 {
             let b = x * dx + y * dy;
             let c = x * x + y * y - self.t_max * self.t_max;
             let disc = b * b - a * c;
@@ -346,6 +352,8 @@ pub struct FastAllocator {
     working: u8,
     /// B with the failed rotor's columns zeroed.
     b: EffMatrix,
+    /// Its rows, each contiguous (B is column-major).
+    b_rows: [[f64; VARS]; ROWS],
     /// Preferred point v_p.
     preferred: Vars,
     /// [Fz, Mx, My, Mz] of v_p (its Fx is 0: v_p has no tilt).
@@ -415,6 +423,7 @@ impl FastAllocator {
             failed: None,
             working: 0,
             b: *eff.matrix(),
+            b_rows: [[0.0; VARS]; ROWS],
             preferred: Vars::zeros(),
             preferred_wrench: Wrench::zeros(),
             g_all: SMatrix::zeros(),
@@ -470,6 +479,7 @@ impl FastAllocator {
             failed,
             working,
             b,
+            b_rows: core::array::from_fn(|r| core::array::from_fn(|j| b[(r, j)])),
             preferred,
             preferred_wrench: preferred_full.fixed_rows::<4>(0).into_owned(),
             g_all: g_all.fixed_columns::<4>(0).into_owned(),
@@ -531,14 +541,24 @@ impl FastAllocator {
         let mut v = self.preferred;
         // A move is done once what it still wants is below this.
         let done = 1e-12 * (1.0 + max_abs(want.as_slice()));
-        for k in 0..MOVES.len() {
-            self.desaturating_move(&mut v, &want, k, done);
-        }
+        // One copy of the move loop per move (a const parameter): its rows
+        // and their count are constants there.
+        self.desaturating_move::<0>(&mut v, &want, done);
+        self.desaturating_move::<1>(&mut v, &want, done);
+        self.desaturating_move::<2>(&mut v, &want, done);
         Ok(self.finish(v, wrench))
     }
 
+    /// `violation(v) == 0` for every working rotor, short-circuited: each
+    /// comparison is exact as written (the sign of a rounded difference is
+    /// the sign of the difference), so this is the same test.
     fn inside(&self, v: &Vars) -> bool {
-        (0..ROTORS).all(|i| Some(i) == self.failed || self.limits.violation(v[i], v[ROTORS + i]) == 0.0)
+        let lim = &self.limits;
+        (0..ROTORS).all(|i| {
+            let (x, y) = (v[i], v[ROTORS + i]);
+            Some(i) == self.failed
+                || (x >= lim.t_min && libm::fabs(y) <= lim.tan_tilt * x && libm::sqrt(x * x + y * y) <= lim.t_max)
+        })
     }
 
     fn finish(&self, v: Vars, wrench: &Wrench) -> Allocation {
@@ -551,12 +571,13 @@ impl FastAllocator {
         Allocation { v, achieved, undelivered, status }
     }
 
-    /// Row `r` of B times `v`.
+    /// Row `r` of B times `v` (B's rows kept contiguous for this).
     #[inline]
     fn row_times(&self, r: usize, v: &Vars) -> f64 {
+        let row = &self.b_rows[r];
         let mut s = 0.0;
         for j in 0..VARS {
-            s += self.b[(r, j)] * v[j];
+            s += row[j] * v[j];
         }
         s
     }
@@ -565,8 +586,9 @@ impl FastAllocator {
     /// constrained rows where they are (the rest are free). Stays feasible:
     /// each step goes as far as the first blocking rotor allows, that rotor
     /// is frozen and the rest of the step is redistributed over the others.
-    fn desaturating_move(&self, v: &mut Vars, want: &SVector<f64, ROWS>, k: usize, done: f64) {
-        let mv = &MOVES[k];
+    #[inline]
+    fn desaturating_move<const K: usize>(&self, v: &mut Vars, want: &SVector<f64, ROWS>, done: f64) {
+        let (k, mv) = (K, &MOVES[K]);
         let mut free = self.working;
         for _attempt in 0..ROTORS {
             // Δ is zero on the held rows; on the driven ones it is what is

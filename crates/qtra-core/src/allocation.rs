@@ -71,8 +71,8 @@
 //! are computed at construction and on [`FastAllocator::set_failed`]
 //! (≈ 25 µs); an allocation only looks them up: no factorisation, no
 //! square root or division for a rotor that blocks nothing. On the
-//! saturated path that is ≈ 6× faster than solving each redistributed
-//! system on the fly (`BENCHMARKS.md`, allocation).
+//! saturated path that is ≈ 9× faster than solving each redistributed
+//! system on the fly (`BENCHMARKS.md` §6).
 
 use nalgebra::{ArrayStorage, SMatrix, SVector, Vector4};
 

@@ -72,7 +72,9 @@ pub struct SocpSettings {
     /// curvature it adds keeps the optimum well conditioned, so that the
     /// interior-point answer is accurate to ~1e-8 N.
     pub effort: f64,
-    /// Iteration limit. Default 50 (a solve near hover takes 8–12).
+    /// Iteration limit. Default 50 (near hover a solve takes a median of 6
+    /// iterations and at most 8, with rotor 0 failed 8 and at most 21, over
+    /// `benches/alloc.rs`' 20 000 wrenches).
     pub max_iter: u32,
     /// Time limit, s. Default 1 ms, one control period at 1 kHz.
     pub time_limit: f64,

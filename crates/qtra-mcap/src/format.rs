@@ -6,7 +6,7 @@
 //! Why not the `mcap` crate's writer: it serializes every record field by
 //! field through three nested `Write` layers into a streaming zstd encoder,
 //! and that path alone cost more than the simulation being logged
-//! (`BENCHMARKS.md` §6). Here a chunk's records are appended to one `Vec`
+//! (`BENCHMARKS.md` §7). Here a chunk's records are appended to one `Vec`
 //! and compressed in one call. The crate still reads every file in the
 //! tests, and the Python `mcap` reader reads them as Foxglove does.
 

@@ -7,7 +7,7 @@
 //! 2. every schema and channel record, flushed at once so that even a log
 //!    cut short names its topics;
 //! 3. zstd-compressed chunks of messages, log time = simulation time in ns,
-//!    each followed by its message indexes ([`crate::format`]);
+//!    each followed by its message indexes (`format.rs`);
 //! 4. `/metrics` (one message), then the summary and footer written by
 //!    [`LogWriter::finish`].
 //!
@@ -50,7 +50,7 @@ pub struct WriterOptions {
     pub encoding: Encoding,
     /// zstd level of the chunks: 1 … 22 trade speed for size as usual, and
     /// zstd's fast levels below 1 (−1 … −7 here) go faster still; 0 is
-    /// zstd's default (3). Default 1. Measured in `BENCHMARKS.md` §6.
+    /// zstd's default (3). Default 1. Measured in `BENCHMARKS.md` §7.
     pub zstd_level: i32,
     /// [`write_run`] only: fsync the file after finishing it (default
     /// `false`). Every chunk reaches the OS as it closes, which is what

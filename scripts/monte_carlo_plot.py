@@ -2,7 +2,7 @@
 """Plot of the Monte-Carlo robustness study (issue 9).
 
     cargo run --release --example monte_carlo -- 1000 docs
-    python3 scripts/monte_carlo_plot.py docs/monte_carlo_runs.csv docs/monte_carlo.png
+    python3 scripts/monte_carlo_plot.py docs/monte_carlo_runs.csv docs/monte_carlo.png "shipped gains"
 
 Left: per controller and plant, the distribution of the worst-channel
 attitude error over t >= 3 s (degrees, log scale) with the 0.5 deg success
@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 BOUND_DEG = 0.5
 
 
-def main(src: str, dst: str) -> None:
+def main(src: str, dst: str, gains: str = "shipped gains") -> None:
     err = defaultdict(list)
     ok = defaultdict(list)
     order = []
@@ -56,7 +56,7 @@ def main(src: str, dst: str) -> None:
     ax.set_yscale("log")
     ax.set_xticks(np.arange(len(controllers)), controllers)
     ax.set_ylabel("worst-channel |e| for t ≥ 3 s (°)")
-    ax.set_title(f"Monte-Carlo: {n} runs per cell, inertia ±20 %, noise and disturbance seeds")
+    ax.set_title(f"Monte-Carlo, {gains}: {n} runs per cell, inertia ±20 %, noise and disturbance seeds")
     ax.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=colors[p], alpha=0.6) for p in plants]
               + [ax.get_lines()[-1]], labels=plants + ["0.5° bound"], loc="upper left")
     ax.grid(True, which="both", axis="y", alpha=0.3)
@@ -73,4 +73,5 @@ def main(src: str, dst: str) -> None:
 
 if __name__ == "__main__":
     main(sys.argv[1] if len(sys.argv) > 1 else "docs/monte_carlo_runs.csv",
-         sys.argv[2] if len(sys.argv) > 2 else "docs/monte_carlo.png")
+         sys.argv[2] if len(sys.argv) > 2 else "docs/monte_carlo.png",
+         sys.argv[3] if len(sys.argv) > 3 else "shipped gains")

@@ -24,13 +24,14 @@ fn the_draws_stay_inside_the_study_ranges() {
     assert_ne!(study::scenario(1).plant_inertia_scale, study::scenario(2).plant_inertia_scale);
 }
 
-#[test]
-fn twenty_runs_per_controller_and_plant_are_finite_and_reproducible() {
-    let runs = study::study(RUNS).unwrap();
+/// Both gain sets: every run finite, the same on one thread, and the
+/// controller that holds 0.5° in all of them for each set.
+fn check(gains: study::GainSet, robust: ControllerKind) {
+    let runs = study::study(RUNS, gains).unwrap();
     assert_eq!(runs.len(), (RUNS as usize) * ControllerKind::ALL.len() * PlantKind::ALL.len());
     // One thread gives bit-identical results (runs are independent and seeded).
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let again = pool.install(|| study::study(3)).unwrap();
+    let again = pool.install(|| study::study(3, gains)).unwrap();
     for r in &again {
         let same =
             runs.iter().find(|x| x.plant == r.plant && x.controller == r.controller && x.seed == r.seed).unwrap();
@@ -42,7 +43,8 @@ fn twenty_runs_per_controller_and_plant_are_finite_and_reproducible() {
     let cells = study::summarise(&runs);
     for c in &cells {
         eprintln!(
-            "{} {}: {}/{} within 0.5 deg after 3 s, worst error median {:.3} p95 {:.3} max {:.3} deg",
+            "{} gains, {} {}: {}/{} within 0.5 deg after 3 s, worst error median {:.3} p95 {:.3} max {:.3} deg",
+            gains.name(),
             c.plant.name(),
             c.controller.name(),
             c.successes,
@@ -52,8 +54,20 @@ fn twenty_runs_per_controller_and_plant_are_finite_and_reproducible() {
             c.error_deg[2]
         );
     }
-    // The boundary-layer SMC on the nominal model holds 0.5° in every run.
-    let smc_sat =
-        cells.iter().find(|c| c.plant == PlantKind::Nominal && c.controller == ControllerKind::SmcSat).unwrap();
-    assert_eq!(smc_sat.successes, smc_sat.runs);
+    for plant in PlantKind::ALL {
+        let cell = cells.iter().find(|c| c.plant == plant && c.controller == robust).unwrap();
+        assert_eq!(cell.successes, cell.runs, "{} gains, {} on {}", gains.name(), robust.name(), plant.name());
+    }
+}
+
+#[test]
+fn twenty_runs_per_controller_and_plant_with_the_shipped_gains() {
+    // The paper's ANNSMC; the tuned sgn laws are not robust to ±20 % inertia
+    // (their tuning traded it for speed, docs/monte_carlo.md).
+    check(study::GainSet::Shipped, ControllerKind::Annsmc);
+}
+
+#[test]
+fn twenty_runs_per_controller_and_plant_with_the_core_defaults() {
+    check(study::GainSet::CoreDefault, ControllerKind::SmcSat);
 }

@@ -4,11 +4,12 @@
 //! 3 s. See `study.rs` for the draws.
 //!
 //! ```text
-//! cargo run --release --example monte_carlo -- [RUNS=1000] [OUT_DIR=docs]
+//! cargo run --release --example monte_carlo -- [RUNS=1000] [OUT_DIR=docs] [GAINS=shipped|default]
 //! python3 scripts/monte_carlo_plot.py docs/monte_carlo_runs.csv docs/monte_carlo.png
 //! ```
 //!
-//! Writes `OUT_DIR/monte_carlo_runs.csv` (one row per run) and prints the
+//! Writes `OUT_DIR/monte_carlo_runs.csv` (shipped gains) or
+//! `OUT_DIR/monte_carlo_runs_default.csv` (one row per run) and prints the
 //! Markdown table with the wall time and thread count.
 
 use std::io::Write;
@@ -20,13 +21,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let runs: u64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(1000);
     let out = std::path::PathBuf::from(args.next().unwrap_or_else(|| "docs".into()));
+    let gains = match args.next() {
+        None => study::GainSet::Shipped,
+        Some(g) => {
+            study::GainSet::from_name(&g).ok_or_else(|| format!("GAINS must be shipped or default, got {g:?}"))?
+        }
+    };
     let threads = rayon::current_num_threads();
     let start = Instant::now();
-    let results = study::study(runs)?;
+    let results = study::study(runs, gains)?;
     let wall = start.elapsed().as_secs_f64();
 
     std::fs::create_dir_all(&out)?;
-    let path = out.join("monte_carlo_runs.csv");
+    let path = match gains {
+        study::GainSet::Shipped => out.join("monte_carlo_runs.csv"),
+        study::GainSet::CoreDefault => out.join("monte_carlo_runs_default.csv"),
+    };
     let mut f = std::io::BufWriter::new(std::fs::File::create(&path)?);
     writeln!(f, "plant,controller,seed,inertia_scale,max_err_roll_rad,max_err_pitch_rad,max_err_yaw_rad,iae_roll,iae_pitch,iae_yaw,success")?;
     for r in &results {
@@ -51,7 +61,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     f.flush()?;
 
     println!(
-        "{} runs per controller and plant, {} runs of {} s at 1 kHz in {:.1} s wall on {} threads ({:.2} ms per run-thread)\n",
+        "{} gains: {} runs per controller and plant, {} runs of {} s at 1 kHz in {:.1} s wall on {} threads ({:.2} ms per run-thread)\n",
+        gains.name(),
         runs,
         results.len(),
         study::DURATION,

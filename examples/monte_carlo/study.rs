@@ -12,6 +12,9 @@
 //!   scaled per channel by U[0.5, 1.5], ω = π·U[0.5, 2] rad/s and
 //!   t_b = U[4, 7] s.
 //!
+//! The controllers fly one [`GainSet`]: the shipped (tuned) gains that
+//! `qtra.simulate(gains=None)` uses, or the core's hand-picked defaults.
+//!
 //! Success: every channel's true attitude within 0.5° of the reference for
 //! all t ≥ 3 s (the worst |e| over that window is the run's error figure).
 //! Runs are independent and seeded, so the result is the same for any
@@ -100,12 +103,44 @@ impl Sink for MaxError {
     }
 }
 
-/// Run `seed` of `controller` on `plant`.
-pub fn run_one(controller: ControllerKind, plant: PlantKind, seed: u64) -> Result<Run, Error> {
+/// Which parameters the controllers fly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GainSet {
+    /// `qtra::tune::shipped_gains`: the M-CBDCS-tuned set of `data/tuned.json`,
+    /// what `qtra.simulate(gains=None)` flies.
+    Shipped,
+    /// `AnyGains::default_for`: the core's hand-picked defaults.
+    CoreDefault,
+}
+
+impl GainSet {
+    /// `"shipped"` or `"default"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            GainSet::Shipped => "shipped",
+            GainSet::CoreDefault => "default",
+        }
+    }
+
+    /// By [`name`](Self::name).
+    pub fn from_name(name: &str) -> Option<Self> {
+        [GainSet::Shipped, GainSet::CoreDefault].into_iter().find(|g| g.name() == name)
+    }
+
+    fn of(self, controller: ControllerKind) -> AnyGains {
+        match self {
+            GainSet::Shipped => qtra::tune::shipped_gains(controller),
+            GainSet::CoreDefault => AnyGains::default_for(controller),
+        }
+    }
+}
+
+/// Run `seed` of `controller` with `gains` on `plant`.
+pub fn run_one(controller: ControllerKind, gains: GainSet, plant: PlantKind, seed: u64) -> Result<Run, Error> {
     let params = Params::default();
     let s = scenario(seed);
     let config = SimConfig { dt: 1e-3, duration: DURATION, seed };
-    let c = AnyGains::default_for(controller).build(&params.inertia)?;
+    let c = gains.of(controller).build(&params.inertia)?;
     let p = AnyPlant::new(plant, &params, &s)?;
     let mut sim = Simulation::new(c, p, s, &params, config)?;
     let mut sink = (MetricsAccumulator::new(&s, config.dt, sim.steps()), MaxError { max: [0.0; 3] });
@@ -117,12 +152,12 @@ pub fn run_one(controller: ControllerKind, plant: PlantKind, seed: u64) -> Resul
 
 /// `runs` runs of every controller on every plant, in parallel on rayon's
 /// current pool; ordered by plant, controller, seed.
-pub fn study(runs: u64) -> Result<Vec<Run>, Error> {
+pub fn study(runs: u64, gains: GainSet) -> Result<Vec<Run>, Error> {
     let jobs: Vec<(PlantKind, ControllerKind, u64)> = PlantKind::ALL
         .iter()
         .flat_map(|&p| ControllerKind::ALL.iter().flat_map(move |&c| (0..runs).map(move |i| (p, c, i))))
         .collect();
-    jobs.par_iter().map(|&(p, c, i)| run_one(c, p, i)).collect()
+    jobs.par_iter().map(|&(p, c, i)| run_one(c, gains, p, i)).collect()
 }
 
 /// The q-quantile (0..1) of finite-or-not values, NaN sorted last (as +inf).

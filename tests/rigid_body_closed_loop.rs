@@ -8,10 +8,14 @@ use qtra::core::runner::{run, Trajectory};
 const STEP_DEG: [f64; 3] = [3.0, 1.0, 2.0];
 
 fn run_on(plant: PlantKind, kind: ControllerKind, scenario: ScenarioKind) -> Trajectory {
+    run_with(plant, AnyGains::default_for(kind), scenario)
+}
+
+fn run_with(plant: PlantKind, gains: AnyGains, scenario: ScenarioKind) -> Trajectory {
     let params = Params::default();
     let scenario = Scenario::new(scenario);
     let plant = AnyPlant::new(plant, &params, &scenario).unwrap();
-    let controller = AnyGains::default_for(kind).build(&params.inertia).unwrap();
+    let controller = gains.build(&params.inertia).unwrap();
     run(controller, plant, &scenario, &params, SimConfig::default()).unwrap()
 }
 
@@ -32,20 +36,37 @@ fn tail_error(traj: &Trajectory, seconds: f64) -> [f64; 3] {
 #[test]
 fn every_controller_holds_the_step_case() {
     for kind in ControllerKind::ALL {
-        let traj = run_on(PlantKind::RigidBody, kind, ScenarioKind::Step);
-        let m = traj.metrics.as_ref().unwrap();
-        let sse = m.get("steady_state_error").unwrap();
-        let tail = tail_error(&traj, 3.0);
-        assert!(traj.state.iter().all(|v| v.is_finite()), "{}", kind.name());
-        for ch in 0..3 {
-            let step = STEP_DEG[ch].to_radians();
-            // Held: mean error of the last second within 10 % of the step and
-            // never more than 20 % off over the last 3 s. (Plain sgn-SMC
-            // limit-cycles in yaw through the 50 ms tilt servos at about
-            // ±0.28°, 14 % of the 2° step; the smooth laws settle to < 1e-3°.)
-            assert!(sse[ch] < 0.10 * step, "{} ch {ch}: steady-state error {}", kind.name(), sse[ch]);
-            assert!(tail[ch] < 0.20 * step, "{} ch {ch}: tail error {}", kind.name(), tail[ch]);
-        }
+        assert_holds_step(kind, &run_on(PlantKind::RigidBody, kind, ScenarioKind::Step));
+    }
+}
+
+#[test]
+fn the_shipped_gains_hold_the_step_case_except_cnnsmc() {
+    // What `qtra.simulate(c, "step", plant="rigid_body")` flies. The tuned
+    // cnnsmc (gamma up to 3181, tuned on the nominal model) limit-cycles at
+    // the torque limit through the rotor and tilt-servo lags: pitch ends
+    // 0.27 deg off its 1 deg step (README "Results"); its default gains hold.
+    for kind in ControllerKind::ALL.into_iter().filter(|&k| k != ControllerKind::Cnnsmc) {
+        assert_holds_step(kind, &run_with(PlantKind::RigidBody, qtra::tune::shipped_gains(kind), ScenarioKind::Step));
+    }
+    let cnnsmc = run_with(PlantKind::RigidBody, qtra::tune::shipped_gains(ControllerKind::Cnnsmc), ScenarioKind::Step);
+    let sse = cnnsmc.metrics.as_ref().unwrap().get("steady_state_error").unwrap();
+    assert!(sse[1] > 0.10 * STEP_DEG[1].to_radians(), "cnnsmc now holds the step: update this test and the README");
+}
+
+fn assert_holds_step(kind: ControllerKind, traj: &Trajectory) {
+    let m = traj.metrics.as_ref().unwrap();
+    let sse = m.get("steady_state_error").unwrap();
+    let tail = tail_error(traj, 3.0);
+    assert!(traj.state.iter().all(|v| v.is_finite()), "{}", kind.name());
+    for ch in 0..3 {
+        let step = STEP_DEG[ch].to_radians();
+        // Held: mean error of the last second within 10 % of the step and
+        // never more than 20 % off over the last 3 s. (Plain sgn-SMC
+        // limit-cycles in yaw through the 50 ms tilt servos at about
+        // ±0.28°, 14 % of the 2° step; the smooth laws settle to < 1e-3°.)
+        assert!(sse[ch] < 0.10 * step, "{} ch {ch}: steady-state error {}", kind.name(), sse[ch]);
+        assert!(tail[ch] < 0.20 * step, "{} ch {ch}: tail error {}", kind.name(), tail[ch]);
     }
 }
 

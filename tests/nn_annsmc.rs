@@ -106,14 +106,13 @@ fn mu_settles_at_the_margin_on_the_undisturbed_step() {
 
 /// A constant matched disturbance d is recovered by the residual ℜ̃, and μ_N
 /// settles at |d|/η + margin (the ideal factor μ* of the default reading).
-#[test]
-fn residual_and_mu_learn_a_constant_matched_disturbance() {
-    let d = Vec3::new(0.6, -0.4, 0.25);
+/// The step case under a constant matched disturbance d, 4 s: the final
+/// residual ℜ̃ (checked to estimate d within 5 % + 0.01) and μ_N.
+fn learn_constant_disturbance(g: AnnsmcGains, d: Vec3) -> Vec3 {
     let scenario = Scenario {
         disturbance: Some(Disturbance { a: Vec3::zeros(), omega: 0.0, b: d, t_b: 0.0 }),
         ..Scenario::new(ScenarioKind::Step)
     };
-    let g = AnnsmcGains::default();
     let config = SimConfig { duration: 4.0, ..Default::default() };
     let mut mu_end = Vec3::zeros();
     let sim = simulate(annsmc(g), scenario, config, |s| mu_end = s.status.mu);
@@ -125,6 +124,16 @@ fn residual_and_mu_learn_a_constant_matched_disturbance() {
             residual[k],
             d[k]
         );
+    }
+    mu_end
+}
+
+#[test]
+fn residual_and_mu_learn_a_constant_matched_disturbance() {
+    let d = Vec3::new(0.6, -0.4, 0.25);
+    let g = AnnsmcGains::default();
+    let mu_end = learn_constant_disturbance(g, d);
+    for k in 0..3 {
         let ideal = d[k].abs() / g.eta[k] + g.margin[k];
         assert!((mu_end[k] - ideal).abs() < 0.05, "channel {k}: mu {} vs ideal {ideal}", mu_end[k]);
     }
@@ -134,23 +143,9 @@ fn residual_and_mu_learn_a_constant_matched_disturbance() {
 /// whole disturbance, and the switching term only covers the margin.
 #[test]
 fn fed_forward_residual_leaves_only_the_margin_to_the_switching_term() {
-    let d = Vec3::new(0.6, -0.4, 0.25);
-    let scenario = Scenario {
-        disturbance: Some(Disturbance { a: Vec3::zeros(), omega: 0.0, b: d, t_b: 0.0 }),
-        ..Scenario::new(ScenarioKind::Step)
-    };
     let g = AnnsmcGains { rho: Vec3::repeat(1.0), ..Default::default() };
-    let config = SimConfig { duration: 4.0, ..Default::default() };
-    let mut mu_end = Vec3::zeros();
-    let sim = simulate(annsmc(g), scenario, config, |s| mu_end = s.status.mu);
-    let residual = sim.controller().residual();
+    let mu_end = learn_constant_disturbance(g, Vec3::new(0.6, -0.4, 0.25));
     for k in 0..3 {
-        assert!(
-            (residual[k] - d[k]).abs() < 0.05 * d[k].abs() + 0.01,
-            "channel {k}: residual {} vs {}",
-            residual[k],
-            d[k]
-        );
         assert!((mu_end[k] - g.margin[k]).abs() < 0.03, "channel {k}: mu {} vs margin {}", mu_end[k], g.margin[k]);
     }
 }

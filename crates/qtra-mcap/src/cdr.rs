@@ -13,10 +13,10 @@
 //!   `{sec, nanosec}`), which Foxglove's 3D panel takes as a transform;
 //! - `/metrics` has one `Axes` field per metric name instead of a map.
 //!
-//! Why it exists: a 1 kHz sample is 45 doubles. As JSON text (shortest
-//! round-trip digits) that is ≈ 1.1 kB, whose formatting alone costs ~6× the
-//! simulation that produced it; as CDR it is 384 bytes copied little-endian
-//! (see `BENCHMARKS.md`, MCAP section).
+//! Why it exists: a 1 kHz sample is 42 doubles (nominal plant). As JSON
+//! text (shortest round-trip digits) that is ≈ 1.3 kB, whose formatting
+//! alone costs ~6× the simulation that produced it; as CDR it is 384 bytes
+//! copied little-endian (`BENCHMARKS.md` §7).
 //!
 //! Layout (OMG CDR, plain, little-endian, as ROS 2's Fast-DDS writes it): a
 //! 4-byte encapsulation header `00 01 00 00`, then the fields in order, each

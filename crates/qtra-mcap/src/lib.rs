@@ -5,7 +5,7 @@
 //! were written from. Two encodings of the same messages ([`Encoding`]):
 //! JSON with JSON Schemas and a `foxglove.FrameTransform` on `/tf` (the
 //! default, [`messages`]), or ROS 2 messages in CDR with a
-//! `foxglove_msgs/msg/FrameTransform` ([`cdr`]) — a third of the time,
+//! `foxglove_msgs/msg/FrameTransform` ([`cdr`]) — a quarter of the writing time,
 //! for long or many runs. The reader takes either.
 //!
 //! | topic | content | when |

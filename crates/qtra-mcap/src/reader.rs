@@ -173,7 +173,7 @@ fn read(bytes: &[u8], lenient: bool) -> Result<Recovered, LogError> {
         match record {
             Record::Metadata(m) if m.name == METADATA_NAME => metadata = Some(m.metadata),
             Record::Channel(c) => {
-                let encoding = Encoding::ALL.into_iter().find(|e| e.name() == c.message_encoding);
+                let encoding = Encoding::from_name(&c.message_encoding).ok();
                 topics.insert(c.id, (c.topic, encoding));
             }
             Record::Message { header, data } => {

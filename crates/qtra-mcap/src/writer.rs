@@ -40,8 +40,8 @@ use crate::messages::{self, log_time_ns, MetricsMsg, Row};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WriterOptions {
     /// Close, write and flush a chunk once its uncompressed messages reach
-    /// this many bytes (default 256 KiB, ≈ 0.1 s of a 1 kHz run in JSON,
-    /// ≈ 0.4 s in CDR). The bound on what a crash can lose.
+    /// this many bytes (default 256 KiB, ≈ 0.2 s of a 1 kHz run in JSON,
+    /// ≈ 0.5 s in CDR). The bound on what a crash can lose.
     pub chunk_bytes: u64,
     /// … or once it spans this much log (simulation) time, s (default 1 s):
     /// a slow run still reaches the disk at least once per simulated second.
@@ -96,7 +96,8 @@ pub enum Encoding {
     #[default]
     Json,
     /// ROS 2 messages (`ros2msg` schemas), CDR-encoded ([`crate::cdr`]):
-    /// a third of the time; NaN and ±∞ kept as they are;
+    /// a quarter of JSON's writing time, 14–17 % smaller files; NaN and ±∞
+    /// kept as they are;
     /// `foxglove_msgs/msg/FrameTransform` on `/tf`.
     Cdr,
 }
@@ -184,6 +185,9 @@ const METRICS: u16 = 4;
 const ACTUATORS: u16 = 5;
 const CHANNELS: usize = 6;
 
+/// MCAP compression name of every chunk.
+const COMPRESSION: &str = "zstd";
+
 /// Writes one run, sample by sample, to any [`Write`].
 pub struct LogWriter<W: Write> {
     out: Option<Counted<W>>,
@@ -205,10 +209,10 @@ pub struct LogWriter<W: Write> {
     compressed: Vec<u8>,
     record: Vec<u8>,
     chunk_indexes: Vec<format::ChunkIndex>,
+    /// Messages written per channel id (the statistics record's counts).
     counts: [u64; CHANNELS],
-    bounds: Option<(u64, u64)>,
+    samples: u64,
     last_ns: Option<u64>,
-    stats: WriteStats,
     failed: Option<String>,
 }
 
@@ -228,8 +232,7 @@ impl<W: Write> LogWriter<W> {
         options.validate()?;
         qtra_core::error::positive("dt", info.dt)?;
         qtra_core::error::positive("duration", info.duration)?;
-        let zstd = zstd::bulk::Compressor::new(options.zstd_level)
-            .map_err(|e| LogError::Write { bytes_written: 0, source: io::Error::other(format!("zstd: {e}")) })?;
+        let zstd = zstd::bulk::Compressor::new(options.zstd_level).map_err(|e| zstd_error(0, e))?;
         let defs: Vec<(&'static str, &'static str, Vec<u8>)> = match options.encoding {
             Encoding::Json => messages::schemas()
                 .into_iter()
@@ -301,21 +304,26 @@ impl<W: Write> LogWriter<W> {
             record: Vec::new(),
             chunk_indexes: Vec::new(),
             counts: [0; CHANNELS],
-            bounds: None,
+            samples: 0,
             last_ns: None,
-            stats: WriteStats::default(),
             failed: None,
         })
     }
 
     /// Bytes the output has accepted so far.
     pub fn bytes_written(&self) -> u64 {
-        self.out.as_ref().map_or(self.stats.bytes, |o| o.bytes)
+        self.out.as_ref().map_or(0, |o| o.bytes)
     }
 
     /// Counts so far (bytes: accepted by the output so far).
     pub fn stats(&self) -> WriteStats {
-        WriteStats { bytes: self.bytes_written(), ..self.stats }
+        WriteStats {
+            samples: self.samples,
+            messages: self.counts.iter().sum(),
+            chunks: self.chunk_indexes.len() as u64,
+            bytes: self.bytes_written(),
+            dropped: 0,
+        }
     }
 
     /// Logs sample `row`: `/attitude`, `/control`, `/actuators` (when the
@@ -354,7 +362,7 @@ impl<W: Write> LogWriter<W> {
         if let Some(tf) = row.frame_transform(ns) {
             self.put(TF, seq, ns, &tf)?;
         }
-        self.stats.samples += 1;
+        self.samples += 1;
         self.last_ns = Some(ns);
         // Close the chunk between samples, never inside one, so that a
         // recovered prefix always holds whole samples.
@@ -387,10 +395,8 @@ impl<W: Write> LogWriter<W> {
         format::end_message(&mut self.chunk, at);
         self.index[usize::from(channel)].push((log_time, at as u64));
         self.counts[usize::from(channel)] += 1;
-        let widen = |b: Option<(u64, u64)>| b.map_or((log_time, log_time), |(s, e)| (s.min(log_time), e.max(log_time)));
-        self.chunk_bounds = Some(widen(self.chunk_bounds));
-        self.bounds = Some(widen(self.bounds));
-        self.stats.messages += 1;
+        self.chunk_bounds =
+            Some(self.chunk_bounds.map_or((log_time, log_time), |(s, e)| (s.min(log_time), e.max(log_time))));
         Ok(())
     }
 
@@ -411,10 +417,7 @@ impl<W: Write> LogWriter<W> {
         let out = self.out.as_mut().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
         self.compressed.clear();
         self.compressed.reserve(zstd::zstd_safe::compress_bound(self.chunk.len()));
-        self.zstd.compress_to_buffer(&self.chunk, &mut self.compressed).map_err(|e| LogError::Write {
-            bytes_written: out.bytes,
-            source: io::Error::other(format!("zstd: {e}")),
-        })?;
+        self.zstd.compress_to_buffer(&self.chunk, &mut self.compressed).map_err(|e| zstd_error(out.bytes, e))?;
         let offset = out.bytes;
         self.record.clear();
         format::chunk(
@@ -424,7 +427,7 @@ impl<W: Write> LogWriter<W> {
                 end_time,
                 uncompressed_size: self.chunk.len() as u64,
                 uncompressed_crc: crc32fast::hash(&self.chunk),
-                compression: "zstd",
+                compression: COMPRESSION,
                 records: &self.compressed,
             },
         );
@@ -442,11 +445,10 @@ impl<W: Write> LogWriter<W> {
             length,
             message_index_offsets,
             message_index_length: self.record.len() as u64 - length,
-            compression: "zstd",
+            compression: COMPRESSION,
             compressed_size: self.compressed.len() as u64,
             uncompressed_size: self.chunk.len() as u64,
         });
-        self.stats.chunks += 1;
         Ok(())
     }
 
@@ -477,8 +479,7 @@ impl<W: Write> LogWriter<W> {
         let mut out = self.out.take().ok_or_else(|| LogError::Thread("writer already finished".into()))?;
         let tail = self.summary(out.bytes);
         out.put(&tail)?;
-        self.stats.bytes = out.bytes;
-        Ok((self.stats, out.inner))
+        Ok((WriteStats { bytes: out.bytes, ..self.stats() }, out.inner))
     }
 
     /// The data end, summary, summary offsets, footer and closing magic of a
@@ -498,7 +499,9 @@ impl<W: Write> LogWriter<W> {
         group(&mut b, op::CHANNEL, &|b| self.channels.iter().for_each(|c| format::channel(b, c)));
         let counts: Vec<(u16, u64)> =
             self.counts.iter().enumerate().filter(|(_, &n)| n > 0).map(|(id, &n)| (id as u16, n)).collect();
-        let (start_time, end_time) = self.bounds.unwrap_or((0, 0));
+        // Every message is in a chunk: the log's time span is the chunks'.
+        let start_time = self.chunk_indexes.iter().map(|c| c.start_time).min().unwrap_or(0);
+        let end_time = self.chunk_indexes.iter().map(|c| c.end_time).max().unwrap_or(0);
         let stats = format::Statistics {
             schemas: self.schemas.len() as u16,
             channels: self.channels.len() as u32,
@@ -534,6 +537,11 @@ impl<W: Write> LogWriter<W> {
     pub fn finish(self, metrics: Option<&Metrics>) -> Result<WriteStats, LogError> {
         self.finish_into_inner(metrics).map(|(s, _)| s)
     }
+}
+
+/// A zstd failure, reported as a write failure after `bytes_written` bytes.
+fn zstd_error(bytes_written: u64, e: io::Error) -> LogError {
+    LogError::Write { bytes_written, source: io::Error::other(format!("zstd: {e}")) }
 }
 
 // Dropped without `finish`, a writer writes nothing more: the open chunk is

@@ -9,7 +9,7 @@
 //! - `update`: the controller's `update` alone, fed the measurement and
 //!   reference of its own closed loop (so branches see real data);
 //! - `step`: one `Simulation::step` — measurement, reference, update, clamp,
-//!   sample, RK4 of the nominal plant — the whole of `MODEL.md` §4.
+//!   sample, RK4 of the nominal plant — the whole of `docs/MODEL.md` §4.
 //!
 //! Each step is bracketed by two `Instant::now()` reads (clock_gettime on
 //! the TSC clocksource, no rdtsc). The timer's own cost is measured in the

@@ -1,6 +1,6 @@
 //! The Rust side of the "what users would otherwise write" comparison
 //! (`scripts/bench_python.py`): `smc_sat` on Case 1 (`step`) with the
-//! nominal plant, 10 s at 1 kHz (`MODEL.md` §4), timed two ways —
+//! nominal plant, 10 s at 1 kHz (`docs/MODEL.md` §4), timed two ways —
 //! `runner::run` (stores the whole trajectory, as `qtra.simulate` does) and
 //! the metrics-only loop — and the trajectory written out so the Python
 //! script can check its numpy loop and `solve_ivp` against it.

@@ -1,8 +1,8 @@
-//! Prints the `MODEL.md` §7 metrics of every controller on every scenario of
+//! Prints the `docs/MODEL.md` §7 metrics of every controller on every scenario of
 //! the nominal plant with the shipped (M-CBDCS-tuned) gains of
 //! `data/tuned.json`: `cargo run --release --example metrics_table`.
 //!
-//! `-- --plant rigid_body` flies the rigid-body plant of `MODEL.md` §3
+//! `-- --plant rigid_body` flies the rigid-body plant of `docs/MODEL.md` §3
 //! instead (actuators behind control allocation), `-- --plant both` puts the
 //! two plants' rows side by side.
 

@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """qtra against what a user would otherwise write, timed in one run.
 
-The closed loop of MODEL.md §4 — smc_sat (c = 5, η = 2, φ_b = 0.02, the
+The closed loop of docs/MODEL.md §4 — smc_sat (c = 5, η = 2, φ_b = 0.02, the
 shipped gains) on Case 1 (`step`: x0 = 0, reference (3°, 1°, 2°)) with the
-nominal model of MODEL.md §2, u clamped to (12, 12, 4) N·m, h = 1 ms,
+nominal model of docs/MODEL.md §2, u clamped to (12, 12, 4) N·m, h = 1 ms,
 10 s — written three ways:
 
 * qtra: `qtra.simulate("smc_sat", "step")` when the Python package is
@@ -40,7 +40,7 @@ from scipy.integrate import solve_ivp
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# MODEL.md §1 Table 1 and the project's torque limits.
+# docs/MODEL.md §1 Table 1 and the project's torque limits.
 IXX, IYY, IZZ, IXZ = 4.568, 3.109, 2.796, 0.028
 INERTIA = np.array([[IXX, 0.0, -IXZ], [0.0, IYY, 0.0], [-IXZ, 0.0, IZZ]])
 DELTA = IXX * IZZ - IXZ * IXZ
@@ -54,7 +54,7 @@ H = 1e-3
 
 
 def f_gyro(w):
-    """f(ω) = −I⁻¹(ω × Iω), MODEL.md §2."""
+    """f(ω) = −I⁻¹(ω × Iω), docs/MODEL.md §2."""
     return -(GAMMA @ np.cross(w, INERTIA @ w))
 
 

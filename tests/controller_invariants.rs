@@ -1,4 +1,4 @@
-//! Behaviours of the baseline controllers (`MODEL.md` §5), named as sentences.
+//! Behaviours of the baseline controllers (`docs/MODEL.md` §5), named as sentences.
 
 use proptest::prelude::*;
 use qtra::core::controller::sgn;

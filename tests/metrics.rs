@@ -1,4 +1,4 @@
-//! The streaming metrics of `MODEL.md` §7 against closed forms.
+//! The streaming metrics of `docs/MODEL.md` §7 against closed forms.
 
 use approx::assert_relative_eq;
 use qtra::core::closed_loop::{Sample, Sink};

@@ -1,4 +1,4 @@
-//! Invariants of the nominal model and the integrator (`MODEL.md` §2, §4).
+//! Invariants of the nominal model and the integrator (`docs/MODEL.md` §2, §4).
 
 use approx::assert_relative_eq;
 use proptest::prelude::*;

@@ -1,4 +1,4 @@
-//! Invariants of the paper's ANNSMC (eq 22–28, `MODEL.md` §5) in closed loop:
+//! Invariants of the paper's ANNSMC (eq 22–28, `docs/MODEL.md` §5) in closed loop:
 //! μ_N stays in [0, μ_max] on every step, V = ½s² decreases outside a small
 //! band whenever the switching gain dominates the disturbance (eq 25–26),
 //! the adaptive factor learns what it must dominate, and the paper's central
@@ -40,9 +40,9 @@ fn chattering(gains: AnyGains, kind: ScenarioKind) -> [f64; 3] {
     m.get("chattering").unwrap()
 }
 
-/// The paper's central claim at equal c and η (`MODEL.md` §7 chattering
+/// The paper's central claim at equal c and η (`docs/MODEL.md` §7 chattering
 /// index on `step`): ANNSMC below half of plain SMC, on every channel, for
-/// the shipped defaults, for `MODEL.md`'s default leakage reading (λ = 0),
+/// the shipped defaults, for `docs/MODEL.md`'s default leakage reading (λ = 0),
 /// for other surfaces and switching gains, and with eq (23)'s ℜ_k fed
 /// forward (ρ = 1).
 #[test]

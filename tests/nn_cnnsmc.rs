@@ -1,4 +1,4 @@
-//! Invariants of the classical RBF-network SMC baseline (`MODEL.md` §5):
+//! Invariants of the classical RBF-network SMC baseline (`docs/MODEL.md` §5):
 //! bounded weights on long noisy, disturbed runs, and a working controller.
 
 use proptest::prelude::*;

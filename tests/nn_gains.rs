@@ -1,4 +1,4 @@
-//! The RBF controllers' parameters through the API's `gains` keys (`API.md`).
+//! The RBF controllers' parameters through the API's `gains` keys (`docs/API.md`).
 
 use qtra::core::controller::keys_of;
 use qtra::core::prelude::*;

@@ -1,4 +1,4 @@
-//! Every controller on the rigid-body plant (`MODEL.md` §3): the `step` case
+//! Every controller on the rigid-body plant (`docs/MODEL.md` §3): the `step` case
 //! is held, the actuators stay inside their limits, and the actuator record
 //! reaches the trajectory.
 

@@ -98,7 +98,7 @@ pub fn sched_policy() -> &'static str {
 /// The tuning problem the M-CBDCS benches time: smc_sat's nine gains
 /// (c, η, φ_b per channel) in a box around the shipped ones, cost = the sum
 /// over channels of ITAE + 10⁻³·chattering of a `duration` s Case 1 run at
-/// 1 kHz on the nominal plant — a closed-loop cost as `MODEL.md` §8
+/// 1 kHz on the nominal plant — a closed-loop cost as `docs/MODEL.md` §8
 /// describes (its own problem, so the benches do not depend on which
 /// fitness the tuner ships).
 pub fn tuning_problem(duration: f64) -> qtra::tune::FnProblem<impl Fn(&[f64]) -> f64 + Sync> {

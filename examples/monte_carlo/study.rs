@@ -51,7 +51,7 @@ pub struct Run {
     pub inertia_scale: f64,
     /// max |angle − r| over t ≥ 3 s, per channel, rad (NaN if it diverged).
     pub max_error: [f64; 3],
-    /// IAE over the whole run, per channel (`MODEL.md` §7).
+    /// IAE over the whole run, per channel (`docs/MODEL.md` §7).
     pub iae: [f64; 3],
 }
 

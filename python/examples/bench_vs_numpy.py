@@ -1,7 +1,7 @@
 """How fast is qtra against the loop one would write in numpy?
 
 The same closed loop — smc_sat (the shipped gains) on Case 1 (`step`) with
-the nominal model of MODEL.md §2, u clamped to (12, 12, 4) N·m, classical
+the nominal model of docs/MODEL.md §2, u clamped to (12, 12, 4) N·m, classical
 RK4 with the command held, h = 1 ms, 10 s — run three ways:
 
 1. ``qtra.simulate("smc_sat", "step")`` (Rust, every sample recorded, the
@@ -36,7 +36,7 @@ TARGET = np.radians([3.0, 1.0, 2.0])
 
 
 def numpy_loop(c, eta, phi, duration=10.0, h=1e-3):
-    """MODEL.md §4 with the smc_sat law of §5, one numpy step at a time."""
+    """docs/MODEL.md §4 with the smc_sat law of §5, one numpy step at a time."""
     n = int(round(duration / h))
     x = np.zeros(6)
     states = np.empty((n, 6))

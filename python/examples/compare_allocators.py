@@ -1,4 +1,4 @@
-"""Comparing the control allocators of the tilt-rotor (MODEL.md §3).
+"""Comparing the control allocators of the tilt-rotor (docs/MODEL.md §3).
 
 For a grid of wanted roll and pitch moments (Mx, My) at hover thrust
 (Fz = m·g) and a small yaw moment, every available allocation method —

@@ -1,7 +1,7 @@
 """Tuning ANNSMC with M-CBDCS and plotting its convergence.
 
 Section 3.2.1 of the paper: the RBF networks' centres, widths and weights
-(and c, η) of ANNSMC searched by M-CBDCS (MODEL.md §8) on the closed-loop
+(and c, η) of ANNSMC searched by M-CBDCS (docs/MODEL.md §8) on the closed-loop
 cost of qtra_tune (ITAE with chattering and saturation penalties), then the
 supervised eq (28) fit of the networks alone. Plots the best fitness per
 iteration of both and compares the tuned controller with the shipped one on

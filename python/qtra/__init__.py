@@ -9,7 +9,7 @@ Every function here is a thin typed front of the native module
 ``qtra._qtra``: the work happens in Rust, with the GIL released, and the
 result arrays are numpy views of Rust's own buffers (no copy). Invalid input
 raises :class:`QtraError` (a ``ValueError``) whose message names the argument
-and the value. The public surface is ``shared/spec/API.md``.
+and the value. The public surface is ``API.md``.
 
 >>> import qtra
 >>> res = qtra.simulate("smc_sat", "step", duration=1.0)
@@ -85,12 +85,12 @@ def simulate(
     faults: Sequence[Mapping[str, object]] | None = None,
     log_encoding: Literal["json", "cdr"] = "json",
 ) -> SimResult:
-    """Run one closed loop (MODEL.md §4) and return every sample and the metrics.
+    """Run one closed loop (docs/MODEL.md §4) and return every sample and the metrics.
 
     Args:
         controller: a name from :data:`CONTROLLERS`.
-        scenario: a name from :data:`SCENARIOS` (the paper's four cases, MODEL.md §6).
-        plant: ``"nominal"`` (MODEL.md §2) or ``"rigid_body"`` (§3) where available
+        scenario: a name from :data:`SCENARIOS` (the paper's four cases, docs/MODEL.md §6).
+        plant: ``"nominal"`` (docs/MODEL.md §2) or ``"rigid_body"`` (§3) where available
             (see :data:`PLANTS`).
         dt: step h in seconds (default 1 ms, 1 kHz).
         duration: simulated time in seconds; N = round(duration/dt) samples.
@@ -192,7 +192,7 @@ def allocate(
     method: str = "socp",
     failed_rotor: int | None = None,
 ) -> AllocResult:
-    """Control allocation of the tilt-rotor (MODEL.md §3).
+    """Control allocation of the tilt-rotor (docs/MODEL.md §3).
 
     Args:
         wrench: the desired [Fz, Mx, My, Mz] (N, N·m).
@@ -226,7 +226,7 @@ def minimize(
     seed: int = 0,
     threads: int | None = None,
 ) -> MinimizeResult:
-    """Minimise a function on a box with M-CBDCS (MODEL.md §8) or the
+    """Minimise a function on a box with M-CBDCS (docs/MODEL.md §8) or the
     single-swarm global-best PSO baseline.
 
     Args:
@@ -259,7 +259,7 @@ def tune(
     fitness: str = "closed_loop",
     progress: bool = False,
 ) -> TuneResult:
-    """Tune a controller's gains with M-CBDCS (MODEL.md §8).
+    """Tune a controller's gains with M-CBDCS (docs/MODEL.md §8).
 
     Args:
         controller: a name from :data:`CONTROLLERS`.

@@ -1,5 +1,5 @@
 """Stubs of the native module ``qtra._qtra`` (crates/qtra-py). Import
-``qtra`` instead: its functions give these their API.md defaults."""
+``qtra`` instead: its functions give these their docs/API.md defaults."""
 
 import os
 from collections.abc import Callable, Mapping, Sequence
@@ -20,7 +20,7 @@ class QtraError(ValueError):
     """Invalid input; the message names the argument and the offending value."""
 
 class SimResult:
-    """One closed-loop run, N samples recorded as in MODEL.md §4."""
+    """One closed-loop run, N samples recorded as in docs/MODEL.md §4."""
 
     @property
     def t(self) -> npt.NDArray[np.float64]: ...  # (N,) s

@@ -1,4 +1,4 @@
-"""The metrics table of a set of runs (MODEL.md §7), as Markdown and CSV,
+"""The metrics table of a set of runs (docs/MODEL.md §7), as Markdown and CSV,
 with the best controller per row marked, and a plain stderr progress bar."""
 
 from __future__ import annotations
@@ -78,7 +78,7 @@ def write_markdown(runs: Runs, path: Path, preamble: str = "") -> None:
     """One table per scenario, the best value of each row in bold."""
     table = rows(runs)
     controllers = list(next(iter(runs.values())))
-    lines = ["# qtra metrics (MODEL.md §7)", ""]
+    lines = ["# qtra metrics (docs/MODEL.md §7)", ""]
     if preamble:
         lines += [preamble, ""]
     lines += ["Best value per row in **bold** (every metric is better lower). Errors use the true state.", ""]

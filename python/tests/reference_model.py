@@ -1,4 +1,4 @@
-"""A straightforward numpy re-implementation of MODEL.md §2, §4, §5 and §6,
+"""A straightforward numpy re-implementation of docs/MODEL.md §2, §4, §5 and §6,
 written from the spec text alone (not from the Rust code), for checking the
 Rust closed loop sample by sample.
 
@@ -12,7 +12,7 @@ import numpy as np
 
 DEG = np.pi / 180.0
 IXX, IYY, IZZ, IXZ = 4.568, 3.109, 2.796, 0.028  # Table 1, kg m^2
-U_MAX = np.array([12.0, 12.0, 4.0])  # MODEL.md §1, N m
+U_MAX = np.array([12.0, 12.0, 4.0])  # docs/MODEL.md §1, N m
 
 
 def inertia(scale: float = 1.0) -> np.ndarray:
@@ -21,7 +21,7 @@ def inertia(scale: float = 1.0) -> np.ndarray:
 
 
 class Model:
-    """ẍ_rates = f(ω) + Γ u + ℜ,  f(ω) = −I⁻¹(ω × Iω),  Γ = I⁻¹ (MODEL.md §2)."""
+    """ẍ_rates = f(ω) + Γ u + ℜ,  f(ω) = −I⁻¹(ω × Iω),  Γ = I⁻¹ (docs/MODEL.md §2)."""
 
     def __init__(self, scale: float = 1.0) -> None:
         self.I = inertia(scale)
@@ -32,7 +32,7 @@ class Model:
 
 
 def reference(scenario: str, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """r, ṙ, r̈ (rad) of MODEL.md §6."""
+    """r, ṙ, r̈ (rad) of docs/MODEL.md §6."""
     a = np.array([3.0, 1.0, 2.0]) * DEG
     if scenario != "tracking":
         return a, np.zeros(3), np.zeros(3)
@@ -56,7 +56,7 @@ def disturbance(scenario: str, t: float) -> np.ndarray:
 
 
 class SmcSat:
-    """u = Γ⁻¹(−c⊙ė + r̈ − f(y) − η⊙sat(s/φ)), s = c⊙e + ė (MODEL.md §5)."""
+    """u = Γ⁻¹(−c⊙ė + r̈ − f(y) − η⊙sat(s/φ)), s = c⊙e + ė (docs/MODEL.md §5)."""
 
     def __init__(self, gains: dict) -> None:
         self.c, self.eta, self.phi = (np.asarray(gains[k], float) for k in ("c", "eta", "phi"))
@@ -74,7 +74,7 @@ class Dipid:
 
     ``conditional_integration``: the core's extra anti-windup on plants with
     actuators (crates/qtra-core/src/controller/dipid.rs; the nominal loop,
-    which is what MODEL.md §5 defines, never uses it): on a channel whose
+    which is what docs/MODEL.md §5 defines, never uses it): on a channel whose
     command fell short upward at the previous step, I is not let fall;
     downward, not let rise. Off by default.
     """
@@ -100,7 +100,7 @@ class Dipid:
 
 
 def closed_loop(controller, scenario: str, dt: float, duration: float, noise: np.ndarray | None = None):
-    """MODEL.md §4: y = x + n; r; u = clamp(ctrl); record; x ← RK4(x, u, t, h).
+    """docs/MODEL.md §4: y = x + n; r; u = clamp(ctrl); record; x ← RK4(x, u, t, h).
 
     ``noise`` (N, 6), if given, is the n_k to add (taken from a Rust run,
     whose generator this file does not re-implement). Returns state (N, 6)

@@ -1,4 +1,4 @@
-"""The public surface of API.md: names, shapes, dtypes, zero-copy arrays."""
+"""The public surface of docs/API.md: names, shapes, dtypes, zero-copy arrays."""
 
 import inspect
 
@@ -28,7 +28,7 @@ def test_qtra_error_is_a_value_error():
 def test_simulate_signature_is_the_api_one():
     sig = inspect.signature(qtra.simulate)
     params = sig.parameters
-    # API.md's parameters in its order; later ones are additions (faults=, log_encoding=).
+    # docs/API.md's parameters in its order; later ones are additions (faults=, log_encoding=).
     assert list(params)[:8] == ["controller", "scenario", "plant", "dt", "duration", "seed", "gains", "log"]
     assert list(params)[8:] == ["faults", "log_encoding"]
     for name, default in [("faults", None), ("log_encoding", "json")]:
@@ -156,7 +156,7 @@ def test_annsmc_alone_is_meaningful_on_tracking():
     if "annsmc" not in qtra.CONTROLLERS:
         pytest.skip("annsmc not in this build")
     res = qtra.simulate("annsmc", "tracking")
-    assert np.all(res.mu >= 0)  # MODEL.md §5: μ_N ≥ 0 at all times
+    assert np.all(res.mu >= 0)  # docs/MODEL.md §5: μ_N ≥ 0 at all times
     assert np.all(np.isfinite(res.mu))
     assert np.all(res.metrics["max_tracking_error_pct"] < 5.0)
 

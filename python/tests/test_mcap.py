@@ -204,7 +204,7 @@ def test_rigid_body_actuators(logs):
             m = json.loads(message.data)
             for key in ("rotor_speed", "tilt", "rotor_speed_cmd", "tilt_cmd"):
                 assert set(m[key]) == {"rotor0", "rotor1", "rotor2", "rotor3"}
-            # MODEL.md §1: rotor speed range 100-900 rad/s, tilt range +-15 deg
+            # docs/MODEL.md §1: rotor speed range 100-900 rad/s, tilt range +-15 deg
             assert all(100.0 - 1e-9 <= v <= 900.0 + 1e-9 for v in m["rotor_speed"].values())
             assert all(abs(v) <= math.radians(15.0) + 1e-9 for v in m["tilt"].values())
             statuses.add(m["status"])

@@ -1,4 +1,4 @@
-"""MODEL.md §7 metrics recomputed in numpy from the returned arrays equal the
+"""docs/MODEL.md §7 metrics recomputed in numpy from the returned arrays equal the
 metrics Rust streamed during the run."""
 
 import numpy as np

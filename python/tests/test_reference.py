@@ -1,5 +1,5 @@
 """The Rust closed loop against an independent numpy re-implementation of
-MODEL.md (reference_model.py): same trajectories to 1e-9 rad."""
+docs/MODEL.md (reference_model.py): same trajectories to 1e-9 rad."""
 
 import numpy as np
 import pytest
@@ -18,7 +18,7 @@ def test_rust_closed_loop_matches_numpy_reimplementation(controller, scenario):
     # n_k = measured − state, so everything downstream is re-computed.
     noise = res.measured - res.state if scenario == "noise" else None
     if noise is not None:
-        assert np.abs(noise).max() <= 0.01 + 1e-15  # MODEL.md §6: clipped to ±0.01
+        assert np.abs(noise).max() <= 0.01 + 1e-15  # docs/MODEL.md §6: clipped to ±0.01
         assert np.abs(noise).max() > 0.005
     law = LAWS[controller]({k: v for k, v in res.gains.items()})
     state, control = ref.closed_loop(law, scenario, res.dt, res.duration, noise)
@@ -32,7 +32,7 @@ def test_rust_closed_loop_matches_numpy_reimplementation(controller, scenario):
 
 
 def test_numpy_model_matches_the_written_out_equations():
-    """The matrix form of f(ω) in reference_model agrees with MODEL.md §2's
+    """The matrix form of f(ω) in reference_model agrees with docs/MODEL.md §2's
     Stevens & Lewis constants (so the reference is not wrong in the same way)."""
     m = ref.Model()
     rng = np.random.default_rng(0)

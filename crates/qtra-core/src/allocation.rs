@@ -1,9 +1,9 @@
 //! Control allocation of the tilt-rotor: from a wanted wrench to four thrusts
-//! and four tilts (`MODEL.md` §3), and the real-time allocator.
+//! and four tilts (`docs/MODEL.md` §3), and the real-time allocator.
 //!
 //! # Rotor geometry (project choice, eq (3) generalised to one tilt per rotor)
 //!
-//! Body frame X^b forward, Y^b left, Z^b up (`MODEL.md` §1). Rotor i sits in
+//! Body frame X^b forward, Y^b left, Z^b up (`docs/MODEL.md` §1). Rotor i sits in
 //! the plane of the centre of mass at
 //!
 //! ```text

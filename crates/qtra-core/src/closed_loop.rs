@@ -1,4 +1,4 @@
-//! The closed-loop step of `MODEL.md` §4, in exactly this order:
+//! The closed-loop step of `docs/MODEL.md` §4, in exactly this order:
 //!
 //! 1. measurement y_k = x_k + n_k (then any injected sensor fault);
 //! 2. reference r_k, ṙ_k, r̈_k = ref(t_k), analytic;
@@ -97,7 +97,7 @@ pub struct Sample {
 /// (undelivered beyond 1e-6 of the wrench).
 ///
 /// The torque clamp of step 3 is deliberately not fed back: on the nominal
-/// plant the loop must stay exactly `MODEL.md` §4–§5 (DIPID's anti-windup is
+/// plant the loop must stay exactly `docs/MODEL.md` §4–§5 (DIPID's anti-windup is
 /// its |I| ≤ I_max clamp there), so that an independent implementation of
 /// the spec reproduces it to rounding. Real actuators are where integrators
 /// wind up, and that is what this reports.

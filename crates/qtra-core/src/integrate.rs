@@ -1,4 +1,4 @@
-//! Fixed-step classical Runge–Kutta 4 (`MODEL.md` §4).
+//! Fixed-step classical Runge–Kutta 4 (`docs/MODEL.md` §4).
 //!
 //! The input `u` is held over the step (zero-order hold, as a digital
 //! controller does); anything time-varying inside the dynamics (the

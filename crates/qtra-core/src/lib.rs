@@ -2,7 +2,7 @@
 //!
 //! The real-time core of qtra: everything a flight computer would run, with
 //! no heap and no `std` — the QTRA attitude model of eq (9)–(13) (corrected,
-//! see `MODEL.md` §2), fixed-step RK4, the scenarios of Section 4, the
+//! see `docs/MODEL.md` §2), fixed-step RK4, the scenarios of Section 4, the
 //! controllers of Section 3 and its baselines, the closed loop and streaming
 //! metrics.
 //!

@@ -1,4 +1,4 @@
-//! The metrics of `MODEL.md` §7, per channel, as streaming accumulators: a
+//! The metrics of `docs/MODEL.md` §7, per channel, as streaming accumulators: a
 //! [`MetricsAccumulator`] is a [`Sink`] that keeps a few numbers per channel
 //! and no history, so it runs inside the allocation-free loop.
 //!

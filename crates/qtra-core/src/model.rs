@@ -1,4 +1,4 @@
-//! The nominal QTRA attitude model, eq (9)–(13) as corrected by `MODEL.md` §2.
+//! The nominal QTRA attitude model, eq (9)–(13) as corrected by `docs/MODEL.md` §2.
 //!
 //! ```text
 //! ẍ_rates = f(ω) + Γ·u + ℜ(t),   ω = (p, q, r) = (φ̇, θ̇, ψ̇)
@@ -54,7 +54,7 @@ impl NominalModel {
         -(self.gamma * omega.cross(&(self.tensor * omega)))
     }
 
-    /// f(ω) written out with the Stevens & Lewis constants (`MODEL.md` §2);
+    /// f(ω) written out with the Stevens & Lewis constants (`docs/MODEL.md` §2);
     /// agrees with [`NominalModel::f`] to rounding. Kept as the readable form
     /// the paper's eq (9)–(11) intend, and as a check on the matrix form.
     pub fn f_written_out(&self, omega: &Vec3) -> Vec3 {

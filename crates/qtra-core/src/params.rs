@@ -1,5 +1,5 @@
 //! Aircraft parameters: Table 1 of the paper plus the project's documented
-//! choices (`MODEL.md` §1).
+//! choices (`docs/MODEL.md` §1).
 //!
 //! Table 1 gives mass and inertia only. Everything the rigid-body plant and
 //! the allocators need beyond that (torque limits, arm lengths, thrust
@@ -39,7 +39,7 @@ impl Inertia {
         self.ixx * self.izz - self.ixz * self.ixz
     }
 
-    /// The tensor as a matrix (`MODEL.md` §1).
+    /// The tensor as a matrix (`docs/MODEL.md` §1).
     #[inline]
     pub fn matrix(&self) -> Mat3 {
         Mat3::new(self.ixx, 0.0, -self.ixz, 0.0, self.iyy, 0.0, -self.ixz, 0.0, self.izz)

@@ -15,7 +15,7 @@ use crate::params::Params;
 use crate::plant::Plant;
 use crate::scenario::Scenario;
 
-/// A whole run, `MODEL.md` §4 step 4, row-major.
+/// A whole run, `docs/MODEL.md` §4 step 4, row-major.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Trajectory {
     /// t_k, (N,).
@@ -53,7 +53,7 @@ pub struct Trajectory {
     pub undelivered: Vec<f64>,
     /// Allocation status per sample, (N,).
     pub allocation_status: Vec<AllocStatus>,
-    /// `MODEL.md` §7 metrics of the run.
+    /// `docs/MODEL.md` §7 metrics of the run.
     pub metrics: Option<Metrics>,
 }
 

@@ -1,4 +1,4 @@
-//! The paper's four cases as data (`MODEL.md` §6).
+//! The paper's four cases as data (`docs/MODEL.md` §6).
 //!
 //! A [`Scenario`] is a reference signal plus what the world adds: sensor
 //! noise, an external disturbance Ψ(t) and a perturbed plant inertia. The four

@@ -14,7 +14,7 @@
 //! | `/control` | u_k, s_k (eq 17), ṡ estimate, μ_N (eq 22), integrator, fault, saturation | every sample |
 //! | `/actuators` | rotor speeds, tilts (actual, commanded), undelivered wrench, allocation status | every sample, on the rigid-body plant |
 //! | `/tf` | `world` → `body` rotation, q = qz(ψ)⊗qy(θ)⊗qx(φ) ([`quat`]) | every sample |
-//! | `/metrics` | the `MODEL.md` §7 metrics per channel | once, at t = N·h |
+//! | `/metrics` | the `docs/MODEL.md` §7 metrics per channel | once, at t = N·h |
 //! | metadata `qtra.run` | controller, scenario, plant, dt, duration, seed, gains | at the head |
 //!
 //! Log time = simulation time, round(t_k·10⁹) ns. The message layout and the

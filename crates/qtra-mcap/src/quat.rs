@@ -18,7 +18,7 @@
 //!
 //! This q is the orientation of `body` in `world` that
 //! `foxglove.FrameTransform.rotation` expects (it maps a point in the child
-//! frame to the parent frame). Both frames are z-up (`MODEL.md` §1: body X
+//! frame to the parent frame). Both frames are z-up (`docs/MODEL.md` §1: body X
 //! forward along the lever, Z up; inertial east-north-up), which is also
 //! Foxglove's convention, so the 3D panel shows the attitude as flown.
 //! w is kept ≥ 0 (q and −q are the same rotation).

@@ -1,5 +1,5 @@
 //! `allocate` and `effectiveness`: control allocation of the tilt-rotor
-//! (`MODEL.md` §3), from a wanted wrench [Fz, Mx, My, Mz] to four thrusts and
+//! (`docs/MODEL.md` §3), from a wanted wrench [Fz, Mx, My, Mz] to four thrusts and
 //! four tilts, through the core's allocators.
 //!
 //! Both are [`qtra_alloc::allocate`]: `method="socp"` the constrained optimum
@@ -51,7 +51,7 @@ fn wrench(obj: &Bound<'_, PyAny>) -> Result<Wrench, Error> {
     Ok(Wrench::new(v[0], v[1], v[2], v[3]))
 }
 
-/// One allocation; the arguments are those of `qtra.allocate` (`API.md`).
+/// One allocation; the arguments are those of `qtra.allocate` (`docs/API.md`).
 #[pyfunction]
 pub fn allocate<'py>(
     py: Python<'py>,

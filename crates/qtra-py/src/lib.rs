@@ -5,7 +5,7 @@
 //! ([`Python::detach`]) and hands the result vectors to numpy without copying
 //! (a `Vec<f64>` becomes the buffer of an `ndarray::Array`, which becomes the
 //! numpy array's base object). There is no control or simulation logic here:
-//! every number comes from `qtra_core` (closed loop `MODEL.md` §4, metrics §7).
+//! every number comes from `qtra_core` (closed loop `docs/MODEL.md` §4, metrics §7).
 //!
 //! Errors: every refusal of the core ([`qtra_core::Error`]) and every bad
 //! Python argument becomes `qtra.QtraError` (a `ValueError`) through the one
@@ -15,7 +15,7 @@
 //! bug, never an answer.
 //!
 //! The public, typed surface is `python/qtra/__init__.py`, which re-exports
-//! this module (`API.md`).
+//! this module (`docs/API.md`).
 #![warn(missing_docs)]
 
 use pyo3::prelude::*;

@@ -1,4 +1,4 @@
-//! `minimize`: M-CBDCS or the global-best PSO baseline (`qtra_tune`, `MODEL.md`
+//! `minimize`: M-CBDCS or the global-best PSO baseline (`qtra_tune`, `docs/MODEL.md`
 //! §8) on a built-in test function or a Python callable, GIL released.
 //!
 //! A Python callable is evaluated by re-attaching to the interpreter for each
@@ -86,7 +86,7 @@ impl Observer for StopOnError<'_> {
     }
 }
 
-/// One minimisation; the arguments are those of `qtra.minimize` (`API.md`).
+/// One minimisation; the arguments are those of `qtra.minimize` (`docs/API.md`).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 pub fn minimize<'py>(

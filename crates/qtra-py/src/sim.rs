@@ -1,4 +1,4 @@
-//! `simulate`: one closed-loop run (`MODEL.md` §4) through
+//! `simulate`: one closed-loop run (`docs/MODEL.md` §4) through
 //! [`qtra_core::runner::run`], its records handed to numpy without a copy.
 
 use numpy::ndarray::{Array1, Array2};
@@ -129,7 +129,7 @@ fn gains_context(e: qtra_core::Error) -> Error {
     }
 }
 
-/// The array shape a gains key is shown with (API.md: the RBF's centres
+/// The array shape a gains key is shown with (docs/API.md: the RBF's centres
 /// 3×4×2, widths and weights 3×4; per-channel vectors (3,)). Any shape with
 /// the same number of values is accepted on input.
 pub fn key_shape(key: &str, len: usize) -> Vec<usize> {
@@ -264,8 +264,8 @@ pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimRes
 }
 
 /// One closed-loop run; the arguments are those of `qtra.simulate`
-/// (`API.md`), all passed explicitly by the typed Python wrapper
-/// (`faults`, beyond API.md, see [`crate::faults`]).
+/// (`docs/API.md`), all passed explicitly by the typed Python wrapper
+/// (`faults`, beyond docs/API.md, see [`crate::faults`]).
 #[pyfunction]
 #[pyo3(signature = (controller, scenario, plant, dt, duration, seed, gains, log, faults=None, log_encoding=None))]
 #[allow(clippy::too_many_arguments)]
@@ -353,7 +353,7 @@ pub fn metrics_dict<'py>(py: Python<'py>, m: &qtra_core::metrics::Metrics) -> Py
 }
 
 /// One closed-loop run: numpy arrays of N = round(duration/dt) samples,
-/// recorded as in `MODEL.md` §4 step 4, and the §7 metrics.
+/// recorded as in `docs/MODEL.md` §4 step 4, and the §7 metrics.
 #[pyclass(frozen, module = "qtra", name = "SimResult")]
 pub struct SimResult {
     /// t_k = k·dt, s, (N,).

@@ -1,4 +1,4 @@
-//! `tune`: M-CBDCS on a controller's gains (`qtra_tune::tuning`, `MODEL.md`
+//! `tune`: M-CBDCS on a controller's gains (`qtra_tune::tuning`, `docs/MODEL.md`
 //! §8), GIL released, on a per-call rayon pool (fork-safe).
 //!
 //! `fitness="closed_loop"`: the closed-loop cost of `qtra_tune::tuning`
@@ -42,7 +42,7 @@ fn scenarios(obj: &Bound<'_, PyAny>) -> Result<Vec<ScenarioKind>, Error> {
     Ok(out)
 }
 
-/// Tunes a controller; the arguments are those of `qtra.tune` (`API.md`).
+/// Tunes a controller; the arguments are those of `qtra.tune` (`docs/API.md`).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 pub fn tune<'py>(

@@ -1,7 +1,7 @@
 //! # qtra-tune
 //!
 //! The optimizers of qtra and the tuning of its controllers (Section 3.2.1 of
-//! the paper, `MODEL.md` §8):
+//! the paper, `docs/MODEL.md` §8):
 //!
 //! - [`problem`] / [`solver`]: a small argmin-shaped framework — a box-bounded
 //!   [`Problem`], [`Solver`]s with `init` + `next_iter` on a shared

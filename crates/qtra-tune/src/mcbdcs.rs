@@ -1,5 +1,5 @@
 //! M-CBDCS — multi-community bidirectional-drive collaborative search, the
-//! project's reading (`MODEL.md` §8) of Section 3.2.1 of the paper.
+//! project's reading (`docs/MODEL.md` §8) of Section 3.2.1 of the paper.
 //!
 //! The algorithm's own paper is not available; Steps 1–11 of Section 3.2.1
 //! fix its shape, and the rules below fill it in as a multi-population

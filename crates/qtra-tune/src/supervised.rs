@@ -5,7 +5,7 @@
 //! ```text
 //! f = (1/N) Σ_{n=1..N} Σ_{m=1..M} (y_mn − ŷ_mn)²                       eq (28)
 //! y_mn = clamp(W_mᵀ h_m(X_mn), 0, μ_max,m)                              the network of channel m, eq (22), (27)
-//! ŷ_mn = μ*_mn = min((|ℜ̃_mn| + λ_m|s_mn|)/η_m + margin_m, μ_max,m)     the ideal factor (`MODEL.md` §5)
+//! ŷ_mn = μ*_mn = min((|ℜ̃_mn| + λ_m|s_mn|)/η_m + margin_m, μ_max,m)     the ideal factor (`docs/MODEL.md` §5)
 //! ```
 //!
 //! M = 3 output neurons (one network per channel), X = [s, ṡ̂]. The samples

@@ -27,7 +27,7 @@
 //! ## The closed-loop cost
 //!
 //! Each evaluation is one full closed-loop simulation of the core per
-//! scenario (nominal plant, `MODEL.md` §4, default 10 s at 1 kHz, noise seed
+//! scenario (nominal plant, `docs/MODEL.md` §4, default 10 s at 1 kHz, noise seed
 //! 0), through the streaming [`MetricsAccumulator`], and
 //!
 //! ```text
@@ -35,7 +35,7 @@
 //! ```
 //!
 //! with A the channel's step size (the A term of the tracking signal), the
-//! chattering index of `MODEL.md` §7 (N·m/s) over the channel's torque limit,
+//! chattering index of `docs/MODEL.md` §7 (N·m/s) over the channel's torque limit,
 //! and the share of steps in which the command saturated. Defaults
 //! w_c = 1e-3 s and w_s = 1 ([`CostWeights`]): ITAE leads, a sgn-law SMC's
 //! ≈ 1500 limit-widths per second of chattering weighs about as much as a
@@ -105,7 +105,7 @@ const ANNSMC: &[Tunable] = &[
     lin!("weights", 0.0, 3.0),
 ];
 /// CNNSMC: its gains c, η, γ and W_max; the centres and widths stay the
-/// fixed layout (`MODEL.md` §5: the classical network is not tuned).
+/// fixed layout (`docs/MODEL.md` §5: the classical network is not tuned).
 const CNNSMC: &[Tunable] =
     &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0), log!("gamma", 0.1, 1e4), log!("w_max", 0.001, 10.0)];
 

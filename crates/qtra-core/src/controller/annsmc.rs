@@ -1,6 +1,6 @@
 //! The paper's adaptive neural-network sliding-mode controller (ANNSMC),
 //! eq (22)–(23) with μ_N from one RBF network per channel, eq (27)
-//! (`MODEL.md` §5).
+//! (`docs/MODEL.md` §5).
 //!
 //! ```text
 //! u   = Γ⁻¹(−c⊙ė + r̈ − f(y) − μ_N⊙η⊙sgn(s))                    eq (23), ℜ̂ = 0
@@ -22,7 +22,7 @@
 //! noise-case RMS error grows 17–81-fold.
 //!
 //! **Leakage by the approximation error** (the default reading of
-//! `MODEL.md` §5). Under eq (23), eq (18) gives ṡ = ℜ − μ_N·η·sgn(s), so
+//! `docs/MODEL.md` §5). Under eq (23), eq (18) gives ṡ = ℜ − μ_N·η·sgn(s), so
 //! the disturbance the switching term must dominate is observable as the
 //! residual ℜ̃ = ṡ + μ_N·η·sgn(s). Discretely, the difference s_k − s_{k−1}
 //! was produced by the switching command of step k−1, so
@@ -42,7 +42,7 @@
 //! Ẇ  = γ(ε·h(X) − κ|ε|·W),  W projected onto [0, W_max]
 //! ```
 //!
-//! λ = 0 is exactly `MODEL.md`'s default. λ > 0 (the shipped default) is
+//! λ = 0 is exactly `docs/MODEL.md`'s default. λ > 0 (the shipped default) is
 //! the project's documented extension: it asks the ideal factor for a
 //! proportional reaching rate λ|s| on top of the disturbance bound (the
 //! constant-plus-proportional reaching law of Gao & Hung), so the network
@@ -53,13 +53,13 @@
 //! 1.10 / 0.82 / 0.93 s against 0.83 / 0.80 / 0.84 s and has 39 % more
 //! disturbance-case IAE on roll, at 3–12 % less step chattering.
 //!
-//! **Eq (23)'s ℜ_k** (optional, ρ > 0). `MODEL.md` §5 writes the law with
+//! **Eq (23)'s ℜ_k** (optional, ρ > 0). `docs/MODEL.md` §5 writes the law with
 //! ℜ̂ = 0; the paper's eq (23) keeps −ℜ_k in the bracket and Remark 2 says
 //! the controller estimates it. The residual is that estimate, so ρ ∈ [0, 1]
 //! feeds ρ·ℜ̃ forward: u = Γ⁻¹(v_eq − ρ·ℜ̃ − μ_N·η·sgn(s)). The residual
 //! then adds back the whole correction commanded at k−1, so it still
 //! estimates all of ℜ, and μ* asks the switching term to cover only what is
-//! left, (1 − ρ)|ℜ̃|. ρ = 0 (default) is `MODEL.md`'s law.
+//! left, (1 − ρ)|ℜ̃|. ρ = 0 (default) is `docs/MODEL.md`'s law.
 //!
 //! The leakage κ|ε|W is Narendra's e-modification: it vanishes when the
 //! network is exact and otherwise pulls the weights back, bounding them
@@ -105,7 +105,7 @@ pub struct AnnsmcGains<const H: usize = 4> {
     pub kappa: Vec3,
     /// Margin ≥ 0 of the ideal factor μ* over |ℜ̃|/η (dimensionless).
     pub margin: Vec3,
-    /// Proportional reaching rate λ ≥ 0 in μ*, 1/s (0 = `MODEL.md` default).
+    /// Proportional reaching rate λ ≥ 0 in μ*, 1/s (0 = `docs/MODEL.md` default).
     pub lambda: Vec3,
     /// Projection bound W_max > 0 of every weight.
     pub w_max: Vec3,
@@ -114,7 +114,7 @@ pub struct AnnsmcGains<const H: usize = 4> {
     /// Time constant τ_s ≥ 0 of the ṡ filter, s (0 = raw difference).
     pub tau_s: Vec3,
     /// Fraction ρ ∈ [0, 1] of the residual estimate ℜ̃ fed into the
-    /// equivalent control as eq (23)'s ℜ_k (0 = `MODEL.md`'s law, ℜ̂ = 0).
+    /// equivalent control as eq (23)'s ℜ_k (0 = `docs/MODEL.md`'s law, ℜ̂ = 0).
     pub rho: Vec3,
 }
 

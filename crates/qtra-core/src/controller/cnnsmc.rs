@@ -1,5 +1,5 @@
 //! Classical RBF-network sliding-mode control, the paper's CNNSMC baseline
-//! (`MODEL.md` §5): an RBF network with fixed centres and widths whose
+//! (`docs/MODEL.md` §5): an RBF network with fixed centres and widths whose
 //! weights adapt online by the gradient law Ẇ = γ·s·h(X), no leakage, no
 //! tuning. Its output is the estimate ℜ̂ of the composite disturbance of
 //! eq (12), fed into the equivalent control of eq (19) exactly where the

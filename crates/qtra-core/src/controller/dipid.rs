@@ -9,7 +9,7 @@
 //! cases (|I| stays below 0.05 rad·s), so it only matters under saturation
 //! or faults. Beside it, conditional integration from the actuators'
 //! saturation feedback ([`Controller::set_saturation`], reported only by a
-//! plant with actuators, so the nominal loop stays exactly `MODEL.md` §5):
+//! plant with actuators, so the nominal loop stays exactly `docs/MODEL.md` §5):
 //! on a channel whose torque fell short
 //! upward, I is not let fall (a smaller I raises u), and on one short
 //! downward not let rise. Γ⁻¹ is diagonal up to I_xz, so the channel's sign
@@ -47,7 +47,7 @@ impl DipidGains {
 
 impl Default for DipidGains {
     /// Hand-picked: the error dynamics s³ + k_d s² + k_p s + k_i placed at a
-    /// triple pole at −4 rad/s; I_max = 0.5 rad·s (`MODEL.md` §5).
+    /// triple pole at −4 rad/s; I_max = 0.5 rad·s (`docs/MODEL.md` §5).
     fn default() -> Self {
         DipidGains { kp: Vec3::repeat(48.0), ki: Vec3::repeat(64.0), kd: Vec3::repeat(12.0), i_max: Vec3::repeat(0.5) }
     }

@@ -1,5 +1,5 @@
 //! Every controller's parameters under one type, addressable by the key
-//! names of the Python API's `gains` dict (`API.md`).
+//! names of the Python API's `gains` dict (`docs/API.md`).
 //!
 //! A key maps to a flat slice of `f64` (per-channel vectors are 3 values,
 //! roll/pitch/yaw; the RBF arrays are flattened row-major). This is the one

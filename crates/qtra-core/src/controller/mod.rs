@@ -1,4 +1,4 @@
-//! The attitude controllers behind one [`Controller`] trait (`MODEL.md` §5).
+//! The attitude controllers behind one [`Controller`] trait (`docs/MODEL.md` §5).
 //!
 //! Every law is the equivalent control of eq (19) plus a law-specific
 //! correction, mapped to a torque by Γ⁻¹ (= the nominal inertia tensor):
@@ -72,7 +72,7 @@ impl Default for Status {
 pub trait Controller {
     /// The torque command for measurement `y = [φ, φ̇, θ, θ̇, ψ, ψ̇]` and
     /// reference `r`, with `h` (s) the time since the previous call. The
-    /// caller clamps it to the torque limits (`MODEL.md` §4 step 3).
+    /// caller clamps it to the torque limits (`docs/MODEL.md` §4 step 3).
     fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3;
     /// Back to the state right after construction.
     fn reset(&mut self);
@@ -162,7 +162,7 @@ impl Surface {
     }
 }
 
-/// sgn with sgn(0) = 0 (`MODEL.md` §5).
+/// sgn with sgn(0) = 0 (`docs/MODEL.md` §5).
 #[inline]
 pub fn sgn(x: f64) -> f64 {
     if x > 0.0 {

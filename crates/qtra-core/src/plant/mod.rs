@@ -1,8 +1,8 @@
 //! Plants the closed loop can fly: the [`Plant`] trait and its two truths,
 //!
-//! - [`NominalPlant`]: the attitude model of `MODEL.md` §2 (eq (12)), the
+//! - [`NominalPlant`]: the attitude model of `docs/MODEL.md` §2 (eq (12)), the
 //!   torque command acting directly;
-//! - [`RigidBodyPlant`]: the rigid body of `MODEL.md` §3 with full Euler
+//! - [`RigidBodyPlant`]: the rigid body of `docs/MODEL.md` §3 with full Euler
 //!   kinematics, four lagged rotors and four tilt servos, the torque command
 //!   reaching them through control allocation.
 //!
@@ -64,9 +64,9 @@ pub trait Plant {
 /// The plants, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum PlantKind {
-    /// [`NominalPlant`], `MODEL.md` §2.
+    /// [`NominalPlant`], `docs/MODEL.md` §2.
     Nominal,
-    /// [`RigidBodyPlant`], `MODEL.md` §3.
+    /// [`RigidBodyPlant`], `docs/MODEL.md` §3.
     RigidBody,
 }
 

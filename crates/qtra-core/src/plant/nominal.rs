@@ -1,4 +1,4 @@
-//! The nominal attitude model of `MODEL.md` §2 as a plant (with Case 3's
+//! The nominal attitude model of `docs/MODEL.md` §2 as a plant (with Case 3's
 //! inertia mismatch and ℜ(t)): the torque command acts directly.
 
 use crate::error::Error;

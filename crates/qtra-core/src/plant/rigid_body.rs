@@ -1,4 +1,4 @@
-//! The rigid-body tilt-rotor plant of `MODEL.md` §3: what the paper's
+//! The rigid-body tilt-rotor plant of `docs/MODEL.md` §3: what the paper's
 //! small-angle model of eq (9)–(13) linearises away, as the truth the
 //! controllers face.
 //!

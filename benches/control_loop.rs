@@ -1,6 +1,7 @@
 //! Real-time control-loop timing: one closed-loop step (controller + RK4 on
 //! the nominal plant) and a whole 10 s / 1 kHz run, per controller (every
-//! entry of `ControllerKind::ALL`, so new controllers join by themselves);
+//! entry of `ControllerKind::ALL` and every law of `examples/laws/`, so new
+//! controllers join by themselves);
 //! the RK4 step of both plants (the rigid body's 14-state ẋ alone, and its
 //! `Plant::step`, which also runs the fast allocator); the closed loop on the
 //! rigid-body plant. `cargo bench --bench control_loop`; the allocators have
@@ -9,38 +10,71 @@
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+#[path = "../examples/laws/mod.rs"]
+mod laws;
+
+use criterion::measurement::WallTime;
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkGroup, Criterion, Throughput};
+use qtra::core::controller::{GainSet, Law};
 use qtra::core::nalgebra;
 use qtra::core::plant::RigidBodyDynamics;
 use qtra::core::prelude::*;
 
-fn simulation(kind: ControllerKind, scenario: Scenario, duration: f64) -> Simulation<AnyController, NominalPlant> {
+fn simulation<G: GainSet>(gains: G, scenario: Scenario, duration: f64) -> Simulation<G::Controller, NominalPlant> {
     let params = Params::default();
-    let controller = AnyGains::default_for(kind).build(&params.inertia).unwrap();
+    let controller = gains.build(&params.inertia).unwrap();
     let plant = NominalPlant::new(&params, &scenario).unwrap();
     Simulation::new(controller, plant, scenario, &params, SimConfig { duration, ..SimConfig::default() }).unwrap()
+}
+
+fn bench_step<G: GainSet>(group: &mut BenchmarkGroup<'_, WallTime>, name: &str, gains: G) {
+    // A long run so the step never runs out inside the measurement.
+    let mut sim = simulation(gains, Scenario::new(ScenarioKind::Disturbance), 1.0e5);
+    group.bench_function(name, |b| b.iter(|| black_box(sim.step())));
+}
+
+fn bench_update<G: GainSet>(group: &mut BenchmarkGroup<'_, WallTime>, name: &str, gains: G) {
+    let params = Params::default();
+    let y = State::from([0.01, 0.1, -0.02, 0.05, 0.03, -0.1]);
+    let r = Scenario::new(ScenarioKind::Tracking).reference.sample(0.7);
+    let mut controller = gains.build(&params.inertia).unwrap();
+    group.bench_function(name, |b| b.iter(|| black_box(controller.update(black_box(&y), &r, 1e-3))));
+}
+
+/// Times the closed-loop step of every law of `examples/laws/`.
+struct Steps<'g, 'c>(&'g mut BenchmarkGroup<'c, WallTime>);
+
+impl laws::Visit for Steps<'_, '_> {
+    fn visit<L: Law>(&mut self) {
+        bench_step(self.0, L::NAME, L::Gains::default());
+    }
+}
+
+/// Times the controller update of every law of `examples/laws/`.
+struct Updates<'g, 'c>(&'g mut BenchmarkGroup<'c, WallTime>);
+
+impl laws::Visit for Updates<'_, '_> {
+    fn visit<L: Law>(&mut self) {
+        bench_update(self.0, L::NAME, L::Gains::default());
+    }
 }
 
 fn closed_loop_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("closed_loop_step");
     group.throughput(Throughput::Elements(1));
     for kind in ControllerKind::ALL {
-        // A long run so the step never runs out inside the measurement.
-        let mut sim = simulation(kind, Scenario::new(ScenarioKind::Disturbance), 1.0e5);
-        group.bench_function(kind.name(), |b| b.iter(|| black_box(sim.step())));
+        bench_step(&mut group, kind.name(), AnyGains::default_for(kind));
     }
+    laws::for_each(&mut Steps(&mut group));
     group.finish();
 }
 
 fn controller_update(c: &mut Criterion) {
     let mut group = c.benchmark_group("controller_update");
-    let params = Params::default();
-    let y = State::from([0.01, 0.1, -0.02, 0.05, 0.03, -0.1]);
-    let r = Scenario::new(ScenarioKind::Tracking).reference.sample(0.7);
     for kind in ControllerKind::ALL {
-        let mut controller = AnyGains::default_for(kind).build(&params.inertia).unwrap();
-        group.bench_function(kind.name(), |b| b.iter(|| black_box(controller.update(black_box(&y), &r, 1e-3))));
+        bench_update(&mut group, kind.name(), AnyGains::default_for(kind));
     }
+    laws::for_each(&mut Updates(&mut group));
     group.finish();
 }
 
@@ -121,7 +155,7 @@ fn full_run(c: &mut Criterion) {
     for kind in ControllerKind::ALL {
         group.bench_function(kind.name(), |b| {
             b.iter_batched(
-                || simulation(kind, Scenario::new(ScenarioKind::Tracking), 10.0),
+                || simulation(AnyGains::default_for(kind), Scenario::new(ScenarioKind::Tracking), 10.0),
                 |mut sim| {
                     let scenario = Scenario::new(ScenarioKind::Tracking);
                     let mut m = MetricsAccumulator::new(&scenario, 1e-3, sim.steps());

@@ -14,4 +14,6 @@
 pub use qtra_alloc as alloc;
 pub use qtra_core as core;
 pub use qtra_mcap as mcap;
+pub use qtra_shipped as shipped;
+pub use qtra_sim as sim;
 pub use qtra_tune as tune;

@@ -162,7 +162,7 @@ fn invalid_gains_are_typed_errors_naming_the_argument() {
     let bad = Inertia { ixz: 4.0, ..i };
     assert_eq!(Smc::new(SmcGains::default(), &bad).unwrap_err().arg(), "inertia.ixx*izz-ixz^2");
     let mut g = AnyGains::default_for(ControllerKind::Stsmc);
-    assert!(matches!(g.set("k3", &[1.0; 3]), Err(Error::UnknownName { .. })));
+    assert_eq!(g.set("k3", &[1.0; 3]).unwrap_err().to_string(), "unknown gains key; expected one of: c, k1, k2");
     assert_eq!(g.set("k1", &[1.0; 2]).unwrap_err().to_string(), "k1 must have 3 values, got 2");
 }
 

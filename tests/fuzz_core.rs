@@ -89,7 +89,7 @@ proptest! {
     ) {
         let mut g = AnyGains::default_for(kind);
         let mut at = 0;
-        for (i, &(key, n)) in g.keys().iter().enumerate() {
+        for (i, (key, n)) in g.params().iter().map(|p| (p.name, p.len())).enumerate() {
             if which[i % which.len()] {
                 let v: Vec<f64> = (0..n).map(|j| values[(at + j) % values.len()]).collect();
                 g.set(key, &v).unwrap();

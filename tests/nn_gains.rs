@@ -21,11 +21,11 @@ fn rbf_arrays_have_the_api_shapes() {
         for (key, n) in [("c", 3), ("eta", 3), ("centers", 24), ("widths", 12), ("weights", 12), ("gamma", 3)] {
             assert_eq!(g.get(key).map(|v| v.len()), Some(n), "{} {key}", kind.name());
         }
-        for &(key, n) in keys_of(kind) {
+        for (key, n) in keys_of(kind).iter().map(|p| (p.name, p.len())) {
             assert_eq!(g.get(key).unwrap().len(), n);
-            assert!(g.key_list().contains(key));
+            assert!(g.key_list().to_string().contains(key));
         }
-        assert_eq!(g.key_list().split(", ").count(), keys_of(kind).len());
+        assert_eq!(g.key_list().to_string().split(", ").count(), keys_of(kind).len());
     }
 }
 
@@ -33,7 +33,7 @@ fn rbf_arrays_have_the_api_shapes() {
 fn every_key_round_trips_and_reaches_the_controller() {
     let inertia = Params::default().inertia;
     for kind in [ControllerKind::Annsmc, ControllerKind::Cnnsmc] {
-        for &(key, n) in keys_of(kind) {
+        for (key, n) in keys_of(kind).iter().map(|p| (p.name, p.len())) {
             let mut g = AnyGains::default_for(kind);
             // Small positive values keep every rule; w_max stays above the
             // default initial weights.
@@ -62,7 +62,7 @@ fn wrong_shapes_unknown_keys_and_bad_values_are_typed_errors() {
     let mut g = AnyGains::default_for(ControllerKind::Annsmc);
     assert_eq!(g.set("centers", &[0.0; 8]).unwrap_err(), Error::Shape { arg: "centers", expected: 24, got: 8 });
     assert_eq!(g.set("weights", &[0.0; 3]).unwrap_err(), Error::Shape { arg: "weights", expected: 12, got: 3 });
-    assert!(matches!(g.set("phi", &[1.0; 3]).unwrap_err(), Error::UnknownName { arg: "gains key", .. }));
+    assert!(matches!(g.set("phi", &[1.0; 3]).unwrap_err(), Error::UnknownKey { arg: "gains key", .. }));
     g.set("mu_max", &[1.0, 0.0, 1.0]).unwrap();
     let e = g.validate().unwrap_err();
     assert_eq!(e, Error::invalid_at("mu_max", 1, "finite and > 0", 0.0));

@@ -200,7 +200,7 @@ fn gains_of_every_controller() {
             "gains key",
             &format!("unknown gains key; expected one of: {}", g.key_list()),
         );
-        for &(key, n) in g.keys() {
+        for (key, n) in g.params().iter().map(|p| (p.name, p.len())) {
             let e = g.set(key, &vec![1.0; n + 1]).unwrap_err();
             assert_eq!(e, Error::Shape { arg: key, expected: n, got: n + 1 });
             for bad in [NAN, INF, -1.0] {

@@ -26,7 +26,7 @@ fn the_draws_stay_inside_the_study_ranges() {
 
 /// Both gain sets: every run finite, the same on one thread, and the
 /// controller that holds 0.5° in all of them for each set.
-fn check(gains: study::GainSet, robust: ControllerKind) {
+fn check(gains: study::GainChoice, robust: ControllerKind) {
     let runs = study::study(RUNS, gains).unwrap();
     assert_eq!(runs.len(), (RUNS as usize) * ControllerKind::ALL.len() * PlantKind::ALL.len());
     // One thread gives bit-identical results (runs are independent and seeded).
@@ -64,10 +64,10 @@ fn check(gains: study::GainSet, robust: ControllerKind) {
 fn twenty_runs_per_controller_and_plant_with_the_shipped_gains() {
     // The paper's ANNSMC; the tuned sgn laws are not robust to ±20 % inertia
     // (their tuning traded it for speed, docs/monte_carlo.md).
-    check(study::GainSet::Shipped, ControllerKind::Annsmc);
+    check(study::GainChoice::Shipped, ControllerKind::Annsmc);
 }
 
 #[test]
 fn twenty_runs_per_controller_and_plant_with_the_core_defaults() {
-    check(study::GainSet::CoreDefault, ControllerKind::SmcSat);
+    check(study::GainChoice::CoreDefault, ControllerKind::SmcSat);
 }

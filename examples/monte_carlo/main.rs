@@ -22,9 +22,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let runs: u64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(1000);
     let out = std::path::PathBuf::from(args.next().unwrap_or_else(|| "docs".into()));
     let gains = match args.next() {
-        None => study::GainSet::Shipped,
+        None => study::GainChoice::Shipped,
         Some(g) => {
-            study::GainSet::from_name(&g).ok_or_else(|| format!("GAINS must be shipped or default, got {g:?}"))?
+            study::GainChoice::from_name(&g).ok_or_else(|| format!("GAINS must be shipped or default, got {g:?}"))?
         }
     };
     let threads = rayon::current_num_threads();
@@ -34,8 +34,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     std::fs::create_dir_all(&out)?;
     let path = match gains {
-        study::GainSet::Shipped => out.join("monte_carlo_runs.csv"),
-        study::GainSet::CoreDefault => out.join("monte_carlo_runs_default.csv"),
+        study::GainChoice::Shipped => out.join("monte_carlo_runs.csv"),
+        study::GainChoice::CoreDefault => out.join("monte_carlo_runs_default.csv"),
     };
     let mut f = std::io::BufWriter::new(std::fs::File::create(&path)?);
     writeln!(f, "plant,controller,seed,inertia_scale,max_err_roll_rad,max_err_pitch_rad,max_err_yaw_rad,iae_roll,iae_pitch,iae_yaw,success")?;

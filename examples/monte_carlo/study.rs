@@ -12,7 +12,7 @@
 //!   scaled per channel by U[0.5, 1.5], ω = π·U[0.5, 2] rad/s and
 //!   t_b = U[4, 7] s.
 //!
-//! The controllers fly one [`GainSet`]: the shipped (tuned) gains that
+//! The controllers fly one [`GainChoice`]: the shipped (tuned) gains that
 //! `qtra.simulate(gains=None)` uses, or the core's hand-picked defaults.
 //!
 //! Success: every channel's true attitude within 0.5° of the reference for
@@ -20,16 +20,14 @@
 //! Runs are independent and seeded, so the result is the same for any
 //! number of threads.
 
-use qtra::core::closed_loop::{Sample, SimConfig, Simulation, Sink};
+use qtra::core::closed_loop::SimConfig;
 use qtra::core::controller::{AnyGains, ControllerKind};
-use qtra::core::metrics::MetricsAccumulator;
-use qtra::core::model::angles;
 use qtra::core::params::Params;
 use qtra::core::plant::{AnyPlant, PlantKind};
 use qtra::core::rng::Rng;
 use qtra::core::scenario::{Disturbance, Scenario, ScenarioKind, SensorNoise};
-use qtra::core::{Error, Vec3};
-use rayon::prelude::*;
+use qtra::core::Vec3;
+use qtra::sim::{run_batch, BatchError, RunSpec};
 
 /// Start of the success window, s.
 pub const AFTER: f64 = 3.0;
@@ -86,78 +84,87 @@ pub fn scenario(seed: u64) -> Scenario {
     s
 }
 
-struct MaxError {
-    max: [f64; 3],
-}
-
-impl Sink for MaxError {
-    #[inline]
-    fn record(&mut self, s: &Sample) {
-        if s.t >= AFTER - 1e-9 {
-            let e = angles(&s.x) - s.reference.r;
-            for (m, v) in self.max.iter_mut().zip(e.iter()) {
-                // NaN-propagating: a diverged run must not look settled.
-                *m = if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v.abs()) };
-            }
-        }
-    }
-}
-
 /// Which parameters the controllers fly.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GainSet {
-    /// `qtra::tune::shipped_gains`: the M-CBDCS-tuned set of `data/tuned.json`,
+pub enum GainChoice {
+    /// `qtra::tune::shipped_gains`: the M-CBDCS-tuned set of `qtra-shipped`,
     /// what `qtra.simulate(gains=None)` flies.
     Shipped,
     /// `AnyGains::default_for`: the core's hand-picked defaults.
     CoreDefault,
 }
 
-impl GainSet {
+impl GainChoice {
     /// `"shipped"` or `"default"`.
     pub fn name(self) -> &'static str {
         match self {
-            GainSet::Shipped => "shipped",
-            GainSet::CoreDefault => "default",
+            GainChoice::Shipped => "shipped",
+            GainChoice::CoreDefault => "default",
         }
     }
 
     /// By [`name`](Self::name).
     pub fn from_name(name: &str) -> Option<Self> {
-        [GainSet::Shipped, GainSet::CoreDefault].into_iter().find(|g| g.name() == name)
+        [GainChoice::Shipped, GainChoice::CoreDefault].into_iter().find(|g| g.name() == name)
     }
 
     fn of(self, controller: ControllerKind) -> AnyGains {
         match self {
-            GainSet::Shipped => qtra::tune::shipped_gains(controller),
-            GainSet::CoreDefault => AnyGains::default_for(controller),
+            GainChoice::Shipped => qtra::tune::shipped_gains(controller),
+            GainChoice::CoreDefault => AnyGains::default_for(controller),
         }
     }
 }
 
-/// Run `seed` of `controller` with `gains` on `plant`.
-pub fn run_one(controller: ControllerKind, gains: GainSet, plant: PlantKind, seed: u64) -> Result<Run, Error> {
-    let params = Params::default();
-    let s = scenario(seed);
-    let config = SimConfig { dt: 1e-3, duration: DURATION, seed };
-    let c = gains.of(controller).build(&params.inertia)?;
-    let p = AnyPlant::new(plant, &params, &s)?;
-    let mut sim = Simulation::new(c, p, s, &params, config)?;
-    let mut sink = (MetricsAccumulator::new(&s, config.dt, sim.steps()), MaxError { max: [0.0; 3] });
-    sim.run(&mut sink);
-    let metrics = sink.0.finish();
-    let iae = metrics.get("iae").map(|v| [v[0], v[1], v[2]]).unwrap_or([f64::NAN; 3]);
-    Ok(Run { controller, plant, seed, inertia_scale: s.plant_inertia_scale, max_error: sink.1.max, iae })
+/// The configuration of run `seed`.
+fn spec(seed: u64) -> RunSpec {
+    RunSpec { scenario: scenario(seed), config: SimConfig { dt: 1e-3, duration: DURATION, seed } }
 }
 
-/// `runs` runs of every controller on every plant, in parallel on rayon's
-/// current pool; ordered by plant, controller, seed.
-pub fn study(runs: u64, gains: GainSet) -> Result<Vec<Run>, Error> {
-    let jobs: Vec<(PlantKind, ControllerKind, u64)> = PlantKind::ALL
-        .iter()
-        .flat_map(|&p| ControllerKind::ALL.iter().flat_map(move |&c| (0..runs).map(move |i| (p, c, i))))
-        .collect();
-    jobs.par_iter().map(|&(p, c, i)| run_one(c, gains, p, i)).collect()
+/// `runs` runs (seeds 0..runs) of `controller` with `gains` on `plant`,
+/// through the batch engine on `threads` threads (`None`: every core).
+pub fn runs_of(
+    controller: ControllerKind,
+    gains: GainChoice,
+    plant: PlantKind,
+    runs: u64,
+    threads: Option<usize>,
+) -> Result<Vec<Run>, BatchError> {
+    let params = Params::default();
+    let spec = |i: usize| spec(i as u64);
+    let summaries = run_batch(
+        &gains.of(controller),
+        &params,
+        runs as usize,
+        spec,
+        |p, s| AnyPlant::new(plant, p, s),
+        AFTER,
+        threads,
+    )?;
+    Ok(summaries
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| Run {
+            controller,
+            plant,
+            seed: i as u64,
+            inertia_scale: spec(i).scenario.plant_inertia_scale,
+            max_error: r.max_error_after,
+            iae: r.metrics.get("iae").unwrap_or([f64::NAN; 3]),
+        })
+        .collect())
+}
+
+/// `runs` runs of every controller on every plant; ordered by plant,
+/// controller, seed.
+pub fn study(runs: u64, gains: GainChoice) -> Result<Vec<Run>, BatchError> {
+    let mut all = Vec::new();
+    for p in PlantKind::ALL {
+        for c in ControllerKind::ALL {
+            all.extend(runs_of(c, gains, p, runs, None)?);
+        }
+    }
+    Ok(all)
 }
 
 /// The q-quantile (0..1) of finite-or-not values, NaN sorted last (as +inf).

@@ -35,7 +35,7 @@ fuzz_target!(|data: &[u8]| {
 
     let kind = ControllerKind::ALL[common::byte(data, &mut at) as usize % ControllerKind::ALL.len()];
     let mut g = AnyGains::default_for(kind);
-    for &(key, n) in g.keys() {
+    for (key, n) in g.params().iter().map(|p| (p.name, p.len())) {
         if common::byte(data, &mut at) & 1 == 1 {
             let vals: [f64; 24] = common::floats(data, &mut at);
             g.set(key, &vals[..n]).unwrap();

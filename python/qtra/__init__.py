@@ -9,7 +9,7 @@ Every function here is a thin typed front of the native module
 ``qtra._qtra``: the work happens in Rust, with the GIL released, and the
 result arrays are numpy views of Rust's own buffers (no copy). Invalid input
 raises :class:`QtraError` (a ``ValueError``) whose message names the argument
-and the value. The public surface is ``API.md``.
+and the value. The public surface is ``docs/API.md``.
 
 >>> import qtra
 >>> res = qtra.simulate("smc_sat", "step", duration=1.0)
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping, Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -56,6 +56,7 @@ __all__ = [
     "simulate",
     "simulate_many",
     "default_gains",
+    "gain_parameters",
     "read_log",
     "allocate",
     "effectiveness",
@@ -182,6 +183,15 @@ def read_log(path: str | os.PathLike[str]) -> SimResult:
 def default_gains(controller: str) -> dict[str, np.ndarray]:
     """The shipped parameters of ``controller``, as ``simulate(gains=None)`` uses them."""
     return _qtra.default_gains(controller)
+
+
+def gain_parameters(controller: str) -> list[dict[str, Any]]:
+    """The parameters ``controller`` declares, in key order: each a dict with
+    ``name`` (the ``gains`` key), ``shape``, ``unit``, ``rule`` (what every
+    value must be), ``search`` (``None`` if the tuner keeps it fixed, else
+    ``{"scale": "log" | "linear", "ranges": [(lo, hi), ...]}``, ranges cycled
+    over the values) and ``doc``. The registry of docs/MODEL.md §5."""
+    return _qtra.gain_parameters(controller)
 
 
 

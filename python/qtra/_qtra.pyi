@@ -3,7 +3,7 @@
 
 import os
 from collections.abc import Callable, Mapping, Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -120,6 +120,7 @@ def simulate_many(
     after: float,
 ) -> BatchResult: ...
 def default_gains(controller: str) -> dict[str, npt.NDArray[np.float64]]: ...
+def gain_parameters(controller: str) -> list[dict[str, Any]]: ...
 def read_log(path: str | os.PathLike[str]) -> SimResult: ...
 
 class AllocResult:

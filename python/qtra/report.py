@@ -78,7 +78,7 @@ def write_markdown(runs: Runs, path: Path, preamble: str = "") -> None:
     """One table per scenario, the best value of each row in bold."""
     table = rows(runs)
     controllers = list(next(iter(runs.values())))
-    lines = ["# qtra metrics (docs/MODEL.md §7)", ""]
+    lines = ["# qtra metrics (MODEL.md §7)", ""]
     if preamble:
         lines += [preamble, ""]
     lines += ["Best value per row in **bold** (every metric is better lower). Errors use the true state.", ""]

@@ -38,6 +38,13 @@ pub enum Error {
         /// The valid choices, comma-separated.
         expected: &'static str,
     },
+    /// A key that is not one of a parameter table's (a gains key).
+    UnknownKey {
+        /// What kind of key it was (`"gains key"`).
+        arg: &'static str,
+        /// The valid keys.
+        keys: crate::controller::KeyList,
+    },
     /// A value outside a finite set of choices (an index or a count).
     OutOfRange {
         /// The argument's name.
@@ -66,7 +73,8 @@ impl Error {
             Error::Invalid { arg, .. }
             | Error::OutOfRange { arg, .. }
             | Error::Shape { arg, .. }
-            | Error::UnknownName { arg, .. } => arg,
+            | Error::UnknownName { arg, .. }
+            | Error::UnknownKey { arg, .. } => arg,
         }
     }
 }
@@ -83,6 +91,7 @@ impl fmt::Display for Error {
             Error::OutOfRange { arg, rule, value } => write!(f, "{arg} must be {rule}, got {value}"),
             Error::Shape { arg, expected, got } => write!(f, "{arg} must have {expected} values, got {got}"),
             Error::UnknownName { arg, expected } => write!(f, "unknown {arg}; expected one of: {expected}"),
+            Error::UnknownKey { arg, keys } => write!(f, "unknown {arg}; expected one of: {keys}"),
         }
     }
 }

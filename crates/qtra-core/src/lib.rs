@@ -63,7 +63,7 @@ pub mod prelude {
     pub use crate::closed_loop::{Sample, SimConfig, Simulation, Sink};
     pub use crate::controller::{
         Annsmc, AnnsmcGains, AnyController, AnyGains, Cnnsmc, CnnsmcGains, Controller, ControllerKind, Dipid,
-        DipidGains, Smc, SmcGains, SmcSat, SmcSatGains, Status, Stsmc, StsmcGains,
+        DipidGains, Gains, Law, ParamSet, Smc, SmcGains, SmcSat, SmcSatGains, Status, Stsmc, StsmcGains,
     };
     pub use crate::error::Error;
     pub use crate::integrate::{rk4_step, Dynamics};

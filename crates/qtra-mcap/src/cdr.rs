@@ -314,7 +314,7 @@ fn axes() -> String {
 /// `ros2msg` schema of `/attitude`.
 pub fn attitude_schema() -> String {
     let mut s =
-        String::from("# True state x_k, measurement y_k, reference [r_k, ṙ_k]; rad, rad/s (docs/MODEL.md §4 step 4)\n");
+        String::from("# True state x_k, measurement y_k, reference [r_k, ṙ_k]; rad, rad/s (MODEL.md §4 step 4)\n");
     s += "float64 t\n";
     s += &fields("qtra_msgs/EulerState", ["state", "measured", "reference"]);
     s + &dependency("qtra_msgs/EulerState", &fields("float64", EulerState::FIELDS.iter().copied()))
@@ -352,7 +352,7 @@ pub fn frame_transform_schema() -> String {
 
 /// `ros2msg` schema of `/metrics`.
 pub fn metrics_schema() -> String {
-    let mut s = String::from("# docs/MODEL.md §7 metrics per channel (NaN where undefined)\n");
+    let mut s = String::from("# MODEL.md §7 metrics per channel (NaN where undefined)\n");
     s += &fields("qtra_msgs/Axes", NAMES);
     s + &axes()
 }

@@ -9,7 +9,7 @@
 use std::collections::BTreeMap;
 
 use qtra_core::closed_loop::SimConfig;
-use qtra_core::controller::AnyGains;
+use qtra_core::controller::ParamSet;
 
 use crate::error::LogError;
 
@@ -53,10 +53,11 @@ impl RunInfo {
         }
     }
 
-    /// These info with the gains of `gains`, every key in its fixed order.
-    pub fn with_gains(mut self, gains: &AnyGains) -> Self {
+    /// These info with the gains of `gains` (any law's), every key in its
+    /// declared order.
+    pub fn with_gains(mut self, gains: &impl ParamSet) -> Self {
         self.gains =
-            gains.keys().iter().filter_map(|(k, _)| gains.get(k).map(|v| (k.to_string(), v.to_vec()))).collect();
+            gains.params().iter().enumerate().map(|(i, p)| (p.name.to_string(), gains.values(i).to_vec())).collect();
         self
     }
 
@@ -112,7 +113,7 @@ impl RunInfo {
         // Metadata maps are sorted by key; restore the controller's key order
         // where the key list is known, keep the map order otherwise.
         if let Some(kind) = gains_kind(get("controller")?) {
-            let order: Vec<&str> = qtra_core::controller::keys_of(kind).iter().map(|(k, _)| *k).collect();
+            let order: Vec<&str> = kind.params().iter().map(|p| p.name).collect();
             gains.sort_by_key(|(k, _)| order.iter().position(|o| o == k).unwrap_or(usize::MAX));
         }
         Ok(RunInfo {
@@ -134,7 +135,7 @@ fn gains_kind(name: &str) -> Option<qtra_core::controller::ControllerKind> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use qtra_core::controller::{ControllerKind, SmcSatGains};
+    use qtra_core::controller::{AnyGains, ControllerKind, SmcSatGains};
 
     #[test]
     fn metadata_round_trip_keeps_every_bit_and_key_order() {

@@ -657,7 +657,7 @@ pub fn attitude_schema() -> Value {
     json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": "qtra.Attitude",
-        "description": "True state, measurement and reference of one closed-loop sample (docs/MODEL.md §4 step 4)",
+        "description": "True state, measurement and reference of one closed-loop sample (MODEL.md §4 step 4)",
         "type": "object",
         "properties": {
             "t": { "type": "number", "description": "t_k = k·h, s" },
@@ -712,7 +712,7 @@ pub fn actuators_schema() -> Value {
     json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": "qtra.Actuators",
-        "description": "Rotors, tilts and control allocation of one step on the rigid-body plant (docs/MODEL.md §3)",
+        "description": "Rotors, tilts and control allocation of one step on the rigid-body plant (MODEL.md §3)",
         "type": "object",
         "properties": {
             "t": { "type": "number", "description": "t_k, s" },
@@ -782,12 +782,12 @@ pub fn frame_transform_schema() -> Value {
 pub fn metrics_schema() -> Value {
     let mut props = serde_json::Map::new();
     for name in NAMES {
-        props.insert(name.to_string(), axes_schema(name, "see docs/MODEL.md §7"));
+        props.insert(name.to_string(), axes_schema(name, "see MODEL.md §7"));
     }
     json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": "qtra.Metrics",
-        "description": "docs/MODEL.md §7 metrics of the run, per channel; an undefined (NaN) value is absent",
+        "description": "MODEL.md §7 metrics of the run, per channel; an undefined (NaN) value is absent",
         "type": "object",
         "properties": Value::Object(props),
         "required": NAMES,

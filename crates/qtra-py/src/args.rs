@@ -99,8 +99,6 @@ pub fn vector(arg: &str, obj: &Bound<'_, PyAny>) -> Result<(Vec<f64>, Vec<usize>
 }
 
 /// The thread count for a parallel call: the user's, or every core. Always
-/// a number, so that each call gets its own rayon pool (see `batch`'s note
-/// on fork safety) instead of rayon's global one.
-pub fn pool_size(threads: Option<usize>) -> usize {
-    threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
-}
+/// a number, so that each call gets its own rayon pool (see
+/// `qtra_sim::run_batch` on fork safety) instead of rayon's global one.
+pub use qtra_sim::pool_size;

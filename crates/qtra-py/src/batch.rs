@@ -1,27 +1,19 @@
 //! `simulate_many`: many closed-loop runs of one controller on one scenario,
-//! differing in noise seed and plant inertia scale, in parallel on rayon with
-//! the GIL released. Each run streams into the core's
-//! [`MetricsAccumulator`] and records no arrays, so a Monte-Carlo study of
-//! thousands of runs costs memory only for its M×3 results.
-//!
-//! Fork safety: each call builds its own rayon pool and drops it on return,
-//! instead of using rayon's global pool. A global pool started before
-//! `os.fork()` would exist in the child only as a stale handle whose worker
-//! threads were not copied, and its first job would hang; a per-call pool is
-//! always created in the process that uses it.
+//! differing in noise seed and plant inertia scale, through the batch engine
+//! of `qtra-sim` (parallel on rayon, GIL released, no arrays recorded, so a
+//! Monte-Carlo study of thousands of runs costs memory only for its M×3
+//! results). Here: argument conversion and the result's numpy arrays.
 
 use numpy::ndarray::{Array1, Array2};
 use numpy::PyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use rayon::prelude::*;
 
-use qtra_core::closed_loop::{Sample, Simulation, Sink};
-use qtra_core::metrics::{Metrics, MetricsAccumulator, COUNT, NAMES};
-use qtra_core::model::angles;
+use qtra_core::metrics::{COUNT, NAMES};
 use qtra_core::params::Params;
 use qtra_core::plant::{AnyPlant, Plant};
 use qtra_core::scenario::Scenario;
+use qtra_sim::{run_batch, BatchError, RunSpec, RunSummary};
 
 use crate::args;
 use crate::error::{guard, Error};
@@ -29,27 +21,6 @@ use crate::sim::{config, controller_kind, gains_for, plant_kind, scenario_kind};
 
 /// Most runs in one call (the results alone are then ~0.5 GB).
 pub const MAX_RUNS: usize = 1_000_000;
-
-/// max |x_angle − r| per channel over t ≥ `after` (true state): the input of
-/// a success criterion such as "within 0.5° after 3 s".
-struct MaxErrorAfter {
-    after: f64,
-    h: f64,
-    max: [f64; 3],
-}
-
-impl Sink for MaxErrorAfter {
-    #[inline]
-    fn record(&mut self, s: &Sample) {
-        if s.t >= self.after - 0.5 * self.h {
-            let e = angles(&s.x) - s.reference.r;
-            for (m, v) in self.max.iter_mut().zip(e.iter()) {
-                // NaN-propagating max: a diverged run must not look settled.
-                *m = if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v.abs()) };
-            }
-        }
-    }
-}
 
 /// `seeds`: one int or a sequence of ints.
 fn seeds(obj: &Bound<'_, PyAny>) -> Result<Vec<u64>, Error> {
@@ -129,36 +100,27 @@ pub fn simulate_many<'py>(
         cfg.validate(AnyPlant::new(plant, &params, &base)?.max_dt())?;
 
         let pick = |v: &[f64], i: usize| if v.len() == 1 { v[0] } else { v[i] };
-        let run_one = |i: usize| -> Result<(Metrics, [f64; 3]), qtra_core::Error> {
-            let scenario = Scenario { plant_inertia_scale: base.plant_inertia_scale * pick(&scales, i), ..base };
-            let seed = if seeds.len() == 1 { seeds[0] } else { seeds[i] };
-            let config = qtra_core::closed_loop::SimConfig { seed, ..cfg };
-            let controller = gains.build(&params.inertia)?;
-            let plant = AnyPlant::new(plant, &params, &scenario)?;
-            let mut sim = Simulation::new(controller, plant, scenario, &params, config)?;
-            let mut sink = (
-                MetricsAccumulator::new(&scenario, config.dt, sim.steps()),
-                MaxErrorAfter { after, h: config.dt, max: [0.0; 3] },
-            );
-            sim.run(&mut sink);
-            Ok((sink.0.finish(), sink.1.max))
+        let spec = |i: usize| RunSpec {
+            scenario: Scenario { plant_inertia_scale: base.plant_inertia_scale * pick(&scales, i), ..base },
+            config: qtra_core::closed_loop::SimConfig {
+                seed: if seeds.len() == 1 { seeds[0] } else { seeds[i] },
+                ..cfg
+            },
         };
-        let results = py.detach(|| -> Result<Vec<(Metrics, [f64; 3])>, Error> {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(args::pool_size(threads))
-                .build()
-                .map_err(|e| Error::Internal(format!("thread pool: {e}")))?;
-            let r = pool.install(|| (0..m).into_par_iter().map(run_one).collect::<Result<Vec<_>, _>>());
-            Ok(r?)
-        })?;
+        let results: Vec<RunSummary> = py
+            .detach(|| run_batch(&gains, &params, m, spec, |p, s| AnyPlant::new(plant, p, s), after, threads))
+            .map_err(|e| match e {
+                BatchError::Input(e) => Error::Core(e),
+                BatchError::ThreadPool(m) => Error::Internal(format!("thread pool: {m}")),
+            })?;
 
         let internal = |e: PyErr| Error::Internal(e.to_string());
         let metrics = PyDict::new(py);
         for (j, name) in NAMES.iter().enumerate().take(COUNT) {
-            let flat: Vec<f64> = results.iter().flat_map(|(mt, _)| mt.values[j]).collect();
+            let flat: Vec<f64> = results.iter().flat_map(|r| r.metrics.values[j]).collect();
             metrics.set_item(*name, to_rows(py, flat, 3)?).map_err(internal)?;
         }
-        let max_err: Vec<f64> = results.iter().flat_map(|(_, e)| *e).collect();
+        let max_err: Vec<f64> = results.iter().flat_map(|r| r.max_error_after).collect();
         let seeds_full: Vec<u64> = (0..m).map(|i| if seeds.len() == 1 { seeds[0] } else { seeds[i] }).collect();
         let scales_full: Vec<f64> = (0..m).map(|i| pick(&scales, i)).collect();
         Ok(BatchResult {

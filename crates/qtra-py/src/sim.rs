@@ -4,11 +4,11 @@
 use numpy::ndarray::{Array1, Array2};
 use numpy::PyArray;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyList, PyTuple};
 
 use qtra_core::allocation::AllocStatus;
 use qtra_core::closed_loop::SimConfig;
-use qtra_core::controller::{AnyGains, ControllerKind};
+use qtra_core::controller::{AnyGains, ControllerKind, ParamSet};
 use qtra_core::params::Params;
 use qtra_core::plant::{AnyPlant, Plant, PlantKind};
 use qtra_core::runner::{run, Trajectory};
@@ -65,7 +65,7 @@ pub fn plant_kind(obj: &Bound<'_, PyAny>) -> Result<PlantKind, Error> {
 }
 
 /// The project's shipped parameter set of `kind` (`gains=None`): the tuned
-/// set of `data/tuned.json` where tuning exists, else the core's defaults.
+/// set of `qtra-shipped` where tuning exists, else the core's defaults.
 pub fn shipped(kind: ControllerKind) -> AnyGains {
     qtra_tune::shipped_gains(kind)
 }
@@ -86,7 +86,7 @@ pub fn gains_for(kind: ControllerKind, gains: &Bound<'_, PyAny>) -> Result<AnyGa
         };
         let name = format!("gains[{k:?}]");
         let (values, shape) = args::vector(&name, &value)?;
-        let Some(&(_, n)) = g.keys().iter().find(|(key, _)| *key == k) else {
+        let Some(param) = g.params().iter().find(|p| p.name == k) else {
             return Err(Error::Arg(format!(
                 "unknown gains key {} for {}; expected one of: {}",
                 args::repr(&key),
@@ -94,9 +94,11 @@ pub fn gains_for(kind: ControllerKind, gains: &Bound<'_, PyAny>) -> Result<AnyGa
                 g.key_list()
             )));
         };
-        // Flat (n,) or the key's API shape (the RBF arrays): anything else is
-        // a mistake worth a message, even with the right number of values.
-        let api = key_shape(&k, n);
+        // Flat (n,) or the key's declared shape (the RBF arrays): anything
+        // else is a mistake worth a message, even with the right number of
+        // values.
+        let n = param.len();
+        let api = api_shape(param);
         if shape != [n] && shape != api {
             let dims = |d: &[usize]| match d {
                 [one] => format!("({one},)"),
@@ -129,26 +131,25 @@ fn gains_context(e: qtra_core::Error) -> Error {
     }
 }
 
-/// The array shape a gains key is shown with (docs/API.md: the RBF's centres
-/// 3×4×2, widths and weights 3×4; per-channel vectors (3,)). Any shape with
-/// the same number of values is accepted on input.
-pub fn key_shape(key: &str, len: usize) -> Vec<usize> {
-    match (key, len) {
-        ("centers", 24) => vec![3, 4, 2],
-        ("widths" | "weights", 12) => vec![3, 4],
-        _ => vec![len],
+/// The array shape a gains key is shown with: its declared shape (per-channel
+/// vectors (3,), the RBF centres (3, H, 2), widths and weights (3, H)); a
+/// scalar parameter as (1,). Any shape with the same number of values is
+/// accepted on input.
+pub fn api_shape(param: &qtra_core::controller::Param) -> Vec<usize> {
+    if param.shape.is_empty() {
+        vec![1]
+    } else {
+        param.shape.to_vec()
     }
 }
 
 /// The gains as a dict of key -> numpy array, in their API shapes.
 pub fn gains_dict<'py>(py: Python<'py>, g: &AnyGains) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (key, _) in g.keys() {
-        if let Some(v) = g.get(key) {
-            let a = numpy::ndarray::ArrayD::from_shape_vec(key_shape(key, v.len()), v.to_vec())
-                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-            d.set_item(*key, PyArray::from_owned_array(py, a))?;
-        }
+    for (i, p) in g.params().iter().enumerate() {
+        let a = numpy::ndarray::ArrayD::from_shape_vec(api_shape(p), g.values(i).to_vec())
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        d.set_item(p.name, PyArray::from_owned_array(py, a))?;
     }
     Ok(d)
 }
@@ -328,6 +329,41 @@ pub fn default_gains<'py>(py: Python<'py>, controller: &Bound<'py, PyAny>) -> Re
     guard(|| {
         let kind = controller_kind(controller)?;
         gains_dict(py, &shipped(kind)).map_err(|e| Error::Internal(e.to_string()))
+    })
+}
+
+/// A controller's declared parameters (the registry's table), in key order:
+/// a list of dicts with `name`, `shape`, `unit`, `rule`, `search` (`None` or
+/// a dict with `scale` and `ranges`) and `doc`.
+#[pyfunction]
+pub fn gain_parameters<'py>(py: Python<'py>, controller: &Bound<'py, PyAny>) -> Result<Bound<'py, PyList>, Error> {
+    guard(|| {
+        let kind = controller_kind(controller)?;
+        let internal = |e: PyErr| Error::Internal(e.to_string());
+        let out = PyList::empty(py);
+        for p in kind.params() {
+            let d = PyDict::new(py);
+            d.set_item("name", p.name).map_err(internal)?;
+            d.set_item("shape", PyTuple::new(py, api_shape(p)).map_err(internal)?).map_err(internal)?;
+            d.set_item("unit", p.unit).map_err(internal)?;
+            d.set_item("rule", p.rule.phrase()).map_err(internal)?;
+            match p.search {
+                None => d.set_item("search", py.None()).map_err(internal)?,
+                Some(s) => {
+                    let sd = PyDict::new(py);
+                    let scale = match s.scale {
+                        qtra_core::controller::Scale::Log => "log",
+                        qtra_core::controller::Scale::Linear => "linear",
+                    };
+                    sd.set_item("scale", scale).map_err(internal)?;
+                    sd.set_item("ranges", s.ranges.to_vec()).map_err(internal)?;
+                    d.set_item("search", sd).map_err(internal)?;
+                }
+            }
+            d.set_item("doc", p.doc.trim()).map_err(internal)?;
+            out.append(d).map_err(internal)?;
+        }
+        Ok(out)
     })
 }
 

@@ -15,8 +15,8 @@
 //!   closed-loop cost, [`tuning::tune`];
 //! - [`supervised`]: the eq (28) fitness of ANNSMC's networks on samples
 //!   from closed-loop runs;
-//! - [`shipped`]: the tuned parameter sets of `data/tuned.json`, the
-//!   defaults of every front end.
+//! - [`shipped`]: the tuned parameter sets (`qtra-shipped`), the defaults
+//!   of every front end.
 //!
 //! Same seed, same result, whatever the number of threads:
 //!
@@ -36,7 +36,6 @@ pub mod functions;
 pub mod mcbdcs;
 pub mod problem;
 pub mod pso;
-pub mod shipped;
 pub mod solver;
 pub mod supervised;
 pub mod swarm;
@@ -45,7 +44,9 @@ pub mod tuning;
 pub use mcbdcs::{Mcbdcs, McbdcsSettings};
 pub use problem::{Bounds, FnProblem, Problem};
 pub use pso::{Pso, PsoSettings};
-pub use shipped::shipped_gains;
+/// The shipped gains (their own crate, so that every crate that needs them packages the file).
+pub use qtra_shipped as shipped;
+pub use qtra_shipped::shipped_gains;
 pub use solver::{Budget, Executor, Observer, OptResult, Progress, ProgressLine, Record, Solver, State, Termination};
 pub use swarm::Motion;
 

@@ -19,7 +19,7 @@
 //! (Steps 9–11 run inside the controller).
 
 use qtra_core::closed_loop::{SimConfig, Simulation};
-use qtra_core::controller::{Annsmc, AnnsmcGains, AnyGains, ControllerKind};
+use qtra_core::controller::{Annsmc, AnnsmcGains, AnyGains, ControllerKind, Law, ParamSet};
 use qtra_core::params::Params;
 use qtra_core::plant::NominalPlant;
 use qtra_core::rbf::Rbf;

@@ -6,23 +6,13 @@
 //!
 //! ## Parameter vectors, by key
 //!
-//! A controller's tunables are a list of [`Tunable`]s, one per `AnyGains` key
-//! (the Python API's `gains` keys): every value of the key becomes one
-//! coordinate (per-channel gains: 3), searched between the key's `lo` and
-//! `hi` on a linear or a log10 scale. Keys not listed keep the controller's
-//! default (for instance DIPID's `i_max`). Adding a controller is one arm of
-//! [`tunables`]. The ranges were widened once, after a first shipped run
-//! put DIPID's kd and ki, CNNSMC's γ and some ANNSMC widths on the box's
-//! edges.
-//!
-//! | controller | key: range (scale) |
-//! |---|---|
-//! | dipid | kp: 1–1e4 (log), ki: 1e-3–1e4 (log), kd: 1–1000 (log) |
-//! | smc | c: 0.5–50 (log), eta: 0.001–20 (log) |
-//! | smc_sat | c: 0.5–50 (log), eta: 0.01–50 (log), phi: 1e-4–1 (log) |
-//! | stsmc | c: 0.5–50 (log), k1: 0.01–50 (log), k2: 0.01–50 (log) |
-//! | annsmc | c: 0.5–50 (log), eta: 0.01–20 (log), centers: s ∈ ±0.5, ṡ ∈ ±5 (linear), widths: 0.02–10 (log), weights: 0–3 (linear) — 54 coordinates |
-//! | cnnsmc | c: 0.5–50 (log), eta: 0.001–20 (log), gamma: 0.1–1e4 (log), w_max: 0.001–10 (log); centres and widths fixed |
+//! A controller's tunables are the parameters its gains declare with a
+//! search range ([`Param::search`], `qtra_core::controller`'s registry):
+//! every value of such a key becomes one coordinate (per-channel gains: 3),
+//! searched between the range's ends on a linear or a log10 scale. Keys
+//! declared `fixed` keep the base gains' value (for instance DIPID's
+//! `i_max`). A law outside the core gets its space the same way
+//! ([`GainSpace::over`]); [`GainSpace::with`] overrides the declared ranges.
 //!
 //! ## The closed-loop cost
 //!
@@ -44,7 +34,7 @@
 //! a non-finite metric cost NaN, which the optimizers rank worst.
 
 use qtra_core::closed_loop::{SimConfig, Simulation};
-use qtra_core::controller::{keys_of, AnyGains, ControllerKind};
+use qtra_core::controller::{AnyGains, ControllerKind, GainSet, Param, ParamSet, Scale, Search};
 use qtra_core::metrics::{Metrics, MetricsAccumulator};
 use qtra_core::params::Params;
 use qtra_core::plant::NominalPlant;
@@ -55,21 +45,11 @@ use crate::problem::{Bounds, Problem};
 use crate::solver::{Budget, Observer, OptResult};
 use crate::{minimize_observed, Method};
 
-/// How a tunable's coordinate maps to the gain.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Scale {
-    /// gain = coordinate.
-    Linear,
-    /// gain = 10^coordinate (positive gains spanning decades).
-    Log,
-}
-
-/// One tuned key: its values searched in `ranges` (gain units), value i in
-/// `ranges[i % ranges.len()]` (so the RBF centres, stored `[s, ṡ]` pairs,
-/// alternate an s range and an ṡ range).
+/// One tuned key with its search range: a declared [`Param::search`] or an
+/// override given to [`GainSpace::with`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tunable {
-    /// The `AnyGains` key.
+    /// The gains key.
     pub key: &'static str,
     /// (lowest, highest) gain value, cycled over the key's values.
     pub ranges: &'static [(f64, f64)],
@@ -77,80 +57,63 @@ pub struct Tunable {
     pub scale: Scale,
 }
 
-macro_rules! log {
-    ($key:expr, $lo:expr, $hi:expr) => {
-        Tunable { key: $key, ranges: &[($lo, $hi)], scale: Scale::Log }
-    };
-}
-
-macro_rules! lin {
-    ($key:expr, $($lo:expr, $hi:expr);+) => {
-        Tunable { key: $key, ranges: &[$(($lo, $hi)),+], scale: Scale::Linear }
-    };
-}
-
-const DIPID: &[Tunable] = &[log!("kp", 1.0, 1e4), log!("ki", 1e-3, 1e4), log!("kd", 1.0, 1000.0)];
-const SMC: &[Tunable] = &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0)];
-const SMC_SAT: &[Tunable] = &[log!("c", 0.5, 50.0), log!("eta", 0.01, 50.0), log!("phi", 1e-4, 1.0)];
-const STSMC: &[Tunable] = &[log!("c", 0.5, 50.0), log!("k1", 0.01, 50.0), log!("k2", 0.01, 50.0)];
-/// ANNSMC: the network (Section 3.2.1's centres, widths, weights) and c, η.
-/// The centre box covers the reaching diagonal of the default layout with
-/// room (|s| ≤ 0.5 rad/s, |ṡ| ≤ 5 rad/s²); weights within the default
-/// W_max = 3.
-const ANNSMC: &[Tunable] = &[
-    log!("c", 0.5, 50.0),
-    log!("eta", 0.01, 20.0),
-    lin!("centers", -0.5, 0.5; -5.0, 5.0),
-    log!("widths", 0.02, 10.0),
-    lin!("weights", 0.0, 3.0),
-];
-/// CNNSMC: its gains c, η, γ and W_max; the centres and widths stay the
-/// fixed layout (`docs/MODEL.md` §5: the classical network is not tuned).
-const CNNSMC: &[Tunable] =
-    &[log!("c", 0.5, 50.0), log!("eta", 0.001, 20.0), log!("gamma", 0.1, 1e4), log!("w_max", 0.001, 10.0)];
-
-/// The tunables of a controller (the table of the module docs).
-pub fn tunables(kind: ControllerKind) -> &'static [Tunable] {
-    match kind {
-        ControllerKind::Dipid => DIPID,
-        ControllerKind::Smc => SMC,
-        ControllerKind::SmcSat => SMC_SAT,
-        ControllerKind::Stsmc => STSMC,
-        ControllerKind::Annsmc => ANNSMC,
-        ControllerKind::Cnnsmc => CNNSMC,
+impl Tunable {
+    /// The tunable of a declared parameter, `None` for a `fixed` one.
+    pub fn of(p: &Param) -> Option<Tunable> {
+        p.search.map(|Search { ranges, scale }| Tunable { key: p.name, ranges, scale })
     }
+}
+
+/// The tunables of a built-in controller: its declared search ranges.
+pub fn tunables(kind: ControllerKind) -> Vec<Tunable> {
+    kind.params().iter().filter_map(Tunable::of).collect()
 }
 
 /// A controller's gains as a point of a box: which keys, how many values
 /// each, and the scale, over a base set of gains that fills in the rest.
 #[derive(Debug, Clone, PartialEq)]
-pub struct GainSpace {
-    base: AnyGains,
+pub struct GainSpace<G = AnyGains> {
+    base: G,
     /// (tunable, number of values).
     layout: Vec<(Tunable, usize)>,
     bounds: Bounds,
 }
 
-impl GainSpace {
-    /// The space of `kind`'s [`tunables`] around its core defaults.
+impl GainSpace<AnyGains> {
+    /// The space of `kind`'s declared search ranges around its core defaults.
     pub fn new(kind: ControllerKind) -> Result<Self, Error> {
-        GainSpace::with(AnyGains::default_for(kind), tunables(kind))
+        GainSpace::over(AnyGains::default_for(kind))
+    }
+
+    /// The controller.
+    pub fn kind(&self) -> ControllerKind {
+        self.base.kind()
+    }
+}
+
+impl<G: ParamSet + Copy> GainSpace<G> {
+    /// The space of the declared search ranges of `base`'s parameters, the
+    /// rest fixed at `base`.
+    pub fn over(base: G) -> Result<Self, Error> {
+        let tunables: Vec<Tunable> = base.params().iter().filter_map(Tunable::of).collect();
+        GainSpace::with(base, &tunables)
     }
 
     /// The space of `tunables` over `base`.
-    pub fn with(base: AnyGains, tunables: &[Tunable]) -> Result<Self, Error> {
-        let keys = keys_of(base.kind());
+    pub fn with(base: G, tunables: &[Tunable]) -> Result<Self, Error> {
+        let params = base.params();
         let mut layout = Vec::new();
         let (mut lo, mut hi) = (Vec::new(), Vec::new());
         for t in tunables {
-            let (_, n) = keys
+            let p = params
                 .iter()
-                .find(|(k, _)| *k == t.key)
-                .ok_or(Error::UnknownName { arg: "gains key", expected: base.key_list() })?;
+                .find(|p| p.name == t.key)
+                .ok_or(Error::UnknownKey { arg: "gains key", keys: base.key_list() })?;
             if t.ranges.is_empty() {
                 return Err(Error::OutOfRange { arg: "tunable.ranges", rule: "at least one range", value: 0 });
             }
-            for i in 0..*n {
+            let n = p.len();
+            for i in 0..n {
                 let (l, h) = t.ranges[i % t.ranges.len()];
                 let (l, h) = match t.scale {
                     Scale::Linear => (l, h),
@@ -163,7 +126,7 @@ impl GainSpace {
                 lo.push(l);
                 hi.push(h);
             }
-            layout.push((*t, *n));
+            layout.push((*t, n));
         }
         Ok(GainSpace { base, layout, bounds: Bounds::new(lo, hi)? })
     }
@@ -178,13 +141,18 @@ impl GainSpace {
         self.bounds.dim()
     }
 
-    /// The controller.
-    pub fn kind(&self) -> ControllerKind {
-        self.base.kind()
+    /// The gains every point starts from.
+    pub fn base(&self) -> &G {
+        &self.base
+    }
+
+    /// The coordinates' names, `key[i]` (`c[0]`, `centers[5]`).
+    pub fn names(&self) -> Vec<String> {
+        self.layout.iter().flat_map(|(t, n)| (0..*n).map(move |i| format!("{}[{i}]", t.key))).collect()
     }
 
     /// The gains at point `x` (`x.len() == dim()`).
-    pub fn decode(&self, x: &[f64]) -> Result<AnyGains, Error> {
+    pub fn decode(&self, x: &[f64]) -> Result<G, Error> {
         if x.len() != self.dim() {
             return Err(Error::Shape { arg: "x", expected: self.dim(), got: x.len() });
         }
@@ -204,7 +172,7 @@ impl GainSpace {
     }
 
     /// The point of `gains` (clamped into the box).
-    pub fn encode(&self, gains: &AnyGains) -> Vec<f64> {
+    pub fn encode(&self, gains: &G) -> Vec<f64> {
         let mut x = Vec::with_capacity(self.dim());
         for (t, _) in &self.layout {
             let v = gains.get(t.key).unwrap_or(&[]);
@@ -253,18 +221,18 @@ pub struct CostBreakdown {
 /// [`GainSpace`]. Batches run in parallel on rayon (one simulation is
 /// milliseconds).
 #[derive(Debug, Clone)]
-pub struct ClosedLoopCost {
-    space: GainSpace,
+pub struct ClosedLoopCost<G = AnyGains> {
+    space: GainSpace<G>,
     scenarios: Vec<Scenario>,
     params: Params,
     config: SimConfig,
     weights: CostWeights,
 }
 
-impl ClosedLoopCost {
+impl<G: GainSet> ClosedLoopCost<G> {
     /// `space` over `scenarios` (at least one) with the default parameters,
     /// 10 s at 1 kHz, noise seed 0, default weights.
-    pub fn new(space: GainSpace, scenarios: &[ScenarioKind]) -> Result<Self, Error> {
+    pub fn new(space: GainSpace<G>, scenarios: &[ScenarioKind]) -> Result<Self, Error> {
         if scenarios.is_empty() {
             return Err(Error::OutOfRange { arg: "scenarios", rule: "at least one", value: 0 });
         }
@@ -293,12 +261,12 @@ impl ClosedLoopCost {
     }
 
     /// The gain space.
-    pub fn space(&self) -> &GainSpace {
+    pub fn space(&self) -> &GainSpace<G> {
         &self.space
     }
 
     /// The metrics of `gains` on each scenario.
-    pub fn metrics(&self, gains: &AnyGains) -> Result<Vec<Metrics>, Error> {
+    pub fn metrics(&self, gains: &G) -> Result<Vec<Metrics>, Error> {
         self.scenarios
             .iter()
             .map(|sc| {
@@ -313,7 +281,7 @@ impl ClosedLoopCost {
     }
 
     /// The cost of `gains`, term by term (NaN total if a run fails).
-    pub fn breakdown(&self, gains: &AnyGains) -> CostBreakdown {
+    pub fn breakdown(&self, gains: &G) -> CostBreakdown {
         let nan = CostBreakdown { itae: f64::NAN, chattering: f64::NAN, saturation: f64::NAN, total: f64::NAN };
         let Ok(all) = self.metrics(gains) else { return nan };
         let (mut itae, mut chat, mut sat) = (0.0, 0.0, 0.0);
@@ -339,7 +307,7 @@ impl ClosedLoopCost {
     }
 }
 
-impl Problem for ClosedLoopCost {
+impl<G: GainSet> Problem for ClosedLoopCost<G> {
     fn bounds(&self) -> &Bounds {
         self.space.bounds()
     }
@@ -353,9 +321,9 @@ impl Problem for ClosedLoopCost {
 
 /// What [`tune`] returns.
 #[derive(Debug, Clone)]
-pub struct Tuned {
+pub struct Tuned<G = AnyGains> {
     /// The best gains.
-    pub gains: AnyGains,
+    pub gains: G,
     /// Their cost, term by term.
     pub cost: CostBreakdown,
     /// The core defaults' cost under the same cost function.
@@ -380,17 +348,18 @@ pub fn tune<'a>(
     tune_with(&cost, method, budget, seed, threads, observers)
 }
 
-/// [`tune`] on a prepared cost (custom space, weights or run length).
-pub fn tune_with<'a>(
-    cost: &'a ClosedLoopCost,
+/// [`tune`] on a prepared cost (custom space, weights or run length, or a
+/// law outside the core); `default_cost` is the space's base gains' cost.
+pub fn tune_with<'a, G: GainSet>(
+    cost: &'a ClosedLoopCost<G>,
     method: Method,
     budget: Budget,
     seed: u64,
     threads: Option<usize>,
     observers: Vec<Box<dyn Observer + 'a>>,
-) -> Result<Tuned, Error> {
+) -> Result<Tuned<G>, Error> {
     let run = minimize_observed(cost, method, budget, seed, threads, observers)?;
-    let default_cost = cost.breakdown(&AnyGains::default_for(cost.space().kind()));
+    let default_cost = cost.breakdown(cost.space().base());
     if run.x.is_empty() {
         return Err(Error::invalid("cost", "finite for at least one evaluated point", run.fun));
     }
@@ -464,7 +433,8 @@ mod tests {
     fn every_controller_maps_to_a_box_and_back() {
         for kind in ControllerKind::ALL {
             let s = GainSpace::new(kind).unwrap();
-            let n: usize = tunables(kind).iter().map(|t| keys_of(kind).iter().find(|k| k.0 == t.key).unwrap().1).sum();
+            let n: usize =
+                tunables(kind).iter().map(|t| kind.params().iter().find(|p| p.name == t.key).unwrap().len()).sum();
             assert_eq!(s.dim(), n, "{}", kind.name());
             let mid: Vec<f64> = s.bounds().lo().iter().zip(s.bounds().hi()).map(|(l, h)| 0.5 * (l + h)).collect();
             let g = s.decode(&mid).unwrap();
@@ -500,7 +470,8 @@ mod tests {
 
     #[test]
     fn unknown_keys_and_wrong_lengths_are_errors() {
-        let e = GainSpace::with(AnyGains::default_for(ControllerKind::Smc), &[log!("kp", 1.0, 2.0)]).unwrap_err();
+        let kp = Tunable { key: "kp", ranges: &[(1.0, 2.0)], scale: Scale::Log };
+        let e = GainSpace::with(AnyGains::default_for(ControllerKind::Smc), &[kp]).unwrap_err();
         assert_eq!(e.arg(), "gains key");
         let s = GainSpace::new(ControllerKind::Smc).unwrap();
         assert_eq!(s.decode(&[0.0; 5]).unwrap_err().to_string(), "x must have 6 values, got 5");

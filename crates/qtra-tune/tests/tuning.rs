@@ -5,7 +5,7 @@
 
 use proptest::prelude::*;
 use qtra_core::closed_loop::SimConfig;
-use qtra_core::controller::{AnyGains, ControllerKind};
+use qtra_core::controller::{AnyGains, ControllerKind, ParamSet};
 use qtra_core::scenario::ScenarioKind;
 use qtra_tune::tuning::{tune_with, ClosedLoopCost, GainSpace};
 use qtra_tune::{Budget, McbdcsSettings, Method, Problem};
@@ -59,4 +59,20 @@ fn a_small_tuning_improves_on_a_bad_start() {
     let t = tune_with(&cost, Method::default(), Budget::evaluations(120), 0, Some(1), Vec::new()).unwrap();
     assert!(t.cost.total < 0.5 * bad_cost, "tuned {} vs bad {bad_cost}", t.cost.total);
     assert!(t.gains.validate().is_ok());
+}
+
+#[test]
+fn the_recorded_cost_is_what_the_cost_function_gives_today() {
+    // Guards against shipping numbers the code no longer reproduces: a
+    // change to a control law or the loop (the anti-windup feedback once)
+    // must be followed by re-tuning, for every controller.
+    let f = qtra_tune::shipped::shipped();
+    let scenarios: Vec<ScenarioKind> =
+        f.scenarios.iter().map(|s| ScenarioKind::from_name(s).expect("scenario name")).collect();
+    for kind in ControllerKind::ALL {
+        let cost = ClosedLoopCost::new(GainSpace::new(kind).unwrap(), &scenarios).unwrap();
+        let e = &f.controllers[kind.name()];
+        let j = cost.breakdown(&qtra_tune::shipped_gains(kind)).total;
+        assert!((j - e.cost).abs() <= 1e-9 * e.cost, "{}: {j} vs {}", kind.name(), e.cost);
+    }
 }

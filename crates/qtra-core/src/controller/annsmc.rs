@@ -77,79 +77,63 @@
 //! weights (Section 3.2.1), live in one validated `Copy` struct
 //! [`AnnsmcGains`], so a tuner can write a particle straight into it.
 
-use super::{inputs_ok, sgn, Controller, ControllerKind, Output, Status, Surface};
-use crate::error::{finite_all, non_negative_all, positive_all, Error};
+use super::{inputs_ok, sgn, Controller, Law, Output, ParamSet, Status, Surface};
+use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::rbf::{Rbf, INPUTS};
 use crate::scenario::RefSample;
 use crate::{State, Vec3};
 
-/// Parameters of [`Annsmc`], per channel (roll, pitch, yaw); `H` hidden
-/// units (the paper's 4 by default).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AnnsmcGains<const H: usize = 4> {
-    /// Surface slope c > 0, eq (17), 1/s.
-    pub c: Vec3,
-    /// Switching gain η > 0 of eq (22), rad/s² (μ_N scales it).
-    pub eta: Vec3,
-    /// Centres C_j in X = [s, ṡ] (rad/s, rad/s²), `[channel][unit][input]`.
-    pub centers: [[[f64; INPUTS]; H]; 3],
-    /// Widths b_j > 0, `[channel][unit]`.
-    pub widths: [[f64; H]; 3],
-    /// Initial weights W_j ∈ [0, W_max], `[channel][unit]`.
-    pub weights: [[f64; H]; 3],
-    /// Adaptation rate γ ≥ 0, 1/s.
-    pub gamma: Vec3,
-    /// Leakage coefficient κ ≥ 0 of the e-modification term.
-    pub kappa: Vec3,
-    /// Margin ≥ 0 of the ideal factor μ* over |ℜ̃|/η (dimensionless).
-    pub margin: Vec3,
-    /// Proportional reaching rate λ ≥ 0 in μ*, 1/s (0 = `docs/MODEL.md` default).
-    pub lambda: Vec3,
-    /// Projection bound W_max > 0 of every weight.
-    pub w_max: Vec3,
-    /// Upper bound μ_max > 0 of μ_N.
-    pub mu_max: Vec3,
-    /// Time constant τ_s ≥ 0 of the ṡ filter, s (0 = raw difference).
-    pub tau_s: Vec3,
-    /// Fraction ρ ∈ [0, 1] of the residual estimate ℜ̃ fed into the
-    /// equivalent control as eq (23)'s ℜ_k (0 = `docs/MODEL.md`'s law, ℜ̂ = 0).
-    pub rho: Vec3,
+crate::gains! {
+    /// Parameters of [`Annsmc`], per channel (roll, pitch, yaw); `H` hidden
+    /// units (the paper's 4 by default). Beyond each parameter's own rule,
+    /// the initial weights lie in [0, W_max] of their channel.
+    pub struct AnnsmcGains<const H: usize = 4> for Annsmc<H> {
+        /// Surface slope c > 0, eq (17).
+        c: Vec3, "1/s", Positive, log(0.5, 50.0);
+        /// Switching gain η > 0 of eq (22) (μ_N scales it).
+        eta: Vec3, "rad/s²", Positive, log(0.01, 20.0);
+        /// Centres C_j in X = [s, ṡ] (rad/s, rad/s²), `[channel][unit][input]`, eq (27).
+        centers: [[[f64; INPUTS]; H]; 3], "rad/s, rad/s²", Finite, lin(-0.5, 0.5; -5.0, 5.0);
+        /// Widths b_j > 0, `[channel][unit]`, eq (27).
+        widths: [[f64; H]; 3], "rad/s, rad/s²", Positive, log(0.02, 10.0);
+        /// Initial weights W_j ∈ [0, W_max], `[channel][unit]`.
+        weights: [[f64; H]; 3], "1", NonNegative, lin(0.0, 3.0);
+        /// Adaptation rate γ ≥ 0.
+        gamma: Vec3, "1/s", NonNegative, fixed;
+        /// Leakage coefficient κ ≥ 0 of the e-modification term.
+        kappa: Vec3, "1", NonNegative, fixed;
+        /// Margin ≥ 0 of the ideal factor μ* over |ℜ̃|/η.
+        margin: Vec3, "1", NonNegative, fixed;
+        /// Proportional reaching rate λ ≥ 0 in μ* (0 = `docs/MODEL.md` default).
+        lambda: Vec3, "1/s", NonNegative, fixed;
+        /// Projection bound W_max > 0 of every weight.
+        w_max: Vec3, "1", Positive, fixed;
+        /// Upper bound μ_max > 0 of μ_N.
+        mu_max: Vec3, "1", Positive, fixed;
+        /// Time constant τ_s ≥ 0 of the ṡ filter (0 = raw difference).
+        tau_s: Vec3, "s", NonNegative, fixed;
+        /// Fraction ρ ∈ [0, 1] of the residual estimate ℜ̃ fed into the
+        /// equivalent control as eq (23)'s ℜ_k (0 = `docs/MODEL.md`'s law, ℜ̂ = 0).
+        rho: Vec3, "1", UnitInterval, fixed;
+    }
+    check = weights_within_bound;
+}
+
+/// Every initial weight in [0, W_max] of its channel (the projection's box).
+fn weights_within_bound<const H: usize>(g: &AnnsmcGains<H>) -> Result<(), Error> {
+    for (k, w) in g.weights.iter().enumerate() {
+        for (j, &wj) in w.iter().enumerate() {
+            if wj > g.w_max[k] {
+                return Err(Error::invalid_at("weights", k * H + j, "<= w_max of its channel", wj));
+            }
+        }
+    }
+    Ok(())
 }
 
 impl<const H: usize> AnnsmcGains<H> {
-    /// c, η, widths, W_max, μ_max > 0; γ, κ, margin, λ, τ_s ≥ 0; centres
-    /// finite; initial weights in [0, W_max]; all finite.
-    pub fn validate(&self) -> Result<(), Error> {
-        positive_all("c", self.c.as_slice())?;
-        positive_all("eta", self.eta.as_slice())?;
-        finite_all("centers", self.centers.as_flattened().as_flattened())?;
-        positive_all("widths", self.widths.as_flattened())?;
-        non_negative_all("weights", self.weights.as_flattened())?;
-        non_negative_all("gamma", self.gamma.as_slice())?;
-        non_negative_all("kappa", self.kappa.as_slice())?;
-        non_negative_all("margin", self.margin.as_slice())?;
-        non_negative_all("lambda", self.lambda.as_slice())?;
-        positive_all("w_max", self.w_max.as_slice())?;
-        positive_all("mu_max", self.mu_max.as_slice())?;
-        non_negative_all("tau_s", self.tau_s.as_slice())?;
-        non_negative_all("rho", self.rho.as_slice())?;
-        for (k, &r) in self.rho.iter().enumerate() {
-            if r > 1.0 {
-                return Err(Error::invalid_at("rho", k, "<= 1", r));
-            }
-        }
-        for (k, w) in self.weights.iter().enumerate() {
-            for (j, &wj) in w.iter().enumerate() {
-                if wj > self.w_max[k] {
-                    return Err(Error::invalid_at("weights", k * H + j, "<= w_max of its channel", wj));
-                }
-            }
-        }
-        Ok(())
-    }
-
     /// The network of channel `k` (0, 1, 2) with the initial weights.
     pub fn network(&self, k: usize) -> Rbf<H> {
         Rbf { centers: self.centers[k], widths: self.widths[k], weights: self.weights[k] }
@@ -241,20 +225,21 @@ pub struct Annsmc<const H: usize = 4> {
     out: Output,
 }
 
-impl<const H: usize> Annsmc<H> {
-    /// A controller on the nominal model of `inertia`, gains validated.
-    pub fn new(gains: AnnsmcGains<H>, inertia: &Inertia) -> Result<Self, Error> {
+impl<const H: usize> Law for Annsmc<H> {
+    const NAME: &'static str = "annsmc";
+    type Gains = AnnsmcGains<H>;
+    fn new(gains: AnnsmcGains<H>, inertia: &Inertia) -> Result<Self, Error> {
         gains.validate()?;
         inertia.validate()?;
         let nets = [gains.network(0), gains.network(1), gains.network(2)];
         Ok(Annsmc { gains, model: NominalModel::new(*inertia), nets, memory: Memory::START, out: Output::START })
     }
-
-    /// The gains.
-    pub fn gains(&self) -> &AnnsmcGains<H> {
+    fn gains(&self) -> &AnnsmcGains<H> {
         &self.gains
     }
+}
 
+impl<const H: usize> Annsmc<H> {
     /// The current network of channel `k` (its weights have adapted).
     pub fn network(&self, k: usize) -> &Rbf<H> {
         &self.nets[k]
@@ -336,8 +321,8 @@ impl<const H: usize> Controller for Annsmc<H> {
     fn status(&self) -> Status {
         self.out.status
     }
-    fn kind(&self) -> ControllerKind {
-        ControllerKind::Annsmc
+    fn name(&self) -> &'static str {
+        Self::NAME
     }
 }
 

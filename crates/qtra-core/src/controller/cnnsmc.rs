@@ -24,55 +24,51 @@
 //! can never outweigh the switching term. Weights are integrated by explicit
 //! Euler after u is formed and committed only when finite.
 
-use super::{finite3, inputs_ok, sgn, Controller, ControllerKind, Output, Status, Surface};
-use crate::error::{finite_all, non_negative_all, positive_all, Error};
+use super::{finite3, inputs_ok, sgn, Controller, Law, Output, ParamSet, Status, Surface};
+use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::rbf::{Rbf, INPUTS};
 use crate::scenario::RefSample;
 use crate::{State, Vec3};
 
-/// Parameters of [`Cnnsmc`], per channel (roll, pitch, yaw); `H` hidden units
-/// (the paper's 4 by default).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CnnsmcGains<const H: usize = 4> {
-    /// Surface slope c > 0, eq (17), 1/s.
-    pub c: Vec3,
-    /// Switching gain η ≥ 0, eq (20), rad/s².
-    pub eta: Vec3,
-    /// Fixed centres C_j in X = [e, ė] (rad, rad/s), `[channel][unit][input]`.
-    pub centers: [[[f64; INPUTS]; H]; 3],
-    /// Fixed widths b_j > 0, `[channel][unit]`.
-    pub widths: [[f64; H]; 3],
-    /// Initial weights W_j (rad/s²), `[channel][unit]`, |W_j| ≤ `w_max`.
-    pub weights: [[f64; H]; 3],
-    /// Adaptation rate γ ≥ 0 of Ẇ = γ·s·h(X), 1/s² per (rad/s).
-    pub gamma: Vec3,
-    /// Projection bound W_max > 0 on each |W_j|, rad/s².
-    pub w_max: Vec3,
+crate::gains! {
+    /// Parameters of [`Cnnsmc`], per channel (roll, pitch, yaw); `H` hidden
+    /// units (the paper's 4 by default). Beyond each parameter's own rule,
+    /// the initial weights lie inside the projection box ±W_max.
+    pub struct CnnsmcGains<const H: usize = 4> for Cnnsmc<H> {
+        /// Surface slope c > 0, eq (17).
+        c: Vec3, "1/s", Positive, log(0.5, 50.0);
+        /// Switching gain η ≥ 0, eq (20).
+        eta: Vec3, "rad/s²", NonNegative, log(0.001, 20.0);
+        /// Fixed centres C_j in X = [e, ė] (rad, rad/s), `[channel][unit][input]`
+        /// (`docs/MODEL.md` §5: the classical network is not tuned).
+        centers: [[[f64; INPUTS]; H]; 3], "rad, rad/s", Finite, fixed;
+        /// Fixed widths b_j > 0, `[channel][unit]`.
+        widths: [[f64; H]; 3], "rad, rad/s", Positive, fixed;
+        /// Initial weights W_j, `[channel][unit]`, |W_j| ≤ `w_max`.
+        weights: [[f64; H]; 3], "rad/s²", Finite, fixed;
+        /// Adaptation rate γ ≥ 0 of Ẇ = γ·s·h(X).
+        gamma: Vec3, "1/s", NonNegative, log(0.1, 1e4);
+        /// Projection bound W_max > 0 on each |W_j|.
+        w_max: Vec3, "rad/s²", Positive, log(0.001, 10.0);
+    }
+    check = weights_within_bound;
+}
+
+/// Every initial weight inside ±W_max of its channel (the projection's box).
+fn weights_within_bound<const H: usize>(g: &CnnsmcGains<H>) -> Result<(), Error> {
+    for (k, w) in g.weights.iter().enumerate() {
+        for (j, &wj) in w.iter().enumerate() {
+            if wj.abs() > g.w_max[k] {
+                return Err(Error::invalid_at("weights", k * H + j, "within ±w_max of its channel", wj));
+            }
+        }
+    }
+    Ok(())
 }
 
 impl<const H: usize> CnnsmcGains<H> {
-    /// c > 0, η ≥ 0, centres finite, widths > 0, γ ≥ 0, W_max > 0 and the
-    /// initial weights inside the projection box; all finite.
-    pub fn validate(&self) -> Result<(), Error> {
-        positive_all("c", self.c.as_slice())?;
-        non_negative_all("eta", self.eta.as_slice())?;
-        finite_all("centers", self.centers.as_flattened().as_flattened())?;
-        positive_all("widths", self.widths.as_flattened())?;
-        finite_all("weights", self.weights.as_flattened())?;
-        non_negative_all("gamma", self.gamma.as_slice())?;
-        positive_all("w_max", self.w_max.as_slice())?;
-        for (k, w) in self.weights.iter().enumerate() {
-            for (j, &wj) in w.iter().enumerate() {
-                if wj.abs() > self.w_max[k] {
-                    return Err(Error::invalid_at("weights", k * H + j, "within ±w_max of its channel", wj));
-                }
-            }
-        }
-        Ok(())
-    }
-
     /// The network of channel `k` (0, 1, 2) with the initial weights.
     pub fn network(&self, k: usize) -> Rbf<H> {
         Rbf { centers: self.centers[k], widths: self.widths[k], weights: self.weights[k] }
@@ -119,20 +115,21 @@ pub struct Cnnsmc<const H: usize = 4> {
     out: Output,
 }
 
-impl<const H: usize> Cnnsmc<H> {
-    /// A controller on the nominal model of `inertia`, gains validated.
-    pub fn new(gains: CnnsmcGains<H>, inertia: &Inertia) -> Result<Self, Error> {
+impl<const H: usize> Law for Cnnsmc<H> {
+    const NAME: &'static str = "cnnsmc";
+    type Gains = CnnsmcGains<H>;
+    fn new(gains: CnnsmcGains<H>, inertia: &Inertia) -> Result<Self, Error> {
         gains.validate()?;
         inertia.validate()?;
         let nets = [gains.network(0), gains.network(1), gains.network(2)];
         Ok(Cnnsmc { gains, model: NominalModel::new(*inertia), nets, out: Output::START })
     }
-
-    /// The gains.
-    pub fn gains(&self) -> &CnnsmcGains<H> {
+    fn gains(&self) -> &CnnsmcGains<H> {
         &self.gains
     }
+}
 
+impl<const H: usize> Cnnsmc<H> {
     /// The current network of channel `k` (its weights have adapted).
     pub fn network(&self, k: usize) -> &Rbf<H> {
         &self.nets[k]
@@ -175,8 +172,8 @@ impl<const H: usize> Controller for Cnnsmc<H> {
     fn status(&self) -> Status {
         self.out.status
     }
-    fn kind(&self) -> ControllerKind {
-        ControllerKind::Cnnsmc
+    fn name(&self) -> &'static str {
+        Self::NAME
     }
 }
 

@@ -15,33 +15,24 @@
 //! downward not let rise. Γ⁻¹ is diagonal up to I_xz, so the channel's sign
 //! is what counts.
 
-use super::{finite3, inputs_ok, Controller, ControllerKind, Output, Status};
-use crate::error::{non_negative_all, positive_all, Error};
+use super::{finite3, inputs_ok, Controller, Law, Output, ParamSet, Status};
+use crate::error::Error;
 use crate::model::{angles, rates, NominalModel};
 use crate::params::Inertia;
 use crate::scenario::RefSample;
 use crate::{State, Vec3};
 
-/// Gains of [`Dipid`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DipidGains {
-    /// Proportional gain k_p ≥ 0, 1/s².
-    pub kp: Vec3,
-    /// Integral gain k_i ≥ 0, 1/s³.
-    pub ki: Vec3,
-    /// Derivative gain k_d ≥ 0, 1/s.
-    pub kd: Vec3,
-    /// Anti-windup bound I_max > 0 on |∫e|, rad·s.
-    pub i_max: Vec3,
-}
-
-impl DipidGains {
-    /// k ≥ 0, I_max > 0, all finite.
-    pub fn validate(&self) -> Result<(), Error> {
-        non_negative_all("kp", self.kp.as_slice())?;
-        non_negative_all("ki", self.ki.as_slice())?;
-        non_negative_all("kd", self.kd.as_slice())?;
-        positive_all("i_max", self.i_max.as_slice())
+crate::gains! {
+    /// Gains of [`Dipid`].
+    pub struct DipidGains for Dipid {
+        /// Proportional gain k_p ≥ 0.
+        kp: Vec3, "1/s²", NonNegative, log(1.0, 1e4);
+        /// Integral gain k_i ≥ 0.
+        ki: Vec3, "1/s³", NonNegative, log(1e-3, 1e4);
+        /// Derivative gain k_d ≥ 0.
+        kd: Vec3, "1/s", NonNegative, log(1.0, 1000.0);
+        /// Anti-windup bound I_max > 0 on |∫e|.
+        i_max: Vec3, "rad·s", Positive, fixed;
     }
 }
 
@@ -65,9 +56,10 @@ pub struct Dipid {
     out: Output,
 }
 
-impl Dipid {
-    /// A controller on the nominal model of `inertia`, gains validated.
-    pub fn new(gains: DipidGains, inertia: &Inertia) -> Result<Self, Error> {
+impl Law for Dipid {
+    const NAME: &'static str = "dipid";
+    type Gains = DipidGains;
+    fn new(gains: DipidGains, inertia: &Inertia) -> Result<Self, Error> {
         gains.validate()?;
         inertia.validate()?;
         Ok(Dipid {
@@ -78,9 +70,7 @@ impl Dipid {
             out: Output::START,
         })
     }
-
-    /// The gains.
-    pub fn gains(&self) -> &DipidGains {
+    fn gains(&self) -> &DipidGains {
         &self.gains
     }
 }
@@ -124,8 +114,8 @@ impl Controller for Dipid {
     fn status(&self) -> Status {
         self.out.status
     }
-    fn kind(&self) -> ControllerKind {
-        ControllerKind::Dipid
+    fn name(&self) -> &'static str {
+        Self::NAME
     }
     fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
         self.saturation = (upper, lower);

@@ -18,16 +18,38 @@
 mod annsmc;
 mod cnnsmc;
 mod dipid;
-mod gains;
+mod registry;
 mod smc;
 mod stsmc;
 
 pub use annsmc::{Annsmc, AnnsmcGains};
 pub use cnnsmc::{Cnnsmc, CnnsmcGains};
 pub use dipid::{Dipid, DipidGains};
-pub use gains::{keys_of, AnyGains, Key};
+pub use registry::{Field, GainSet, Gains, KeyList, Law, Param, ParamSet, Rule, Scale, Search};
 pub use smc::{Smc, SmcGains, SmcSat, SmcSatGains};
 pub use stsmc::{Stsmc, StsmcGains};
+
+/// The RBF hidden units of the built-in network laws (the paper's H = 4):
+/// a parameter of the law type, `Annsmc<H>`, chosen here once.
+pub const H: usize = 4;
+
+// The built-in laws, one line each: everything by name (`ControllerKind`,
+// `AnyGains`, `AnyController`, `qtra.CONTROLLERS`, the tuner's spaces, the
+// benches) follows from this list. Order = `qtra.CONTROLLERS`.
+crate::controllers! {
+    /// The paper's adaptive RBF-network SMC, eq (22)–(23).
+    Annsmc(Annsmc<H>),
+    /// Classical RBF-network SMC: fixed centres and widths, Ẇ = γ·s·h(X).
+    Cnnsmc(Cnnsmc<H>),
+    /// Dynamic inversion with PID on the error (the paper's ref. \[31\]).
+    Dipid(Dipid),
+    /// Plain SMC with sgn switching, eq (19)–(21).
+    Smc(Smc),
+    /// SMC with a boundary layer sat(s/φ).
+    SmcSat(SmcSat),
+    /// Super-twisting SMC (the paper's ref. \[30\]).
+    Stsmc(Stsmc),
+}
 
 use crate::model::{angles, rates, NominalModel};
 use crate::scenario::RefSample;
@@ -78,8 +100,8 @@ pub trait Controller {
     fn reset(&mut self);
     /// What the last `update` computed, for logging.
     fn status(&self) -> Status;
-    /// Which law this is.
-    fn kind(&self) -> ControllerKind;
+    /// The law's name ([`Law::NAME`] for a registered law).
+    fn name(&self) -> &'static str;
     /// Anti-windup feedback, after each step (PX4's saturation status): per
     /// channel, the torque that reached the aircraft fell short of the
     /// command upward (`upper`) or downward (`lower`), by the torque limit or
@@ -88,52 +110,6 @@ pub trait Controller {
     /// (memoryless laws).
     fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
         let _ = (upper, lower);
-    }
-}
-
-/// Every controller, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum ControllerKind {
-    /// The paper's adaptive RBF-network SMC, eq (22)–(23).
-    Annsmc,
-    /// Classical RBF-network SMC: fixed centres and widths, Ẇ = γ·s·h(X).
-    Cnnsmc,
-    /// Dynamic inversion with PID on the error (the paper's ref. \[31\]).
-    Dipid,
-    /// Plain SMC with sgn switching, eq (19)–(21).
-    Smc,
-    /// SMC with a boundary layer sat(s/φ).
-    SmcSat,
-    /// Super-twisting SMC (the paper's ref. \[30\]).
-    Stsmc,
-}
-
-impl ControllerKind {
-    /// Every controller, in the order of `qtra.CONTROLLERS`.
-    pub const ALL: [ControllerKind; 6] = [
-        ControllerKind::Annsmc,
-        ControllerKind::Cnnsmc,
-        ControllerKind::Dipid,
-        ControllerKind::Smc,
-        ControllerKind::SmcSat,
-        ControllerKind::Stsmc,
-    ];
-
-    /// The name used by the Python API and the reports.
-    pub const fn name(self) -> &'static str {
-        match self {
-            ControllerKind::Annsmc => "annsmc",
-            ControllerKind::Cnnsmc => "cnnsmc",
-            ControllerKind::Dipid => "dipid",
-            ControllerKind::Smc => "smc",
-            ControllerKind::SmcSat => "smc_sat",
-            ControllerKind::Stsmc => "stsmc",
-        }
-    }
-
-    /// The controller of a name, if it is one.
-    pub fn from_name(name: &str) -> Option<Self> {
-        ControllerKind::ALL.into_iter().find(|k| k.name() == name)
     }
 }
 
@@ -184,57 +160,6 @@ pub fn sgn3(v: &Vec3) -> Vec3 {
 #[inline]
 pub fn finite3(v: &Vec3) -> bool {
     v.iter().all(|x| x.is_finite())
-}
-
-/// Any of the controllers, picked at run time (the Crazyflie pattern: one
-/// signature, an enum to choose). Dispatch is a `match`, no allocation.
-#[derive(Debug, Clone)]
-#[allow(clippy::large_enum_variant)]
-pub enum AnyController {
-    /// See [`Annsmc`].
-    Annsmc(Annsmc),
-    /// See [`Cnnsmc`].
-    Cnnsmc(Cnnsmc),
-    /// See [`Dipid`].
-    Dipid(Dipid),
-    /// See [`Smc`].
-    Smc(Smc),
-    /// See [`SmcSat`].
-    SmcSat(SmcSat),
-    /// See [`Stsmc`].
-    Stsmc(Stsmc),
-}
-
-macro_rules! dispatch {
-    ($self:expr, $c:ident => $body:expr) => {
-        match $self {
-            AnyController::Annsmc($c) => $body,
-            AnyController::Cnnsmc($c) => $body,
-            AnyController::Dipid($c) => $body,
-            AnyController::Smc($c) => $body,
-            AnyController::SmcSat($c) => $body,
-            AnyController::Stsmc($c) => $body,
-        }
-    };
-}
-
-impl Controller for AnyController {
-    #[inline]
-    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
-        dispatch!(self, c => c.update(y, r, h))
-    }
-    fn reset(&mut self) {
-        dispatch!(self, c => c.reset())
-    }
-    fn status(&self) -> Status {
-        dispatch!(self, c => c.status())
-    }
-    fn kind(&self) -> ControllerKind {
-        dispatch!(self, c => c.kind())
-    }
-    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
-        dispatch!(self, c => c.set_saturation(upper, lower))
-    }
 }
 
 /// How many consecutive faulty updates hold the last torque before the

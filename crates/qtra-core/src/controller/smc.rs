@@ -9,27 +9,20 @@
 //! ℜ̂ = 0 in eq (19): the controller does not know the disturbance. Both laws
 //! are memoryless, so `update` only records the output for logging.
 
-use super::{inputs_ok, sgn3, Controller, ControllerKind, Output, Status, Surface};
-use crate::error::{non_negative_all, positive_all, Error};
+use super::{inputs_ok, sgn3, Controller, Law, Output, ParamSet, Status, Surface};
+use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::scenario::RefSample;
 use crate::{State, Vec3};
 
-/// Gains of [`Smc`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SmcGains {
-    /// Surface slope c > 0, eq (17), 1/s.
-    pub c: Vec3,
-    /// Switching gain η ≥ 0, eq (20), rad/s².
-    pub eta: Vec3,
-}
-
-impl SmcGains {
-    /// c > 0, η ≥ 0, all finite.
-    pub fn validate(&self) -> Result<(), Error> {
-        positive_all("c", self.c.as_slice())?;
-        non_negative_all("eta", self.eta.as_slice())
+crate::gains! {
+    /// Gains of [`Smc`].
+    pub struct SmcGains for Smc {
+        /// Surface slope c > 0, eq (17).
+        c: Vec3, "1/s", Positive, log(0.5, 50.0);
+        /// Switching gain η ≥ 0, eq (20).
+        eta: Vec3, "rad/s²", NonNegative, log(0.001, 20.0);
     }
 }
 
@@ -41,23 +34,15 @@ impl Default for SmcGains {
     }
 }
 
-/// Gains of [`SmcSat`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SmcSatGains {
-    /// Surface slope c > 0, 1/s.
-    pub c: Vec3,
-    /// Switching gain η ≥ 0, rad/s².
-    pub eta: Vec3,
-    /// Boundary-layer width φ_b > 0 (units of s, rad/s).
-    pub phi: Vec3,
-}
-
-impl SmcSatGains {
-    /// c > 0, η ≥ 0, φ_b > 0, all finite.
-    pub fn validate(&self) -> Result<(), Error> {
-        positive_all("c", self.c.as_slice())?;
-        non_negative_all("eta", self.eta.as_slice())?;
-        positive_all("phi", self.phi.as_slice())
+crate::gains! {
+    /// Gains of [`SmcSat`].
+    pub struct SmcSatGains for SmcSat {
+        /// Surface slope c > 0, eq (17).
+        c: Vec3, "1/s", Positive, log(0.5, 50.0);
+        /// Switching gain η ≥ 0.
+        eta: Vec3, "rad/s²", NonNegative, log(0.01, 50.0);
+        /// Boundary-layer width φ_b > 0 (units of s).
+        phi: Vec3, "rad/s", Positive, log(1e-4, 1.0);
     }
 }
 
@@ -77,16 +62,15 @@ pub struct Smc {
     out: Output,
 }
 
-impl Smc {
-    /// A controller on the nominal model of `inertia`, gains validated.
-    pub fn new(gains: SmcGains, inertia: &Inertia) -> Result<Self, Error> {
+impl Law for Smc {
+    const NAME: &'static str = "smc";
+    type Gains = SmcGains;
+    fn new(gains: SmcGains, inertia: &Inertia) -> Result<Self, Error> {
         gains.validate()?;
         inertia.validate()?;
         Ok(Smc { gains, model: NominalModel::new(*inertia), out: Output::START })
     }
-
-    /// The gains.
-    pub fn gains(&self) -> &SmcGains {
+    fn gains(&self) -> &SmcGains {
         &self.gains
     }
 }
@@ -105,8 +89,8 @@ impl Controller for Smc {
     fn status(&self) -> Status {
         self.out.status
     }
-    fn kind(&self) -> ControllerKind {
-        ControllerKind::Smc
+    fn name(&self) -> &'static str {
+        Self::NAME
     }
 }
 
@@ -118,16 +102,15 @@ pub struct SmcSat {
     out: Output,
 }
 
-impl SmcSat {
-    /// A controller on the nominal model of `inertia`, gains validated.
-    pub fn new(gains: SmcSatGains, inertia: &Inertia) -> Result<Self, Error> {
+impl Law for SmcSat {
+    const NAME: &'static str = "smc_sat";
+    type Gains = SmcSatGains;
+    fn new(gains: SmcSatGains, inertia: &Inertia) -> Result<Self, Error> {
         gains.validate()?;
         inertia.validate()?;
         Ok(SmcSat { gains, model: NominalModel::new(*inertia), out: Output::START })
     }
-
-    /// The gains.
-    pub fn gains(&self) -> &SmcSatGains {
+    fn gains(&self) -> &SmcSatGains {
         &self.gains
     }
 }
@@ -148,7 +131,7 @@ impl Controller for SmcSat {
     fn status(&self) -> Status {
         self.out.status
     }
-    fn kind(&self) -> ControllerKind {
-        ControllerKind::SmcSat
+    fn name(&self) -> &'static str {
+        Self::NAME
     }
 }

@@ -8,30 +8,22 @@
 //! the output of step k uses v_k (the same zero-order-hold timing as the
 //! plant input).
 
-use super::{finite3, inputs_ok, sgn3, Controller, ControllerKind, Output, Status, Surface};
-use crate::error::{non_negative_all, positive_all, Error};
+use super::{finite3, inputs_ok, sgn3, Controller, Law, Output, ParamSet, Status, Surface};
+use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::scenario::RefSample;
 use crate::{State, Vec3};
 
-/// Gains of [`Stsmc`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StsmcGains {
-    /// Surface slope c > 0, 1/s.
-    pub c: Vec3,
-    /// Proportional twisting gain k1 ≥ 0.
-    pub k1: Vec3,
-    /// Integral twisting gain k2 ≥ 0.
-    pub k2: Vec3,
-}
-
-impl StsmcGains {
-    /// c > 0, k1, k2 ≥ 0, all finite.
-    pub fn validate(&self) -> Result<(), Error> {
-        positive_all("c", self.c.as_slice())?;
-        non_negative_all("k1", self.k1.as_slice())?;
-        non_negative_all("k2", self.k2.as_slice())
+crate::gains! {
+    /// Gains of [`Stsmc`].
+    pub struct StsmcGains for Stsmc {
+        /// Surface slope c > 0.
+        c: Vec3, "1/s", Positive, log(0.5, 50.0);
+        /// Proportional twisting gain k1 ≥ 0.
+        k1: Vec3, "rad^½/s^(3/2)", NonNegative, log(0.01, 50.0);
+        /// Integral twisting gain k2 ≥ 0.
+        k2: Vec3, "rad/s³", NonNegative, log(0.01, 50.0);
     }
 }
 
@@ -53,16 +45,15 @@ pub struct Stsmc {
     out: Output,
 }
 
-impl Stsmc {
-    /// A controller on the nominal model of `inertia`, gains validated.
-    pub fn new(gains: StsmcGains, inertia: &Inertia) -> Result<Self, Error> {
+impl Law for Stsmc {
+    const NAME: &'static str = "stsmc";
+    type Gains = StsmcGains;
+    fn new(gains: StsmcGains, inertia: &Inertia) -> Result<Self, Error> {
         gains.validate()?;
         inertia.validate()?;
         Ok(Stsmc { gains, model: NominalModel::new(*inertia), v: Vec3::zeros(), out: Output::START })
     }
-
-    /// The gains.
-    pub fn gains(&self) -> &StsmcGains {
+    fn gains(&self) -> &StsmcGains {
         &self.gains
     }
 }
@@ -90,7 +81,7 @@ impl Controller for Stsmc {
     fn status(&self) -> Status {
         self.out.status
     }
-    fn kind(&self) -> ControllerKind {
-        ControllerKind::Stsmc
+    fn name(&self) -> &'static str {
+        Self::NAME
     }
 }

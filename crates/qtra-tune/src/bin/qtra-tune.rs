@@ -19,7 +19,7 @@
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use qtra_core::controller::{AnyGains, ControllerKind};
+use qtra_core::controller::{AnyGains, ControllerKind, ParamSet};
 use qtra_core::scenario::ScenarioKind;
 use qtra_core::Error;
 use qtra_tune::functions::TestFunction;
@@ -143,8 +143,13 @@ fn tune_cmd(args: &[String]) -> Result<(), Error> {
             secs,
             t.run.evaluations as f64 / secs
         );
-        let gains =
-            t.gains.keys().iter().map(|(k, _)| (k.to_string(), t.gains.get(k).unwrap_or(&[]).to_vec())).collect();
+        let gains = t
+            .gains
+            .params()
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.name.to_string(), t.gains.values(i).to_vec()))
+            .collect();
         let terms = [("itae", t.cost.itae), ("chattering", t.cost.chattering), ("saturation", t.cost.saturation)];
         file.controllers.insert(
             name.to_string(),

@@ -1,12 +1,18 @@
-//! The shipped parameter sets: `data/tuned.json`, compiled in, the defaults
-//! of every front end (`qtra.simulate(..., gains=None)`, the CLI, reports).
+//! # qtra-shipped
+//!
+//! The shipped parameter sets: `tuned.json` beside this crate's manifest,
+//! compiled in, the defaults of every front end (`qtra.simulate(...,
+//! gains=None)`, the CLI, reports, the Monte-Carlo study). Its own crate so
+//! that every crate that needs the gains packages them (`cargo package`
+//! includes the file).
 //!
 //! The file holds, per controller name, the tuned `gains` by `AnyGains` key,
+//! (keys and lengths those of the controller's declared parameters),
 //! their cost, and the method, seed, budget, scenarios and the command that
 //! produced them; regenerate it with
 //!
 //! ```text
-//! cargo run --release -p qtra-tune --bin qtra-tune -- tune --out data/tuned.json
+//! cargo run --release -p qtra-tune --bin qtra-tune -- tune --out crates/qtra-shipped/tuned.json
 //! ```
 //!
 //! A controller absent from the file (or an entry the controller would
@@ -14,15 +20,17 @@
 //! [`AnyGains::default_for`]; the crate's tests check that every entry of
 //! the shipped file is used, so the fallback never hides a broken entry.
 
+#![warn(missing_docs)]
+
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
-use qtra_core::controller::{AnyGains, ControllerKind};
+use qtra_core::controller::{AnyGains, ControllerKind, ParamSet};
 use qtra_core::Error;
 use serde::{Deserialize, Serialize};
 
 /// The file as compiled in.
-pub const TUNED_JSON: &str = include_str!("../../../data/tuned.json");
+pub const TUNED_JSON: &str = include_str!("../tuned.json");
 
 /// One controller's entry.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -135,7 +143,7 @@ mod tests {
 
     #[test]
     fn the_shipped_file_parses_and_every_entry_is_valid() {
-        let f = TunedFile::parse(TUNED_JSON).expect("data/tuned.json parses");
+        let f = TunedFile::parse(TUNED_JSON).expect("tuned.json parses");
         assert_eq!(f.format, 1);
         for name in f.controllers.keys() {
             let kind = ControllerKind::from_name(name).expect("entry names a controller");
@@ -159,24 +167,6 @@ mod tests {
             );
             assert_eq!(e.evaluations, f.evaluations, "same budget for every controller");
             assert_ne!(shipped_gains(kind), AnyGains::default_for(kind));
-        }
-    }
-
-    #[test]
-    fn the_recorded_cost_is_what_the_cost_function_gives_today() {
-        // Guards against shipping numbers the code no longer reproduces: a
-        // change to a control law or the loop (the anti-windup feedback once)
-        // must be followed by re-tuning, for every controller.
-        use crate::tuning::{ClosedLoopCost, GainSpace};
-        use qtra_core::scenario::ScenarioKind;
-        let f = shipped();
-        let scenarios: Vec<ScenarioKind> =
-            f.scenarios.iter().map(|s| ScenarioKind::from_name(s).expect("scenario name")).collect();
-        for kind in ControllerKind::ALL {
-            let cost = ClosedLoopCost::new(GainSpace::new(kind).unwrap(), &scenarios).unwrap();
-            let e = &f.controllers[kind.name()];
-            let j = cost.breakdown(&shipped_gains(kind)).total;
-            assert!((j - e.cost).abs() <= 1e-9 * e.cost, "{}: {j} vs {}", kind.name(), e.cost);
         }
     }
 

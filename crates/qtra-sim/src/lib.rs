@@ -1,0 +1,262 @@
+//! # qtra-sim
+//!
+//! The std side of qtra's closed loop, shared by the Python binding
+//! (`qtra.simulate_many`), the Monte-Carlo study (`examples/monte_carlo`),
+//! the tuner and the benches: one definition of running many closed loops.
+//!
+//! - [`run_batch`]: M runs of one controller, each with its own scenario
+//!   (inertia scale, disturbance, noise…) and configuration (seed), in
+//!   parallel on a rayon pool of its own, every run streaming into the
+//!   core's [`MetricsAccumulator`] and a [`MaxErrorAfter`] sink, no arrays
+//!   recorded; results in run order, identical for any number of threads.
+//! - [`MaxErrorAfter`]: max |angle − r| per channel over t ≥ `after`.
+//!
+//! ```
+//! use qtra_core::controller::{AnyGains, ControllerKind};
+//! use qtra_core::plant::{AnyPlant, PlantKind};
+//! use qtra_core::prelude::*;
+//! use qtra_sim::{run_batch, RunSpec};
+//!
+//! let params = Params::default();
+//! let gains = AnyGains::default_for(ControllerKind::SmcSat);
+//! let spec = |i: usize| RunSpec {
+//!     scenario: Scenario { plant_inertia_scale: 0.9 + 0.05 * i as f64, ..Scenario::new(ScenarioKind::Noise) },
+//!     config: SimConfig { duration: 1.0, seed: i as u64, ..SimConfig::default() },
+//! };
+//! let plant = |p: &Params, s: &Scenario| AnyPlant::new(PlantKind::Nominal, p, s);
+//! let one = run_batch(&gains, &params, 4, spec, plant, 0.5, Some(1))?;
+//! let two = run_batch(&gains, &params, 4, spec, plant, 0.5, Some(2))?;
+//! for (a, b) in one.iter().zip(&two) {
+//!     assert_eq!(a.max_error_after.map(f64::to_bits), b.max_error_after.map(f64::to_bits));
+//!     assert!(a.max_error_after.iter().all(|e| *e < 0.01));
+//! }
+//! # Ok::<(), qtra_sim::BatchError>(())
+//! ```
+#![warn(missing_docs)]
+
+use qtra_core::closed_loop::{Sample, SimConfig, Simulation, Sink};
+use qtra_core::controller::GainSet;
+use qtra_core::metrics::{Metrics, MetricsAccumulator};
+use qtra_core::model::angles;
+use qtra_core::params::Params;
+use qtra_core::plant::Plant;
+use qtra_core::scenario::Scenario;
+use rayon::prelude::*;
+
+/// max |x_angle − r| per channel over t ≥ `after` (true state): the input of
+/// a success criterion such as "within 0.5° after 3 s".
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MaxErrorAfter {
+    after: f64,
+    h: f64,
+    max: [f64; 3],
+}
+
+impl MaxErrorAfter {
+    /// The window t ≥ `after` of a run with step `h`. A sample counts when
+    /// t ≥ after − h/2, so that the grid's rounding (t = k·h) never drops
+    /// the sample at `after` itself.
+    pub fn new(after: f64, h: f64) -> Self {
+        MaxErrorAfter { after, h, max: [0.0; 3] }
+    }
+
+    /// The maxima so far, rad (NaN once a channel saw a NaN).
+    pub fn max(&self) -> [f64; 3] {
+        self.max
+    }
+}
+
+impl Sink for MaxErrorAfter {
+    #[inline]
+    fn record(&mut self, s: &Sample) {
+        if s.t >= self.after - 0.5 * self.h {
+            let e = angles(&s.x) - s.reference.r;
+            for (m, v) in self.max.iter_mut().zip(e.iter()) {
+                // NaN-propagating max: a diverged run must not look settled.
+                *m = if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v.abs()) };
+            }
+        }
+    }
+}
+
+/// One run of a batch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSpec {
+    /// Its case: reference, inertia scaling, disturbance, noise, faults.
+    pub scenario: Scenario,
+    /// Step, duration and noise seed.
+    pub config: SimConfig,
+}
+
+/// What one run of a batch leaves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    /// The run's metrics (`docs/MODEL.md` §7).
+    pub metrics: Metrics,
+    /// [`MaxErrorAfter`] of the run, rad.
+    pub max_error_after: [f64; 3],
+}
+
+/// Why a batch did not run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BatchError {
+    /// A run's input was refused (gains, scenario, configuration, plant).
+    Input(qtra_core::Error),
+    /// The thread pool could not be started.
+    ThreadPool(String),
+}
+
+impl From<qtra_core::Error> for BatchError {
+    fn from(e: qtra_core::Error) -> Self {
+        BatchError::Input(e)
+    }
+}
+
+impl std::fmt::Display for BatchError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BatchError::Input(e) => write!(f, "{e}"),
+            BatchError::ThreadPool(m) => write!(f, "thread pool: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for BatchError {}
+
+/// The number of threads `threads` asks for (`None`: every core).
+pub fn pool_size(threads: Option<usize>) -> usize {
+    threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+}
+
+/// One closed-loop run of `gains` on `plant` as `spec` says, streamed into
+/// the metrics and a [`MaxErrorAfter`] from `after`.
+pub fn run_one<G: GainSet, P: Plant>(
+    gains: &G,
+    params: &Params,
+    spec: &RunSpec,
+    plant: P,
+    after: f64,
+) -> Result<RunSummary, qtra_core::Error> {
+    let controller = gains.build(&params.inertia)?;
+    let mut sim = Simulation::new(controller, plant, spec.scenario, params, spec.config)?;
+    let mut sink = (
+        MetricsAccumulator::new(&spec.scenario, spec.config.dt, sim.steps()),
+        MaxErrorAfter::new(after, spec.config.dt),
+    );
+    sim.run(&mut sink);
+    Ok(RunSummary { metrics: sink.0.finish(), max_error_after: sink.1.max() })
+}
+
+/// `runs` closed loops of `gains`, run `i` as `spec(i)` says on the plant
+/// `plant(params, scenario)` builds, on `threads` threads (`None`: every
+/// core); results in run order.
+///
+/// Runs are independent and seeded, so the results are the same bits for
+/// any `threads`. Each call builds its own rayon pool and drops it on
+/// return instead of using rayon's global pool: a global pool started
+/// before `os.fork()` would exist in the child only as a stale handle whose
+/// worker threads were not copied, and its first job would hang.
+pub fn run_batch<G, P, S, F>(
+    gains: &G,
+    params: &Params,
+    runs: usize,
+    spec: S,
+    plant: F,
+    after: f64,
+    threads: Option<usize>,
+) -> Result<Vec<RunSummary>, BatchError>
+where
+    G: GainSet,
+    P: Plant,
+    S: Fn(usize) -> RunSpec + Sync,
+    F: Fn(&Params, &Scenario) -> Result<P, qtra_core::Error> + Sync,
+{
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(pool_size(threads))
+        .build()
+        .map_err(|e| BatchError::ThreadPool(e.to_string()))?;
+    let one = |i: usize| {
+        let s = spec(i);
+        run_one(gains, params, &s, plant(params, &s.scenario)?, after)
+    };
+    Ok(pool.install(|| (0..runs).into_par_iter().map(one).collect::<Result<Vec<_>, _>>())?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use qtra_core::controller::{AnyGains, ControllerKind};
+    use qtra_core::plant::{AnyPlant, PlantKind};
+    use qtra_core::scenario::ScenarioKind;
+
+    fn spec(i: usize) -> RunSpec {
+        RunSpec {
+            scenario: Scenario {
+                plant_inertia_scale: 0.8 + 0.1 * (i % 5) as f64,
+                ..Scenario::new(ScenarioKind::Disturbance)
+            },
+            config: SimConfig { duration: 2.0, seed: i as u64, ..SimConfig::default() },
+        }
+    }
+
+    fn nominal(p: &Params, s: &Scenario) -> Result<AnyPlant, qtra_core::Error> {
+        AnyPlant::new(PlantKind::Nominal, p, s)
+    }
+
+    #[test]
+    fn a_batch_run_equals_the_same_run_alone_for_any_thread_count() {
+        let params = Params::default();
+        let g = AnyGains::default_for(ControllerKind::Annsmc);
+        // Bits, not ==: some metrics are NaN by definition (never settled).
+        let bits = |r: &RunSummary| {
+            let m = r.metrics.values.as_flattened().iter().chain(&r.max_error_after);
+            m.map(|v| v.to_bits()).collect::<Vec<u64>>()
+        };
+        let batch = run_batch(&g, &params, 7, spec, nominal, 1.0, Some(2)).unwrap();
+        let serial = run_batch(&g, &params, 7, spec, nominal, 1.0, Some(1)).unwrap();
+        for (i, r) in batch.iter().enumerate() {
+            let s = spec(i);
+            let alone = run_one(&g, &params, &s, nominal(&params, &s.scenario).unwrap(), 1.0).unwrap();
+            assert_eq!(bits(r), bits(&alone), "run {i} against itself alone");
+            assert_eq!(bits(r), bits(&serial[i]), "run {i} on 1 thread");
+            assert_ne!(r.max_error_after, [0.0; 3], "the window saw samples");
+        }
+        assert_ne!(bits(&batch[0]), bits(&batch[1]), "runs differ in inertia and seed");
+    }
+
+    #[test]
+    fn the_max_error_window_starts_at_the_sample_at_after() {
+        let sample = |t: f64, e: f64| {
+            let mut x = qtra_core::State::zeros();
+            x[0] = e;
+            Sample {
+                k: 0,
+                t,
+                x,
+                y: x,
+                reference: Default::default(),
+                u: qtra_core::Vec3::zeros(),
+                status: Default::default(),
+                saturated: [false; 3],
+                actuators: None,
+            }
+        };
+        let mut m = MaxErrorAfter::new(0.003, 1e-3);
+        // 3 · 1e-3 rounds to 0.0030000000000000001 as k·h; 0.002 is outside.
+        for (k, e) in [(2, 5.0), (3, 1.0), (4, -2.0)] {
+            m.record(&sample(k as f64 * 1e-3, e));
+        }
+        assert_eq!(m.max(), [2.0, 0.0, 0.0]);
+        m.record(&sample(0.005, f64::NAN));
+        assert!(m.max()[0].is_nan(), "a NaN sticks");
+    }
+
+    #[test]
+    fn a_refused_run_fails_the_batch_with_its_error() {
+        let params = Params::default();
+        let mut g = AnyGains::default_for(ControllerKind::Smc);
+        qtra_core::controller::ParamSet::set(&mut g, "c", &[0.0, 1.0, 1.0]).unwrap();
+        let e = run_batch(&g, &params, 3, spec, nominal, 0.0, Some(1)).unwrap_err();
+        assert_eq!(e.to_string(), "c[0] must be finite and > 0, got 0");
+    }
+}

@@ -2,9 +2,9 @@
 //! bounded weights on long noisy, disturbed runs, and a working controller.
 
 use proptest::prelude::*;
-use qtra::core::prelude::*;
-use qtra::core::runner::run_metrics;
-use qtra::core::scenario::{Disturbance, SensorNoise};
+use qtra_core::prelude::*;
+use qtra_core::runner::run_metrics;
+use qtra_core::scenario::{Disturbance, SensorNoise};
 
 fn params() -> Params {
     Params::default()
@@ -81,7 +81,7 @@ fn estimate_moves_toward_a_constant_matched_disturbance() {
     };
     // Start on the reference so that only the disturbance drives s.
     let scenario =
-        Scenario { x0: qtra::core::model::interleave(&scenario.reference.step_size(), &Vec3::zeros()), ..scenario };
+        Scenario { x0: qtra_core::model::interleave(&scenario.reference.step_size(), &Vec3::zeros()), ..scenario };
     let plant = NominalPlant::new(&p, &scenario).unwrap();
     let config = SimConfig { duration: 3.0, ..Default::default() };
     let mut sim =

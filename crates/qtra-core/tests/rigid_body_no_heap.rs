@@ -5,8 +5,8 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use qtra::core::allocation::Wrench;
-use qtra::core::prelude::*;
+use qtra_core::allocation::Wrench;
+use qtra_core::prelude::*;
 
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);

@@ -1,15 +1,15 @@
 //! The streaming metrics of `docs/MODEL.md` §7 against closed forms.
 
 use approx::assert_relative_eq;
-use qtra::core::closed_loop::{Sample, Sink};
-use qtra::core::controller::Status;
-use qtra::core::prelude::*;
-use qtra::core::scenario::RefSample;
+use qtra_core::closed_loop::{Sample, Sink};
+use qtra_core::controller::Status;
+use qtra_core::prelude::*;
+use qtra_core::scenario::RefSample;
 
 /// Feeds a synthetic run: angle x(t) on every channel, reference `a`, torque u(k).
 fn feed(a: f64, h: f64, n: usize, x: impl Fn(f64) -> f64, u: impl Fn(usize) -> f64) -> Metrics {
     let mut scenario = Scenario::new(ScenarioKind::Step);
-    scenario.reference = qtra::core::scenario::Reference::Step { target: Vec3::repeat(a) };
+    scenario.reference = qtra_core::scenario::Reference::Step { target: Vec3::repeat(a) };
     let mut acc = MetricsAccumulator::new(&scenario, h, n);
     for k in 0..n {
         let t = k as f64 * h;

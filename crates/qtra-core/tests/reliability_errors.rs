@@ -3,10 +3,10 @@
 //! checks the variant's argument and the exact message users see (it is also
 //! the text of `qtra.QtraError`).
 
-use qtra::core::allocation::{check_failed, check_wrench, Effectiveness, FastAllocator, Limits, Wrench};
-use qtra::core::prelude::*;
-use qtra::core::rbf::Rbf;
-use qtra::core::scenario::{
+use qtra_core::allocation::{check_failed, check_wrench, Effectiveness, FastAllocator, Limits, Wrench};
+use qtra_core::prelude::*;
+use qtra_core::rbf::Rbf;
+use qtra_core::scenario::{
     Disturbance, Reference, RotorFault, RotorFaultKind, SensorFault, SensorFaultKind, SensorNoise,
 };
 

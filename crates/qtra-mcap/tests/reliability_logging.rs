@@ -12,9 +12,9 @@ use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
 
-use qtra::core::prelude::*;
-use qtra::core::runner::{run, Trajectory};
-use qtra::mcap::{
+use qtra_core::prelude::*;
+use qtra_core::runner::{run, Trajectory};
+use qtra_mcap::{
     read_run_bytes, recover_run, recover_run_bytes, write_run_to, Overflow, RunInfo, StreamSink, WriterOptions,
 };
 

@@ -1,7 +1,7 @@
 //! The RBF controllers' parameters through the API's `gains` keys (`docs/API.md`).
 
-use qtra::core::controller::keys_of;
-use qtra::core::prelude::*;
+use qtra_core::controller::keys_of;
+use qtra_core::prelude::*;
 
 #[test]
 fn controller_names_are_the_api_list_in_order() {

@@ -12,9 +12,9 @@
 use proptest::prelude::*;
 use proptest::test_runner::Config;
 
-use qtra::core::allocation::{FastAllocator, Wrench};
-use qtra::core::prelude::*;
-use qtra::core::scenario::{
+use qtra_core::allocation::{FastAllocator, Wrench};
+use qtra_core::prelude::*;
+use qtra_core::scenario::{
     Disturbance, Reference, RotorFault, RotorFaultKind, SensorFault, SensorFaultKind, SensorNoise,
 };
 

@@ -2,10 +2,10 @@
 
 use approx::assert_relative_eq;
 use proptest::prelude::*;
-use qtra::core::integrate::{rk4_step, Dynamics};
-use qtra::core::model::{rates, AttitudeDynamics};
-use qtra::core::nalgebra::SVector;
-use qtra::core::prelude::*;
+use qtra_core::integrate::{rk4_step, Dynamics};
+use qtra_core::model::{rates, AttitudeDynamics};
+use qtra_core::nalgebra::SVector;
+use qtra_core::prelude::*;
 
 proptest! {
     /// f = −I⁻¹(ω × Iω) equals the written-out Stevens & Lewis form.
@@ -119,7 +119,7 @@ fn rk4_is_fourth_order() {
 fn all_zero_case_stays_at_zero() {
     let params = Params::default();
     let mut scenario = Scenario::new(ScenarioKind::Step);
-    scenario.reference = qtra::core::scenario::Reference::Step { target: Vec3::zeros() };
+    scenario.reference = qtra_core::scenario::Reference::Step { target: Vec3::zeros() };
     for kind in ControllerKind::ALL {
         let controller = AnyGains::default_for(kind).build(&params.inertia).unwrap();
         let plant = NominalPlant::new(&params, &scenario).unwrap();
@@ -142,7 +142,7 @@ fn seeded_noise_is_reproducible() {
         let controller = AnyGains::default_for(ControllerKind::SmcSat).build(&params.inertia).unwrap();
         let plant = NominalPlant::new(&params, &scenario).unwrap();
         let config = SimConfig { duration: 0.5, seed, ..SimConfig::default() };
-        qtra::core::runner::run(controller, plant, &scenario, &params, config).unwrap().measured
+        qtra_core::runner::run(controller, plant, &scenario, &params, config).unwrap().measured
     };
     let (a, b, c) = (measured(3), measured(3), measured(4));
     assert_eq!(a, b);

@@ -2,8 +2,8 @@
 //! is held, the actuators stay inside their limits, and the actuator record
 //! reaches the trajectory.
 
-use qtra::core::prelude::*;
-use qtra::core::runner::{run, Trajectory};
+use qtra_core::prelude::*;
+use qtra_core::runner::{run, Trajectory};
 
 const STEP_DEG: [f64; 3] = [3.0, 1.0, 2.0];
 
@@ -47,9 +47,9 @@ fn the_shipped_gains_hold_the_step_case_except_cnnsmc() {
     // the torque limit through the rotor and tilt-servo lags: pitch ends
     // 0.27 deg off its 1 deg step (README "Results"); its default gains hold.
     for kind in ControllerKind::ALL.into_iter().filter(|&k| k != ControllerKind::Cnnsmc) {
-        assert_holds_step(kind, &run_with(PlantKind::RigidBody, qtra::tune::shipped_gains(kind), ScenarioKind::Step));
+        assert_holds_step(kind, &run_with(PlantKind::RigidBody, qtra_tune::shipped_gains(kind), ScenarioKind::Step));
     }
-    let cnnsmc = run_with(PlantKind::RigidBody, qtra::tune::shipped_gains(ControllerKind::Cnnsmc), ScenarioKind::Step);
+    let cnnsmc = run_with(PlantKind::RigidBody, qtra_tune::shipped_gains(ControllerKind::Cnnsmc), ScenarioKind::Step);
     let sse = cnnsmc.metrics.as_ref().unwrap().get("steady_state_error").unwrap();
     assert!(sse[1] > 0.10 * STEP_DEG[1].to_radians(), "cnnsmc now holds the step: update this test and the README");
 }

@@ -5,7 +5,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use qtra::core::prelude::*;
+use qtra_core::prelude::*;
 
 struct Counting;
 

@@ -5,9 +5,9 @@
 //! claim — less than half of plain SMC's chattering at equal c and η.
 
 use proptest::prelude::*;
-use qtra::core::prelude::*;
-use qtra::core::runner::run_metrics;
-use qtra::core::scenario::{Disturbance, SensorNoise};
+use qtra_core::prelude::*;
+use qtra_core::runner::run_metrics;
+use qtra_core::scenario::{Disturbance, SensorNoise};
 
 fn params() -> Params {
     Params::default()

@@ -2,10 +2,10 @@
 //! safe output, freezes its integrators and adaptation, flags the fault, and
 //! no NaN ever reaches an actuator.
 
-use qtra::core::controller::HOLD_STEPS;
-use qtra::core::prelude::*;
-use qtra::core::runner::{run, Trajectory};
-use qtra::core::scenario::{SensorFault, SensorFaultKind};
+use qtra_core::controller::HOLD_STEPS;
+use qtra_core::prelude::*;
+use qtra_core::runner::{run, Trajectory};
+use qtra_core::scenario::{SensorFault, SensorFaultKind};
 
 fn faulty_run(kind: ControllerKind, fault: SensorFault, scenario: ScenarioKind) -> Trajectory {
     let params = Params::default();

@@ -4,19 +4,19 @@
 //! integrators and adaptive quantities bounded, the attitude still held,
 //! zero allocations during the loop and the resident memory flat.
 //!
-//! The nominal plant's hour is in `tests/zero_alloc.rs`; this binary has its
+//! The nominal plant's hour is in `zero_alloc.rs`; this binary has its
 //! own counting allocator (one `#[global_allocator]` per test binary).
 //!
 //! The rigid body costs 3–30 µs a step (the sgn laws chatter the allocator
 //! into its desaturation path), so the full hour of all six controllers is
-//! minutes of CPU: `cargo test --release --test reliability_soak -- --ignored`.
+//! minutes of CPU: `cargo test -p qtra-core --release --test reliability_soak -- --ignored`.
 //! The default run soaks five simulated minutes per controller.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::time::Instant;
 
-use qtra::core::prelude::*;
+use qtra_core::prelude::*;
 
 struct Counting;
 

@@ -1,12 +1,12 @@
 //! Behaviours of the baseline controllers (`docs/MODEL.md` §5), named as sentences.
 
 use proptest::prelude::*;
-use qtra::core::controller::sgn;
-use qtra::core::prelude::*;
-use qtra::core::runner::run;
-use qtra::core::scenario::{Disturbance, RefSample};
+use qtra_core::controller::sgn;
+use qtra_core::prelude::*;
+use qtra_core::runner::run;
+use qtra_core::scenario::{Disturbance, RefSample};
 
-fn step_run(kind_gains: AnyGains, scenario: &Scenario, duration: f64) -> qtra::core::runner::Trajectory {
+fn step_run(kind_gains: AnyGains, scenario: &Scenario, duration: f64) -> qtra_core::runner::Trajectory {
     let params = Params::default();
     let controller = kind_gains.build(&params.inertia).unwrap();
     let plant = NominalPlant::new(&params, scenario).unwrap();
@@ -63,7 +63,7 @@ fn dipid_reaches_zero_steady_state_error_under_constant_disturbance() {
 #[test]
 fn saturated_roll_keeps_integrator_below_limit() {
     let mut scenario = Scenario::new(ScenarioKind::Step);
-    scenario.reference = qtra::core::scenario::Reference::Step { target: Vec3::new(1.5, 0.0, 0.0) };
+    scenario.reference = qtra_core::scenario::Reference::Step { target: Vec3::new(1.5, 0.0, 0.0) };
     let g = DipidGains { i_max: Vec3::repeat(0.05), ..DipidGains::default() };
     let traj = step_run(AnyGains::Dipid(g), &scenario, 3.0);
     assert!(traj.saturated.iter().step_by(3).any(|s| *s), "the demand must saturate roll");

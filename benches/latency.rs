@@ -37,7 +37,7 @@ use qtra::core::prelude::*;
 use serde_json::{json, Value};
 
 #[global_allocator]
-static GLOBAL: common::Counting = common::Counting;
+static GLOBAL: qtra_testkit::CountingAllocator = qtra_testkit::CountingAllocator;
 
 /// The period of a 1 kHz loop, ns.
 const BUDGET_NS: u64 = 1_000_000;
@@ -127,7 +127,7 @@ fn time_update(kind: ControllerKind, scenario: &Scenario, n: usize, buf: &mut Ve
     let h = 1e-3;
     let warm = n / 100;
     buf.clear();
-    let before = common::allocations();
+    let before = qtra_testkit::allocations();
     for k in 0..n + warm {
         let t = k as f64 * h;
         let y = plant.attitude();
@@ -143,7 +143,7 @@ fn time_update(kind: ControllerKind, scenario: &Scenario, n: usize, buf: &mut Ve
         }
         maybe_pause(k);
     }
-    common::allocations() - before
+    qtra_testkit::allocations() - before
 }
 
 /// Times whole `Simulation::step`s (controller + RK4 + the rest of §4).
@@ -151,7 +151,7 @@ fn time_step(kind: ControllerKind, scenario: &Scenario, n: usize, buf: &mut Vec<
     let warm = n / 100;
     let mut sim = common::simulation(kind, *scenario, (n + warm) as f64 * 1e-3);
     buf.clear();
-    let before = common::allocations();
+    let before = qtra_testkit::allocations();
     for k in 0..n + warm {
         black_box(&mut sim);
         let t0 = Instant::now();
@@ -163,10 +163,12 @@ fn time_step(kind: ControllerKind, scenario: &Scenario, n: usize, buf: &mut Vec<
         }
         maybe_pause(k);
     }
-    common::allocations() - before
+    qtra_testkit::allocations() - before
 }
 
 fn main() {
+    // A zero in "allocations_in_loop" means something only if the counter counts.
+    qtra_testkit::assert_counting();
     let n = if common::quick() { 100_000 } else { 1_000_000 };
     let scenario = Scenario::new(ScenarioKind::Disturbance);
     let mut buf = Vec::with_capacity(n + n / 100);

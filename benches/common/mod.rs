@@ -1,11 +1,9 @@
-//! Shared by the harness-less bench binaries: where results go, a counting
-//! allocator, and the simulation every bench builds the same way.
+//! Shared by the harness-less bench binaries: where results go and the
+//! simulation every bench builds the same way.
 
 #![allow(dead_code)] // each bench binary uses a different subset
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use qtra::core::prelude::*;
 
@@ -29,31 +27,6 @@ pub fn write_json(name: &str, value: &serde_json::Value) {
 /// steps, for a smoke run; `cargo bench` itself passes `--bench`, ignored.
 pub fn quick() -> bool {
     std::env::args().any(|a| a == "--quick")
-}
-
-/// Counts every allocation and reallocation of the process, so a bench can
-/// state that its timed loop allocated nothing.
-pub struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-/// Allocations so far.
-pub fn allocations() -> usize {
-    ALLOCATIONS.load(Ordering::Relaxed)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
 }
 
 /// The shipped controller of `kind` on the nominal plant of `scenario`, 1 kHz.

@@ -4,46 +4,22 @@
 //! integrators and adaptive quantities bounded, the attitude still held,
 //! zero allocations during the loop and the resident memory flat.
 //!
-//! The nominal plant's hour is in `zero_alloc.rs`; this binary has its
-//! own counting allocator (one `#[global_allocator]` per test binary).
+//! The nominal plant's hour is in `zero_alloc.rs`; this is its own binary
+//! because each installs the counting allocator (one `#[global_allocator]`
+//! per test binary).
 //!
 //! The rigid body costs 3–30 µs a step (the sgn laws chatter the allocator
 //! into its desaturation path), so the full hour of all six controllers is
 //! minutes of CPU: `cargo test -p qtra-core --release --test reliability_soak -- --ignored`.
 //! The default run soaks five simulated minutes per controller.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::time::Instant;
 
 use qtra_core::prelude::*;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use qtra_testkit::{assert_allocates_nothing, CountingAllocator};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 /// Resident set size of this process, kB (Linux; `None` elsewhere).
 fn rss_kb() -> Option<u64> {
@@ -81,28 +57,29 @@ fn soak(seconds: f64) {
         // happens between two slices of the run, never inside one.
         while sim.done() < sim.steps() {
             let slice = (sim.done() + 60_000).min(sim.steps());
-            let n0 = allocations();
-            while sim.done() < slice {
-                let s = sim.step().unwrap();
-                finite &= s.x.iter().all(|v| v.is_finite()) && s.u.iter().all(|v| v.is_finite());
-                let st = &s.status;
-                for v in st.integrator.iter().chain(st.mu.iter()).chain(st.sliding.iter()) {
-                    if v.is_finite() {
-                        worst_status = worst_status.max(v.abs());
+            let what = format!("{} during the soak", kind.name());
+            assert_allocates_nothing(&what, || {
+                while sim.done() < slice {
+                    let s = sim.step().unwrap();
+                    finite &= s.x.iter().all(|v| v.is_finite()) && s.u.iter().all(|v| v.is_finite());
+                    let st = &s.status;
+                    for v in st.integrator.iter().chain(st.mu.iter()).chain(st.sliding.iter()) {
+                        if v.is_finite() {
+                            worst_status = worst_status.max(v.abs());
+                        }
+                    }
+                    if let Some(a) = &s.actuators {
+                        finite &= a.rotor_speed.iter().chain(a.tilt.iter()).all(|v| v.is_finite());
+                        worst_speed = a.rotor_speed.iter().fold(worst_speed, |m, v| m.max(*v));
+                        saturated_steps += (a.status != AllocStatus::Solved) as usize;
+                    }
+                    if s.t > 10.0 {
+                        for ch in 0..3 {
+                            worst_late_error = worst_late_error.max((s.x[2 * ch] - s.reference.r[ch]).abs());
+                        }
                     }
                 }
-                if let Some(a) = &s.actuators {
-                    finite &= a.rotor_speed.iter().chain(a.tilt.iter()).all(|v| v.is_finite());
-                    worst_speed = a.rotor_speed.iter().fold(worst_speed, |m, v| m.max(*v));
-                    saturated_steps += (a.status != AllocStatus::Solved) as usize;
-                }
-                if s.t > 10.0 {
-                    for ch in 0..3 {
-                        worst_late_error = worst_late_error.max((s.x[2 * ch] - s.reference.r[ch]).abs());
-                    }
-                }
-            }
-            assert_eq!(allocations() - n0, 0, "{} allocated during the soak", kind.name());
+            });
             if first_minute_rss.is_none() {
                 first_minute_rss = rss_kb();
             }

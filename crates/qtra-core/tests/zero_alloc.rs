@@ -2,44 +2,11 @@
 //! allocator in its own test binary, over 10⁵ closed-loop steps of every
 //! controller on every scenario.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use qtra_core::prelude::*;
-
-struct Counting;
-
-thread_local! {
-    // Per thread, so the test harness's other threads do not count; `const`
-    // initialisation, so reading it never allocates.
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
-
-fn count() {
-    // `try_with`: during thread teardown the slot may be gone.
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use qtra_testkit::{assert_allocates_nothing, CountingAllocator};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn closed_loop_allocates_nothing_after_start_up() {
@@ -53,23 +20,14 @@ fn closed_loop_allocates_nothing_after_start_up() {
             let mut sim = Simulation::new(controller, plant, scenario, &params, config).unwrap();
             let mut metrics = MetricsAccumulator::new(&scenario, config.dt, sim.steps());
             assert_eq!(sim.steps(), 100_000);
-            let before = allocations();
-            sim.run(&mut metrics);
-            let m = metrics.finish();
-            let after = allocations();
-            assert_eq!(after - before, 0, "{} on {} allocated", kind.name(), scenario_kind.name());
+            let what = format!("{} on {}", kind.name(), scenario_kind.name());
+            let m = assert_allocates_nothing(&what, || {
+                sim.run(&mut metrics);
+                metrics.finish()
+            });
             assert!(m.get("iae").unwrap().iter().all(|v| v.is_finite()));
         }
     }
-}
-
-/// The counter does count: a Vec allocates.
-#[test]
-fn counter_sees_allocations() {
-    let before = allocations();
-    let v: Vec<u64> = std::hint::black_box(Vec::with_capacity(16));
-    drop(v);
-    assert!(allocations() > before);
 }
 
 /// Soak: one simulated hour at 1 kHz (3.6 million steps) per controller on
@@ -87,22 +45,23 @@ fn one_hour_soak_per_controller() {
         let mut sim = Simulation::new(controller, plant, scenario, &params, config).unwrap();
         assert_eq!(sim.steps(), 3_600_000);
         let (mut finite, mut worst_late_error, mut worst_status) = (true, 0.0f64, 0.0f64);
-        let before = allocations();
-        sim.run(&mut |s: &Sample| {
-            finite &= s.x.iter().all(|v| v.is_finite()) && s.u.iter().all(|v| v.is_finite());
-            let st = &s.status;
-            for v in st.integrator.iter().chain(st.mu.iter()).chain(st.sliding.iter()) {
-                if v.is_finite() {
-                    worst_status = worst_status.max(v.abs());
+        let what = format!("{} during the soak", kind.name());
+        assert_allocates_nothing(&what, || {
+            sim.run(&mut |s: &Sample| {
+                finite &= s.x.iter().all(|v| v.is_finite()) && s.u.iter().all(|v| v.is_finite());
+                let st = &s.status;
+                for v in st.integrator.iter().chain(st.mu.iter()).chain(st.sliding.iter()) {
+                    if v.is_finite() {
+                        worst_status = worst_status.max(v.abs());
+                    }
                 }
-            }
-            if s.t > 10.0 {
-                for ch in 0..3 {
-                    worst_late_error = worst_late_error.max((s.x[2 * ch] - s.reference.r[ch]).abs());
+                if s.t > 10.0 {
+                    for ch in 0..3 {
+                        worst_late_error = worst_late_error.max((s.x[2 * ch] - s.reference.r[ch]).abs());
+                    }
                 }
-            }
+            })
         });
-        assert_eq!(allocations() - before, 0, "{} allocated during the soak", kind.name());
         assert!(finite, "{}: non-finite state or torque", kind.name());
         assert!(worst_status < 1e3, "{}: status grew to {worst_status}", kind.name());
         // Within 1° of the reference for the whole hour after the transient.

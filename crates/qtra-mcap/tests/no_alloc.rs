@@ -3,49 +3,12 @@
 //! counting global allocator counts the calls made on this test's thread
 //! only (the writer thread allocates freely: it encodes JSON).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use qtra_core::prelude::*;
 use qtra_mcap::{Overflow, RunInfo, StreamSink, WriterOptions};
-
-struct Counting;
-
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ARMED.with(Cell::get) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        System.alloc(layout)
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ARMED.with(Cell::get) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        System.realloc(ptr, layout, new_size)
-    }
-}
+use qtra_testkit::{allocations_in, CountingAllocator};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations_while<F: FnOnce()>(f: F) -> usize {
-    COUNT.with(|c| c.set(0));
-    ARMED.with(|a| a.set(true));
-    f();
-    ARMED.with(|a| a.set(false));
-    COUNT.with(Cell::get)
-}
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 fn check(overflow: Overflow, capacity: usize) {
     let params = Params::default();
@@ -62,7 +25,7 @@ fn check(overflow: Overflow, capacity: usize) {
         let s = sim.step().unwrap();
         sink.record(&s);
     }
-    let n = allocations_while(|| {
+    let ((), n) = allocations_in(|| {
         while let Some(s) = sim.step() {
             sink.record(&s);
         }
@@ -81,10 +44,4 @@ fn recording_allocates_nothing_when_dropping() {
 fn recording_allocates_nothing_when_blocking() {
     // A small buffer, so that the loop does wait on the writer thread.
     check(Overflow::Block, 4);
-}
-
-#[test]
-fn the_counter_sees_an_allocation() {
-    let n = allocations_while(|| drop(std::hint::black_box(vec![1u8; 64])));
-    assert_eq!(n, 1);
 }

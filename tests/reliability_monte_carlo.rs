@@ -61,13 +61,13 @@ fn check(gains: study::GainSet, robust: ControllerKind) {
 }
 
 #[test]
-fn twenty_runs_per_controller_and_plant_with_the_shipped_gains() {
+fn with_the_shipped_gains_twenty_runs_stay_finite_and_annsmc_holds_every_one() {
     // The paper's ANNSMC; the tuned sgn laws are not robust to ±20 % inertia
     // (their tuning traded it for speed, docs/monte_carlo.md).
     check(study::GainSet::Shipped, ControllerKind::Annsmc);
 }
 
 #[test]
-fn twenty_runs_per_controller_and_plant_with_the_core_defaults() {
+fn with_the_core_defaults_twenty_runs_stay_finite_and_smc_sat_holds_every_one() {
     check(study::GainSet::CoreDefault, ControllerKind::SmcSat);
 }

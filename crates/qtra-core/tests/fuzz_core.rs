@@ -57,7 +57,7 @@ proptest! {
     /// A sequence of updates with arbitrary measurement, reference and step:
     /// every output is finite (held or zero on a fault), `status` never panics.
     #[test]
-    fn controller_step_with_arbitrary_f64(
+    fn a_controller_fed_arbitrary_f64_outputs_only_finite_torques(
         kind in kind(),
         steps in prop::collection::vec((prop::array::uniform6(wild()), prop::array::uniform9(wild()), wild()), 1..12),
     ) {
@@ -81,7 +81,7 @@ proptest! {
     /// panicking, and gains it accepts build a controller that never emits a
     /// non-finite torque, whatever it is fed.
     #[test]
-    fn gains_validation_with_arbitrary_f64(
+    fn gains_validation_decides_arbitrary_f64_and_accepted_gains_give_finite_torques(
         kind in kind(),
         values in prop::collection::vec(mostly_positive(), 72),
         which in prop::collection::vec(any::<bool>(), 12),
@@ -117,7 +117,7 @@ proptest! {
     /// matrix of numerical rank 1): a typed error, never a panic. A plant it
     /// builds steps with any finite torque without a panic.
     #[test]
-    fn params_validation_with_arbitrary_f64(
+    fn params_validation_decides_arbitrary_f64_without_a_panic(
         v in prop::collection::vec(mostly_positive(), 19),
         u in prop::array::uniform3(-20.0f64..20.0),
     ) {
@@ -151,7 +151,7 @@ proptest! {
     /// Arbitrary scenario fields and run configuration: `Simulation::new`
     /// decides without a panic; accepted runs complete with finite torques.
     #[test]
-    fn scenario_and_config_validation_with_arbitrary_f64(
+    fn scenario_and_config_validation_decides_arbitrary_f64_and_accepted_runs_complete(
         x0 in prop::array::uniform6(prop_oneof![4 => -0.3f64..0.3, 1 => wild()]),
         target in prop::array::uniform3(prop_oneof![4 => -0.5f64..0.5, 1 => wild()]),
         noise in prop::option::of((wild(), wild())),
@@ -211,7 +211,7 @@ proptest! {
     /// panics, and for any finite wrench up to 1e6 gives finite commands
     /// inside the limits.
     #[test]
-    fn fast_allocator_with_arbitrary_wrench(
+    fn the_fast_allocator_refuses_non_finite_wrenches_and_keeps_finite_ones_inside_the_limits(
         w in prop::array::uniform4(prop_oneof![3 => -1e3f64..1e3, 1 => -1e6f64..1e6, 1 => wild()]),
         failed in prop::option::of(0usize..6),
     ) {

@@ -95,7 +95,7 @@ fn global_error<const N: usize, D: Dynamics<N>>(
 
 /// RK4 is fourth order: halving h divides the global error by ≈ 16.
 #[test]
-fn rk4_is_fourth_order() {
+fn rk4_error_shrinks_sixteenfold_when_h_halves() {
     let t = 2.0f64;
     let exact = SVector::<f64, 2>::new(t.cos(), -t.sin());
     let x0 = SVector::<f64, 2>::new(1.0, 0.0);

@@ -26,7 +26,7 @@ fn config(dt: f64, duration: f64) -> SimConfig {
 }
 
 #[test]
-fn dt_and_duration() {
+fn a_bad_dt_or_duration_is_refused_naming_it_and_its_value() {
     let cases: &[(f64, f64, &str, &str)] = &[
         (0.0, 1.0, "dt", "dt must be finite and > 0, got 0"),
         (-1e-3, 1.0, "dt", "dt must be finite and > 0, got -0.001"),
@@ -63,7 +63,7 @@ fn dt_above_the_rigid_bodys_stability_limit_is_refused_where_the_nominal_plant_t
 }
 
 #[test]
-fn aircraft_parameters() {
+fn bad_aircraft_parameters_are_refused_naming_the_field() {
     type Edit = fn(&mut Params);
     let cases: &[(Edit, &str, &str)] = &[
         (|p| p.mass = NAN, "mass", "mass must be finite and > 0, got NaN"),
@@ -108,7 +108,7 @@ fn aircraft_parameters() {
 }
 
 #[test]
-fn scenario_fields_states_and_setpoints() {
+fn bad_scenario_states_setpoints_and_faults_are_refused_naming_the_field() {
     type Edit = fn(&mut Scenario);
     let cases: &[(Edit, &str, &str)] = &[
         (|s| s.x0[3] = NAN, "x0", "x0[3] must be finite, got NaN"),
@@ -189,7 +189,7 @@ fn scenario_fields_states_and_setpoints() {
 }
 
 #[test]
-fn gains_of_every_controller() {
+fn every_gains_key_of_every_controller_refuses_nan_inf_and_negatives() {
     // Unknown key, wrong shape, and for every key of every controller a NaN,
     // an inf and a negative first element.
     let mut total = 0;
@@ -232,7 +232,7 @@ fn gains_of_every_controller() {
 }
 
 #[test]
-fn boundary_layer_and_widths() {
+fn a_non_positive_boundary_layer_or_rbf_width_is_refused() {
     let mut g = AnyGains::default_for(ControllerKind::SmcSat);
     g.set("phi", &[0.0, 0.02, 0.02]).unwrap();
     refused(g.validate(), "phi", "phi[0] must be finite and > 0, got 0");
@@ -258,7 +258,7 @@ fn boundary_layer_and_widths() {
 }
 
 #[test]
-fn inertia_for_the_controllers() {
+fn every_controller_refuses_an_inertia_that_is_not_positive_definite() {
     let bad = Inertia { ixz: 10.0, ..Inertia::TABLE1 };
     for kind in ControllerKind::ALL {
         let e = AnyGains::default_for(kind).build(&bad).unwrap_err();
@@ -267,7 +267,7 @@ fn inertia_for_the_controllers() {
 }
 
 #[test]
-fn allocation_inputs() {
+fn non_finite_wrenches_and_bad_rotor_indices_are_refused() {
     refused(check_wrench(&Wrench::new(61.0, NAN, 0.0, 0.0)), "wrench", "wrench[1] must be finite, got NaN");
     refused(check_wrench(&Wrench::new(INF, 0.0, 0.0, 0.0)), "wrench", "wrench[0] must be finite, got inf");
     let fast = FastAllocator::from_params(&Params::default()).unwrap();

@@ -30,12 +30,12 @@ fn rss_kb() -> Option<u64> {
 
 #[test]
 #[ignore = "minutes of CPU; the figures are in the issue-9 report"]
-fn one_hour_soak_per_controller_on_the_rigid_body() {
+fn every_controller_holds_the_rigid_body_for_an_hour_without_allocating() {
     soak(3600.0);
 }
 
 #[test]
-fn five_minute_soak_per_controller_on_the_rigid_body() {
+fn every_controller_holds_the_rigid_body_for_five_minutes_without_allocating() {
     soak(300.0);
 }
 

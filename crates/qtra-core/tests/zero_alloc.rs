@@ -34,7 +34,7 @@ fn closed_loop_allocates_nothing_after_start_up() {
 /// the noisy, disturbed case: states finite, integrators and adaptive
 /// quantities bounded, the attitude still held, zero allocations.
 #[test]
-fn one_hour_soak_per_controller() {
+fn every_controller_holds_the_attitude_for_an_hour_without_allocating() {
     let params = Params::default();
     let mut scenario = Scenario::new(ScenarioKind::Disturbance);
     scenario.noise = Scenario::new(ScenarioKind::Noise).noise;

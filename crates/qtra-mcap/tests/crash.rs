@@ -85,7 +85,7 @@ fn check_cut(cut: usize) {
 }
 
 #[test]
-fn cuts_at_chunk_boundaries_and_around_them() {
+fn a_cut_at_or_beside_a_chunk_boundary_recovers_every_complete_chunk() {
     let f = fixture();
     for &(end, _) in &f.chunk_ends {
         for cut in [end - 1, end, end + 1] {

@@ -2,7 +2,7 @@
 //! streams a run to MCAP, a full disk under a running loop, and the MCAP
 //! reader fed damaged and arbitrary bytes.
 //!
-//! The kill test re-runs this test binary as a child (`child_logger`, active
+//! The kill test re-runs this test binary as a child (`as_the_child_process_it_streams_a_long_run_until_killed`, active
 //! only with `QTRA_REL_CHILD_LOG` set) that streams a long rigid-body run to
 //! a file; the parent kills it mid-log and reads back what is there.
 
@@ -42,7 +42,7 @@ fn info(duration: f64) -> RunInfo {
 /// file named by the environment, with small chunks so several reach the
 /// disk before the kill.
 #[test]
-fn child_logger() {
+fn as_the_child_process_it_streams_a_long_run_until_killed() {
     let Ok(path) = std::env::var(CHILD_ENV) else { return };
     let options = WriterOptions { chunk_bytes: 32 * 1024, ..WriterOptions::default() };
     let mut sink = StreamSink::create(&path, &info(600.0), 1024, Overflow::Block, options).unwrap();
@@ -57,7 +57,7 @@ fn a_process_killed_while_logging_leaves_every_flushed_sample_readable() {
     std::fs::create_dir_all(&dir).unwrap();
     let path: PathBuf = dir.join("killed.mcap");
     let mut child = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "child_logger", "--nocapture", "--test-threads=1"])
+        .args(["--exact", "as_the_child_process_it_streams_a_long_run_until_killed", "--nocapture", "--test-threads=1"])
         .env(CHILD_ENV, &path)
         .stdout(Stdio::null())
         .stderr(Stdio::null())

@@ -3,8 +3,9 @@
 //! ```text
 //! qtra-tune tune    [--out data/tuned.json] [--evals 2400] [--seed 0] [--threads N]
 //!                   [--controllers annsmc,cnnsmc,dipid,smc,smc_sat,stsmc] [--method mcbdcs]
-//! qtra-tune compare [--seeds 11] [--evals 20000] [--dims 10,30] [--functions a,b]
-//! qtra-tune speed   [--evals 400] [--controller smc_sat]
+//! qtra-tune compare [--seeds 11] [--first-seed 0] [--evals 20000] [--dims 10,30]
+//!                   [--functions a,b] [--set key=value,...] [--verbose]
+//! qtra-tune speed   [--evals 400] [--repeats 3] [--controller smc_sat]
 //! qtra-tune eq28    [--evals 2400] [--seed 0]
 //! ```
 //!
@@ -14,20 +15,175 @@
 //! threads and the parallel efficiency; `eq28` fits ANNSMC's networks to
 //! eq (28) on samples from closed-loop runs of the shipped ANNSMC and
 //! reports the fitness and the closed-loop cost before and after.
+//!
+//! An unknown flag, a flag of another command or a value that does not
+//! parse is refused with one line on stderr and exit status 2, before any
+//! work starts: this is the tool that writes the shipped gains, and a
+//! mistyped flag must not silently tune with the defaults. A failure while
+//! running (an unwritable `--out`) exits with status 1.
 #![warn(missing_docs)]
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use clap::{Args, Parser, Subcommand};
 use qtra_core::controller::{AnyGains, ControllerKind};
 use qtra_core::scenario::ScenarioKind;
-use qtra_core::Error;
 use qtra_tune::functions::TestFunction;
 use qtra_tune::shipped::{Entry, TunedFile};
 use qtra_tune::{minimize, supervised, tuning, Budget, McbdcsSettings, Method, Observer, Problem, ProgressLine};
 
-fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
-    args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(default)
+type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
+
+/// M-CBDCS tuning of the qtra controllers.
+#[derive(Parser)]
+#[command(name = "qtra-tune", arg_required_else_help = false)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Tune every controller and write the shipped parameter sets.
+    Tune(TuneArgs),
+    /// The M-CBDCS vs PSO table on the test functions at equal budgets.
+    Compare(CompareArgs),
+    /// Closed-loop evaluations per second on 1 and 2 threads.
+    Speed(SpeedArgs),
+    /// Fit ANNSMC's networks to eq (28) and compare closed-loop costs.
+    Eq28(Eq28Args),
+}
+
+#[derive(Args)]
+struct TuneArgs {
+    /// Where the tuned parameter sets are written (JSON).
+    #[arg(long, default_value = "data/tuned.json")]
+    out: PathBuf,
+    /// Cost evaluations per controller.
+    #[arg(long, default_value_t = 2400)]
+    evals: usize,
+    /// The optimizer's seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads; 0 is rayon's default (one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Controllers to tune, comma-separated.
+    #[arg(long, value_delimiter = ',', value_parser = controller, default_value = ALL_CONTROLLERS)]
+    controllers: Vec<ControllerKind>,
+    /// The optimizer: mcbdcs or pso.
+    #[arg(long, value_parser = method, default_value = "mcbdcs")]
+    method: Method,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// Seeds per function and dimension.
+    #[arg(long, default_value_t = 11)]
+    seeds: u64,
+    /// The first seed.
+    #[arg(long, default_value_t = 0)]
+    first_seed: u64,
+    /// Cost evaluations per run.
+    #[arg(long, default_value_t = 20_000)]
+    evals: usize,
+    /// Dimensions, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "10,30")]
+    dims: Vec<usize>,
+    /// Test functions, comma-separated (default: all).
+    #[arg(long, value_delimiter = ',', value_parser = test_function)]
+    functions: Vec<TestFunction>,
+    /// M-CBDCS settings to override, as key=value, comma-separated.
+    #[arg(long, value_delimiter = ',', value_parser = setting)]
+    set: Vec<(String, f64)>,
+    /// Print every seed's result on stderr.
+    #[arg(long)]
+    verbose: bool,
+}
+
+#[derive(Args)]
+struct SpeedArgs {
+    /// Cost evaluations per timed run.
+    #[arg(long, default_value_t = 400)]
+    evals: usize,
+    /// Timed runs per thread count; the best is reported.
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
+    /// The controller whose closed-loop cost is timed.
+    #[arg(long, value_parser = controller, default_value = "smc_sat")]
+    controller: ControllerKind,
+}
+
+#[derive(Args)]
+struct Eq28Args {
+    /// Cost evaluations of the fit.
+    #[arg(long, default_value_t = 2400)]
+    evals: usize,
+    /// The optimizer's seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+const ALL_CONTROLLERS: &str = "annsmc,cnnsmc,dipid,smc,smc_sat,stsmc";
+
+fn controller(name: &str) -> std::result::Result<ControllerKind, String> {
+    ControllerKind::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        format!("expected one of: {}", names.join(", "))
+    })
+}
+
+fn method(name: &str) -> std::result::Result<Method, String> {
+    Method::from_name(name).map_err(|e| e.to_string())
+}
+
+fn test_function(name: &str) -> std::result::Result<TestFunction, String> {
+    TestFunction::from_name(name).map_err(|e| e.to_string())
+}
+
+/// The McbdcsSettings fields `--set` may override.
+const SETTINGS: [&str; 12] = [
+    "particles",
+    "communities",
+    "sync_interval",
+    "decision_threshold",
+    "learning_factor",
+    "w_start",
+    "w_end",
+    "c1",
+    "c2",
+    "vmax_fraction",
+    "elite",
+    "reseed",
+];
+
+fn setting(kv: &str) -> std::result::Result<(String, f64), String> {
+    let (k, v) = kv.split_once('=').ok_or("expected key=value")?;
+    if !SETTINGS.contains(&k) {
+        return Err(format!("unknown setting {k:?}; expected one of: {}", SETTINGS.join(", ")));
+    }
+    let x: f64 = v.parse().map_err(|_| format!("{k}: expected a number, got {v:?}"))?;
+    Ok((k.to_string(), x))
+}
+
+fn apply(settings: &mut McbdcsSettings, key: &str, x: f64) {
+    match key {
+        "particles" => settings.particles = x as usize,
+        "communities" => settings.communities = x as usize,
+        "sync_interval" => settings.sync_interval = x as usize,
+        "decision_threshold" => settings.decision_threshold = x,
+        "learning_factor" => settings.learning_factor = x,
+        "w_start" => settings.w_start = x,
+        "w_end" => settings.w_end = x,
+        "c1" => settings.c1 = x,
+        "c2" => settings.c2 = x,
+        "vmax_fraction" => settings.vmax_fraction = x,
+        "elite" => settings.elite = x != 0.0,
+        "reseed" => settings.reseed = x != 0.0,
+        _ => unreachable!("`setting` admits only the SETTINGS keys"),
+    }
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -40,37 +196,16 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-fn compare(args: &[String]) -> Result<(), Error> {
-    let seeds: u64 = arg(args, "--seeds", 11);
-    let first: u64 = arg(args, "--first-seed", 0);
-    let evals: usize = arg(args, "--evals", 20_000);
-    let dims: String = arg(args, "--dims", "10,30".to_string());
+fn compare(a: &CompareArgs) -> Result<()> {
+    let (seeds, first, evals) = (a.seeds, a.first_seed, a.evals);
     let mut settings = McbdcsSettings::default();
-    let set: String = arg(args, "--set", String::new());
-    for kv in set.split(',').filter(|s| !s.is_empty()) {
-        let (k, v) = kv.split_once('=').ok_or(Error::UnknownName { arg: "--set entry", expected: "key=value" })?;
-        let x: f64 = v.parse().map_err(|_| Error::UnknownName { arg: "--set value", expected: "a number" })?;
-        match k {
-            "particles" => settings.particles = x as usize,
-            "communities" => settings.communities = x as usize,
-            "sync_interval" => settings.sync_interval = x as usize,
-            "decision_threshold" => settings.decision_threshold = x,
-            "learning_factor" => settings.learning_factor = x,
-            "w_start" => settings.w_start = x,
-            "w_end" => settings.w_end = x,
-            "c1" => settings.c1 = x,
-            "c2" => settings.c2 = x,
-            "vmax_fraction" => settings.vmax_fraction = x,
-            "elite" => settings.elite = x != 0.0,
-            "reseed" => settings.reseed = x != 0.0,
-            _ => return Err(Error::UnknownName { arg: "--set key", expected: "an McbdcsSettings field" }),
-        }
+    for (k, x) in &a.set {
+        apply(&mut settings, k, *x);
     }
     println!("| function | dim | M-CBDCS median | PSO median | M-CBDCS best | PSO best | M-CBDCS ≤ PSO |");
     println!("|---|---|---|---|---|---|---|");
-    for dim in dims.split(',').filter_map(|d| d.parse::<usize>().ok()) {
-        let only: String = arg(args, "--functions", String::new());
-        for f in TestFunction::ALL.into_iter().filter(|f| only.is_empty() || only.split(',').any(|o| o == f.name())) {
+    for &dim in &a.dims {
+        for f in TestFunction::ALL.into_iter().filter(|f| a.functions.is_empty() || a.functions.contains(f)) {
             let p = f.problem(dim)?;
             let mut m = Vec::new();
             let mut s = Vec::new();
@@ -79,7 +214,7 @@ fn compare(args: &[String]) -> Result<(), Error> {
                 s.push(minimize(&p, Method::from_name("pso")?, Budget::evaluations(evals), seed, None)?.fun);
             }
             let (mm, sm) = (median(&mut m), median(&mut s));
-            if args.iter().any(|a| a == "--verbose") {
+            if a.verbose {
                 eprintln!("{} mcbdcs {:?}\n{} pso {:?}", f.name(), m, f.name(), s);
             }
             println!(
@@ -98,15 +233,14 @@ fn compare(args: &[String]) -> Result<(), Error> {
 const ALL_SCENARIOS: [ScenarioKind; 4] =
     [ScenarioKind::Step, ScenarioKind::Noise, ScenarioKind::Disturbance, ScenarioKind::Tracking];
 
-fn tune_cmd(args: &[String]) -> Result<(), Error> {
-    let out: String = arg(args, "--out", "data/tuned.json".to_string());
-    let evals: usize = arg(args, "--evals", 2400);
-    let seed: u64 = arg(args, "--seed", 0);
-    let threads: usize = arg(args, "--threads", 0);
-    let threads = (threads > 0).then_some(threads);
-    let method = Method::from_name(&arg(args, "--method", "mcbdcs".to_string()))?;
-    let names: String =
-        arg(args, "--controllers", ControllerKind::ALL.iter().map(|k| k.name()).collect::<Vec<_>>().join(","));
+fn tune_cmd(a: &TuneArgs, args: &[String]) -> Result<()> {
+    let (evals, seed, method) = (a.evals, a.seed, a.method);
+    let threads = (a.threads > 0).then_some(a.threads);
+    // Refused before the minutes of tuning, not after them.
+    let dir = a.out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !dir.is_dir() {
+        return Err(format!("cannot write --out {}: {} is not a directory", a.out.display(), dir.display()).into());
+    }
     let mut file = TunedFile {
         format: 1,
         command: format!("cargo run --release -p qtra-tune --bin qtra-tune -- {}", args.join(" ")),
@@ -125,9 +259,8 @@ fn tune_cmd(args: &[String]) -> Result<(), Error> {
     };
     println!("| controller | dim | default cost | tuned cost | itae | chattering | saturation | evals | s | evals/s |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
-    for name in names.split(',') {
-        let kind = ControllerKind::from_name(name)
-            .ok_or(Error::UnknownName { arg: "controller", expected: "annsmc, cnnsmc, dipid, smc, smc_sat, stsmc" })?;
+    for &kind in &a.controllers {
+        let name = kind.name();
         let observers: Vec<Box<dyn Observer>> = vec![Box::new(ProgressLine::new(format!("{name:>8}")))];
         let t = tuning::tune(kind, &ALL_SCENARIOS, method, Budget::evaluations(evals), seed, threads, observers)?;
         let secs = t.run.elapsed.as_secs_f64();
@@ -159,8 +292,9 @@ fn tune_cmd(args: &[String]) -> Result<(), Error> {
         );
     }
     let text = serde_json::to_string_pretty(&file).expect("plain data serialises");
-    std::fs::write(&out, text + "\n").map_err(|_| Error::UnknownName { arg: "--out", expected: "a writable path" })?;
-    eprintln!("wrote {out}");
+    let out = &a.out;
+    std::fs::write(out, text + "\n").map_err(|e| format!("cannot write --out {}: {e}", out.display()))?;
+    eprintln!("wrote {}", out.display());
     Ok(())
 }
 
@@ -175,12 +309,9 @@ fn cpu_seconds() -> Option<f64> {
     Some(ticks / 100.0)
 }
 
-fn speed(args: &[String]) -> Result<(), Error> {
-    let evals: usize = arg(args, "--evals", 400);
-    let repeats: usize = arg(args, "--repeats", 3);
-    let name: String = arg(args, "--controller", "smc_sat".to_string());
-    let kind = ControllerKind::from_name(&name)
-        .ok_or(Error::UnknownName { arg: "controller", expected: "annsmc, cnnsmc, dipid, smc, smc_sat, stsmc" })?;
+fn speed(a: &SpeedArgs) -> Result<()> {
+    let (evals, repeats, kind) = (a.evals, a.repeats, a.controller);
+    let name = kind.name();
     let cost = tuning::ClosedLoopCost::new(tuning::GainSpace::new(kind)?, &ALL_SCENARIOS)?;
     // Best of `repeats` wall times per thread count, alternating 1 and 2 so
     // that a change in the machine's load hits both alike.
@@ -248,9 +379,8 @@ impl Problem for Counted<'_> {
     }
 }
 
-fn eq28(args: &[String]) -> Result<(), Error> {
-    let evals: usize = arg(args, "--evals", 2400);
-    let seed: u64 = arg(args, "--seed", 0);
+fn eq28(a: &Eq28Args) -> Result<()> {
+    let (evals, seed) = (a.evals, a.seed);
     let AnyGains::Annsmc(base) = qtra_tune::shipped_gains(ControllerKind::Annsmc) else {
         unreachable!("annsmc's gains");
     };
@@ -274,21 +404,33 @@ fn eq28(args: &[String]) -> Result<(), Error> {
 }
 
 fn main() -> ExitCode {
+    // The raw arguments as typed, recorded in the tuned file's `command`.
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let r = match args.first().map(String::as_str) {
-        Some("compare") => compare(&args),
-        Some("tune") => tune_cmd(&args),
-        Some("speed") => speed(&args),
-        Some("eq28") => eq28(&args),
-        _ => {
-            eprintln!("usage: qtra-tune tune|compare|speed [options] (see the crate docs of the binary)");
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            // clap's first line names the flag or value and why; the rest
+            // (usage, hints) is one `--help` away.
+            let text = e.to_string();
+            eprintln!("qtra-tune: {} (try --help)", text.lines().next().unwrap_or("bad arguments"));
             return ExitCode::from(2);
         }
+        // --help, --version: printed on stdout, success.
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+    };
+    let r = match &cli.command {
+        Command::Compare(a) => compare(a),
+        Command::Tune(a) => tune_cmd(a, &args),
+        Command::Speed(a) => speed(a),
+        Command::Eq28(a) => eq28(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("qtra-tune: error: {e}");
             ExitCode::FAILURE
         }
     }

@@ -1,6 +1,6 @@
 //! Prints the `docs/MODEL.md` §7 metrics of every controller on every scenario of
 //! the nominal plant with the shipped (M-CBDCS-tuned) gains of
-//! `data/tuned.json`: `cargo run --release --example metrics_table`.
+//! `crates/qtra-shipped/tuned.json`: `cargo run --release --example metrics_table`.
 //!
 //! `-- --plant rigid_body` flies the rigid-body plant of `docs/MODEL.md` §3
 //! instead (actuators behind control allocation), `-- --plant both` puts the

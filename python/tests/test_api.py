@@ -199,3 +199,27 @@ def test_stubs_and_all_cover_the_native_module():
     assert public <= declared, public - declared
     assert public - {"__version__"} <= set(qtra.__all__) | {"__version__"}, public - set(qtra.__all__)
     assert (pathlib.Path(qtra.__file__).with_name("py.typed")).exists()
+
+
+@pytest.mark.parametrize("controller", qtra.CONTROLLERS)
+def test_gain_parameters_declare_every_default_key_with_its_shape_and_search(controller):
+    params = qtra.gain_parameters(controller)
+    gains = qtra.default_gains(controller)
+    assert [p["name"] for p in params] == list(gains)
+    for p in params:
+        assert tuple(gains[p["name"]].shape) == p["shape"], p["name"]
+        assert p["unit"] and p["doc"] and p["rule"]
+        if p["search"] is not None:
+            assert p["search"]["scale"] in ("log", "linear")
+            for lo, hi in p["search"]["ranges"]:
+                assert lo < hi
+    # The declared rule is the one enforced: a value breaking it is refused by key.
+    first = params[0]
+    bad = np.full(first["shape"], -1.0)
+    with pytest.raises(qtra.QtraError, match=first["name"]):
+        qtra.simulate(controller, "step", duration=0.01, gains={first["name"]: bad})
+
+
+def test_gain_parameters_of_an_unknown_controller_is_a_qtra_error():
+    with pytest.raises(qtra.QtraError, match="controller"):
+        qtra.gain_parameters("lqr")

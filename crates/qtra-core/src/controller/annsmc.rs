@@ -17,9 +17,8 @@
 //! sensor noise: σ = 3.3e-3 on angle and rate gives σ_s = σ·√(c² + 1) ≈
 //! 1.7e-2 on s (c = 5), so the raw difference carries ≈ √2·σ_s/h ≈ 24 rad/s²
 //! of noise at 1 kHz, ten times η; the filter brings it to ≈ σ_s/τ_s, 0.3
-//! with the default τ_s = 50 ms. Measured (`nn_annsmc` tests, report): with
-//! τ_s = 0 the noisy X leaves the centres, μ_N collapses to 0 and the
-//! noise-case RMS error grows 17–81-fold.
+//! with the default τ_s = 50 ms. With τ_s = 0 the noisy X leaves the
+//! centres and μ_N collapses to 0 (`BENCHMARKS.md`, design measurements).
 //!
 //! **Leakage by the approximation error** (the default reading of
 //! `docs/MODEL.md` §5). Under eq (23), eq (18) gives ṡ = ℜ − μ_N·η·sgn(s), so
@@ -32,9 +31,7 @@
 //! ```
 //!
 //! with the *same* filter as ṡ̂: filtering ṡ but not the switching term
-//! leaves ±μ_N·η of raw switching in ℜ̃ and μ_N ratchets itself up
-//! (measured with ℜ̃ = ṡ̂ + μ_N·η·sgn(s) on the four cases: chattering
-//! 0.9–2.1× plain SMC's instead of 0.1–0.25×). Then
+//! leaves ±μ_N·η of raw switching in ℜ̃ and μ_N ratchets itself up. Then
 //!
 //! ```text
 //! μ* = min((|ℜ̃| + λ|s|)/η + margin, μ_max)        ideal factor
@@ -49,9 +46,7 @@
 //! learns "large gain far from the surface, small gain on it" — fast
 //! reaching without the fixed large η that makes SMC chatter. On the surface
 //! λ|s| ≈ 0 and the two readings coincide. The `nn_annsmc` tests check
-//! both; measured on the nominal plant, λ = 0 settles the step in
-//! 1.10 / 0.82 / 0.93 s against 0.83 / 0.80 / 0.84 s and has 39 % more
-//! disturbance-case IAE on roll, at 3–12 % less step chattering.
+//! both.
 //!
 //! **Eq (23)'s ℜ_k** (optional, ρ > 0). `docs/MODEL.md` §5 writes the law with
 //! ℜ̂ = 0; the paper's eq (23) keeps −ℜ_k in the bracket and Remark 2 says
@@ -158,16 +153,12 @@ impl<const H: usize> Default for AnnsmcGains<H> {
     ///   0.1·η = 0.2 rad/s², a tenth of SMC's — the source of the chattering
     ///   reduction — with headroom for the zero-order-hold residual.
     /// - λ = 20 1/s: μ* ≈ λ|s|/η far from the surface (≈ 2.6 at the step's
-    ///   first s), ≈ 0 on it. Against λ = 10, γ = 20, initial weights 1, it
-    ///   lowers the IAE of the disturbance case on all channels (roll
-    ///   1.407e-2 → 1.349e-2 rad·s) at a higher noise-case chattering
-    ///   (0.30 → 0.36 of SMC's on roll).
+    ///   first s), ≈ 0 on it: fast reaching without a large fixed η.
     /// - W_max = μ_max = 3: 3η = 6 rad/s² is above every channel's
     ///   torque-limited acceleration (≈ 2.6, 3.9, 1.4 rad/s²), so the bounds
     ///   never hold back what the actuators could deliver.
-    /// - τ_s = 50 ms: against 20 ms it cuts the noise case's chattering from
-    ///   0.63 to 0.36 of SMC's (roll) at a 6 % higher RMS error; with 0 (raw
-    ///   difference) the noise case fails.
+    /// - τ_s = 50 ms: the ṡ filter's noise ≈ σ_s/τ_s stays well below η in
+    ///   Case 2; with 0 (raw difference) the noise case fails.
     fn default() -> Self {
         let mut centers = [[0.0; INPUTS]; H];
         for (j, cj) in centers.iter_mut().enumerate() {

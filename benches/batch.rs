@@ -30,8 +30,16 @@ fn main() {
                 let best = (0..3)
                     .map(|_| {
                         let t = Instant::now();
-                        let r = run_batch(&gains, &params, RUNS, spec, |p, s| AnyPlant::new(plant, p, s), 3.0, Some(threads))
-                            .expect("batch runs");
+                        let r = run_batch(
+                            &gains,
+                            &params,
+                            RUNS,
+                            spec,
+                            |p, s| AnyPlant::new(plant, p, s),
+                            3.0,
+                            Some(threads),
+                        )
+                        .expect("batch runs");
                         std::hint::black_box(r);
                         t.elapsed().as_secs_f64()
                     })

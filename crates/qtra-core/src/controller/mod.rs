@@ -15,40 +15,32 @@
 //! because logging must never change the controller. A non-finite input or
 //! result is never committed: the previous output is held and `fault` set.
 
-mod annsmc;
-mod cnnsmc;
-mod dipid;
 mod registry;
-mod smc;
-mod stsmc;
 
-pub use annsmc::{Annsmc, AnnsmcGains};
-pub use cnnsmc::{Cnnsmc, CnnsmcGains};
-pub use dipid::{Dipid, DipidGains};
 pub use registry::{Field, GainSet, Gains, KeyList, Law, Param, ParamSet, Rule, Scale, Search};
-pub use smc::{Smc, SmcGains, SmcSat, SmcSatGains};
-pub use stsmc::{Stsmc, StsmcGains};
 
 /// The RBF hidden units of the built-in network laws (the paper's H = 4):
 /// a parameter of the law type, `Annsmc<H>`, chosen here once.
 pub const H: usize = 4;
 
-// The built-in laws, one line each: everything by name (`ControllerKind`,
-// `AnyGains`, `AnyController`, `qtra.CONTROLLERS`, the tuner's spaces, the
-// benches) follows from this list. Order = `qtra.CONTROLLERS`.
+// The built-in laws, one line each (`Variant(file::Law)`: the file's module
+// is declared and its public items re-exported here): everything by name
+// (`ControllerKind`, `AnyGains`, `AnyController`, `qtra.CONTROLLERS`, the
+// tuner's spaces, the benches) follows from this list. Order =
+// `qtra.CONTROLLERS`.
 crate::controllers! {
     /// The paper's adaptive RBF-network SMC, eq (22)–(23).
-    Annsmc(Annsmc<H>),
+    Annsmc(annsmc::Annsmc<H>),
     /// Classical RBF-network SMC: fixed centres and widths, Ẇ = γ·s·h(X).
-    Cnnsmc(Cnnsmc<H>),
+    Cnnsmc(cnnsmc::Cnnsmc<H>),
     /// Dynamic inversion with PID on the error (the paper's ref. \[31\]).
-    Dipid(Dipid),
+    Dipid(dipid::Dipid),
     /// Plain SMC with sgn switching, eq (19)–(21).
-    Smc(Smc),
+    Smc(smc::Smc),
     /// SMC with a boundary layer sat(s/φ).
-    SmcSat(SmcSat),
+    SmcSat(smc_sat::SmcSat),
     /// Super-twisting SMC (the paper's ref. \[30\]).
-    Stsmc(Stsmc),
+    Stsmc(stsmc::Stsmc),
 }
 
 use crate::model::{angles, rates, NominalModel};

@@ -461,12 +461,18 @@ macro_rules! __search {
     };
 }
 
-/// Lists the built-in laws, one line each, and derives from the list
-/// `ControllerKind` (names, `ALL`), `AnyGains` and `AnyController`.
+/// Lists the built-in laws, one line each (`Variant(file::Law)`), declares
+/// each file's module, re-exports its public items, and derives from the
+/// list `ControllerKind` (names, `ALL`), `AnyGains` and `AnyController`.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! controllers {
-    ($( $(#[doc = $doc:literal])* $variant:ident($law:ty), )+) => {
+    ($( $(#[doc = $doc:literal])* $variant:ident($file:ident :: $law:ty), )+) => {
+        $(
+            mod $file;
+            pub use $file::*;
+        )+
+
         /// Every built-in controller, by name.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
         pub enum ControllerKind {

@@ -9,7 +9,9 @@ Every function here is a thin typed front of the native module
 ``qtra._qtra``: the work happens in Rust, with the GIL released, and the
 result arrays are numpy views of Rust's own buffers (no copy). Invalid input
 raises :class:`QtraError` (a ``ValueError``) whose message names the argument
-and the value. The public surface is ``API.md``.
+and the value; a file the operating system refuses raises ``OSError`` (with
+``errno`` and ``filename``), and a bug in qtra ``RuntimeError``. The public
+surface is ``API.md``.
 
 >>> import qtra
 >>> res = qtra.simulate("smc_sat", "step", duration=1.0)
@@ -34,37 +36,37 @@ from qtra._qtra import (
     METRICS,
     PLANTS,
     SCENARIOS,
+    AllocResult,
     BatchResult,
+    MinimizeResult,
     QtraError,
     SimResult,
-    AllocResult,
-    MinimizeResult,
     TuneResult,
     __version__,
 )
 
 __all__ = [
-    "CONTROLLERS",
-    "SCENARIOS",
-    "PLANTS",
-    "METRICS",
     "ALLOC_STATUS",
+    "CONTROLLERS",
     "FEATURES",
+    "METRICS",
+    "PLANTS",
+    "SCENARIOS",
+    "AllocResult",
+    "BatchResult",
+    "MinimizeResult",
     "QtraError",
     "SimResult",
-    "BatchResult",
-    "simulate",
-    "simulate_many",
-    "default_gains",
-    "read_log",
-    "allocate",
-    "effectiveness",
-    "AllocResult",
-    "minimize",
-    "MinimizeResult",
-    "tune",
     "TuneResult",
     "__version__",
+    "allocate",
+    "default_gains",
+    "effectiveness",
+    "minimize",
+    "read_log",
+    "simulate",
+    "simulate_many",
+    "tune",
 ]
 
 #: A gains value: any (nested) sequence or array of real numbers.
@@ -99,8 +101,9 @@ def simulate(
             (see :func:`default_gains` for the keys); unknown keys and wrong
             shapes raise :class:`QtraError`.
         log: a path to also write the run as MCAP (Foxglove opens it; read it
-            back with :func:`read_log`). The file is created before the run: an
-            unwritable path raises :class:`QtraError`. Should writing fail later
+            back with :func:`read_log`). The file is created before the run: a
+            path the OS refuses raises ``OSError`` (``FileNotFoundError``,
+            ``PermissionError``…, with ``filename``). Should writing fail later
             (a full disk), a ``RuntimeWarning`` says so and the results are
             still returned; the file keeps every chunk written before.
         log_encoding: how the log encodes its messages: ``"json"`` (JSON with
@@ -174,7 +177,8 @@ def read_log(path: str | os.PathLike[str]) -> SimResult:
     The arrays equal the ones the run returned (NaN where the run had NaN);
     controller, scenario, plant, dt, duration, seed and gains come from the
     log's metadata. A file that is not a complete qtra MCAP log raises
-    :class:`QtraError`.
+    :class:`QtraError`; one the OS cannot read (missing, a directory, no
+    permission) raises ``OSError``.
     """
     return _qtra.read_log(path)
 

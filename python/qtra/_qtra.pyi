@@ -3,10 +3,36 @@
 
 import os
 from collections.abc import Callable, Mapping, Sequence
-from typing import Literal
+from typing import Literal, NoReturn, final
 
 import numpy as np
 import numpy.typing as npt
+
+# pyo3 builds the module's `__all__` from everything it adds.
+__all__ = [
+    "ALLOC_STATUS",
+    "CONTROLLERS",
+    "FEATURES",
+    "METRICS",
+    "PLANTS",
+    "SCENARIOS",
+    "AllocResult",
+    "BatchResult",
+    "MinimizeResult",
+    "QtraError",
+    "SimResult",
+    "TuneResult",
+    "__version__",
+    "_guarded_panic",
+    "allocate",
+    "default_gains",
+    "effectiveness",
+    "minimize",
+    "read_log",
+    "simulate",
+    "simulate_many",
+    "tune",
+]
 
 __version__: str
 CONTROLLERS: tuple[str, ...]
@@ -19,6 +45,7 @@ FEATURES: tuple[str, ...]  # optional parts built in: 'mcap', 'socp', 'tune'
 class QtraError(ValueError):
     """Invalid input; the message names the argument and the offending value."""
 
+@final
 class SimResult:
     """One closed-loop run, N samples recorded as in docs/MODEL.md §4."""
 
@@ -74,6 +101,7 @@ class SimResult:
     def seed(self) -> int: ...
     def __len__(self) -> int: ...
 
+@final
 class BatchResult:
     """M runs of simulate_many; row i is (seeds[i], inertia_scale[i])."""
 
@@ -122,6 +150,7 @@ def simulate_many(
 def default_gains(controller: str) -> dict[str, npt.NDArray[np.float64]]: ...
 def read_log(path: str | os.PathLike[str]) -> SimResult: ...
 
+@final
 class AllocResult:
     """The outcome of one allocation."""
 
@@ -143,6 +172,7 @@ class AllocResult:
 def allocate(wrench: npt.ArrayLike, method: str, failed_rotor: int | None) -> AllocResult: ...
 def effectiveness() -> dict[str, object]: ...
 
+@final
 class MinimizeResult:
     """The outcome of a minimisation."""
 
@@ -175,6 +205,7 @@ def minimize(
     threads: int | None,
 ) -> MinimizeResult: ...
 
+@final
 class TuneResult:
     """The outcome of a tuning run."""
 
@@ -208,3 +239,7 @@ def tune(
     fitness: str,
     progress: bool,
 ) -> TuneResult: ...
+
+def _guarded_panic() -> NoReturn:
+    """Panics inside the binding's guard: the test suite's check that a bug
+    reaches Python as ``RuntimeError``. Never returns."""

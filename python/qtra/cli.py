@@ -23,13 +23,19 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Literal, TypedDict
 
 import matplotlib
+import numpy as np
+import numpy.typing as npt
 
 matplotlib.use("Agg")  # files only; never needs a display
 
-import qtra  # noqa: E402
-from qtra import plot, report  # noqa: E402
+import qtra
+from qtra import plot, report
+
+#: A controller's parameters by key, as `qtra.default_gains` returns them.
+Gains = dict[str, npt.NDArray[np.float64]]
 
 #: The paper's figure number of each scenario (Section 4, Figures 7–10).
 FIGURE_NUMBER = {"step": 7, "noise": 8, "disturbance": 9, "tracking": 10}
@@ -39,10 +45,18 @@ def _has_mcap() -> bool:
     return "mcap" in qtra.FEATURES
 
 
-def _tune_all(scenarios: tuple[str, ...], quick: bool, progress: bool) -> dict[str, dict]:
+class _TuneSize(TypedDict, total=False):
+    """`qtra.tune`'s search size, when not its default."""
+
+    particles: int
+    communities: int
+    iterations: int
+
+
+def _tune_all(scenarios: tuple[str, ...], quick: bool, progress: bool) -> dict[str, Gains]:
     """Re-runs M-CBDCS for every controller that has tuning; returns gains."""
-    gains: dict[str, dict] = {}
-    kwargs = dict(particles=8, communities=2, iterations=3) if quick else {}
+    gains: dict[str, Gains] = {}
+    kwargs: _TuneSize = {"particles": 8, "communities": 2, "iterations": 3} if quick else {}
     bar = report.Progress(len(qtra.CONTROLLERS), "tune    ")
     for c in qtra.CONTROLLERS:
         tr = qtra.tune(c, scenarios=scenarios, progress=progress, **kwargs)
@@ -51,14 +65,16 @@ def _tune_all(scenarios: tuple[str, ...], quick: bool, progress: bool) -> dict[s
     return gains
 
 
-def reproduce(out: Path, quick: bool = False, tune: bool = False, log_encoding: str = "json") -> int:
+def reproduce(
+    out: Path, quick: bool = False, tune: bool = False, log_encoding: Literal["json", "cdr"] = "json"
+) -> int:
     """Runs the main job into ``out``; returns the exit code."""
     t_start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     duration = 3.0 if quick else 10.0
     controllers, scenarios = qtra.CONTROLLERS, qtra.SCENARIOS
 
-    tuned: dict[str, dict] = {}
+    tuned: dict[str, Gains] = {}
     if tune:
         tuned = _tune_all(("step",), quick, progress=False)
 
@@ -138,11 +154,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     if args.command == "reproduce":
+        # One line each, by whose problem it is: bad input (a QtraError),
+        # the machine (an OSError: an unwritable --out, a full disk), or a
+        # bug in qtra (a RuntimeError from the binding: report it).
         try:
             return reproduce(args.out, quick=args.quick, tune=args.tune, log_encoding=args.log_encoding)
         except qtra.QtraError as e:
             print(f"qtra reproduce: {e}", file=sys.stderr)
             return 1
+        except OSError as e:
+            print(f"qtra reproduce: cannot write the results: {e}", file=sys.stderr)
+            return 1
+        except RuntimeError as e:
+            print(f"qtra reproduce: {e}", file=sys.stderr)
+            return 70  # EX_SOFTWARE: an internal error
     return 2
 
 

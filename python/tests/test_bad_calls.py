@@ -18,7 +18,6 @@ import tempfile
 
 import numpy as np
 import pytest
-
 import qtra
 
 NAN, INF = math.nan, math.inf
@@ -164,10 +163,7 @@ for label, kw, arg, value in [
          lambda kw=kw: qtra.simulate_many("smc", "step", duration=0.01, **kw), arg, value,
          show_value=value is not None)
 
-# --- log: an unwritable path -------------------------------------------------
-for path in ["/proc/qtra_cannot_write_here.mcap", "/nonexistent_dir_qtra/run.mcap"]:
-    case(f"log={path}", sim(log=path), "log", path)
-case("log=directory", sim(log=tempfile.gettempdir()), "log", tempfile.gettempdir())
+# --- log: not a path (a path the OS refuses is an OSError: OS_REFUSALS) ------
 case("log=int", sim(log=3), "log", 3)
 
 # --- allocate ----------------------------------------------------------------
@@ -177,7 +173,9 @@ if hasattr(qtra, "allocate"):
         w = list(hover)
         w[i] = bad
         for method in ("fast", "socp"):
-            case(f"allocate {method} wrench[{i}]={bad}", lambda w=w, m=method: qtra.allocate(w, method=m), "wrench", bad)
+            case(
+                f"allocate {method} wrench[{i}]={bad}", lambda w=w, m=method: qtra.allocate(w, method=m), "wrench", bad
+            )
     for shape in [(3,), (5,), (0,), (2, 3)]:
         case(f"allocate wrench shape {shape}", lambda s=shape: qtra.allocate(np.ones(s) * 10, method="fast"),
              "wrench", show_value=False)
@@ -230,8 +228,13 @@ if hasattr(qtra, "tune"):
         ("threads 0", dict(threads=0), "threads", 0),
         ("fitness", dict(fitness="open_loop"), "fitness", "open_loop"),
     ]:
-        case(f"tune {label}", lambda kw=kw: qtra.tune("smc", **{"particles": 8, "communities": 2, "iterations": 2, **kw}),
-             arg, value, show_value=value is not None)
+        case(
+            f"tune {label}",
+            lambda kw=kw: qtra.tune("smc", **{"particles": 8, "communities": 2, "iterations": 2, **kw}),
+            arg,
+            value,
+            show_value=value is not None,
+        )
     case("tune unknown controller", lambda: qtra.tune("lqr", iterations=1), "controller", "lqr")
 
 # --- MCAP reader: a file that is not MCAP --------------------------------------
@@ -248,7 +251,6 @@ if _READER is not None:
     open(_empty, "wb").close()
     case("read not-MCAP", lambda: _READER(_notmcap), "not_mcap.mcap", show_value=False)
     case("read empty", lambda: _READER(_empty), "empty.mcap", show_value=False)
-    case("read missing", lambda: _READER(_notmcap + ".missing"), "missing", show_value=False)
 
 # --- faults= -------------------------------------------------------------------
 _HAS_FAULTS = "faults" in getattr(qtra.simulate, "__code__", type("x", (), {"co_varnames": ()})).co_varnames
@@ -280,6 +282,26 @@ def test_bad_call_raises_qtra_error_naming_the_argument_and_value(c):
     assert c.arg in msg, f"{c.name}: {c.arg!r} not named in {msg!r}"
     if c.show_value:
         assert any(s in msg for s in shown(c.value)), f"{c.name}: value {c.value!r} not shown in {msg!r}"
+
+
+# Paths the operating system refuses: not bad input but the machine's
+# answer, so OSError with errno and filename, never QtraError.
+OS_REFUSALS = [
+    ("log in /proc", sim(log="/proc/qtra_cannot_write_here.mcap"), "/proc/qtra_cannot_write_here.mcap"),
+    ("log in a missing directory", sim(log="/nonexistent_dir_qtra/run.mcap"), "/nonexistent_dir_qtra/run.mcap"),
+    ("log is a directory", sim(log=tempfile.gettempdir()), tempfile.gettempdir()),
+]
+if _READER is not None:
+    OS_REFUSALS.append(("read missing", lambda: _READER(_notmcap + ".missing"), _notmcap + ".missing"))
+
+
+@pytest.mark.parametrize("name, call, path", OS_REFUSALS, ids=[r[0] for r in OS_REFUSALS])
+def test_a_path_the_os_refuses_raises_os_error_naming_the_file(name, call, path):
+    with pytest.raises(OSError) as info:
+        call()
+    e = info.value
+    assert not isinstance(e, ValueError), f"{name}: {e!r} is a ValueError (QtraError)"
+    assert e.errno is not None and e.filename == path, f"{name}: {e!r}"
 
 
 def test_battery_size(capsys):

@@ -1,11 +1,11 @@
 """Every bad argument raises qtra.QtraError naming the argument and the value;
 nothing ends in a PanicException, a TypeError from the binding, or a crash."""
 
+import contextlib
 import math
 
 import numpy as np
 import pytest
-
 import qtra
 
 
@@ -138,10 +138,8 @@ WEIRD = [None, True, -1, 0, 2**70, -1e308, 1e308, math.nan, "x", b"x", [], [[]],
 @pytest.mark.parametrize("arg", ["controller", "scenario", "plant", "dt", "duration", "seed", "gains"])
 def test_no_input_panics_or_raises_anything_but_qtra_error(arg):
     for value in WEIRD:
-        try:
+        with contextlib.suppress(qtra.QtraError):
             qtra.simulate(**{"controller": "smc", "scenario": "step", "duration": 0.01, arg: value})
-        except qtra.QtraError:
-            pass
         # Anything else (TypeError, PanicException — a BaseException) fails the test.
 
 
@@ -170,3 +168,27 @@ def test_simulate_many_bad_arguments():
 def test_default_gains_bad_name():
     with pytest.raises(qtra.QtraError, match="unknown controller"):
         qtra.default_gains("nope")
+
+
+def test_a_bug_is_a_runtime_error_not_a_qtra_error():
+    # A panic inside the binding's guard, the one way a bug reaches Python:
+    # it must read as qtra's fault, not the caller's.
+    with pytest.raises(RuntimeError, match=r"internal error \(please report\): a deliberate panic") as info:
+        qtra._qtra._guarded_panic()
+    assert not isinstance(info.value, (qtra.QtraError, ValueError))
+    assert type(info.value) is RuntimeError  # not pyo3's PanicException
+
+
+def test_the_three_error_classes_are_distinct():
+    # Bad input is a ValueError; the OS and qtra's bugs are not.
+    assert issubclass(qtra.QtraError, ValueError)
+    assert not issubclass(qtra.QtraError, (OSError, RuntimeError))
+
+
+def test_reproduce_reports_an_unwritable_out_in_one_line_and_exits_1(capsys):
+    from qtra import cli
+
+    assert cli.main(["reproduce", "--quick", "--out", "/proc/qtra_nope/results"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("qtra reproduce: cannot write the results: [Errno 2]") and "/proc/qtra_nope" in err, err
+    assert err.count("\n") == 1, err

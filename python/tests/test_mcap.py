@@ -10,6 +10,7 @@ when the bindings are installed, else by the Rust example ``log_run``
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import math
@@ -23,9 +24,9 @@ import pytest
 
 pytest.importorskip("mcap.reader")
 
-from mcap.reader import NonSeekingReader, make_reader  # noqa: E402
-from mcap.records import Chunk, Message  # noqa: E402
-from mcap.stream_reader import StreamReader, breakup_chunk  # noqa: E402
+from mcap.reader import NonSeekingReader, make_reader
+from mcap.records import Chunk, Message
+from mcap.stream_reader import StreamReader, breakup_chunk
 
 ROOT = Path(__file__).resolve().parents[2]
 TOPICS_PER_SAMPLE = ("/attitude", "/control", "/tf")
@@ -83,8 +84,7 @@ def logs(tmp_path_factory) -> dict[tuple[str, str, str], Path]:
 def _messages(path: Path):
     with open(path, "rb") as f:
         reader = make_reader(f)
-        for schema, channel, message in reader.iter_messages(log_time_order=False):
-            yield schema, channel, message
+        yield from reader.iter_messages(log_time_order=False)
 
 
 def _quat_zyx(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
@@ -174,7 +174,7 @@ def test_frame_transform_is_foxglove_and_matches_the_euler_angles(logs, case):
     for k, s in attitude.items():
         q = _quat_zyx(s["roll"], s["pitch"], s["yaw"])
         r = tf[k]
-        worst = max(worst, *(abs(a - b) for a, b in zip(q, (r["x"], r["y"], r["z"], r["w"]))))
+        worst = max(worst, *(abs(a - b) for a, b in zip(q, (r["x"], r["y"], r["z"], r["w"]), strict=True)))
     assert worst < 1e-12
 
 
@@ -275,7 +275,8 @@ def test_a_cdr_log_decodes_to_the_values_of_the_json_log(logs, cdr_logs, case):
             assert {k: getattr(d.saturated, k) for k in ("roll", "pitch", "yaw")} == j["saturated"]
         elif topic == "/actuators":
             for part in ("rotor_speed", "tilt", "rotor_speed_cmd", "tilt_cmd"):
-                assert [getattr(getattr(d, part), f"rotor{i}") for i in range(4)] == [j[part][f"rotor{i}"] for i in range(4)]
+                got = [getattr(getattr(d, part), f"rotor{i}") for i in range(4)]
+                assert got == [j[part][f"rotor{i}"] for i in range(4)]
             assert d.status == j["status"]
         elif topic == "/tf":
             assert d.timestamp.sec * 1_000_000_000 + d.timestamp.nanosec == message.log_time
@@ -308,7 +309,7 @@ def _attitude_per_chunk(data: bytes) -> list[tuple[int, int]]:
     chunks = [r for r in StreamReader(io.BytesIO(data), emit_chunks=True).records if isinstance(r, Chunk)]
     assert len(chunks) == len(indexes)
     out = []
-    for ci, chunk in zip(indexes, chunks):
+    for ci, chunk in zip(indexes, chunks, strict=True):
         n = sum(1 for r in breakup_chunk(chunk) if isinstance(r, Message) and r.channel_id == att_id)
         out.append((ci.chunk_start_offset + ci.chunk_length, n))
     return out
@@ -329,7 +330,7 @@ def test_a_file_cut_at_any_byte_streams_every_complete_chunk(logs):
             for _, channel, _ in reader.iter_messages(log_time_order=False):
                 if channel.topic == "/attitude":
                     got += 1
-        except Exception:  # noqa: BLE001 - the cut itself: EndOfFile, a short record...
+        except Exception:
             pass
         assert got == expected, f"cut at {cut} of {len(data)}"
 
@@ -381,10 +382,22 @@ def test_simulate_log_reads_back_equal_to_the_returned_arrays(tmp_path, controll
     assert sorted(counts.values())[-1] == len(res)
 
 
-def test_an_unwritable_log_path_is_refused_before_the_run():
+def test_an_unwritable_log_path_is_an_os_error_raised_before_the_run():
     qtra = _bindings_with_log()
-    with pytest.raises(qtra.QtraError, match="log"):
-        qtra.simulate("smc", "step", duration=0.1, log="/nonexistent_dir_qtra/run.mcap")
+    for path, errno_, kind in [
+        ("/nonexistent_dir_qtra/run.mcap", errno.ENOENT, FileNotFoundError),
+        ("/proc/nope/x.mcap", errno.ENOENT, FileNotFoundError),
+        ("/proc/version/x.mcap", errno.ENOTDIR, NotADirectoryError),
+    ]:
+        with pytest.raises(OSError) as info:
+            qtra.simulate("smc", "step", duration=0.1, log=path)
+        e = info.value
+        # The OS refused the file: not bad input, so not a QtraError
+        # (a ValueError), and Python's own subclass for the errno.
+        assert not isinstance(e, (qtra.QtraError, ValueError)), repr(e)
+        assert type(e) is kind and e.errno == errno_ and e.filename == path, repr(e)
+        assert e.strerror.startswith("log: cannot create the MCAP file"), e.strerror
+        assert str(e) == f"[Errno {errno_}] {e.strerror}: {path!r}"
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
@@ -401,8 +414,15 @@ def test_read_log_refuses_what_is_not_a_qtra_log(tmp_path):
     bad.write_text("t,phi\n0,0\n")
     with pytest.raises(qtra.QtraError, match="not an MCAP file"):
         qtra.read_log(bad)
-    with pytest.raises(qtra.QtraError, match="path"):
-        qtra.read_log(tmp_path / "missing.mcap")
+    # A missing file is the OS's answer, not a bad log.
+    missing = tmp_path / "missing.mcap"
+    with pytest.raises(FileNotFoundError) as info:
+        qtra.read_log(missing)
+    assert not isinstance(info.value, qtra.QtraError)
+    assert info.value.errno == errno.ENOENT and info.value.filename == str(missing)
+    assert "path: cannot read the MCAP file" in str(info.value)
+    with pytest.raises(IsADirectoryError):
+        qtra.read_log(tmp_path)
     # Cut short: read_log wants a complete log.
     good = tmp_path / "good.mcap"
     qtra.simulate("smc", "step", duration=1.0, log=good)

@@ -8,8 +8,9 @@
 //! every number comes from `qtra_core` (closed loop `docs/MODEL.md` §4, metrics §7).
 //!
 //! Errors: every refusal of the core ([`qtra_core::Error`]) and every bad
-//! Python argument becomes `qtra.QtraError` (a `ValueError`) through the one
-//! `From<Error> for PyErr` in `error.rs`. Each entry point also runs under a
+//! Python argument becomes `qtra.QtraError` (a `ValueError`), an I/O failure
+//! `OSError` and a bug `RuntimeError`, through the one `From<Error> for
+//! PyErr` in `error.rs`. Each entry point also runs under a
 //! `catch_unwind` guard, as a last line of defence only: inputs are validated
 //! before they reach Rust code that could panic, so a `PanicException` is a
 //! bug, never an answer.
@@ -61,5 +62,6 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::effectiveness, m)?)?;
+    m.add_function(wrap_pyfunction!(error::guarded_panic, m)?)?;
     Ok(())
 }

@@ -190,8 +190,11 @@ fn log_file(log: &Bound<'_, PyAny>) -> Result<Option<std::fs::File>, Error> {
         return Ok(None);
     }
     let path = path_arg("log", log)?;
-    let file = std::fs::File::create(&path)
-        .map_err(|e| Error::Arg(format!("log: cannot create the MCAP file {}: {e}", args::show(log))))?;
+    let file = std::fs::File::create(&path).map_err(|source| Error::Io {
+        context: "log: cannot create the MCAP file".into(),
+        path: Some(path.clone()),
+        source,
+    })?;
     Ok(Some(file))
 }
 
@@ -242,7 +245,7 @@ pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimRes
     guard(|| {
         let p = path_arg("path", path)?;
         let (traj, info) =
-            py.detach(|| qtra_mcap::read_run(&p)).map_err(|e| Error::Arg(format!("path {}: {e}", args::show(path))))?;
+            py.detach(|| qtra_mcap::read_run(&p)).map_err(|e| Error::log("path", &args::show(path), e))?;
         let bad =
             |what: &str, v: &str| Error::Arg(format!("path {}: unknown {what} {v:?} in the log", args::show(path)));
         let kind = ControllerKind::from_name(&info.controller).ok_or_else(|| bad("controller", &info.controller))?;
@@ -308,7 +311,7 @@ pub fn simulate<'py>(
         let log_file = log_file(log)?;
         let traj = py.detach(|| run_job(&job))?;
         if let Some(file) = log_file {
-            write_log(py, file, &traj, &job, log, encoding).map_err(|e| Error::Arg(e.to_string()))?;
+            write_log(py, file, &traj, &job, log, encoding)?;
         }
         SimResult::new(py, traj, &job, kind, scenario_kind)
     })

@@ -25,24 +25,23 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 import qtra
 
 IXX, IYY, IZZ, IXZ = 4.568, 3.109, 2.796, 0.028
-I = np.array([[IXX, 0.0, -IXZ], [0.0, IYY, 0.0], [-IXZ, 0.0, IZZ]])
-GAMMA = np.linalg.inv(I)
+INERTIA = np.array([[IXX, 0.0, -IXZ], [0.0, IYY, 0.0], [-IXZ, 0.0, IZZ]])
+GAMMA = np.linalg.inv(INERTIA)
 U_MAX = np.array([12.0, 12.0, 4.0])
 TARGET = np.radians([3.0, 1.0, 2.0])
 
 
 def numpy_loop(c, eta, phi, duration=10.0, h=1e-3):
     """docs/MODEL.md §4 with the smc_sat law of §5, one numpy step at a time."""
-    n = int(round(duration / h))
+    n = round(duration / h)
     x = np.zeros(6)
     states = np.empty((n, 6))
 
     def f(w):
-        return -GAMMA @ np.cross(w, I @ w)
+        return -GAMMA @ np.cross(w, INERTIA @ w)
 
     def deriv(x, u):
         acc = f(x[1::2]) + GAMMA @ u
@@ -51,7 +50,7 @@ def numpy_loop(c, eta, phi, duration=10.0, h=1e-3):
     for k in range(n):
         e, ed = x[0::2] - TARGET, x[1::2]
         s = c * e + ed
-        u = I @ (-c * ed - f(x[1::2]) - eta * np.clip(s / phi, -1.0, 1.0))
+        u = INERTIA @ (-c * ed - f(x[1::2]) - eta * np.clip(s / phi, -1.0, 1.0))
         u = np.clip(u, -U_MAX, U_MAX)
         states[k] = x
         k1 = deriv(x, u)

@@ -18,10 +18,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-import qtra  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import qtra
 
 HOVER = 6.25 * 9.81  # N
 
@@ -72,11 +71,12 @@ def main() -> None:
     for m, f in cases:
         results[(m, f)] = sweep(m, mx, my, args.mz, f)
         vmax = max(vmax or 0.0, float(results[(m, f)][0].max()))
-    for ax, (m, f) in zip(axes[0], cases):
+    for ax, (m, f) in zip(axes[0], cases, strict=True):
         short, solved, per_call = results[(m, f)]
         label = f"{m}, {'all rotors' if f is None else f'rotor {f} failed'}"
         print(f"{label:28s} delivered exactly: {solved.mean():6.1%} of the grid, "
-              f"mean undelivered moment {short.mean():.3f} N·m, {per_call * 1e6:.1f} µs per call (with the Python round trip)")
+              f"mean undelivered moment {short.mean():.3f} N·m, "
+              f"{per_call * 1e6:.1f} µs per call (with the Python round trip)")
         im = ax.pcolormesh(mx, my, short, vmin=0, vmax=vmax, cmap="magma_r", shading="nearest")
         ax.contour(mx, my, solved.astype(float), levels=[0.5], colors="cyan", linewidths=1.2)
         ax.set_title(f"{label}\nexact in {solved.mean():.0%} (cyan border)", fontsize=10)

@@ -20,12 +20,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.ticker import NullFormatter  # noqa: E402
-import numpy as np  # noqa: E402
-
-import qtra  # noqa: E402
-from qtra.plot import COLORS  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import qtra
+from matplotlib.ticker import NullFormatter
+from qtra.plot import COLORS
 
 TOLERANCE_DEG = 0.5
 AFTER_S = 3.0
@@ -75,7 +74,7 @@ def main() -> None:
 
     rows = len(results)
     fig, axes = plt.subplots(rows, 3, figsize=(16, 4.6 * rows), layout="constrained", squeeze=False)
-    for (sc, r), (a1, a2, a3) in zip(results.items(), axes):
+    for (sc, r), (a1, a2, a3) in zip(results.items(), axes, strict=True):
         allv = np.concatenate(list(r["late"].values()))
         allv = allv[np.isfinite(allv) & (allv > 0)]
         lo = max(float(allv.min()) * 0.8, 1e-6) if len(allv) else 1e-3

@@ -13,10 +13,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-import qtra  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import qtra
 
 
 def main() -> None:
@@ -30,10 +29,11 @@ def main() -> None:
     res = qtra.simulate(controller, "tracking", duration=2.0 if args.quick else 10.0)
     print(res)
     for name in ("rms_error_after_1s", "max_tracking_error_pct", "chattering"):
-        print(f"  {name:24s} roll {res.metrics[name][0]:.4g}  pitch {res.metrics[name][1]:.4g}  yaw {res.metrics[name][2]:.4g}")
+        roll, pitch, yaw = res.metrics[name]
+        print(f"  {name:24s} roll {roll:.4g}  pitch {pitch:.4g}  yaw {yaw:.4g}")
 
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 6), layout="constrained")
-    for ch, (ax, label) in enumerate(zip(axes, ("roll φ", "pitch θ", "yaw ψ"))):
+    for ch, (ax, label) in enumerate(zip(axes, ("roll φ", "pitch θ", "yaw ψ"), strict=True)):
         ax.plot(res.t, np.degrees(res.reference[:, 2 * ch]), "k--", lw=1, label="reference")
         ax.plot(res.t, np.degrees(res.state[:, 2 * ch]), lw=1.3, label=controller)
         ax.set_ylabel(f"{label} (deg)")

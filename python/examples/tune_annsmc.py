@@ -16,10 +16,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-import qtra  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import qtra
 
 
 def main() -> None:

@@ -14,8 +14,10 @@ Angles are shown in degrees (the edge of the program, where people read them).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from qtra._qtra import SimResult
@@ -39,9 +41,9 @@ SCENARIO_TITLES = {
 }
 
 
-def _style(name: str) -> dict:
+def _style(name: str) -> dict[str, Any]:
     return {
-        "color": COLORS.get(name, None),
+        "color": COLORS.get(name),
         "lw": 1.8 if name == "annsmc" else 1.1,
         "label": name,
         "zorder": 3 if name == "annsmc" else 2,
@@ -90,7 +92,7 @@ def _inset_window(
     return t0, t1, lo - pad, hi + pad
 
 
-def _make_room_below(ax, t: np.ndarray, curves: list[np.ndarray], box: tuple[float, float, float, float]) -> None:
+def _make_room_below(ax: Axes, t: np.ndarray, curves: list[np.ndarray], box: tuple[float, float, float, float]) -> None:
     """Lowers the axes' bottom limit until no curve passes under the inset
     `box` (axes coordinates), so the zoom never hides data."""
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
@@ -129,9 +131,9 @@ def attitude_figure(results: Sequence[SimResult], title: str | None = None, inse
         if window is not None:
             x0, x1, y0, y1 = window
             box = (0.60, 0.11, 0.37, 0.47)
-            _make_room_below(ax, t, curves + [ref], box)
+            _make_room_below(ax, t, [*curves, ref], box)
             ins = ax.inset_axes(box)
-            for res, y in zip(results, curves):
+            for res, y in zip(results, curves, strict=True):
                 ins.plot(res.t, y, **_style(res.controller))
             ins.plot(t, ref, color="black", ls="--", lw=1.0)
             ins.set_xlim(x0, x1)
@@ -146,7 +148,7 @@ def attitude_figure(results: Sequence[SimResult], title: str | None = None, inse
     return fig
 
 
-def draw_signal(ax, t: np.ndarray, y: np.ndarray, color: str | None, bins: int = 500) -> None:
+def draw_signal(ax: Axes, t: np.ndarray, y: np.ndarray, color: str | None, bins: int = 500) -> None:
     """Draws y(t); a long signal as its min–max band per time bin (filled)
     plus the bin means. A chattering torque drawn sample by sample is a solid
     block of long strokes that is slow to render and hides nothing more than

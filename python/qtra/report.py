@@ -9,7 +9,7 @@ import sys
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TextIO
+from typing import TextIO, TypedDict
 
 import numpy as np
 
@@ -37,11 +37,22 @@ UNITS = {
 Runs = Mapping[str, Mapping[str, SimResult]]  # scenario -> controller -> result
 
 
-def rows(runs: Runs) -> list[dict]:
+class Row(TypedDict):
+    """One (scenario, metric, channel) of the metrics table."""
+
+    scenario: str
+    metric: str
+    unit: str
+    channel: str
+    values: dict[str, float]  # controller -> value
+    best: list[str]  # the controllers with the smallest finite value
+
+
+def rows(runs: Runs) -> list[Row]:
     """One row per (scenario, metric, channel): every controller's value and
     the best one (smallest; every metric here is better lower). NaN (e.g. a
     step size of zero, or never settling) never wins."""
-    out = []
+    out: list[Row] = []
     for scenario, by_ctrl in runs.items():
         names = list(by_ctrl)
         for metric in METRICS:
@@ -107,7 +118,7 @@ class Progress:
     def update(self, what: str = "", n: int = 1) -> None:
         self.done = min(self.done + n, self.total)
         frac = self.done / self.total
-        filled = int(round(self.width * frac))
+        filled = round(self.width * frac)
         bar = "#" * filled + "." * (self.width - filled)
         elapsed = time.perf_counter() - self.t0
         line = f"{self.label} [{bar}] {self.done}/{self.total} {elapsed:5.1f}s {what}"

@@ -107,7 +107,7 @@ def closed_loop(controller, scenario: str, dt: float, duration: float, noise: np
     and control (N, 3).
     """
     plant = Model(1.1 if scenario == "disturbance" else 1.0)
-    n = int(round(duration / dt))
+    n = round(duration / dt)
     x = np.zeros(6)
     states, controls = np.empty((n, 6)), np.empty((n, 3))
 

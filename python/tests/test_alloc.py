@@ -3,7 +3,6 @@ reported wrench through the reported matrix, within the reported limits."""
 
 import numpy as np
 import pytest
-
 import qtra
 
 HOVER = 6.25 * 9.81  # m·g, N

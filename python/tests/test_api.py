@@ -4,7 +4,6 @@ import inspect
 
 import numpy as np
 import pytest
-
 import qtra
 
 API_CONTROLLERS = ("annsmc", "cnnsmc", "dipid", "smc", "smc_sat", "stsmc")
@@ -116,8 +115,10 @@ def test_gains_override_and_default_gains_round_trip():
     assert not np.array_equal(faster.sliding, base.sliding)
 
 
-@pytest.mark.parametrize("value", [[5, 5, 5], (5.0, 5.0, 5.0), np.array([5.0, 5, 5]), np.array([5, 5, 5], dtype=np.int32),
-                                   np.float32([5, 5, 5])])
+@pytest.mark.parametrize(
+    "value",
+    [[5, 5, 5], (5.0, 5.0, 5.0), np.array([5.0, 5, 5]), np.array([5, 5, 5], dtype=np.int32), np.float32([5, 5, 5])],
+)
 def test_gains_values_accept_any_sequence_or_array(value):
     res = qtra.simulate("smc", "step", duration=0.1, gains={"c": value})
     np.testing.assert_array_equal(res.gains["c"], [5.0, 5.0, 5.0])

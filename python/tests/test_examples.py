@@ -55,12 +55,13 @@ def test_qtra_reproduce_quick(tmp_path):
     # load 15); the test only guards against a hang on a shared, loaded one.
     assert elapsed < 180, elapsed
     out = tmp_path / "res"
-    for i, s in zip((7, 8, 9, 10), qtra.SCENARIOS):
+    for i, s in zip((7, 8, 9, 10), qtra.SCENARIOS, strict=True):
         for name in (f"figure{i}_{s}.png", f"control_{s}.png"):
             assert (out / name).stat().st_size > 20_000, name
     if "annsmc" in qtra.CONTROLLERS:
         assert (out / "mu_step.png").exists()
-    rows = list(csv.DictReader(open(out / "metrics.csv")))
+    with open(out / "metrics.csv") as fh:
+        rows = list(csv.DictReader(fh))
     assert len(rows) == len(qtra.SCENARIOS) * len(qtra.METRICS) * 3
     assert set(qtra.CONTROLLERS) <= set(rows[0])
     assert all(r["best"] == "" or set(r["best"].split()) <= set(qtra.CONTROLLERS) for r in rows)

@@ -3,7 +3,6 @@ metrics Rust streamed during the run."""
 
 import numpy as np
 import pytest
-
 import qtra
 
 DEG = np.pi / 180

@@ -3,7 +3,6 @@ docs/MODEL.md (reference_model.py): same trajectories to 1e-9 rad."""
 
 import numpy as np
 import pytest
-
 import qtra
 import reference_model as ref
 
@@ -39,7 +38,9 @@ def test_numpy_model_matches_the_written_out_equations():
     d = ref.IXX * ref.IZZ - ref.IXZ**2
     for _ in range(20):
         p, q, r = rng.normal(size=3)
-        f1 = ((ref.IZZ * (ref.IYY - ref.IZZ) - ref.IXZ**2) * q * r + ref.IXZ * (ref.IXX - ref.IYY + ref.IZZ) * p * q) / d
+        f1 = ((ref.IZZ * (ref.IYY - ref.IZZ) - ref.IXZ**2) * q * r
+              + ref.IXZ * (ref.IXX - ref.IYY + ref.IZZ) * p * q) / d
         f2 = ((ref.IZZ - ref.IXX) * p * r - ref.IXZ * (p**2 - r**2)) / ref.IYY
-        f3 = ((ref.IXX * (ref.IXX - ref.IYY) + ref.IXZ**2) * p * q - ref.IXZ * (ref.IXX - ref.IYY + ref.IZZ) * q * r) / d
+        f3 = ((ref.IXX * (ref.IXX - ref.IYY) + ref.IXZ**2) * p * q
+              - ref.IXZ * (ref.IXX - ref.IYY + ref.IZZ) * q * r) / d
         np.testing.assert_allclose(m.f(np.array([p, q, r])), [f1, f2, f3], rtol=1e-12, atol=1e-14)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import qtra
 
 HOLD = 20  # HOLD_STEPS of the core: faulty samples that hold the last torque

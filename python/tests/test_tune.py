@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 import qtra
 
 SMALL = dict(particles=6, communities=2, iterations=3)

@@ -18,6 +18,7 @@ import os
 import random
 import shutil
 import subprocess
+import warnings
 from pathlib import Path
 
 import pytest
@@ -406,6 +407,18 @@ def test_a_full_disk_warns_and_still_returns_the_results():
     with pytest.warns(RuntimeWarning, match="No space left"):
         res = qtra.simulate("smc_sat", "step", duration=0.5, log="/dev/full")
     assert len(res) == 500 and res.metrics["iae"].shape == (3,)
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+def test_a_full_disk_warning_made_an_error_reaches_the_caller_as_itself():
+    # -W error turns the warning into an exception: it must arrive as the
+    # RuntimeWarning it is, not relabelled as bad input.
+    qtra = _bindings_with_log()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        with pytest.raises(RuntimeWarning, match="No space left") as info:
+            qtra.simulate("smc_sat", "step", duration=0.5, log="/dev/full")
+    assert not isinstance(info.value, qtra.QtraError)
 
 
 def test_read_log_refuses_what_is_not_a_qtra_log(tmp_path):

@@ -91,7 +91,7 @@ def test_an_impossible_wrench_saturates_within_the_limits(method):
         (dict(failed_rotor="0"), "failed_rotor must be None or a rotor index"),
     ],
 )
-def test_bad_allocate_arguments(kwargs, match):
+def test_bad_allocate_arguments_are_refused_naming_the_argument(kwargs, match):
     args = dict(wrench=[HOVER, 0, 0, 0], method="fast")
     args.update(kwargs)
     with pytest.raises(qtra.QtraError, match=match):

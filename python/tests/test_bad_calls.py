@@ -7,7 +7,7 @@ so fails the case), a ``TypeError`` or a crash. Cases for parts of the API
 that are not in this build (``allocate``, ``minimize``, ``tune``, MCAP
 logging and reading, ``faults=``) are skipped, not passed, until they land.
 
-``BATTERY`` is built once at import; ``test_battery_size`` prints its size.
+``BATTERY`` is built once at import; ``test_the_battery_holds_at_least_150_bad_calls`` prints its size.
 """
 
 from __future__ import annotations
@@ -304,7 +304,7 @@ def test_a_path_the_os_refuses_raises_os_error_naming_the_file(name, call, path)
     assert e.errno is not None and e.filename == path, f"{name}: {e!r}"
 
 
-def test_battery_size(capsys):
+def test_the_battery_holds_at_least_150_bad_calls(capsys):
     with capsys.disabled():
         print(f"\n[test_bad_calls] battery size: {len(BATTERY)} bad calls")
     assert len(BATTERY) >= 150

@@ -36,32 +36,32 @@ def test_the_api_example_message():
 
 
 @pytest.mark.parametrize("value", ["foo", "SMC", "", " smc", 3, None, b"smc", ["smc"]])
-def test_bad_controller(value):
+def test_an_unknown_controller_is_refused_listing_the_names(value):
     msg = fails(controller=value)
     assert "controller" in msg and "smc_sat" in msg  # the choices are listed
 
 
 @pytest.mark.parametrize("value", ["Step", "nope", 0, None, 1.5])
-def test_bad_scenario(value):
+def test_an_unknown_scenario_is_refused_listing_the_names(value):
     msg = fails(scenario=value)
     assert "scenario" in msg and "tracking" in msg
 
 
 @pytest.mark.parametrize("value", ["rigid", "Nominal", None, 1])
-def test_bad_plant(value):
+def test_an_unknown_plant_is_refused_listing_the_names(value):
     msg = fails(plant=value)
     assert "plant" in msg and "nominal" in msg
 
 
 @pytest.mark.parametrize("value", [0.0, -0.001, math.nan, math.inf, -math.inf, 0.5, "0.001", None, True, [1e-3], 1j])
-def test_bad_dt(value):
+def test_a_bad_dt_is_refused_showing_the_value(value):
     msg = fails(dt=value)
     assert msg.startswith("dt must be")
     names_the_value(msg, value)
 
 
 @pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf, 1e-9, 1e12, "10", None, False])
-def test_bad_duration(value):
+def test_a_bad_duration_is_refused_showing_the_value(value):
     msg = fails(duration=value)
     assert msg.startswith("duration must be")
     names_the_value(msg, value)
@@ -73,7 +73,7 @@ def test_duration_beyond_the_recorded_sample_cap_is_refused_before_allocating():
 
 
 @pytest.mark.parametrize("value", [-1, 2**64, 1.0, 0.5, "1", None, True, math.nan, [0]])
-def test_bad_seed(value):
+def test_a_bad_seed_is_refused_showing_the_value(value):
     msg = fails(seed=value)
     assert msg.startswith("seed must be an integer")
     names_the_value(msg, value)
@@ -114,13 +114,13 @@ def test_large_and_numpy_seeds_are_fine():
         ({"c": object()}, ['gains["c"] must be a sequence of real numbers']),
     ],
 )
-def test_bad_gains(gains, pieces):
+def test_bad_gains_are_refused_naming_the_key(gains, pieces):
     msg = fails(gains=gains)
     for p in pieces:
         assert p in msg, (p, msg)
 
 
-def test_bad_gains_of_each_controller():
+def test_a_nan_or_misshapen_key_of_every_controller_is_refused():
     for c in qtra.CONTROLLERS:
         for key, v in qtra.default_gains(c).items():
             bad = np.array(v, dtype=float).ravel()

@@ -32,7 +32,7 @@ EXAMPLE_OUTPUTS = {
 
 
 @pytest.mark.parametrize("name", sorted(EXAMPLE_OUTPUTS))
-def test_example_runs_quick(name, tmp_path):
+def test_every_example_runs_quick_and_draws_its_figures(name, tmp_path):
     args = [str(EXAMPLES / name), "--quick"]
     if EXAMPLE_OUTPUTS[name]:
         args += ["--out", str(tmp_path)]
@@ -44,7 +44,7 @@ def test_example_runs_quick(name, tmp_path):
         assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_qtra_reproduce_quick(tmp_path):
+def test_qtra_reproduce_quick_writes_every_figure_and_the_metrics(tmp_path):
     import qtra
 
     t0 = time.perf_counter()

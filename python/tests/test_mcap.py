@@ -198,7 +198,7 @@ def test_run_parameters_are_metadata(logs):
     assert topics == {"/attitude": 2000, "/control": 2000, "/tf": 2000, "/metrics": 1}
 
 
-def test_rigid_body_actuators(logs):
+def test_the_rigid_body_logs_actuators_inside_their_ranges(logs):
     statuses = set()
     for _, channel, message in _messages(logs[("smc_sat", "disturbance", "rigid_body")]):
         if channel.topic == "/actuators":

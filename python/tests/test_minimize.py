@@ -100,7 +100,7 @@ def test_a_nan_returning_callable_ranks_worst_but_does_not_fail():
         (dict(threads=0), "threads must be None or an integer >= 1"),
     ],
 )
-def test_bad_minimize_arguments(kwargs, match):
+def test_bad_minimize_arguments_are_refused_naming_the_argument(kwargs, match):
     args = dict(function="sphere", dim=3, evaluations=100)
     args.update(kwargs)
     with pytest.raises(qtra.QtraError, match=match):

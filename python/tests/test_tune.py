@@ -54,7 +54,7 @@ def test_eq28_fits_annsmc_networks():
         (dict(progress="yes"), "progress must be True or False"),
     ],
 )
-def test_bad_tune_arguments(kwargs, match):
+def test_bad_tune_arguments_are_refused_naming_the_argument(kwargs, match):
     args = dict(controller="smc", scenarios=("step",), **SMALL)
     args.update(kwargs)
     with pytest.raises(qtra.QtraError, match=match):

@@ -1,11 +1,11 @@
 """Every bad argument raises qtra.QtraError naming the argument and the value;
 nothing ends in a PanicException, a TypeError from the binding, or a crash."""
 
+import contextlib
 import math
 
 import numpy as np
 import pytest
-
 import qtra
 
 
@@ -36,32 +36,32 @@ def test_the_api_example_message():
 
 
 @pytest.mark.parametrize("value", ["foo", "SMC", "", " smc", 3, None, b"smc", ["smc"]])
-def test_bad_controller(value):
+def test_an_unknown_controller_is_refused_listing_the_names(value):
     msg = fails(controller=value)
     assert "controller" in msg and "smc_sat" in msg  # the choices are listed
 
 
 @pytest.mark.parametrize("value", ["Step", "nope", 0, None, 1.5])
-def test_bad_scenario(value):
+def test_an_unknown_scenario_is_refused_listing_the_names(value):
     msg = fails(scenario=value)
     assert "scenario" in msg and "tracking" in msg
 
 
 @pytest.mark.parametrize("value", ["rigid", "Nominal", None, 1])
-def test_bad_plant(value):
+def test_an_unknown_plant_is_refused_listing_the_names(value):
     msg = fails(plant=value)
     assert "plant" in msg and "nominal" in msg
 
 
 @pytest.mark.parametrize("value", [0.0, -0.001, math.nan, math.inf, -math.inf, 0.5, "0.001", None, True, [1e-3], 1j])
-def test_bad_dt(value):
+def test_a_bad_dt_is_refused_showing_the_value(value):
     msg = fails(dt=value)
     assert msg.startswith("dt must be")
     names_the_value(msg, value)
 
 
 @pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf, 1e-9, 1e12, "10", None, False])
-def test_bad_duration(value):
+def test_a_bad_duration_is_refused_showing_the_value(value):
     msg = fails(duration=value)
     assert msg.startswith("duration must be")
     names_the_value(msg, value)
@@ -73,7 +73,7 @@ def test_duration_beyond_the_recorded_sample_cap_is_refused_before_allocating():
 
 
 @pytest.mark.parametrize("value", [-1, 2**64, 1.0, 0.5, "1", None, True, math.nan, [0]])
-def test_bad_seed(value):
+def test_a_bad_seed_is_refused_showing_the_value(value):
     msg = fails(seed=value)
     assert msg.startswith("seed must be an integer")
     names_the_value(msg, value)
@@ -114,13 +114,13 @@ def test_large_and_numpy_seeds_are_fine():
         ({"c": object()}, ['gains["c"] must be a sequence of real numbers']),
     ],
 )
-def test_bad_gains(gains, pieces):
+def test_bad_gains_are_refused_naming_the_key(gains, pieces):
     msg = fails(gains=gains)
     for p in pieces:
         assert p in msg, (p, msg)
 
 
-def test_bad_gains_of_each_controller():
+def test_a_nan_or_misshapen_key_of_every_controller_is_refused():
     for c in qtra.CONTROLLERS:
         for key, v in qtra.default_gains(c).items():
             bad = np.array(v, dtype=float).ravel()
@@ -138,10 +138,8 @@ WEIRD = [None, True, -1, 0, 2**70, -1e308, 1e308, math.nan, "x", b"x", [], [[]],
 @pytest.mark.parametrize("arg", ["controller", "scenario", "plant", "dt", "duration", "seed", "gains"])
 def test_no_input_panics_or_raises_anything_but_qtra_error(arg):
     for value in WEIRD:
-        try:
+        with contextlib.suppress(qtra.QtraError):
             qtra.simulate(**{"controller": "smc", "scenario": "step", "duration": 0.01, arg: value})
-        except qtra.QtraError:
-            pass
         # Anything else (TypeError, PanicException — a BaseException) fails the test.
 
 
@@ -170,3 +168,27 @@ def test_simulate_many_bad_arguments():
 def test_default_gains_bad_name():
     with pytest.raises(qtra.QtraError, match="unknown controller"):
         qtra.default_gains("nope")
+
+
+def test_a_bug_is_a_runtime_error_not_a_qtra_error():
+    # A panic inside the binding's guard, the one way a bug reaches Python:
+    # it must read as qtra's fault, not the caller's.
+    with pytest.raises(RuntimeError, match=r"internal error \(please report\): a deliberate panic") as info:
+        qtra._qtra._guarded_panic()
+    assert not isinstance(info.value, (qtra.QtraError, ValueError))
+    assert type(info.value) is RuntimeError  # not pyo3's PanicException
+
+
+def test_the_three_error_classes_are_distinct():
+    # Bad input is a ValueError; the OS and qtra's bugs are not.
+    assert issubclass(qtra.QtraError, ValueError)
+    assert not issubclass(qtra.QtraError, (OSError, RuntimeError))
+
+
+def test_reproduce_reports_an_unwritable_out_in_one_line_and_exits_1(capsys):
+    from qtra import cli
+
+    assert cli.main(["reproduce", "--quick", "--out", "/proc/qtra_nope/results"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("qtra reproduce: cannot write the results: [Errno 2]") and "/proc/qtra_nope" in err, err
+    assert err.count("\n") == 1, err

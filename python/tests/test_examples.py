@@ -32,7 +32,7 @@ EXAMPLE_OUTPUTS = {
 
 
 @pytest.mark.parametrize("name", sorted(EXAMPLE_OUTPUTS))
-def test_example_runs_quick(name, tmp_path):
+def test_every_example_runs_quick_and_draws_its_figures(name, tmp_path):
     args = [str(EXAMPLES / name), "--quick"]
     if EXAMPLE_OUTPUTS[name]:
         args += ["--out", str(tmp_path)]
@@ -44,7 +44,7 @@ def test_example_runs_quick(name, tmp_path):
         assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_qtra_reproduce_quick(tmp_path):
+def test_qtra_reproduce_quick_writes_every_figure_and_the_metrics(tmp_path):
     import qtra
 
     t0 = time.perf_counter()
@@ -55,12 +55,13 @@ def test_qtra_reproduce_quick(tmp_path):
     # load 15); the test only guards against a hang on a shared, loaded one.
     assert elapsed < 180, elapsed
     out = tmp_path / "res"
-    for i, s in zip((7, 8, 9, 10), qtra.SCENARIOS):
+    for i, s in zip((7, 8, 9, 10), qtra.SCENARIOS, strict=True):
         for name in (f"figure{i}_{s}.png", f"control_{s}.png"):
             assert (out / name).stat().st_size > 20_000, name
     if "annsmc" in qtra.CONTROLLERS:
         assert (out / "mu_step.png").exists()
-    rows = list(csv.DictReader(open(out / "metrics.csv")))
+    with open(out / "metrics.csv") as fh:
+        rows = list(csv.DictReader(fh))
     assert len(rows) == len(qtra.SCENARIOS) * len(qtra.METRICS) * 3
     assert set(qtra.CONTROLLERS) <= set(rows[0])
     assert all(r["best"] == "" or set(r["best"].split()) <= set(qtra.CONTROLLERS) for r in rows)

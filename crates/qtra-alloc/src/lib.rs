@@ -181,7 +181,7 @@ impl SocpAllocator {
         // convergence tests below still use clarabel's exact residuals, and
         // the polish step solves the active set's KKT system exactly. The
         // answers match the independent barrier solution to < 1e-7
-        // (`tests/alloc_socp.rs`, which asks for 1e-6).
+        // (`crates/qtra-alloc/tests/alloc_socp.rs`, which asks for 1e-6).
         let s = DefaultSettings::<f64> {
             verbose: false,
             presolve_enable: false,

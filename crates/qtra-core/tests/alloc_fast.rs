@@ -4,8 +4,8 @@
 //! no heap.
 
 use proptest::prelude::*;
-use qtra::core::allocation::{AllocStatus, FastAllocator, Wrench, ROTORS, TILT_WEIGHT};
-use qtra::core::prelude::*;
+use qtra_core::allocation::{AllocStatus, FastAllocator, Wrench, ROTORS, TILT_WEIGHT};
+use qtra_core::prelude::*;
 
 const HOVER: f64 = 6.25 * 9.81;
 

@@ -5,9 +5,9 @@
 //! typed error.
 
 use nalgebra::{DMatrix, DVector};
-use qtra::alloc::{allocate, allocate_with, effectiveness, Method, SocpAllocator, SocpSettings};
-use qtra::core::allocation::{AllocStatus, Vars, Wrench, ROTORS, VARS};
-use qtra::core::prelude::*;
+use qtra_alloc::{allocate, allocate_with, effectiveness, Method, SocpAllocator, SocpSettings};
+use qtra_core::allocation::{AllocStatus, Vars, Wrench, ROTORS, VARS};
+use qtra_core::prelude::*;
 
 const HOVER: f64 = 6.25 * 9.81;
 

@@ -15,7 +15,7 @@ mod rigid_body;
 pub use nominal::NominalPlant;
 pub use rigid_body::{RigidBodyDynamics, RigidBodyPlant, RigidBodyState};
 
-use crate::allocation::{AllocStatus, ROTORS};
+use crate::allocation::{AllocStatus, Allocator, FastAllocator, ROTORS};
 use crate::error::Error;
 use crate::params::Params;
 use crate::scenario::Scenario;
@@ -89,25 +89,29 @@ impl PlantKind {
 }
 
 /// Either plant, picked at run time; dispatch is a `match`, no allocation.
+/// `A` is the rigid body's allocator (the fast allocator by default).
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)]
-pub enum AnyPlant {
+pub enum AnyPlant<A: Allocator = FastAllocator> {
     /// See [`NominalPlant`].
     Nominal(NominalPlant),
     /// See [`RigidBodyPlant`].
-    RigidBody(RigidBodyPlant),
+    RigidBody(RigidBodyPlant<A>),
 }
 
 impl AnyPlant {
     /// The plant `kind` of the aircraft `params` in `scenario` (inertia
-    /// scaling, disturbance, initial state).
+    /// scaling, disturbance, initial state); the rigid body flies the fast
+    /// allocator.
     pub fn new(kind: PlantKind, params: &Params, scenario: &Scenario) -> Result<Self, Error> {
         Ok(match kind {
             PlantKind::Nominal => AnyPlant::Nominal(NominalPlant::new(params, scenario)?),
             PlantKind::RigidBody => AnyPlant::RigidBody(RigidBodyPlant::new(params, scenario)?),
         })
     }
+}
 
+impl<A: Allocator> AnyPlant<A> {
     /// Which plant this is.
     pub fn kind(&self) -> PlantKind {
         match self {
@@ -126,7 +130,7 @@ macro_rules! dispatch {
     };
 }
 
-impl Plant for AnyPlant {
+impl<A: Allocator> Plant for AnyPlant<A> {
     #[inline]
     fn attitude(&self) -> State {
         dispatch!(self, p => p.attitude())

@@ -21,7 +21,9 @@
 //! inertia, as for the nominal plant.
 //!
 //! Each step holds the controller's torque u and turns it into actuator
-//! commands through the fast allocator (the real-time path) with the wrench
+//! commands through the plant's [`Allocator`] — the fast allocator (the
+//! real-time path) unless another is given, e.g. `qtra-alloc`'s SOCP — with
+//! the wrench
 //! [Fz, u_1, u_2, u_3], Fz = m·g / (cosφ·cosθ) (altitude hold: the vertical
 //! component of the thrust balances gravity; cosφ·cosθ is floored at 0.5).
 //! The commands are inside the limits, so speed and angle limits hold; the
@@ -38,7 +40,7 @@
 
 use nalgebra::SVector;
 
-use crate::allocation::{actuator_commands, Effectiveness, FastAllocator, Vars, Wrench, ROTORS};
+use crate::allocation::{actuator_commands, Allocator, Effectiveness, FastAllocator, Limits, Vars, Wrench, ROTORS};
 use crate::error::Error;
 use crate::integrate::{rk4_step, Dynamics};
 use crate::model::{interleave, NominalModel};
@@ -155,13 +157,14 @@ impl<F: Fn(f64) -> Vec3> Dynamics<14> for RigidBodyDynamics<'_, F> {
     }
 }
 
-/// The rigid-body tilt-rotor as a [`Plant`].
+/// The rigid-body tilt-rotor as a [`Plant`], its torque command allocated
+/// by `A` (the fast allocator by default).
 #[derive(Debug, Clone)]
-pub struct RigidBodyPlant {
+pub struct RigidBodyPlant<A: Allocator = FastAllocator> {
     params: Params,
     model: NominalModel,
     eff: Effectiveness,
-    allocator: FastAllocator,
+    allocator: A,
     scenario: Scenario,
     failed: Option<usize>,
     x: RigidBodyState,
@@ -175,13 +178,32 @@ pub struct RigidBodyPlant {
 
 impl RigidBodyPlant {
     /// The aircraft of `params` in `scenario`: the scenario's inertia scaling,
-    /// disturbance and initial state; actuators start at the hover trim.
+    /// disturbance and initial state; actuators start at the hover trim. The
+    /// fast allocator flies it.
     pub fn new(params: &Params, scenario: &Scenario) -> Result<Self, Error> {
+        params.validate()?;
+        scenario.validate()?;
+        let allocator = FastAllocator::from_params(params)?;
+        RigidBodyPlant::with_allocator(params, scenario, allocator)
+    }
+}
+
+impl<A: Allocator> RigidBodyPlant<A> {
+    /// [`RigidBodyPlant::new`] flown by `allocator`. The plant owns the
+    /// truth: an allocator set up for another aircraft is given this one's
+    /// effectiveness and limits, and a failed rotor is restored.
+    pub fn with_allocator(params: &Params, scenario: &Scenario, mut allocator: A) -> Result<Self, Error> {
         params.validate()?;
         scenario.validate()?;
         let inertia = params.inertia.scaled_diagonal(scenario.plant_inertia_scale);
         inertia.validate()?;
-        let allocator = FastAllocator::from_params(params)?;
+        let (eff, limits) = (Effectiveness::from_params(params)?, Limits::from_params(params)?);
+        if *allocator.effectiveness() != eff || *allocator.limits() != limits {
+            allocator.set_effectiveness(eff, limits)?;
+        }
+        if allocator.failed().is_some() {
+            allocator.set_failed(None)?;
+        }
         let mut plant = RigidBodyPlant {
             params: *params,
             model: NominalModel::new(inertia),
@@ -222,8 +244,8 @@ impl RigidBodyPlant {
         &self.model
     }
 
-    /// The allocator of the real-time path.
-    pub fn allocator(&self) -> &FastAllocator {
+    /// The allocator that flies the plant.
+    pub fn allocator(&self) -> &A {
         &self.allocator
     }
 
@@ -307,7 +329,7 @@ impl RigidBodyPlant {
     }
 }
 
-impl Plant for RigidBodyPlant {
+impl<A: Allocator> Plant for RigidBodyPlant<A> {
     #[inline]
     fn attitude(&self) -> State {
         let rates = euler_rates(self.x[0], self.x[1], &self.body_rates());

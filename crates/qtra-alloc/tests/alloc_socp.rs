@@ -1,12 +1,12 @@
 //! The SOCP allocator (`qtra_alloc`): its answers satisfy every limit and
-//! match an independent solution of the same convex problem (a log-barrier
-//! Newton method written here, on nalgebra's dense matrices) to 1e-6; it is
-//! never worse than the fast allocator on its own objective; bad input is a
-//! typed error.
+//! match an independent solution of the same convex problems (a log-barrier
+//! Newton method written here, on nalgebra's dense matrices) to 1e-6; it
+//! delivers every deliverable wrench exactly; it is never worse than the fast
+//! allocator; bad input is a typed error.
 
 use nalgebra::{DMatrix, DVector};
-use qtra_alloc::{allocate, allocate_with, effectiveness, Method, SocpAllocator, SocpSettings};
-use qtra_core::allocation::{AllocStatus, Vars, Wrench, ROTORS, VARS};
+use qtra_alloc::{plant, AllocatorKind, AnyAllocator, SocpAllocator, SocpSettings};
+use qtra_core::allocation::{AllocStatus, Allocator, FastAllocator, Vars, Wrench, ROTORS, VARS};
 use qtra_core::prelude::*;
 
 const HOVER: f64 = 6.25 * 9.81;
@@ -17,10 +17,53 @@ fn settings() -> SocpSettings {
     SocpSettings { time_limit: 1.0, ..SocpSettings::default() }
 }
 
-/// The SOCP solved by a primal log-barrier method: equality constraints
-/// eliminated (v = v_p + Z u), Newton with backtracking on
-/// t·f(v) − Σ log(limits), t ×10 until the duality gap m/t is below 1e-13.
+/// Which of the SOCP's problems the barrier method solves.
+enum Problem<'a> {
+    /// Stage 1, the prioritised wrench error plus the effort term, from v_p.
+    Penalised,
+    /// Stage 2, least effort delivering the wrench exactly, from this point
+    /// strictly inside the limits that delivers it.
+    Exact(&'a Vars),
+}
+
+/// Stage 1 of the SOCP solved by the barrier method.
 fn barrier_reference(socp: &SocpAllocator, w: &Wrench) -> Vars {
+    barrier(socp, w, Problem::Penalised)
+}
+
+/// An orthonormal basis of the null space of `m` (Gram–Schmidt against its
+/// rows, then of the unit vectors): the directions that keep `m x` fixed.
+fn null_space(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = m.ncols();
+    let mut basis: Vec<DVector<f64>> = vec![];
+    let orth = |v: DVector<f64>, basis: &mut Vec<DVector<f64>>| -> Option<DVector<f64>> {
+        let mut v = v;
+        for _ in 0..2 {
+            for b in basis.iter() {
+                v -= b * b.dot(&v);
+            }
+        }
+        let norm = v.norm();
+        (norm > 1e-8).then(|| v / norm)
+    };
+    for r in 0..m.nrows() {
+        if let Some(b) = orth(m.row(r).transpose(), &mut basis) {
+            basis.push(b);
+        }
+    }
+    let rank = basis.len();
+    for k in 0..n {
+        if let Some(b) = orth(DVector::from_fn(n, |i, _| if i == k { 1.0 } else { 0.0 }), &mut basis) {
+            basis.push(b);
+        }
+    }
+    DMatrix::from_columns(&basis[rank..])
+}
+
+/// A problem of the SOCP solved by a primal log-barrier method: equality
+/// constraints eliminated (v = v_0 + Z u), Newton with backtracking on
+/// t·f(v) − Σ log(limits), t ×10 until the duality gap m/t is below 1e-13.
+fn barrier(socp: &SocpAllocator, w: &Wrench, problem: Problem<'_>) -> Vars {
     let fast = socp.fast();
     let lim = *fast.limits();
     let tan = lim.tan_tilt();
@@ -38,13 +81,17 @@ fn barrier_reference(socp: &SocpAllocator, w: &Wrench) -> Vars {
         z[(ROTORS + last, na + k)] = -1.0;
     }
     let b4 = fast.matrix().fixed_rows::<4>(0).into_owned();
-    let q = socp.settings().weights;
-    let eps = socp.settings().effort;
     let vp = *fast.preferred();
     let vp_d = DVector::from_column_slice(vp.as_slice());
     let b4d = DMatrix::from_fn(4, VARS, |r, c| b4[(r, c)]);
-    let qd = DMatrix::from_diagonal(&DVector::from_column_slice(&q));
     let wd = DVector::from_column_slice(w.as_slice());
+    // Stage 1: its weights; stage 2: no wrench term (it is held exactly,
+    // below), unit effort.
+    let (q, eps) = match problem {
+        Problem::Penalised => (socp.settings().weights, socp.settings().effort),
+        Problem::Exact(_) => ([0.0; 4], 1.0),
+    };
+    let qd = DMatrix::from_diagonal(&DVector::from_column_slice(&q));
     // Everything in residual form (r = B₄v − w, v − v_p): expanding vᵀHv + cᵀv
     // would cancel ~1e5 down to ~1e-3 and hide the last digits.
     let hess_f = (b4d.transpose() * &qd * &b4d + DMatrix::identity(VARS, VARS) * eps) * 2.0;
@@ -53,7 +100,15 @@ fn barrier_reference(socp: &SocpAllocator, w: &Wrench) -> Vars {
         let r = &b4d * v - &wd;
         (0..4).map(|k| q[k] * r[k] * r[k]).sum::<f64>() + eps * (v - &vp_d).norm_squared()
     };
-    let to_v = |u: &DVector<f64>| &vp_d + &z * u;
+    // Stage 2 also holds B₄v = w: only the null space of B₄Z is left.
+    let (start, z) = match problem {
+        Problem::Penalised => (vp_d.clone(), z),
+        Problem::Exact(v0) => {
+            let n = null_space(&(&b4d * &z));
+            (DVector::from_column_slice(v0.as_slice()), &z * n)
+        }
+    };
+    let to_v = |u: &DVector<f64>| &start + &z * u;
     let slacks = |v: &DVector<f64>| -> Vec<f64> {
         active
             .iter()
@@ -78,10 +133,10 @@ fn barrier_reference(socp: &SocpAllocator, w: &Wrench) -> Vars {
         t * f(v) + phi
     };
     let m = 4.0 * na as f64;
-    let mut u = DVector::<f64>::zeros(2 * na - 1);
+    let mut u = DVector::<f64>::zeros(z.ncols());
     // Start where the barrier and t·f weigh alike, so the first centring
     // step does not press the iterate against a limit.
-    let mut t = m / (1.0 + f(&vp_d));
+    let mut t = m / (1.0 + f(&start));
     while m / t > 1e-13 {
         for _ in 0..200 {
             let v = to_v(&u);
@@ -166,18 +221,118 @@ fn assert_inside_limits(socp: &SocpAllocator, v: &Vars) {
     assert!(viol <= 1e-9, "limit violated by {viol}: {v:?}");
 }
 
-#[test]
-fn hover_is_solved_inside_the_limits() {
-    let mut socp = SocpAllocator::new(&Params::default(), None, settings()).unwrap();
-    let a = socp.allocate(&Wrench::new(HOVER, 0.0, 0.0, 0.0)).unwrap();
-    assert_eq!(a.status, AllocStatus::Solved);
-    assert_inside_limits(&socp, &a.v);
-    assert!(a.undelivered.amax() < 1e-3, "{:?}", a.undelivered);
-    println!("hover: {} iterations, {:.1} us", socp.info().iterations, socp.info().solve_time * 1e6);
+/// 1 + max |w|: the scale the exactness of a delivery is measured against.
+fn scale(w: &Wrench) -> f64 {
+    1.0 + w.amax()
+}
+
+/// Wrenches deliverable by construction: the wrench of a random point inside
+/// the limits (Σ Y_i = 0, the failed rotor at zero). With `edges`, some
+/// rotors sit exactly on a limit (T_min, the tilt limit, T_max); without, the
+/// point is at least 1e-3 N inside every limit (the barrier method starts
+/// there). Returns each wrench with the point.
+fn deliverable(n: usize, seed: u64, failed: Option<usize>, edges: bool) -> Vec<(Wrench, Vars)> {
+    let fast = FastAllocator::new(
+        Effectiveness::from_params(&Params::default()).unwrap(),
+        Limits::from_params(&Params::default()).unwrap(),
+        failed,
+    )
+    .unwrap();
+    let lim = *fast.limits();
+    let tan = lim.tan_tilt();
+    let mut s = seed;
+    let mut next = move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let working: Vec<usize> = (0..ROTORS).filter(|&i| Some(i) != failed).collect();
+    let margin = 1e-3;
+    let mut out = vec![];
+    while out.len() < n {
+        let mut v = Vars::zeros();
+        for &i in &working {
+            let x = lim.t_min + margin + (lim.t_max - lim.t_min - 2.0 * margin) * next();
+            let ymax = (tan * x).min((lim.t_max * lim.t_max - x * x).max(0.0).sqrt()) - margin;
+            v[i] = x;
+            v[ROTORS + i] = ymax.max(0.0) * (2.0 * next() - 1.0);
+            if edges {
+                match (next() * 8.0) as u32 {
+                    0 => v[i] = lim.t_min,
+                    1 => v[ROTORS + i] = tan * v[i],
+                    2 => {
+                        let r = v[i].hypot(v[ROTORS + i]);
+                        v[i] *= lim.t_max / r;
+                        v[ROTORS + i] *= lim.t_max / r;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        // Σ Y = 0: the last working rotor takes up the rest, if it can.
+        let last = *working.last().unwrap();
+        v[ROTORS + last] = -working[..working.len() - 1].iter().map(|&i| v[ROTORS + i]).sum::<f64>();
+        let inside = working.iter().all(|&i| {
+            let (x, y) = (v[i], v[ROTORS + i]);
+            let need = if edges { 0.0 } else { margin };
+            x - lim.t_min >= need && tan * x - y.abs() >= need && lim.t_max - x.hypot(y) >= need
+        });
+        if inside && fast.violation(&v) <= 1e-12 {
+            out.push((fast.effectiveness().wrench(&v), v));
+        }
+    }
+    out
+}
+
+/// The Q-weighted wrench error of the SOCP's stage 1 and the effort ‖v − v_p‖².
+fn error_and_effort(socp: &SocpAllocator, a: &Allocation) -> (f64, f64) {
+    let q = socp.settings().weights;
+    let e = (0..4).map(|k| q[k] * a.undelivered[k] * a.undelivered[k]).sum();
+    (e, (a.v - socp.fast().preferred()).norm_squared())
 }
 
 #[test]
-fn socp_matches_an_independent_barrier_solution() {
+fn hover_is_delivered_exactly_inside_the_limits() {
+    let mut socp = SocpAllocator::new(&Params::default(), None, settings()).unwrap();
+    let w = Wrench::new(HOVER, 0.0, 0.0, 0.0);
+    let a = socp.allocate(&w).unwrap();
+    assert_eq!(a.status, AllocStatus::Solved);
+    assert_inside_limits(&socp, &a.v);
+    assert!(a.undelivered.amax() <= 1e-9 * scale(&w), "{:?}", a.undelivered);
+}
+
+#[test]
+fn every_deliverable_wrench_is_delivered_exactly_with_the_least_effort() {
+    for failed in [None, Some(0), Some(1), Some(2), Some(3)] {
+        let mut socp = SocpAllocator::new(&Params::default(), failed, settings()).unwrap();
+        let fast = *socp.fast();
+        let mut worst = 0.0f64;
+        // On and near the limits: delivered exactly, never worse than fast.
+        for (w, _) in deliverable(300, 17 + failed.map_or(0, |i| i as u64 + 1), failed, true) {
+            let a = socp.allocate(&w).unwrap();
+            assert_inside_limits(&socp, &a.v);
+            let miss = a.undelivered.amax() / scale(&w);
+            worst = worst.max(miss);
+            assert!(miss <= 1e-9, "failed {failed:?} {w:?}: missed by {miss:e} ({:?}), {:?}", a.status, socp.info());
+            assert_eq!(a.status, AllocStatus::Solved, "failed {failed:?} {w:?}");
+            let f = fast.allocate(&w).unwrap();
+            if f.undelivered.amax() <= 1e-9 * scale(&w) {
+                let (ea, ef) = (error_and_effort(&socp, &a).1, error_and_effort(&socp, &f).1);
+                assert!(ea <= ef + 1e-9 * (1.0 + ef), "failed {failed:?} {w:?}: effort {ea} > fast's {ef}");
+            }
+        }
+        // Inside: the least effort, as the barrier method finds it.
+        for (w, v0) in deliverable(40, 5 + failed.map_or(0, |i| i as u64 + 1), failed, false) {
+            let a = socp.allocate(&w).unwrap();
+            let reference = barrier(&socp, &w, Problem::Exact(&v0));
+            let diff = (a.v - reference).amax();
+            assert!(diff < 1e-6, "failed {failed:?} {w:?}: differs from the least-effort point by {diff:e}");
+        }
+        println!("failed {failed:?}: worst relative miss of a deliverable wrench {worst:.1e}");
+    }
+}
+
+#[test]
+fn where_the_wrench_is_not_deliverable_stage_1_matches_an_independent_barrier_solution() {
     // Every rotor configuration: a failed rotor is substituted out of the
     // problem clarabel solves, which must stay the same problem.
     for failed in [None, Some(0), Some(1), Some(2), Some(3)] {
@@ -185,11 +340,17 @@ fn socp_matches_an_independent_barrier_solution() {
         // Near hover and far into saturation.
         let mut ws = wrenches(25, 1, [10.0, 3.0, 3.0, 1.5]);
         ws.extend(wrenches(25, 2, [40.0, 20.0, 20.0, 8.0]));
-        let (mut worst, mut worst_cmd) = (0.0f64, 0.0f64);
+        let (mut worst, mut worst_cmd, mut compared) = (0.0f64, 0.0f64, 0);
         for w in &ws {
             let a = socp.allocate(w).unwrap();
             assert_ne!(a.status, AllocStatus::Fallback, "{w:?}: {:?}", socp.info());
             assert_inside_limits(&socp, &a.v);
+            if a.status == AllocStatus::Solved {
+                // Stage 2's answer (checked above): delivered exactly.
+                assert!(a.undelivered.amax() <= 1e-9 * scale(w), "{w:?}: {:?}", a.undelivered);
+                continue;
+            }
+            compared += 1;
             let reference = barrier_reference(&socp, w);
             // Components (N) and the actuator commands (thrust N, tilt rad).
             let thrust = |v: &Vars, i: usize| v[i].hypot(v[ROTORS + i]);
@@ -210,21 +371,36 @@ fn socp_matches_an_independent_barrier_solution() {
                 socp.info()
             );
         }
+        assert!(compared >= 10, "failed {failed:?}: only {compared} saturated wrenches");
         println!("failed {failed:?}: worst |socp - barrier| components {worst:.2e} N, thrusts/tilts {worst_cmd:.2e}");
     }
 }
 
 #[test]
-fn socp_is_never_worse_than_the_fast_allocator_near_hover() {
+fn socp_is_never_worse_than_the_fast_allocator() {
     let params = Params::default();
     for failed in [None, Some(0)] {
         let mut socp = SocpAllocator::new(&params, failed, settings()).unwrap();
         let fast = *socp.fast();
-        for w in wrenches(500, 3, [15.0, 6.0, 6.0, 3.0]) {
+        let mut ws = wrenches(400, 3, [15.0, 6.0, 6.0, 3.0]);
+        ws.extend(wrenches(200, 4, [40.0, 20.0, 20.0, 8.0]));
+        for w in ws {
             let s = socp.allocate(&w).unwrap();
             let f = fast.allocate(&w).unwrap();
-            let (js, jf) = (socp.objective(&s.v, &w), socp.objective(&f.v, &w));
-            assert!(js <= jf + 1e-7 * (1.0 + jf), "failed {failed:?} {w:?}: socp {js} > fast {jf}, {:?}", socp.info());
+            let exact = |a: &Allocation| a.undelivered.amax() <= 1e-9 * scale(&w);
+            if exact(&s) {
+                // Then the SOCP delivers it; where fast does too, with no more effort.
+                if exact(&f) {
+                    let (es, ef) = (error_and_effort(&socp, &s).1, error_and_effort(&socp, &f).1);
+                    assert!(es <= ef + 1e-9 * (1.0 + ef), "failed {failed:?} {w:?}: effort {es} > fast {ef}");
+                }
+            } else {
+                // What the SOCP does not deliver, neither does fast, and on
+                // stage 1's objective the SOCP is no worse.
+                assert!(!exact(&f), "failed {failed:?} {w:?}: fast delivers what the socp does not");
+                let (js, jf) = (socp.objective(&s.v, &w), socp.objective(&f.v, &w));
+                assert!(js <= jf + 1e-7 * (1.0 + jf), "failed {failed:?} {w:?}: socp {js} > fast {jf}");
+            }
         }
     }
 }
@@ -250,55 +426,78 @@ fn with_rotor_0_failed_roll_and_pitch_near_hover_are_still_delivered() {
 
 #[test]
 fn bad_input_is_a_typed_error_before_the_solver() {
-    let e = allocate([HOVER, f64::NAN, 0.0, 0.0], Method::Socp, None).unwrap_err();
+    let mut socp = SocpAllocator::new(&Params::default(), None, settings()).unwrap();
+    let e = socp.allocate(&Wrench::new(HOVER, f64::NAN, 0.0, 0.0)).unwrap_err();
     assert!(matches!(e, Error::Invalid { arg: "wrench", index: Some(1), .. }), "{e}");
-    let e = allocate([HOVER, 0.0, 0.0, f64::INFINITY], Method::Fast, None).unwrap_err();
+    let mut any = AnyAllocator::new(AllocatorKind::Fast, &Params::default()).unwrap();
+    let e = any.allocate(&Wrench::new(HOVER, 0.0, 0.0, f64::INFINITY)).unwrap_err();
     assert!(matches!(e, Error::Invalid { arg: "wrench", index: Some(3), .. }), "{e}");
-    for bad in [4, -1, 100] {
-        let e = allocate([HOVER, 0.0, 0.0, 0.0], Method::Socp, Some(bad)).unwrap_err();
-        assert!(matches!(e, Error::OutOfRange { arg: "failed_rotor", value, .. } if value == bad), "{e}");
+    for kind in AllocatorKind::ALL {
+        let mut a = AnyAllocator::new(kind, &Params::default()).unwrap();
+        let e = a.set_failed(Some(4)).unwrap_err();
+        assert!(matches!(e, Error::OutOfRange { arg: "failed_rotor", value: 4, .. }), "{kind:?}: {e}");
     }
-    assert!(Method::from_name("lp").is_err());
     let p = Params { rotor_speed_min: 950.0, ..Params::default() };
-    let e = allocate_with(&p, [HOVER, 0.0, 0.0, 0.0], Method::Socp, None).unwrap_err();
+    let e = SocpAllocator::new(&p, None, settings()).unwrap_err();
     assert_eq!(e.arg(), "rotor_speed_min", "{e}");
     let e = SocpAllocator::new(&Params::default(), None, SocpSettings { effort: -1.0, ..SocpSettings::default() })
         .unwrap_err();
     assert_eq!(e.arg(), "effort");
-    // After all that, the cached solver still answers.
-    let a = allocate([HOVER, 1.0, 0.0, 0.0], Method::Socp, None).unwrap();
+    // After all that, the solver still answers.
+    let a = socp.allocate(&Wrench::new(HOVER, 1.0, 0.0, 0.0)).unwrap();
     assert_eq!(a.status, AllocStatus::Solved);
 }
 
 #[test]
-fn python_facing_api_reports_thrusts_tilts_and_status() {
-    for method in [Method::Socp, Method::Fast] {
-        let a = allocate([HOVER, 2.0, -1.0, 1.0], method, None).unwrap();
-        assert_eq!(a.status.name(), "solved");
-        let info = effectiveness();
-        for i in 0..ROTORS {
-            assert!(a.thrusts[i] >= info.thrust_min - 1e-9 && a.thrusts[i] <= info.thrust_max + 1e-9);
-            assert!(a.tilts[i].abs() <= info.tilt_max + 1e-9);
-        }
-        for r in 0..4 {
-            assert!((a.achieved[r] + a.undelivered[r] - [HOVER, 2.0, -1.0, 1.0][r]).abs() < 1e-9);
-        }
-        let a = allocate([HOVER, 30.0, 0.0, 0.0], method, Some(1)).unwrap();
-        assert_eq!(a.status.name(), "saturated");
-        assert!(a.thrusts[1] == 0.0);
+fn allocators_are_named_fast_and_socp() {
+    for kind in AllocatorKind::ALL {
+        assert_eq!(AllocatorKind::from_name(kind.name()), Some(kind));
+        assert_eq!(AnyAllocator::new(kind, &Params::default()).unwrap().kind(), kind);
     }
+    assert_eq!(AllocatorKind::from_name("lp"), None);
+    assert_eq!(AllocatorKind::from_name("Fast"), None);
 }
 
 #[test]
-fn effectiveness_describes_the_geometry() {
-    let info = effectiveness();
-    assert_eq!(info.rows, ["Fz", "Mx", "My", "Mz", "Fx"]);
-    assert!((info.thrust_min - 0.4).abs() < 1e-12 && (info.thrust_max - 32.4).abs() < 1e-9);
-    // Each X column's roll and pitch entries are the rotor's lever arms.
-    for i in 0..ROTORS {
-        assert_eq!(info.matrix[1][i], info.positions[i][1]);
-        assert_eq!(info.matrix[2][i], -info.positions[i][0]);
+fn an_allocator_on_the_nominal_plant_is_an_error_naming_allocator() {
+    let (p, s) = (Params::default(), Scenario::new(ScenarioKind::Step));
+    for kind in AllocatorKind::ALL {
+        let e = plant(PlantKind::Nominal, Some(kind), &p, &s).unwrap_err();
+        assert_eq!(e.arg(), "allocator", "{e}");
     }
+    assert_eq!(plant(PlantKind::Nominal, None, &p, &s).unwrap().kind(), PlantKind::Nominal);
+}
+
+/// A PD attitude law on the plant's true state, towards (0.2, −0.1, 0.1) rad,
+/// for `steps` of 1 ms: the plant's attitudes and the allocation statuses.
+fn fly<P: Plant>(mut plant: P, steps: usize) -> (Vec<State>, Vec<AllocStatus>) {
+    let target = [0.2, -0.1, 0.1];
+    let (mut states, mut statuses) = (vec![], vec![]);
+    for k in 0..steps {
+        let x = plant.attitude();
+        let u = Vec3::from_fn(|c, _| 4.0 * (target[c] - x[2 * c]) - 1.5 * x[2 * c + 1]);
+        plant.step(k as f64 * 1e-3, &u, 1e-3);
+        states.push(plant.attitude());
+        statuses.push(plant.actuators().unwrap().status);
+    }
+    (states, statuses)
+}
+
+#[test]
+fn the_rigid_body_flies_either_allocator_and_fast_is_the_default() {
+    let (p, s) = (Params::default(), Scenario::new(ScenarioKind::Step));
+    let (today, _) = fly(AnyPlant::new(PlantKind::RigidBody, &p, &s).unwrap(), 2000);
+    for allocator in [None, Some(AllocatorKind::Fast)] {
+        let (x, _) = fly(plant(PlantKind::RigidBody, allocator, &p, &s).unwrap(), 2000);
+        let bits = |x: &[State]| x.iter().flat_map(|s| s.iter().map(|v| v.to_bits())).collect::<Vec<_>>();
+        assert_eq!(bits(&x), bits(&today), "{allocator:?} is not today's fast allocator, bit for bit");
+    }
+    let (x, statuses) = fly(plant(PlantKind::RigidBody, Some(AllocatorKind::Socp), &p, &s).unwrap(), 2000);
+    assert!(!statuses.contains(&AllocStatus::Fallback), "the socp fell back");
+    // The same law settles to the same attitude through either allocator.
+    let (end, end_fast) = (x.last().unwrap(), today.last().unwrap());
+    assert!((end - end_fast).amax() < 1e-3, "{end:?} vs {end_fast:?}");
+    assert!((end[0] - 0.2).abs() < 1e-2, "{end:?}");
 }
 
 #[test]

@@ -2,24 +2,58 @@
 //! (`docs/MODEL.md` §3), from a wanted wrench [Fz, Mx, My, Mz] to four thrusts and
 //! four tilts, through the core's allocators.
 //!
-//! Both are [`qtra_alloc::allocate`]: `method="socp"` the constrained optimum
-//! on clarabel (falling back to the fast allocator, and saying so, if the
-//! solver fails), `method="fast"` the core's no-alloc pseudo-inverse with
-//! priority desaturation, the real-time path.
+//! `method="socp"` is qtra-alloc's [`SocpAllocator`], the constrained
+//! optimum on clarabel (falling back to the fast allocator, and saying so, if
+//! the solver fails), `method="fast"` the core's no-alloc pseudo-inverse with
+//! priority desaturation, the real-time path; both for the default aircraft.
+
+use std::cell::RefCell;
 
 use numpy::ndarray::Array2;
 use numpy::PyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt, PyTuple};
 
-use qtra_alloc::{AllocationResult, Method};
-use qtra_core::allocation::{Wrench, ROTORS, ROWS, VARS};
+use qtra_alloc::{AllocatorKind, SocpAllocator, SocpSettings};
+use qtra_core::allocation::{
+    Allocation, Effectiveness, FastAllocator, Limits, Wrench, PITCH_SIGN, ROLL_SIGN, ROTORS, ROWS, SPIN, VARS,
+};
+use qtra_core::params::Params;
 
 use crate::args;
 use crate::error::{guard, Error};
 
 /// The allocation methods `method=` accepts.
 pub const METHODS: [&str; 2] = ["socp", "fast"];
+
+thread_local! {
+    /// One SOCP allocator per failed-rotor configuration of the default
+    /// aircraft, built on first use: repeated calls reuse the solver.
+    static DEFAULT_SOCP: RefCell<[Option<SocpAllocator>; ROTORS + 1]> =
+        const { RefCell::new([None, None, None, None, None]) };
+}
+
+/// `wrench` allocated by `kind` for the default aircraft with rotor
+/// `failed` out. The SOCP has the offline settings (a 100 ms time limit:
+/// outside a control loop, a busy machine should not turn an answer into a
+/// fallback).
+fn allocate_default(w: &Wrench, kind: AllocatorKind, failed: Option<usize>) -> Result<Allocation, Error> {
+    let params = Params::default();
+    match kind {
+        AllocatorKind::Fast => {
+            let fast = FastAllocator::new(Effectiveness::from_params(&params)?, Limits::from_params(&params)?, failed)?;
+            Ok(fast.allocate(w)?)
+        }
+        AllocatorKind::Socp => DEFAULT_SOCP.with(|cell| {
+            let mut cache = cell.borrow_mut();
+            let slot = &mut cache[failed.unwrap_or(ROTORS)];
+            if slot.is_none() {
+                *slot = Some(SocpAllocator::new(&params, failed, SocpSettings::OFFLINE)?);
+            }
+            Ok(slot.as_mut().expect("just built").allocate(w)?)
+        }),
+    }
+}
 
 /// `None` or a rotor index 0–3.
 fn failed_rotor(obj: &Bound<'_, PyAny>) -> Result<Option<usize>, Error> {
@@ -63,8 +97,8 @@ pub fn allocate<'py>(
         let w = self::wrench(wrench)?;
         let method = args::choice("method", method, &METHODS)?;
         let failed = self::failed_rotor(failed_rotor)?;
-        let allocation =
-            qtra_alloc::allocate([w[0], w[1], w[2], w[3]], Method::from_name(method)?, failed.map(|i| i as i64))?;
+        let kind = AllocatorKind::from_name(method).expect("name taken from METHODS");
+        let allocation = allocate_default(&w, kind, failed)?;
         Ok(AllocResult::new(py, &allocation, method, failed))
     })
 }
@@ -96,13 +130,13 @@ pub struct AllocResult {
 }
 
 impl AllocResult {
-    fn new(py: Python<'_>, a: &AllocationResult, method: &'static str, failed: Option<usize>) -> AllocResult {
+    fn new(py: Python<'_>, a: &Allocation, method: &'static str, failed: Option<usize>) -> AllocResult {
         let v = |x: &[f64]| PyArray::from_vec(py, x.to_vec()).unbind();
         AllocResult {
-            thrusts: v(&a.thrusts),
-            tilts: v(&a.tilts),
-            achieved: v(&a.achieved),
-            undelivered: v(&a.undelivered),
+            thrusts: v(&a.thrusts()),
+            tilts: v(&a.tilts()),
+            achieved: v(a.achieved.as_slice()),
+            undelivered: v(a.undelivered.as_slice()),
             status: a.status.name(),
             method,
             failed_rotor: failed,
@@ -130,33 +164,39 @@ impl AllocResult {
 #[pyfunction]
 pub fn effectiveness<'py>(py: Python<'py>) -> Result<Bound<'py, PyDict>, Error> {
     guard(|| {
-        let e = qtra_alloc::effectiveness();
+        let params = Params::default();
+        let eff = Effectiveness::from_params(&params)?;
+        let lim = Limits::from_params(&params)?;
         let internal = |e: PyErr| Error::Internal(e.to_string());
         let d = PyDict::new(py);
-        let matrix: Vec<f64> = e.matrix.iter().flatten().copied().collect();
+        let m = eff.matrix();
+        let matrix: Vec<f64> = (0..ROWS).flat_map(|r| (0..VARS).map(move |c| m[(r, c)])).collect();
         let matrix = Array2::from_shape_vec((ROWS, VARS), matrix).map_err(|e| Error::Internal(e.to_string()))?;
-        let pos: Vec<f64> = e.positions.iter().flatten().copied().collect();
+        let pos: Vec<f64> = (0..ROTORS).flat_map(|i| eff.position(i).iter().copied().collect::<Vec<_>>()).collect();
         let pos = Array2::from_shape_vec((ROTORS, 3), pos).map_err(|e| Error::Internal(e.to_string()))?;
         let set = |k: &str, v: Bound<'py, PyAny>| d.set_item(k, v).map_err(internal);
         set("matrix", PyArray::from_owned_array(py, matrix).into_any())?;
         set("positions", PyArray::from_owned_array(py, pos).into_any())?;
         let vec = |x: &[f64]| PyArray::from_vec(py, x.to_vec()).into_any();
-        set("arm", vec(&e.arm))?;
-        set("spin", vec(&e.spin))?;
-        set("roll_sign", vec(&e.roll_sign))?;
-        set("pitch_sign", vec(&e.pitch_sign))?;
-        set("rotor_speed_range", vec(&e.rotor_speed_range))?;
+        set("arm", vec(params.arm.as_slice()))?;
+        set("spin", vec(&SPIN))?;
+        set("roll_sign", vec(&ROLL_SIGN))?;
+        set("pitch_sign", vec(&PITCH_SIGN))?;
+        set("rotor_speed_range", vec(&[params.rotor_speed_min, params.rotor_speed_max]))?;
         let put = |k: &str, v: f64| d.set_item(k, v).map_err(internal);
-        put("torque_ratio", e.torque_ratio)?;
-        put("thrust_min", e.thrust_min)?;
-        put("thrust_max", e.thrust_max)?;
-        put("tilt_max", e.tilt_max)?;
-        put("tilt_rate_max", e.tilt_rate_max)?;
-        put("k_thrust", e.k_thrust)?;
-        put("k_torque", e.k_torque)?;
-        d.set_item("rows", PyTuple::new(py, e.rows).map_err(internal)?).map_err(internal)?;
-        d.set_item("columns", PyTuple::new(py, e.columns).map_err(internal)?).map_err(internal)?;
-        d.set_item("tilt_axis", e.tilt_axis).map_err(internal)?;
+        put("torque_ratio", eff.torque_ratio)?;
+        put("thrust_min", lim.t_min)?;
+        put("thrust_max", lim.t_max)?;
+        put("tilt_max", lim.tilt_max)?;
+        put("tilt_rate_max", params.tilt_rate_max)?;
+        put("k_thrust", params.k_thrust)?;
+        put("k_torque", params.k_torque)?;
+        let rows = ["Fz", "Mx", "My", "Mz", "Fx"];
+        let columns = ["X0", "X1", "X2", "X3", "Y0", "Y1", "Y2", "Y3"];
+        d.set_item("rows", PyTuple::new(py, rows).map_err(internal)?).map_err(internal)?;
+        d.set_item("columns", PyTuple::new(py, columns).map_err(internal)?).map_err(internal)?;
+        let tilt_axis = "each rotor tilts about the body Y axis; gamma > 0 tilts its thrust aft (-X)";
+        d.set_item("tilt_axis", tilt_axis).map_err(internal)?;
         Ok(d)
     })
 }

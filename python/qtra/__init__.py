@@ -29,6 +29,7 @@ import numpy.typing as npt
 from qtra import _qtra
 from qtra._qtra import (
     ALLOC_STATUS,
+    ALLOCATORS,
     CONTROLLERS,
     FEATURES,
     METRICS,
@@ -47,6 +48,7 @@ __all__ = [
     "CONTROLLERS",
     "SCENARIOS",
     "PLANTS",
+    "ALLOCATORS",
     "METRICS",
     "ALLOC_STATUS",
     "FEATURES",
@@ -84,6 +86,7 @@ def simulate(
     log: str | os.PathLike[str] | None = None,
     faults: Sequence[Mapping[str, object]] | None = None,
     log_encoding: Literal["json", "cdr"] = "json",
+    allocator: Literal["fast", "socp"] | None = None,
 ) -> SimResult:
     """Run one closed loop (docs/MODEL.md §4) and return every sample and the metrics.
 
@@ -92,6 +95,12 @@ def simulate(
         scenario: a name from :data:`SCENARIOS` (the paper's four cases, docs/MODEL.md §6).
         plant: ``"nominal"`` (docs/MODEL.md §2) or ``"rigid_body"`` (§3) where available
             (see :data:`PLANTS`).
+        allocator: how the rigid body turns the torque command into rotor
+            thrusts and tilts (docs/MODEL.md §3, see :data:`ALLOCATORS`):
+            ``"fast"`` (the no-heap real-time allocator) or ``"socp"`` (the
+            constrained optimum on clarabel). ``None`` means ``"fast"`` on the
+            rigid body; the nominal plant has no rotors, and any allocator
+            there raises :class:`QtraError`.
         dt: step h in seconds (default 1 ms, 1 kHz).
         duration: simulated time in seconds; N = round(duration/dt) samples.
         seed: seed of every random source (the sensor noise).
@@ -133,7 +142,9 @@ def simulate(
         ``reference`` (N, 6), ``control``, ``sliding``, ``mu`` (N, 3) and
         ``metrics`` (name -> (3,) array, roll/pitch/yaw).
     """
-    return _qtra.simulate(controller, scenario, plant, dt, duration, seed, gains, log, faults, log_encoding)
+    return _qtra.simulate(
+        controller, scenario, plant, dt, duration, seed, gains, log, faults, log_encoding, allocator
+    )
 
 
 def simulate_many(
@@ -148,6 +159,7 @@ def simulate_many(
     gains: Gains | None = None,
     threads: int | None = None,
     after: float = 3.0,
+    allocator: Literal["fast", "socp"] | None = None,
 ) -> BatchResult:
     """Run many closed loops in parallel inside Rust (rayon, GIL released).
 
@@ -155,6 +167,8 @@ def simulate_many(
     diagonal by ``inertia_scale[i]`` (on top of the scenario's own scale; the
     controller keeps the nominal model). Either may be a single value, which
     is then shared by every run. Only metrics are kept, no trajectories.
+    ``allocator`` is as in :func:`simulate` (``None``: ``"fast"`` on the
+    rigid body; an error on the nominal plant).
 
     Returns:
         A :class:`BatchResult`: ``metrics`` name -> (M, 3), and
@@ -164,7 +178,7 @@ def simulate_many(
         same results for any ``threads``.
     """
     return _qtra.simulate_many(
-        controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after
+        controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator
     )
 
 

@@ -12,6 +12,7 @@ __version__: str
 CONTROLLERS: tuple[str, ...]
 SCENARIOS: tuple[str, ...]
 PLANTS: tuple[str, ...]
+ALLOCATORS: tuple[str, ...]
 METRICS: tuple[str, ...]
 ALLOC_STATUS: tuple[str, ...]
 FEATURES: tuple[str, ...]  # optional parts built in: 'mcap', 'socp', 'tune'
@@ -106,6 +107,7 @@ def simulate(
     log: str | os.PathLike[str] | None,
     faults: Sequence[Mapping[str, object]] | None = None,
     log_encoding: Literal["json", "cdr"] | None = None,
+    allocator: Literal["fast", "socp"] | None = None,
 ) -> SimResult: ...
 def simulate_many(
     controller: str,
@@ -118,6 +120,7 @@ def simulate_many(
     gains: Mapping[str, npt.ArrayLike] | None,
     threads: int | None,
     after: float,
+    allocator: Literal["fast", "socp"] | None = None,
 ) -> BatchResult: ...
 def default_gains(controller: str) -> dict[str, npt.NDArray[np.float64]]: ...
 def read_log(path: str | os.PathLike[str]) -> SimResult: ...

@@ -25,7 +25,7 @@ use qtra_core::scenario::Scenario;
 
 use crate::args;
 use crate::error::{guard, Error};
-use crate::sim::{config, controller_kind, gains_for, plant_kind, scenario_kind};
+use crate::sim::{allocator_kind, config, controller_kind, gains_for, plant_kind, scenario_kind};
 
 /// Most runs in one call (the results alone are then ~0.5 GB).
 pub const MAX_RUNS: usize = 1_000_000;
@@ -76,6 +76,7 @@ fn seeds(obj: &Bound<'_, PyAny>) -> Result<Vec<u64>, Error> {
 /// Runs `controller` on `scenario` once per (seed, inertia scale) pair; see
 /// `qtra.simulate_many`.
 #[pyfunction]
+#[pyo3(signature = (controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_many<'py>(
     py: Python<'py>,
@@ -89,11 +90,13 @@ pub fn simulate_many<'py>(
     gains: &Bound<'py, PyAny>,
     threads: &Bound<'py, PyAny>,
     after: &Bound<'py, PyAny>,
+    allocator: Option<&Bound<'py, PyAny>>,
 ) -> Result<BatchResult, Error> {
     guard(|| {
         let kind = controller_kind(controller)?;
         let scenario_kind = scenario_kind(scenario)?;
         let plant = plant_kind(plant)?;
+        let allocator = allocator_kind(allocator, plant)?;
         let zero = 0u64.into_pyobject(py).map_err(|e| Error::Internal(e.to_string()))?;
         let cfg = config(dt, duration, &zero.into_any())?;
         let seeds = self::seeds(seeds)?;
@@ -134,7 +137,7 @@ pub fn simulate_many<'py>(
             let seed = if seeds.len() == 1 { seeds[0] } else { seeds[i] };
             let config = qtra_core::closed_loop::SimConfig { seed, ..cfg };
             let controller = gains.build(&params.inertia)?;
-            let plant = AnyPlant::new(plant, &params, &scenario)?;
+            let plant = qtra_alloc::plant(plant, allocator, &params, &scenario)?;
             let mut sim = Simulation::new(controller, plant, scenario, &params, config)?;
             let mut sink = (
                 MetricsAccumulator::new(&scenario, config.dt, sim.steps()),

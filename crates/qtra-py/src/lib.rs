@@ -42,6 +42,7 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONTROLLERS", sim::tuple(py, sim::controller_names())?)?;
     m.add("SCENARIOS", sim::tuple(py, sim::scenario_names())?)?;
     m.add("PLANTS", sim::tuple(py, sim::plant_names())?)?;
+    m.add("ALLOCATORS", sim::tuple(py, sim::allocator_names())?)?;
     m.add("ALLOC_STATUS", sim::tuple(py, sim::ALLOC_STATUS.iter().map(|s| s.name()).collect())?)?;
     // Optional parts this build has: "mcap" (simulate(log=...)), "socp"
     // (allocate(method="socp")), "tune" (qtra.tune).

@@ -6,6 +6,7 @@ use numpy::PyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
+use qtra_alloc::AllocatorKind;
 use qtra_core::allocation::AllocStatus;
 use qtra_core::closed_loop::SimConfig;
 use qtra_core::controller::{AnyGains, ControllerKind};
@@ -37,6 +38,11 @@ pub fn plant_names() -> Vec<&'static str> {
     PlantKind::ALL.iter().map(|k| k.name()).collect()
 }
 
+/// The allocators `allocator=` accepts.
+pub fn allocator_names() -> Vec<&'static str> {
+    AllocatorKind::ALL.iter().map(|k| k.name()).collect()
+}
+
 /// `AllocStatus` codes of `SimResult.allocation_status`, by index.
 pub const ALLOC_STATUS: [AllocStatus; 3] = [AllocStatus::Solved, AllocStatus::Saturated, AllocStatus::Fallback];
 
@@ -62,6 +68,22 @@ pub fn scenario_kind(obj: &Bound<'_, PyAny>) -> Result<ScenarioKind, Error> {
 pub fn plant_kind(obj: &Bound<'_, PyAny>) -> Result<PlantKind, Error> {
     let name = args::choice("plant", obj, &plant_names())?;
     Ok(PlantKind::from_name(name).expect("name taken from PlantKind::ALL"))
+}
+
+/// The `allocator=` argument for `plant`: `None` (the rigid body flies the
+/// fast allocator) or a name of [`allocator_names`]; the nominal plant has no
+/// rotors and takes none.
+pub fn allocator_kind(obj: Option<&Bound<'_, PyAny>>, plant: PlantKind) -> Result<Option<AllocatorKind>, Error> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(None) };
+    let name = args::choice("allocator", obj, &allocator_names())?;
+    if plant == PlantKind::Nominal {
+        return Err(Error::Arg(format!(
+            "allocator must be None on plant \"nominal\", which has no rotors, got {}; \
+             allocators fly plant=\"rigid_body\"",
+            args::repr(obj)
+        )));
+    }
+    Ok(AllocatorKind::from_name(name))
 }
 
 /// The project's shipped parameter set of `kind` (`gains=None`): the tuned
@@ -175,6 +197,8 @@ pub struct Job {
     pub config: SimConfig,
     /// Which plant.
     pub plant: PlantKind,
+    /// The rigid body's allocator (`None`: the fast allocator).
+    pub allocator: Option<AllocatorKind>,
 }
 
 /// A path argument (`str` or `os.PathLike`).
@@ -258,6 +282,7 @@ pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimRes
             params: Params::default(),
             config: info.config(),
             plant,
+            allocator: None,
         };
         SimResult::new(py, traj, &job, kind, scenario_kind)
     })
@@ -267,7 +292,7 @@ pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimRes
 /// (`docs/API.md`), all passed explicitly by the typed Python wrapper
 /// (`faults`, beyond docs/API.md, see [`crate::faults`]).
 #[pyfunction]
-#[pyo3(signature = (controller, scenario, plant, dt, duration, seed, gains, log, faults=None, log_encoding=None))]
+#[pyo3(signature = (controller, scenario, plant, dt, duration, seed, gains, log, faults=None, log_encoding=None, allocator=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -281,15 +306,18 @@ pub fn simulate<'py>(
     log: &Bound<'py, PyAny>,
     faults: Option<&Bound<'py, PyAny>>,
     log_encoding: Option<&Bound<'py, PyAny>>,
+    allocator: Option<&Bound<'py, PyAny>>,
 ) -> Result<SimResult, Error> {
     guard(|| {
         let encoding = log_encoding_arg(log_encoding)?;
         let kind = controller_kind(controller)?;
         let scenario_kind = scenario_kind(scenario)?;
         let plant = plant_kind(plant)?;
+        let allocator = allocator_kind(allocator, plant)?;
         let config = config(dt, duration, seed)?;
         let gains = gains_for(kind, gains)?;
-        let mut job = Job { gains, scenario: Scenario::new(scenario_kind), params: Params::default(), config, plant };
+        let scenario = Scenario::new(scenario_kind);
+        let mut job = Job { gains, scenario, params: Params::default(), config, plant, allocator };
         if let Some(f) = faults {
             crate::faults::apply(f, job.config.dt, &mut job.scenario)?;
         }
@@ -317,7 +345,7 @@ pub fn simulate<'py>(
 /// The run itself, GIL released.
 fn run_job(job: &Job) -> Result<Trajectory, qtra_core::Error> {
     let controller = job.gains.build(&job.params.inertia)?;
-    let plant = AnyPlant::new(job.plant, &job.params, &job.scenario)?;
+    let plant = qtra_alloc::plant(job.plant, job.allocator, &job.params, &job.scenario)?;
     run(controller, plant, &job.scenario, &job.params, job.config)
 }
 

@@ -1,10 +1,12 @@
 //! Control allocation latency: the SOCP allocator on clarabel (goal: median
 //! ≤ 50 µs, p99 ≤ 150 µs, inside a 1 kHz loop's budget) and the no-heap fast
-//! allocator (goal ≤ 200 ns), and the quality check that on random wrenches
-//! near hover the SOCP answer is never worse than the fast one on the SOCP's
-//! own objective.
+//! allocator (goal ≤ 200 ns), the quality check that on random wrenches near
+//! hover the SOCP answer is never worse than the fast one (a wrench the fast
+//! allocator delivers, the SOCP delivers with no more effort; otherwise no
+//! worse on the SOCP's stage-1 objective), and what each costs per step of
+//! the closed loop on the rigid body.
 //!
-//! Two parts:
+//! Three parts:
 //!
 //! 1. A distribution pass: N wrenches near hover (Fz = m·g ± 20 %, |Mx|,
 //!    |My| ≤ 6 N·m, |Mz| ≤ 3 N·m, a fixed LCG so every run sees the same
@@ -13,7 +15,13 @@
 //!    allocator timed in batches of 1000 calls (one call is near the timer's
 //!    resolution). Also with rotor 0 failed. Writes `alloc.json` to
 //!    `$QTRA_BENCH_OUT` (default `target/qtra-bench`).
-//! 2. criterion benchmarks of single calls (near hover, saturated, rotor 0
+//! 2. The closed loop: the shipped smc_sat and annsmc gains flying the rigid
+//!    body on the step and disturbance scenarios (10 s at 1 kHz), once with
+//!    the fast allocator and once with the SOCP, alternated over several
+//!    rounds so that both see the same machine load; wall-clock time per
+//!    step (median over the rounds), and
+//!    the allocation statuses of the SOCP runs.
+//! 3. criterion benchmarks of single calls (near hover, saturated, rotor 0
 //!    failed), for the usual statistics.
 //!
 //! `cargo bench --bench alloc` (`-- --quick` for a smoke run). Wall-clock
@@ -26,8 +34,9 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use criterion::Criterion;
-use qtra::alloc::{SocpAllocator, SocpSettings};
+use qtra::alloc::{AllocatorKind, SocpAllocator, SocpSettings};
 use qtra::core::allocation::{AllocStatus, FastAllocator, Wrench};
+use qtra::core::closed_loop::Sample;
 use qtra::core::prelude::*;
 use serde_json::json;
 
@@ -92,11 +101,22 @@ fn distribution(failed: Option<usize>, n: usize) -> serde_json::Value {
             AllocStatus::Fallback => fallback += 1,
         }
         let f = fast.allocate(w).unwrap();
-        let (js, jf) = (socp.objective(&a.v, w), socp.objective(&f.v, w));
-        if js > jf + 1e-9 * (1.0 + jf) {
+        // Lexicographic, as the SOCP is built: the wrench first, then effort.
+        let exact = |x: &Allocation| x.undelivered.amax() <= 1e-9 * (1.0 + w.amax());
+        let effort = |x: &Allocation| (x.v - fast.preferred()).norm_squared();
+        let excess = match (exact(a), exact(&f)) {
+            (true, true) => (effort(a) - effort(&f)) / (1.0 + effort(&f)),
+            (true, false) => 0.0,
+            (false, true) => f64::INFINITY,
+            (false, false) => {
+                let (js, jf) = (socp.objective(&a.v, w), socp.objective(&f.v, w));
+                (js - jf) / (1.0 + jf)
+            }
+        };
+        if excess > 1e-9 {
             worse += 1;
         }
-        worst_excess = worst_excess.max(js - jf);
+        worst_excess = worst_excess.max(excess);
     }
     times.sort_by(f64::total_cmp);
     iterations.sort_by(f64::total_cmp);
@@ -146,6 +166,65 @@ fn distribution(failed: Option<usize>, n: usize) -> serde_json::Value {
     })
 }
 
+/// Wall-clock seconds of one 10 s closed loop of `controller` on the rigid body in
+/// `scenario`, flown by `allocator`, and the count of each allocation status.
+fn closed_loop(controller: ControllerKind, scenario: ScenarioKind, allocator: AllocatorKind) -> (f64, [usize; 3]) {
+    let params = Params::default();
+    let scenario = Scenario::new(scenario);
+    let config = SimConfig::default();
+    let plant = qtra::alloc::plant(PlantKind::RigidBody, Some(allocator), &params, &scenario).unwrap();
+    let gains = qtra::tune::shipped_gains(controller).build(&params.inertia).unwrap();
+    let mut sim = Simulation::new(gains, plant, scenario, &params, config).unwrap();
+    let mut counts = [0usize; 3];
+    let mut sink = |s: &Sample| {
+        if let Some(a) = s.actuators {
+            counts[a.status as usize] += 1;
+        }
+    };
+    // Wall clock: a fast-allocator run is ~10 ms, the size of one CPU-time tick.
+    let t0 = Instant::now();
+    sim.run(&mut sink);
+    (t0.elapsed().as_secs_f64(), counts)
+}
+
+fn closed_loops(rounds: usize) -> serde_json::Value {
+    let mut out = vec![];
+    for controller in [ControllerKind::SmcSat, ControllerKind::Annsmc] {
+        for scenario in [ScenarioKind::Step, ScenarioKind::Disturbance] {
+            let (mut fast, mut socp) = (vec![], vec![]);
+            let mut counts = [0; 3];
+            for _ in 0..rounds {
+                fast.push(closed_loop(controller, scenario, AllocatorKind::Fast).0);
+                let (t, c) = closed_loop(controller, scenario, AllocatorKind::Socp);
+                socp.push(t);
+                counts = c;
+            }
+            fast.sort_by(f64::total_cmp);
+            socp.sort_by(f64::total_cmp);
+            let steps = SimConfig::default().steps() as f64;
+            let (f, s) = (percentile(&fast, 0.5) / steps * 1e6, percentile(&socp, 0.5) / steps * 1e6);
+            println!(
+                "closed loop {} {} on rigid_body: fast {f:.2} us/step, socp {s:.2} us/step (wall clock, median of {rounds}); \
+                 socp statuses solved {}, saturated {}, fallback {}",
+                controller.name(),
+                scenario.name(),
+                counts[0],
+                counts[1],
+                counts[2]
+            );
+            out.push(json!({
+                "controller": controller.name(),
+                "scenario": scenario.name(),
+                "rounds": rounds,
+                "fast_us_per_step": f,
+                "socp_us_per_step": s,
+                "socp_status": { "solved": counts[0], "saturated": counts[1], "fallback": counts[2] },
+            }));
+        }
+    }
+    json!(out)
+}
+
 fn criterion_benches(c: &mut Criterion) {
     let params = Params::default();
     let hover = Wrench::new(HOVER, 1.0, -0.5, 0.3);
@@ -170,7 +249,8 @@ fn main() {
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average at start: {}", load.trim());
     let runs: Vec<_> = [None, Some(0)].into_iter().map(|f| distribution(f, n)).collect();
-    common::write_json("alloc.json", &json!({ "machine": common::machine(), "runs": runs }));
+    let loops = closed_loops(if common::quick() { 1 } else { 5 });
+    common::write_json("alloc.json", &json!({ "machine": common::machine(), "runs": runs, "closed_loop": loops }));
     let mut c = if common::quick() {
         Criterion::default().sample_size(10).warm_up_time(std::time::Duration::from_millis(200))
     } else {

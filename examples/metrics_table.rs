@@ -4,10 +4,14 @@
 //!
 //! `-- --plant rigid_body` flies the rigid-body plant of `docs/MODEL.md` §3
 //! instead (actuators behind control allocation), `-- --plant both` puts the
-//! two plants' rows side by side.
+//! two plants' rows side by side. `-- --allocator socp` flies the rigid body
+//! on the SOCP allocator instead of the fast one (`fast`, the default); with
+//! `--allocator` the output ends with how many steps of each rigid-body run
+//! fell back to the fast allocator.
 
+use qtra::alloc::AllocatorKind;
+use qtra::core::closed_loop::{Sample, Sink};
 use qtra::core::prelude::*;
-use qtra::core::runner::run_metrics;
 
 fn main() -> Result<(), Error> {
     let args: Vec<String> = std::env::args().collect();
@@ -17,7 +21,15 @@ fn main() -> Result<(), Error> {
         Some(name) => vec![PlantKind::from_name(name)
             .ok_or(Error::UnknownName { arg: "plant", expected: "nominal, rigid_body, both" })?],
     };
+    let allocator = match args.iter().position(|a| a == "--allocator").map(|i| args.get(i + 1)) {
+        None => None,
+        Some(name) => Some(
+            name.and_then(|n| AllocatorKind::from_name(n))
+                .ok_or(Error::UnknownName { arg: "allocator", expected: "fast, socp" })?,
+        ),
+    };
     let params = Params::default();
+    let mut fallbacks: Vec<(ControllerKind, ScenarioKind, usize)> = vec![];
     let config = SimConfig::default();
     let shown = [
         "settling_time",
@@ -39,14 +51,17 @@ fn main() -> Result<(), Error> {
         println!("|---|{}", "---|".repeat(shown.len() + usize::from(plants.len() > 1)));
         for ck in ControllerKind::ALL {
             for &pk in &plants {
-                let plant = AnyPlant::new(pk, &params, &scenario)?;
-                let m = run_metrics(
-                    qtra::tune::shipped_gains(ck).build(&params.inertia)?,
-                    plant,
-                    &scenario,
-                    &params,
-                    config,
-                )?;
+                // The allocator flies the rigid body; the nominal plant has none.
+                let which = if pk == PlantKind::RigidBody { allocator } else { None };
+                let plant = qtra::alloc::plant(pk, which, &params, &scenario)?;
+                let controller = qtra::tune::shipped_gains(ck).build(&params.inertia)?;
+                let mut sim = Simulation::new(controller, plant, scenario, &params, config)?;
+                let mut sink = (MetricsAccumulator::new(&scenario, config.dt, sim.steps()), Fallbacks(0));
+                sim.run(&mut sink);
+                let m = sink.0.finish();
+                if pk == PlantKind::RigidBody {
+                    fallbacks.push((ck, kind, sink.1 .0));
+                }
                 print!("| {} |", ck.name());
                 if plants.len() > 1 {
                     print!(" {} |", pk.name());
@@ -59,5 +74,26 @@ fn main() -> Result<(), Error> {
             }
         }
     }
+    // Asked for with --allocator only: without it the output is the table alone.
+    if let (Some(allocator), false) = (allocator, fallbacks.is_empty()) {
+        let name = allocator.name();
+        let total: usize = fallbacks.iter().map(|f| f.2).sum();
+        println!("\n## allocation fallbacks on rigid_body ({name}): {total} steps in all\n");
+        println!("| controller | scenario | fallback steps |\n|---|---|---|");
+        for (ck, sk, n) in fallbacks {
+            println!("| {} | {} | {n} |", ck.name(), sk.name());
+        }
+    }
     Ok(())
+}
+
+/// Counts the steps whose allocation fell back to the fast allocator.
+struct Fallbacks(usize);
+
+impl Sink for Fallbacks {
+    fn record(&mut self, s: &Sample) {
+        if s.actuators.is_some_and(|a| a.status == AllocStatus::Fallback) {
+            self.0 += 1;
+        }
+    }
 }

@@ -128,9 +128,9 @@ impl Default for SocpSettings {
 }
 
 impl SocpSettings {
-    /// The defaults with a 100 ms time limit: what [`allocate`] (and
-    /// Python's `qtra.allocate`) use, outside any control loop, so that a busy
-    /// machine does not turn an answer into a fallback.
+    /// The defaults with a 100 ms time limit: what Python's `qtra.allocate`
+    /// uses, outside any control loop, so that a busy machine does not turn
+    /// an answer into a fallback.
     pub const OFFLINE: SocpSettings = SocpSettings {
         weights: [1.0, 100.0, 100.0, 10.0],
         effort: 1e-4,
@@ -358,8 +358,8 @@ impl SocpAllocator {
     }
 
     /// Active-set polish (OSQP's idea, extended to the cones): an
-    /// interior-point answer stops ~1e-6 short of its active limits, and in
-    /// the directions only ε curves that is ~1e-3 N off the optimum. Taking
+    /// interior-point answer stops short of its active limits, and in the
+    /// directions only ε curves that leaves it visibly off the optimum. Taking
     /// the limits within `NEAR` of active as equalities (each active cone
     /// linearised at the current point, n·(X, Y) = T_max, with its curvature
     /// times its multiplier in the Lagrangian's Hessian: six SQP steps), the

@@ -63,7 +63,7 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use clarabel::timers::Timers;
-use nalgebra::{DMatrix, DVector, SMatrix, Vector4};
+use nalgebra::{SMatrix, Vector4};
 use qtra_core::allocation::{
     check_wrench, AllocStatus, Allocation, Allocator, Effectiveness, FastAllocator, Limits, Vars, Wrench, ROTORS, VARS,
 };
@@ -377,6 +377,9 @@ impl SocpAllocator {
     /// Its answer is kept only if it is feasible to 1e-11 N and, snapped onto
     /// the limits, delivers w to 1e-10 of its size; there is nothing to
     /// compare it with (every other point misses w or spends more effort).
+    // The KKT matrix's rows and columns share their indices with v's
+    // components and the rows': a range loop says that best.
+    #[allow(clippy::needless_range_loop)]
     fn polish(&self, v0: &Vars, wrench: &Wrench, stage: Stage) -> Option<Vars> {
         let exact = stage == Stage::Exact;
         // A limit broken by more than this is added to the active set.
@@ -385,16 +388,17 @@ impl SocpAllocator {
         let lim = *self.fast.limits();
         let t = lim.tan_tilt();
         let failed = self.fast.failed();
+        let slack_of = |v: &Vars, (i, kind): (usize, u8)| {
+            let (x, y) = (v[i], v[ROTORS + i]);
+            [x - lim.t_min, t * x - y, t * x + y, lim.t_max - x.hypot(y)][kind as usize]
+        };
+        let limits = || (0..ROTORS).filter(move |&i| Some(i) != failed).flat_map(|i| (0..4u8).map(move |k| (i, k)));
         // Candidate active inequalities: (rotor, kind) with kind 0 X ≥ T_min,
-        // 1 tX − Y ≥ 0, 2 tX + Y ≥ 0, 3 ‖(X, Y)‖ ≤ T_max.
-        let mut active: Vec<(usize, u8)> = vec![];
-        for i in (0..ROTORS).filter(|&i| Some(i) != failed) {
-            let (x, y) = (v0[i], v0[ROTORS + i]);
-            for (kind, slack) in [(0, x - lim.t_min), (1, t * x - y), (2, t * x + y), (3, lim.t_max - x.hypot(y))] {
-                if slack < NEAR {
-                    active.push((i, kind));
-                }
-            }
+        // 1 tX − Y ≥ 0, 2 tX + Y ≥ 0, 3 ‖(X, Y)‖ ≤ T_max. Each appears at
+        // most once, so MAX_ACTIVE holds them all.
+        let mut active = Fixed::<(usize, u8), MAX_ACTIVE>::new((0, 0));
+        for c in limits().filter(|&c| slack_of(v0, c) < NEAR) {
+            active.push(c);
         }
         let b4 = self.fast.matrix().fixed_rows::<4>(0).into_owned();
         let qw = Vector4::from(self.settings.weights);
@@ -410,17 +414,18 @@ impl SocpAllocator {
         for _round in 0..8 {
             let mut v = *v0;
             // The multiplier of each active limit (0 for one left out as
-            // dependent), from the last KKT solve.
-            let mut lambda: Vec<f64> = vec![];
-            let mut left_out: Vec<usize> = vec![];
+            // dependent), from the last KKT solve, if there was one.
+            let mut lambda: Option<[f64; MAX_ACTIVE]> = None;
+            let mut left_out = [false; MAX_ACTIVE];
             // With an active cone, pass 0 only estimates the multipliers (its
             // step ignores the cones' curvature and may go far) and passes
             // 1..7 are SQP steps; without one the problem is a QP and its
             // one KKT solve is exact.
             let has_cone = active.iter().any(|&(_, kind)| kind == 3);
             for pass in 0..if has_cone { 7 } else { 1 } {
-                // Rows a·v = c: Fx, the failed rotor, the active limits.
-                let mut rows: Vec<(Vars, f64)> = vec![];
+                // Rows a·v = c: Fx, the failed rotor, (stage 2) the wrench,
+                // the active limits.
+                let mut rows = Fixed::<(Vars, f64), MAX_ROWS>::new((Vars::zeros(), 0.0));
                 let mut fx = Vars::zeros();
                 for i in (0..ROTORS).filter(|&i| Some(i) != failed) {
                     fx[ROTORS + i] = 1.0;
@@ -439,10 +444,10 @@ impl SocpAllocator {
                 // whose row depends on them (a vertex where more limits meet
                 // than there are free directions) is left out of the KKT
                 // system, which would be singular with it, and only checked.
-                let mut basis: Vec<Vars> = vec![];
+                let mut basis = Fixed::<Vars, MAX_ROWS>::new(Vars::zeros());
                 let mut independent = |a: &Vars| {
                     let mut r = *a;
-                    for b in &basis {
+                    for b in basis.iter() {
                         r -= b * b.dot(&r);
                     }
                     let n = r.norm();
@@ -452,12 +457,12 @@ impl SocpAllocator {
                     }
                     keep
                 };
-                for (a, _) in &rows {
+                for (a, _) in rows.iter() {
                     independent(a);
                 }
                 // Row of each active limit in the KKT system, if kept.
-                let mut row_of: Vec<Option<usize>> = vec![];
-                for &(i, kind) in &active {
+                let mut row_of = [None; MAX_ACTIVE];
+                for (k, &(i, kind)) in active.iter().enumerate() {
                     let mut a = Vars::zeros();
                     let c = match kind {
                         0 => {
@@ -477,20 +482,17 @@ impl SocpAllocator {
                         }
                     };
                     if independent(&a) {
-                        row_of.push(Some(rows.len()));
+                        row_of[k] = Some(rows.len());
                         rows.push((a, c));
-                    } else {
-                        row_of.push(None);
                     }
                 }
-                let m = rows.len();
-                let dim = VARS + m;
-                let mut kkt = DMatrix::<f64>::zeros(dim, dim);
-                let mut rhs = DVector::<f64>::zeros(dim);
+                let dim = VARS + rows.len();
+                let mut kkt = [[0.0; MAX_KKT]; MAX_KKT];
+                let mut rhs = [0.0; MAX_KKT];
                 let g = grad(&v);
                 for r in 0..VARS {
                     for c in 0..VARS {
-                        kkt[(r, c)] = if !exact {
+                        kkt[r][c] = if !exact {
                             2.0 * self.hessian[(r, c)]
                         } else if r == c {
                             2.0
@@ -502,7 +504,7 @@ impl SocpAllocator {
                 }
                 // The Lagrangian's Hessian: the cones' curvature,
                 // ∇²(T − ‖(X, Y)‖) = −(I − nnᵀ)/‖(X, Y)‖, times their multipliers.
-                if lambda.len() == active.len() {
+                if let Some(lambda) = &lambda {
                     for (k, &(i, kind)) in active.iter().enumerate() {
                         if kind == 3 {
                             let (x, y) = (v[i], v[ROTORS + i]);
@@ -510,81 +512,72 @@ impl SocpAllocator {
                             let (nx, ny) = (x / r, y / r);
                             let l = -lambda[k] / r;
                             let (xi, yi) = (i, ROTORS + i);
-                            kkt[(xi, xi)] += l * (1.0 - nx * nx);
-                            kkt[(yi, yi)] += l * (1.0 - ny * ny);
-                            kkt[(xi, yi)] -= l * nx * ny;
-                            kkt[(yi, xi)] -= l * nx * ny;
+                            kkt[xi][xi] += l * (1.0 - nx * nx);
+                            kkt[yi][yi] += l * (1.0 - ny * ny);
+                            kkt[xi][yi] -= l * nx * ny;
+                            kkt[yi][xi] -= l * nx * ny;
                         }
                     }
                 }
                 for (k, (a, c)) in rows.iter().enumerate() {
                     for j in 0..VARS {
-                        kkt[(VARS + k, j)] = a[j];
-                        kkt[(j, VARS + k)] = a[j];
+                        kkt[VARS + k][j] = a[j];
+                        kkt[j][VARS + k] = a[j];
                     }
                     rhs[VARS + k] = c - a.dot(&v);
                 }
-                let sol = kkt.lu().solve(&rhs)?;
-                if !sol.iter().all(|x| x.is_finite()) {
-                    return None;
-                }
+                solve_dense(&mut kkt, &mut rhs, dim)?;
+                let sol = &rhs;
                 if pass > 0 || !has_cone {
                     v += Vars::from_fn(|k, _| sol[k]);
                 }
-                lambda = row_of.iter().map(|r| r.map_or(0.0, |r| sol[VARS + r])).collect();
-                left_out = (0..active.len()).filter(|&k| row_of[k].is_none()).collect();
+                let mut l = [0.0; MAX_ACTIVE];
+                for k in 0..active.len() {
+                    l[k] = row_of[k].map_or(0.0, |r| sol[VARS + r]);
+                    left_out[k] = row_of[k].is_none();
+                }
+                lambda = Some(l);
             }
-            // ∇f + Aᵀλ = 0: an active g ≥ 0 needs λ ≤ 0.
-            let scale = 1e-9 * (1.0 + lambda.iter().fold(0.0_f64, |m, l| m.max(l.abs())));
-            let wrong: Vec<usize> = (0..active.len()).filter(|&k| lambda[k] > scale).collect();
+            let lambda = lambda.unwrap_or([0.0; MAX_ACTIVE]);
+            let lambda = &lambda[..active.len()];
             // A limit left out as dependent but broken: the kept ones it
             // depends on are the wrong choice; keep it first instead.
-            let slack_of = |v: &Vars, (i, kind): (usize, u8)| {
-                let (x, y) = (v[i], v[ROTORS + i]);
-                [x - lim.t_min, t * x - y, t * x + y, lim.t_max - x.hypot(y)][kind as usize]
-            };
-            if let Some(&k) = left_out.iter().find(|&&k| slack_of(&v, active[k]) < -broken) {
+            if let Some(k) = (0..active.len()).find(|&k| left_out[k] && slack_of(&v, active.get(k)) < -broken) {
                 let c = active.remove(k);
                 active.insert(0, c);
                 continue;
             }
-            if wrong.is_empty() {
-                // A limit left out may now be broken: add the worst and go on.
-                let mut worst: Option<((usize, u8), f64)> = None;
-                for i in (0..ROTORS).filter(|&i| Some(i) != failed) {
-                    let (x, y) = (v[i], v[ROTORS + i]);
-                    for (kind, slack) in
-                        [(0, x - lim.t_min), (1, t * x - y), (2, t * x + y), (3, lim.t_max - x.hypot(y))]
-                    {
-                        if slack < -broken && !active.contains(&(i, kind)) && worst.is_none_or(|(_, s)| slack < s) {
-                            worst = Some(((i, kind), slack));
-                        }
-                    }
-                }
-                match worst {
-                    Some((c, _)) => {
-                        active.push(c);
-                        continue;
-                    }
-                    None => {
-                        let Stage::Penalised { reference } = stage else {
-                            let feasible = self.fast.violation(&v) <= broken;
-                            self.snap(&mut v);
-                            let miss = (self.fast.effectiveness().wrench(&v) - wrench).amax();
-                            return (feasible && miss <= EXACT * (1.0 + wrench.amax())).then_some(v);
-                        };
-                        // Both sides snapped onto the limits, the comparison
-                        // to the objective's rounding (1e-12 of it).
-                        let feasible = self.fast.violation(&v) <= 1e-8;
-                        self.snap(&mut v);
-                        let better = self.objective(&v, wrench) <= reference + 1e-12 * (1.0 + reference.abs());
-                        return (feasible && better).then_some(v);
-                    }
-                }
+            // ∇f + Aᵀλ = 0: an active g ≥ 0 needs λ ≤ 0.
+            let scale = 1e-9 * (1.0 + lambda.iter().fold(0.0_f64, |m, l| m.max(l.abs())));
+            let wrong =
+                (0..active.len()).filter(|&k| lambda[k] > scale).max_by(|&a, &b| lambda[a].total_cmp(&lambda[b]));
+            if let Some(worst) = wrong {
+                // Drop the worst offender and solve again.
+                active.remove(worst);
+                continue;
             }
-            // Drop the worst offender and solve again.
-            let worst = *wrong.iter().max_by(|&&a, &&b| lambda[a].total_cmp(&lambda[b])).expect("non-empty");
-            active.remove(worst);
+            // A limit left out may now be broken: add the worst and go on.
+            let worst = limits()
+                .filter(|c| !active.contains(c))
+                .map(|c| (c, slack_of(&v, c)))
+                .filter(|&(_, s)| s < -broken)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((c, _)) = worst {
+                active.push(c);
+                continue;
+            }
+            let Stage::Penalised { reference } = stage else {
+                let feasible = self.fast.violation(&v) <= broken;
+                self.snap(&mut v);
+                let miss = (self.fast.effectiveness().wrench(&v) - wrench).amax();
+                return (feasible && miss <= EXACT * (1.0 + wrench.amax())).then_some(v);
+            };
+            // Both sides snapped onto the limits, the comparison to the
+            // objective's rounding (1e-12 of it).
+            let feasible = self.fast.violation(&v) <= 1e-8;
+            self.snap(&mut v);
+            let better = self.objective(&v, wrench) <= reference + 1e-12 * (1.0 + reference.abs());
+            return (feasible && better).then_some(v);
         }
         None
     }
@@ -688,6 +681,89 @@ fn problem(
     let mut cones = vec![SupportedConeT::ZeroConeT(zeros), SupportedConeT::NonnegativeConeT(nonneg)];
     cones.extend((0..nw).map(|_| SupportedConeT::SecondOrderConeT(3)));
     (p, a, b, cones)
+}
+
+/// Active limits the polish can hold: four per rotor.
+const MAX_ACTIVE: usize = 4 * ROTORS;
+/// Equality rows of the polish: Fx, a failed rotor's two, the wrench's four,
+/// the active limits.
+const MAX_ROWS: usize = 1 + 2 + 4 + MAX_ACTIVE;
+/// The polish's largest KKT system.
+const MAX_KKT: usize = VARS + MAX_ROWS;
+
+/// A list of at most `N` items on the stack: the polish's working sets,
+/// so that a solve allocates nothing beyond what clarabel does.
+#[derive(Clone, Copy)]
+struct Fixed<T: Copy, const N: usize> {
+    items: [T; N],
+    len: usize,
+}
+
+impl<T: Copy + PartialEq, const N: usize> Fixed<T, N> {
+    fn new(fill: T) -> Self {
+        Fixed { items: [fill; N], len: 0 }
+    }
+    fn len(&self) -> usize {
+        self.len
+    }
+    fn iter(&self) -> core::slice::Iter<'_, T> {
+        self.items[..self.len].iter()
+    }
+    fn get(&self, k: usize) -> T {
+        self.items[..self.len][k]
+    }
+    fn contains(&self, x: &T) -> bool {
+        self.iter().any(|y| y == x)
+    }
+    /// Appends `x`; the callers never hold more than `N` (each limit is
+    /// active at most once, the rows are counted in `MAX_ROWS`).
+    fn push(&mut self, x: T) {
+        self.items[self.len] = x;
+        self.len += 1;
+    }
+    fn remove(&mut self, k: usize) -> T {
+        let x = self.items[k];
+        self.items.copy_within(k + 1..self.len, k);
+        self.len -= 1;
+        x
+    }
+    fn insert(&mut self, k: usize, x: T) {
+        self.items.copy_within(k..self.len, k + 1);
+        self.items[k] = x;
+        self.len += 1;
+    }
+}
+
+/// Solves the leading `n`×`n` system a·x = b in place (x in `b`) by Gaussian
+/// elimination with partial pivoting; `None` if a pivot is zero or the
+/// answer is not finite.
+fn solve_dense(a: &mut [[f64; MAX_KKT]; MAX_KKT], b: &mut [f64; MAX_KKT], n: usize) -> Option<()> {
+    for col in 0..n {
+        let p = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[p][col] == 0.0 {
+            return None;
+        }
+        a.swap(col, p);
+        b.swap(col, p);
+        let pivot = a[col];
+        for r in col + 1..n {
+            let m = a[r][col] / pivot[col];
+            if m != 0.0 {
+                for (x, p) in a[r][col..n].iter_mut().zip(&pivot[col..n]) {
+                    *x -= m * p;
+                }
+                b[r] -= m * b[col];
+            }
+        }
+    }
+    for r in (0..n).rev() {
+        let mut s = b[r];
+        for c in r + 1..n {
+            s -= a[r][c] * b[c];
+        }
+        b[r] = s / a[r][r];
+    }
+    b[..n].iter().all(|x| x.is_finite()).then_some(())
 }
 
 /// The SOCP as the plant's allocator. Changing the effectiveness, the

@@ -448,6 +448,24 @@ mod tests {
     }
 
     #[test]
+    fn an_allocator_set_up_for_another_aircraft_is_given_this_one() {
+        let other = Params { arm: Vec3::new(0.3, 0.3, 0.3), ..Params::default() };
+        let mut allocator = FastAllocator::from_params(&other).unwrap();
+        allocator.set_failed(Some(2)).unwrap();
+        let p =
+            RigidBodyPlant::with_allocator(&Params::default(), &Scenario::new(ScenarioKind::Step), allocator).unwrap();
+        assert_eq!(*p.allocator().effectiveness(), Effectiveness::from_params(&Params::default()).unwrap());
+        assert_eq!(p.allocator().failed(), None);
+        // And it then flies as the plant built with its own allocator does.
+        let (mut a, mut b) = (p, plant());
+        for k in 0..300 {
+            a.step(k as f64 * 1e-3, &Vec3::new(0.5, -0.3, 0.2), 1e-3);
+            b.step(k as f64 * 1e-3, &Vec3::new(0.5, -0.3, 0.2), 1e-3);
+        }
+        assert_eq!(a.state(), b.state());
+    }
+
+    #[test]
     fn max_dt_resolves_the_actuator_lags() {
         assert_eq!(plant().max_dt(), 0.01);
     }

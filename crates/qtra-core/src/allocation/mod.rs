@@ -37,12 +37,13 @@ pub type EffMatrix = SMatrix<f64, ROWS, VARS>;
 /// How an allocation ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum AllocStatus {
-    /// The wanted wrench is delivered (the SOCP: its optimum, with the wrench
-    /// met to the effort term's bias).
+    /// The wanted wrench is delivered, to 1e-6 of its size (1 + max |w|);
+    /// the SOCP delivers it to rounding.
     Solved,
     /// A limit stopped part of the wrench: see the undelivered wrench.
     Saturated,
-    /// The constrained solver failed or was refused; the fast allocator's
+    /// The constrained solver failed, or its answer was refused (outside the
+    /// limits, or worse than the fast allocator's); the fast allocator's
     /// answer is returned instead.
     Fallback,
 }

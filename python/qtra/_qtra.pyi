@@ -10,6 +10,7 @@ import numpy.typing as npt
 
 # pyo3 builds the module's `__all__` from everything it adds.
 __all__ = [
+    "ALLOCATORS",
     "ALLOC_STATUS",
     "CONTROLLERS",
     "FEATURES",
@@ -39,6 +40,7 @@ __version__: str
 CONTROLLERS: tuple[str, ...]
 SCENARIOS: tuple[str, ...]
 PLANTS: tuple[str, ...]
+ALLOCATORS: tuple[str, ...]
 METRICS: tuple[str, ...]
 ALLOC_STATUS: tuple[str, ...]
 FEATURES: tuple[str, ...]  # optional parts built in: 'mcap', 'socp', 'tune'
@@ -135,6 +137,7 @@ def simulate(
     log: str | os.PathLike[str] | None,
     faults: Sequence[Mapping[str, object]] | None = None,
     log_encoding: Literal["json", "cdr"] | None = None,
+    allocator: Literal["fast", "socp"] | None = None,
 ) -> SimResult: ...
 def simulate_many(
     controller: str,
@@ -147,6 +150,7 @@ def simulate_many(
     gains: Mapping[str, npt.ArrayLike] | None,
     threads: int | None,
     after: float,
+    allocator: Literal["fast", "socp"] | None = None,
 ) -> BatchResult: ...
 def default_gains(controller: str) -> dict[str, npt.NDArray[np.float64]]: ...
 def gain_parameters(controller: str) -> list[dict[str, Any]]: ...

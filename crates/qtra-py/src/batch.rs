@@ -17,7 +17,7 @@ use qtra_sim::{run_batch, BatchError, RunSpec, RunSummary};
 
 use crate::args;
 use crate::error::{guard, Error};
-use crate::sim::{config, controller_kind, gains_for, plant_kind, scenario_kind};
+use crate::sim::{allocator_kind, config, controller_kind, gains_for, plant_kind, scenario_kind};
 
 /// Most runs in one call (the results alone are then ~0.5 GB).
 pub const MAX_RUNS: usize = 1_000_000;
@@ -47,6 +47,7 @@ fn seeds(obj: &Bound<'_, PyAny>) -> Result<Vec<u64>, Error> {
 /// Runs `controller` on `scenario` once per (seed, inertia scale) pair; see
 /// `qtra.simulate_many`.
 #[pyfunction]
+#[pyo3(signature = (controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_many<'py>(
     py: Python<'py>,
@@ -60,11 +61,13 @@ pub fn simulate_many<'py>(
     gains: &Bound<'py, PyAny>,
     threads: &Bound<'py, PyAny>,
     after: &Bound<'py, PyAny>,
+    allocator: Option<&Bound<'py, PyAny>>,
 ) -> Result<BatchResult, Error> {
     guard(|| {
         let kind = controller_kind(controller)?;
         let scenario_kind = scenario_kind(scenario)?;
         let plant = plant_kind(plant)?;
+        let allocator = allocator_kind(allocator, plant)?;
         let zero = 0u64.into_pyobject(py).map_err(|e| Error::Internal(e.to_string()))?;
         let cfg = config(dt, duration, &zero.into_any())?;
         let seeds = self::seeds(seeds)?;
@@ -108,7 +111,9 @@ pub fn simulate_many<'py>(
             },
         };
         let results: Vec<RunSummary> = py
-            .detach(|| run_batch(&gains, &params, m, spec, |p, s| AnyPlant::new(plant, p, s), after, threads))
+            .detach(|| {
+                run_batch(&gains, &params, m, spec, |p, s| qtra_alloc::plant(plant, allocator, p, s), after, threads)
+            })
             .map_err(|e| match e {
                 BatchError::Input(e) => Error::Core(e),
                 BatchError::ThreadPool(m) => Error::Internal(format!("thread pool: {m}")),

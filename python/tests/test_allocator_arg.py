@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import qtra
 
 pytestmark = pytest.mark.skipif("rigid_body" not in qtra.PLANTS, reason="no rigid_body plant in this build")

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -56,6 +56,8 @@ __all__ = [
     "SCENARIOS",
     "AllocResult",
     "BatchResult",
+    "Controller",
+    "ControllerFn",
     "MinimizeResult",
     "QtraError",
     "SimResult",
@@ -77,8 +79,31 @@ GainValue = Sequence[float] | npt.ArrayLike
 Gains = Mapping[str, GainValue]
 
 
+class Controller(Protocol):
+    """A controller written in Python, for ``simulate(controller=...)``.
+
+    ``update`` is called once per control step (docs/MODEL.md §4, step 3)
+    with ``t`` = k·dt (s), ``measured`` the (6,) measurement [φ, φ̇, θ, θ̇, ψ, ψ̇]
+    (rad, rad/s; noise and faults applied, as the built-in controllers see
+    it) and ``reference`` the (3, 3) array whose rows are roll, pitch, yaw
+    and columns r, ṙ, r̈ (rad, rad/s, rad/s²); it returns the (3,) torque
+    command (N·m), which the loop clamps to the torque limits like any
+    controller's. Both arrays are fresh each call. An optional ``reset()`` is
+    called once before the run. A plain callable with ``update``'s signature
+    works too.
+    """
+
+    def update(
+        self, t: float, measured: npt.NDArray[np.float64], reference: npt.NDArray[np.float64]
+    ) -> npt.ArrayLike: ...
+
+
+#: A controller as a plain function: ``(t, measured, reference) -> torque``.
+ControllerFn = Callable[[float, npt.NDArray[np.float64], npt.NDArray[np.float64]], npt.ArrayLike]
+
+
 def simulate(
-    controller: str,
+    controller: str | Controller | ControllerFn,
     scenario: str,
     *,
     plant: str = "nominal",
@@ -94,7 +119,18 @@ def simulate(
     """Run one closed loop (docs/MODEL.md §4) and return every sample and the metrics.
 
     Args:
-        controller: a name from :data:`CONTROLLERS`.
+        controller: a name from :data:`CONTROLLERS`, or your own controller
+            written in Python (a :class:`Controller`: an object with
+            ``update(t, measured, reference)``, or a plain function with that
+            signature). The Rust loop calls it once per step and treats its
+            torque exactly like a built-in controller's (clamp, recording,
+            metrics, allocation on the rigid body, MCAP log);
+            ``SimResult.controller`` is then ``"python"``, ``gains`` must be
+            ``None``, and ``sliding``/``mu`` are NaN. An exception it raises
+            stops the run and propagates as itself; a result that is not 3
+            finite numbers raises :class:`QtraError` naming the step. A Rust
+            controller compiled in (docs/ADDING_A_CONTROLLER.md) is the fast
+            path: a Python call costs about a microsecond per step.
         scenario: a name from :data:`SCENARIOS` (the paper's four cases, docs/MODEL.md §6).
         plant: ``"nominal"`` (docs/MODEL.md §2) or ``"rigid_body"`` (§3) where available
             (see :data:`PLANTS`).
@@ -290,7 +326,18 @@ def tune(
     """Tune a controller's gains with M-CBDCS (docs/MODEL.md §8).
 
     Args:
-        controller: a name from :data:`CONTROLLERS`.
+        controller: a name from :data:`CONTROLLERS`, or your own controller
+            written in Python (a :class:`Controller`: an object with
+            ``update(t, measured, reference)``, or a plain function with that
+            signature). The Rust loop calls it once per step and treats its
+            torque exactly like a built-in controller's (clamp, recording,
+            metrics, allocation on the rigid body, MCAP log);
+            ``SimResult.controller`` is then ``"python"``, ``gains`` must be
+            ``None``, and ``sliding``/``mu`` are NaN. An exception it raises
+            stops the run and propagates as itself; a result that is not 3
+            finite numbers raises :class:`QtraError` naming the step. A Rust
+            controller compiled in (docs/ADDING_A_CONTROLLER.md) is the fast
+            path: a Python call costs about a microsecond per step.
         scenarios: the scenarios the fitness flies (names from :data:`SCENARIOS`).
         particles, communities: the swarm (n particles in q communities).
         iterations: the iteration budget.

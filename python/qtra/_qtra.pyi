@@ -127,7 +127,7 @@ class BatchResult:
     def __len__(self) -> int: ...
 
 def simulate(
-    controller: str,
+    controller: str | object,
     scenario: str,
     plant: str,
     dt: float,

@@ -27,6 +27,7 @@ mod batch;
 mod error;
 mod faults;
 mod optim;
+mod pyctl;
 mod sim;
 mod tune;
 

@@ -8,8 +8,9 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 
 use qtra_alloc::AllocatorKind;
 use qtra_core::allocation::AllocStatus;
-use qtra_core::closed_loop::SimConfig;
+use qtra_core::closed_loop::{SimConfig, Simulation, Sink};
 use qtra_core::controller::{AnyGains, ControllerKind, ParamSet};
+use qtra_core::metrics::MetricsAccumulator;
 use qtra_core::params::Params;
 use qtra_core::plant::{AnyPlant, Plant, PlantKind};
 use qtra_core::runner::{run, Trajectory};
@@ -188,8 +189,10 @@ pub fn config(dt: &Bound<'_, PyAny>, duration: &Bound<'_, PyAny>, seed: &Bound<'
 
 /// Everything one run needs, validated, ready to leave the GIL.
 pub struct Job {
-    /// Controller parameters.
-    pub gains: AnyGains,
+    /// The controller's name (`SimResult.controller`, the log).
+    pub controller: &'static str,
+    /// A built-in controller's parameters; `None` for a Python controller.
+    pub gains: Option<AnyGains>,
     /// The case.
     pub scenario: Scenario,
     /// Aircraft.
@@ -242,8 +245,10 @@ fn write_log(
     log: &Bound<'_, PyAny>,
     encoding: qtra_mcap::Encoding,
 ) -> PyResult<()> {
-    let info = qtra_mcap::RunInfo::new(job_controller_name(job), job_scenario_name(job), job.plant.name(), &job.config)
-        .with_gains(&job.gains);
+    let mut info = qtra_mcap::RunInfo::new(job.controller, job_scenario_name(job), job.plant.name(), &job.config);
+    if let Some(g) = &job.gains {
+        info = info.with_gains(g);
+    }
     let options = qtra_mcap::WriterOptions { encoding, ..qtra_mcap::WriterOptions::default() };
     let written = py.detach(|| qtra_mcap::write_run_to(file, traj, &info, options));
     if let Err(e) = written {
@@ -253,10 +258,6 @@ fn write_log(
         PyErr::warn(py, category.as_any(), &msg, 1)?;
     }
     Ok(())
-}
-
-fn job_controller_name(job: &Job) -> &'static str {
-    job.gains.kind().name()
 }
 
 fn job_scenario_name(job: &Job) -> &'static str {
@@ -273,14 +274,21 @@ pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimRes
             py.detach(|| qtra_mcap::read_run(&p)).map_err(|e| Error::log("path", &args::show(path), e))?;
         let bad =
             |what: &str, v: &str| Error::Arg(format!("path {}: unknown {what} {v:?} in the log", args::show(path)));
-        let kind = ControllerKind::from_name(&info.controller).ok_or_else(|| bad("controller", &info.controller))?;
         let scenario_kind = ScenarioKind::from_name(&info.scenario).ok_or_else(|| bad("scenario", &info.scenario))?;
         let plant = PlantKind::from_name(&info.plant).ok_or_else(|| bad("plant", &info.plant))?;
-        let mut gains = AnyGains::default_for(kind);
-        for (k, v) in &info.gains {
-            gains.set(k, v)?;
-        }
+        let (controller, gains) = if info.controller == crate::pyctl::NAME {
+            (crate::pyctl::NAME, None)
+        } else {
+            let kind =
+                ControllerKind::from_name(&info.controller).ok_or_else(|| bad("controller", &info.controller))?;
+            let mut gains = AnyGains::default_for(kind);
+            for (k, v) in &info.gains {
+                gains.set(k, v)?;
+            }
+            (kind.name(), Some(gains))
+        };
         let job = Job {
+            controller,
             gains,
             scenario: Scenario::new(scenario_kind),
             params: Params::default(),
@@ -288,8 +296,32 @@ pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimRes
             plant,
             allocator: None,
         };
-        SimResult::new(py, traj, &job, kind, scenario_kind)
+        SimResult::new(py, traj, &job, scenario_kind)
     })
+}
+
+/// What `simulate(controller=...)` flies.
+enum ControllerArg<'py> {
+    /// A built-in controller by name.
+    Builtin(ControllerKind),
+    /// A Python controller: its `update` and `reset`.
+    Python(Bound<'py, PyAny>, Option<Bound<'py, PyAny>>),
+}
+
+/// A name from `qtra.CONTROLLERS`, or a Python controller ([`crate::pyctl`]).
+fn controller_arg<'py>(obj: &Bound<'py, PyAny>) -> Result<ControllerArg<'py>, Error> {
+    if obj.is_instance_of::<pyo3::types::PyString>() {
+        return Ok(ControllerArg::Builtin(controller_kind(obj)?));
+    }
+    match crate::pyctl::resolve(obj) {
+        Some((update, reset)) => Ok(ControllerArg::Python(update, reset)),
+        None => Err(Error::Arg(format!(
+            "controller must be a name, one of: {}; or a Python controller (an object with \
+             update(t, measured, reference), or a callable with that signature); got {}",
+            controller_names().join(", "),
+            args::show(obj)
+        ))),
+    }
 }
 
 /// One closed-loop run; the arguments are those of `qtra.simulate`
@@ -314,14 +346,23 @@ pub fn simulate<'py>(
 ) -> Result<SimResult, Error> {
     guard(|| {
         let encoding = log_encoding_arg(log_encoding)?;
-        let kind = controller_kind(controller)?;
+        let law = controller_arg(controller)?;
         let scenario_kind = scenario_kind(scenario)?;
         let plant = plant_kind(plant)?;
         let allocator = allocator_kind(allocator, plant)?;
         let config = config(dt, duration, seed)?;
-        let gains = gains_for(kind, gains)?;
+        let (name, gains) = match &law {
+            ControllerArg::Builtin(kind) => (kind.name(), Some(gains_for(*kind, gains)?)),
+            ControllerArg::Python(..) if !gains.is_none() => {
+                return Err(Error::Arg(format!(
+                    "gains apply to the built-in controllers only; a Python controller keeps its own, got gains={}",
+                    args::show(gains)
+                )))
+            }
+            ControllerArg::Python(..) => (crate::pyctl::NAME, None),
+        };
         let scenario = Scenario::new(scenario_kind);
-        let mut job = Job { gains, scenario, params: Params::default(), config, plant, allocator };
+        let mut job = Job { controller: name, gains, scenario, params: Params::default(), config, plant, allocator };
         if let Some(f) = faults {
             crate::faults::apply(f, job.config.dt, &mut job.scenario)?;
         }
@@ -338,19 +379,47 @@ pub fn simulate<'py>(
             )));
         }
         let log_file = log_file(log)?;
-        let traj = py.detach(|| run_job(&job))?;
+        let traj = match law {
+            ControllerArg::Builtin(_) => py.detach(|| run_job(&job))?,
+            ControllerArg::Python(update, reset) => run_python(py, update, reset, &job)?,
+        };
         if let Some(file) = log_file {
             write_log(py, file, &traj, &job, log, encoding)?;
         }
-        SimResult::new(py, traj, &job, kind, scenario_kind)
+        SimResult::new(py, traj, &job, scenario_kind)
     })
 }
 
-/// The run itself, GIL released.
+/// The run of a built-in controller, GIL released.
 fn run_job(job: &Job) -> Result<Trajectory, qtra_core::Error> {
-    let controller = job.gains.build(&job.params.inertia)?;
+    let gains = job.gains.ok_or(qtra_core::Error::UnknownName { arg: "controller", expected: "a built-in" })?;
+    let controller = gains.build(&job.params.inertia)?;
     let plant = qtra_alloc::plant(job.plant, job.allocator, &job.params, &job.scenario)?;
     run(controller, plant, &job.scenario, &job.params, job.config)
+}
+
+/// The run of a Python controller, GIL held; stops at the first step whose
+/// call failed and returns that failure.
+fn run_python<'py>(
+    py: Python<'py>,
+    update: Bound<'py, PyAny>,
+    reset: Option<Bound<'py, PyAny>>,
+    job: &Job,
+) -> Result<Trajectory, Error> {
+    let controller = crate::pyctl::PyController::new(py, update, reset)?;
+    let plant = qtra_alloc::plant(job.plant, job.allocator, &job.params, &job.scenario)?;
+    let mut sim = Simulation::new(controller, plant, job.scenario, &job.params, job.config)?;
+    let n = sim.steps();
+    let mut sink = (Trajectory::with_capacity(n), MetricsAccumulator::new(&job.scenario, job.config.dt, n));
+    while let Some(sample) = sim.step() {
+        if let Some(e) = sim.controller().take_error() {
+            return Err(e);
+        }
+        sink.record(&sample);
+    }
+    let (mut traj, metrics) = sink;
+    traj.metrics = Some(metrics.finish());
+    Ok(traj)
 }
 
 /// The shipped parameters of a controller, as `simulate(gains=None)` uses
@@ -501,13 +570,7 @@ pub struct SimResult {
 }
 
 impl SimResult {
-    fn new(
-        py: Python<'_>,
-        traj: Trajectory,
-        job: &Job,
-        kind: ControllerKind,
-        scenario: ScenarioKind,
-    ) -> Result<SimResult, Error> {
+    fn new(py: Python<'_>, traj: Trajectory, job: &Job, scenario: ScenarioKind) -> Result<SimResult, Error> {
         let internal = |e: PyErr| Error::Internal(e.to_string());
         let has_actuators = !traj.allocation_status.is_empty();
         let quad = |v: Vec<f64>| -> Result<Option<Py<PyArray<f64, numpy::Ix2>>>, Error> {
@@ -542,8 +605,11 @@ impl SimResult {
             undelivered: quad(traj.undelivered)?,
             allocation_status: if has_actuators { Some(col(py, status)) } else { None },
             metrics: metrics_dict(py, &metrics).map_err(internal)?.unbind(),
-            gains: gains_dict(py, &job.gains).map_err(internal)?.unbind(),
-            controller: kind.name(),
+            gains: match &job.gains {
+                Some(g) => gains_dict(py, g).map_err(internal)?.unbind(),
+                None => PyDict::new(py).unbind(),
+            },
+            controller: job.controller,
             scenario: scenario.name(),
             plant: job.plant.name(),
             dt: job.config.dt,

@@ -17,8 +17,9 @@
 //! ## The closed-loop cost
 //!
 //! Each evaluation is one full closed-loop simulation of the core per
-//! scenario (nominal plant, `docs/MODEL.md` §4, default 10 s at 1 kHz, noise seed
-//! 0), through the streaming [`MetricsAccumulator`], and
+//! scenario (`docs/MODEL.md` §4, default 10 s at 1 kHz, noise seed 0) on the
+//! nominal plant or, with [`ClosedLoopCost::with_plant`], the rigid body
+//! (§3, the fast allocator), through the streaming [`MetricsAccumulator`], and
 //!
 //! ```text
 //! J = (1/S) Σ_scenarios Σ_channels [ ITAE_ch/|A_ch|  +  w_c · chattering_ch/u_max,ch  +  w_s · saturation_ch ]
@@ -37,7 +38,7 @@ use qtra_core::closed_loop::{SimConfig, Simulation};
 use qtra_core::controller::{AnyGains, ControllerKind, GainSet, Param, ParamSet, Scale, Search};
 use qtra_core::metrics::{Metrics, MetricsAccumulator};
 use qtra_core::params::Params;
-use qtra_core::plant::NominalPlant;
+use qtra_core::plant::{NominalPlant, Plant, PlantKind, RigidBodyPlant};
 use qtra_core::scenario::{Scenario, ScenarioKind};
 use qtra_core::Error;
 
@@ -227,6 +228,7 @@ pub struct ClosedLoopCost<G = AnyGains> {
     params: Params,
     config: SimConfig,
     weights: CostWeights,
+    plant: PlantKind,
 }
 
 impl<G: GainSet> ClosedLoopCost<G> {
@@ -242,12 +244,40 @@ impl<G: GainSet> ClosedLoopCost<G> {
             params: Params::default(),
             config: SimConfig::default(),
             weights: CostWeights::default(),
+            plant: PlantKind::Nominal,
         })
+    }
+
+    /// Flies every evaluation on `plant` (default [`PlantKind::Nominal`]);
+    /// the run's step is checked against the plant's limit.
+    pub fn with_plant(mut self, plant: PlantKind) -> Result<Self, Error> {
+        let probe = &self.scenarios[0];
+        let max_dt = match plant {
+            PlantKind::Nominal => NominalPlant::new(&self.params, probe)?.max_dt(),
+            PlantKind::RigidBody => RigidBodyPlant::new(&self.params, probe)?.max_dt(),
+        };
+        self.config.validate(max_dt)?;
+        self.plant = plant;
+        Ok(self)
+    }
+
+    /// The plant every evaluation flies.
+    pub fn plant(&self) -> PlantKind {
+        self.plant
+    }
+
+    /// The scenarios, in order.
+    pub fn scenarios(&self) -> &[Scenario] {
+        &self.scenarios
     }
 
     /// Sets the run's step, duration and noise seed.
     pub fn with_config(mut self, config: SimConfig) -> Result<Self, Error> {
-        config.validate(f64::INFINITY)?;
+        let max_dt = match self.plant {
+            PlantKind::Nominal => f64::INFINITY,
+            PlantKind::RigidBody => RigidBodyPlant::new(&self.params, &self.scenarios[0])?.max_dt(),
+        };
+        config.validate(max_dt)?;
         self.config = config;
         Ok(self)
     }
@@ -269,15 +299,21 @@ impl<G: GainSet> ClosedLoopCost<G> {
     pub fn metrics(&self, gains: &G) -> Result<Vec<Metrics>, Error> {
         self.scenarios
             .iter()
-            .map(|sc| {
-                let controller = gains.build(&self.params.inertia)?;
-                let plant = NominalPlant::new(&self.params, sc)?;
-                let mut sim = Simulation::new(controller, plant, *sc, &self.params, self.config)?;
-                let mut acc = MetricsAccumulator::new(sc, self.config.dt, sim.steps());
-                sim.run(&mut acc);
-                Ok(acc.finish())
+            .map(|sc| match self.plant {
+                PlantKind::Nominal => self.run(gains, NominalPlant::new(&self.params, sc)?, sc),
+                PlantKind::RigidBody => self.run(gains, RigidBodyPlant::new(&self.params, sc)?, sc),
             })
             .collect()
+    }
+
+    /// One scenario's run, monomorphised per plant so that the nominal cost
+    /// runs the very loop it always has.
+    fn run<P: Plant>(&self, gains: &G, plant: P, sc: &Scenario) -> Result<Metrics, Error> {
+        let controller = gains.build(&self.params.inertia)?;
+        let mut sim = Simulation::new(controller, plant, *sc, &self.params, self.config)?;
+        let mut acc = MetricsAccumulator::new(sc, self.config.dt, sim.steps());
+        sim.run(&mut acc);
+        Ok(acc.finish())
     }
 
     /// The cost of `gains`, term by term (NaN total if a run fails).
@@ -490,5 +526,43 @@ mod tests {
         let mut bad = AnyGains::default_for(ControllerKind::SmcSat);
         bad.set("c", &[0.0, 1.0, 1.0]).unwrap();
         assert!(c.breakdown(&bad).total.is_nan());
+    }
+
+    #[test]
+    fn the_rigid_body_cost_flies_its_own_plant_and_nominal_stays_the_default() {
+        let cfg = SimConfig { duration: 1.0, ..SimConfig::default() };
+        let cost = |plant: Option<PlantKind>| {
+            let s = GainSpace::new(ControllerKind::SmcSat).unwrap();
+            let c = ClosedLoopCost::new(s, &[ScenarioKind::Step]).unwrap();
+            let c = match plant {
+                Some(p) => c.with_plant(p).unwrap(),
+                None => c,
+            };
+            let c = c.with_config(cfg).unwrap();
+            let x = c.space().encode(&AnyGains::default_for(ControllerKind::SmcSat));
+            (c.plant(), c.cost(&x))
+        };
+        let (default_plant, default) = cost(None);
+        let (_, nominal) = cost(Some(PlantKind::Nominal));
+        let (rigid_plant, rigid) = cost(Some(PlantKind::RigidBody));
+        assert_eq!(default_plant, PlantKind::Nominal);
+        assert_eq!(rigid_plant, PlantKind::RigidBody);
+        assert_eq!(default.to_bits(), nominal.to_bits());
+        assert!(rigid.is_finite() && nominal.is_finite());
+        assert_ne!(rigid.to_bits(), nominal.to_bits(), "the rigid body's actuators change the cost");
+        // The rigid body's step limit applies to the run's dt.
+        let s = GainSpace::new(ControllerKind::SmcSat).unwrap();
+        let c = ClosedLoopCost::new(s, &[ScenarioKind::Step]).unwrap().with_plant(PlantKind::RigidBody).unwrap();
+        assert_eq!(c.with_config(SimConfig { dt: 0.1, ..cfg }).unwrap_err().arg(), "dt");
+    }
+
+    #[test]
+    fn the_tuned_cost_is_the_cost_of_the_returned_point() {
+        let s = GainSpace::new(ControllerKind::SmcSat).unwrap();
+        let cfg = SimConfig { duration: 0.5, ..SimConfig::default() };
+        let c = ClosedLoopCost::new(s, &[ScenarioKind::Step]).unwrap().with_config(cfg).unwrap();
+        let t = tune_with(&c, Method::default(), Budget::evaluations(40), 3, Some(1), Vec::new()).unwrap();
+        assert_eq!(t.run.fun.to_bits(), c.cost(&t.run.x).to_bits());
+        assert_eq!(t.cost.total.to_bits(), t.run.fun.to_bits());
     }
 }

@@ -42,6 +42,7 @@ from qtra._qtra import (
     QtraError,
     SimResult,
     TuneResult,
+    TuningProblem,
     __version__,
 )
 
@@ -58,6 +59,7 @@ __all__ = [
     "QtraError",
     "SimResult",
     "TuneResult",
+    "TuningProblem",
     "__version__",
     "allocate",
     "default_gains",

@@ -27,6 +27,7 @@ mod batch;
 mod error;
 mod faults;
 mod optim;
+mod problem;
 mod sim;
 mod tune;
 
@@ -60,6 +61,7 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<optim::MinimizeResult>()?;
     m.add_function(wrap_pyfunction!(optim::minimize, m)?)?;
     m.add_class::<tune::TuneResult>()?;
+    m.add_class::<problem::TuningProblem>()?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::effectiveness, m)?)?;

@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString};
 
 use qtra_core::controller::AnyGains;
+use qtra_core::plant::PlantKind;
 use qtra_core::scenario::ScenarioKind;
 use qtra_tune::{Budget, McbdcsSettings, Method, Observer, OptResult, ProgressLine};
 
@@ -20,7 +21,7 @@ use crate::optim::count;
 use crate::sim::{controller_kind, gains_dict, scenario_names, shipped};
 
 /// `scenarios`: a non-empty sequence of scenario names (a bare str is refused).
-fn scenarios(obj: &Bound<'_, PyAny>) -> Result<Vec<ScenarioKind>, Error> {
+pub(crate) fn scenarios(obj: &Bound<'_, PyAny>) -> Result<Vec<ScenarioKind>, Error> {
     let list = scenario_names().join(", ");
     let bad = || Error::Arg(format!("scenarios must be a sequence of names from: {list}; got {}", args::show(obj)));
     if obj.is_instance_of::<PyString>() {
@@ -88,8 +89,10 @@ pub fn tune<'py>(
         };
         let (gains, best, default, run) = match fitness {
             "closed_loop" => {
-                let t = py
-                    .detach(|| qtra_tune::tuning::tune(kind, &scenarios, method, budget, seed, threads, observers()))?;
+                // The cost of `qtra.TuningProblem(controller, scenarios)`, the same object.
+                let cost = crate::problem::closed_loop_cost(kind, &scenarios, PlantKind::Nominal)?;
+                let t =
+                    py.detach(|| qtra_tune::tuning::tune_with(&cost, method, budget, seed, threads, observers()))?;
                 (t.gains, t.cost.total, t.default_cost.total, t.run)
             }
             _ => {
@@ -123,6 +126,10 @@ pub struct TuneResult {
     /// defaults for closed_loop, the shipped networks for eq28).
     #[pyo3(get)]
     default_fitness: f64,
+    /// The best point of the search space, (d,): for closed_loop a point of
+    /// `TuningProblem(controller, scenarios)`, for eq28 of the networks' space.
+    #[pyo3(get)]
+    x: Py<PyArray<f64, numpy::Ix1>>,
     /// Best fitness after each iteration.
     #[pyo3(get)]
     history: Py<PyArray<f64, numpy::Ix1>>,
@@ -158,6 +165,7 @@ impl TuneResult {
             best_fitness: best,
             default_fitness: default,
             history: PyArray::from_vec(py, run.history.iter().map(|h| h.best).collect()).unbind(),
+            x: PyArray::from_vec(py, run.x.clone()).unbind(),
             evaluations: run.evaluations,
             iterations: run.iterations,
             controller,

@@ -1,0 +1,239 @@
+//! `TuningProblem`: the closed-loop cost of `qtra.tune` (`qtra_tune::tuning`)
+//! as an object any optimizer can call — coordinate names, the box, the
+//! shipped gains as a point, one cost per point or a batch in parallel.
+//!
+//! Points outside the box are refused, not clipped: a clipped point's cost
+//! belongs to another point, and an optimizer that learns the landscape
+//! (CMA-ES's covariance, a surrogate) would learn a plateau that is not there.
+//! Optimizers keep to a box through their own options (pycma's `bounds`,
+//! scipy's `bounds=`).
+
+use numpy::ndarray::Array1;
+use numpy::PyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use rayon::prelude::*;
+
+use qtra_core::controller::{AnyGains, ControllerKind};
+use qtra_core::plant::PlantKind;
+use qtra_core::scenario::ScenarioKind;
+use qtra_tune::tuning::{ClosedLoopCost, GainSpace};
+use qtra_tune::Problem;
+
+use crate::args;
+use crate::error::{guard, Error};
+use crate::sim::{controller_kind, gains_dict, plant_kind, shipped};
+
+/// The one closed-loop cost of `qtra.tune` and `qtra.TuningProblem`: the
+/// controller's declared search space over its core defaults, `scenarios`,
+/// 10 s at 1 kHz, noise seed 0, on `plant`.
+pub fn closed_loop_cost(
+    kind: ControllerKind,
+    scenarios: &[ScenarioKind],
+    plant: PlantKind,
+) -> Result<ClosedLoopCost<AnyGains>, Error> {
+    Ok(ClosedLoopCost::new(GainSpace::new(kind)?, scenarios)?.with_plant(plant)?)
+}
+
+/// The closed-loop cost of a controller's gains over scenarios, as a
+/// box-bounded function of a point (`docs/API.md`).
+#[pyclass(frozen, module = "qtra", name = "TuningProblem")]
+pub struct TuningProblem {
+    cost: ClosedLoopCost<AnyGains>,
+    kind: ControllerKind,
+    scenario_kinds: Vec<ScenarioKind>,
+    names: Vec<String>,
+    x0: Vec<f64>,
+}
+
+impl TuningProblem {
+    fn dim_(&self) -> usize {
+        self.cost.space().dim()
+    }
+
+    /// Checks one point: finite and inside the box, coordinate by coordinate.
+    /// `at(i)` spells the coordinate in the message (`x[2]`, `X[4, 2]`).
+    fn check_point(&self, values: &[f64], at: impl Fn(usize) -> String) -> Result<(), Error> {
+        let b = self.cost.space().bounds();
+        for (i, &v) in values.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(Error::Arg(format!("{} ({}) must be finite, got {v}", at(i), self.names[i])));
+            }
+            let (lo, hi) = (b.lo()[i], b.hi()[i]);
+            if !(lo..=hi).contains(&v) {
+                return Err(Error::Arg(format!(
+                    "{} ({}) must be inside the box [{lo}, {hi}] (TuningProblem.bounds), got {v}",
+                    at(i),
+                    self.names[i]
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// `x` as a checked point of the box.
+    fn point(&self, x: &Bound<'_, PyAny>) -> Result<Vec<f64>, Error> {
+        let d = self.dim_();
+        let (values, shape) = args::vector("x", x)?;
+        if shape != [d] {
+            return Err(Error::Arg(format!(
+                "x must have shape ({d},) (TuningProblem.dim = {d}), got shape {}: {}",
+                dims(&shape),
+                args::show(x)
+            )));
+        }
+        self.check_point(&values, |i| format!("x[{i}]"))?;
+        Ok(values)
+    }
+}
+
+/// A numpy shape as Python prints it: `(3,)`, `(2, 6)`, `()`.
+fn dims(shape: &[usize]) -> String {
+    match shape {
+        [one] => format!("({one},)"),
+        _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+#[pymethods]
+impl TuningProblem {
+    #[new]
+    #[pyo3(signature = (controller, scenarios, *, plant = None), text_signature = "(controller, scenarios, *, plant='nominal')")]
+    fn new(
+        controller: &Bound<'_, PyAny>,
+        scenarios: &Bound<'_, PyAny>,
+        plant: Option<&Bound<'_, PyAny>>,
+    ) -> Result<Self, Error> {
+        guard(|| {
+            let kind = controller_kind(controller)?;
+            let scenario_kinds = crate::tune::scenarios(scenarios)?;
+            let plant = match plant {
+                None => PlantKind::Nominal,
+                Some(p) => plant_kind(p)?,
+            };
+            let cost = closed_loop_cost(kind, &scenario_kinds, plant)?;
+            let names = cost.space().names();
+            let x0 = cost.space().encode(&shipped(kind));
+            Ok(TuningProblem { cost, kind, scenario_kinds, names, x0 })
+        })
+    }
+
+    /// Number of coordinates d.
+    #[getter]
+    fn dim(&self) -> usize {
+        self.dim_()
+    }
+
+    /// The coordinates' names, `key[i]` (log10 units for log-scale keys).
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        self.names.clone()
+    }
+
+    /// `(lo, hi)`, each a (d,) array.
+    #[getter]
+    fn bounds<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyTuple>, Error> {
+        let b = self.cost.space().bounds();
+        let lo = PyArray::from_owned_array(py, Array1::from_vec(b.lo().to_vec()));
+        let hi = PyArray::from_owned_array(py, Array1::from_vec(b.hi().to_vec()));
+        Ok(PyTuple::new(py, [lo, hi])?)
+    }
+
+    /// The shipped gains as a point (a fresh (d,) array).
+    #[getter]
+    fn x0<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray<f64, numpy::Ix1>> {
+        PyArray::from_owned_array(py, Array1::from_vec(self.x0.clone()))
+    }
+
+    /// Controller name.
+    #[getter]
+    fn controller(&self) -> &'static str {
+        self.kind.name()
+    }
+
+    /// Scenario names, in order.
+    #[getter]
+    fn scenarios<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.scenario_kinds.iter().map(|k| k.name()))
+    }
+
+    /// Plant name.
+    #[getter]
+    fn plant(&self) -> &'static str {
+        self.cost.plant().name()
+    }
+
+    /// The cost of point `x` (NaN for gains the controller refuses or a run
+    /// that diverges). GIL released.
+    fn __call__(&self, py: Python<'_>, x: &Bound<'_, PyAny>) -> Result<f64, Error> {
+        guard(|| {
+            let x = self.point(x)?;
+            Ok(py.detach(|| self.cost.cost(&x)))
+        })
+    }
+
+    /// The costs of the rows of `X` (n, d), in parallel on a rayon pool of
+    /// `threads` threads (None: every core), GIL released; row i's cost is
+    /// the same bits as `self(X[i])`.
+    #[pyo3(signature = (X, *, threads = None))]
+    #[allow(non_snake_case)]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+        threads: Option<&Bound<'py, PyAny>>,
+    ) -> Result<Bound<'py, PyArray<f64, numpy::Ix1>>, Error> {
+        guard(|| {
+            let d = self.dim_();
+            let threads = match threads {
+                None => None,
+                Some(t) => args::threads(t)?,
+            };
+            let (values, shape) = args::vector("X", X)?;
+            let n = match shape.as_slice() {
+                [n, w] if *w == d => *n,
+                _ => {
+                    return Err(Error::Arg(format!(
+                        "X must have shape (n, {d}) (TuningProblem.dim = {d}), got shape {}: {}",
+                        dims(&shape),
+                        args::show(X)
+                    )))
+                }
+            };
+            for (r, row) in values.chunks(d.max(1)).enumerate().take(n) {
+                self.check_point(row, |i| format!("X[{r}, {i}]"))?;
+            }
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(args::pool_size(threads))
+                .build()
+                .map_err(|e| Error::Internal(format!("thread pool: {e}")))?;
+            let costs: Vec<f64> = py.detach(|| {
+                pool.install(|| (0..n).into_par_iter().map(|r| self.cost.cost(&values[r * d..(r + 1) * d])).collect())
+            });
+            Ok(PyArray::from_owned_array(py, Array1::from_vec(costs)))
+        })
+    }
+
+    /// The gains at point `x`: the dict `simulate(gains=...)` takes, shaped
+    /// as `default_gains`.
+    fn gains<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> Result<Bound<'py, PyDict>, Error> {
+        guard(|| {
+            let x = self.point(x)?;
+            let g = self.cost.space().decode(&x)?;
+            gains_dict(py, &g).map_err(|e| Error::Internal(e.to_string()))
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        let scenarios: Vec<String> = self.scenario_kinds.iter().map(|k| format!("{:?}", k.name())).collect();
+        let comma = if scenarios.len() == 1 { "," } else { "" };
+        format!(
+            "TuningProblem(controller={:?}, scenarios=({}{comma}), plant={:?}, dim={})",
+            self.kind.name(),
+            scenarios.join(", "),
+            self.cost.plant().name(),
+            self.dim_()
+        )
+        .replace('"', "'")
+    }
+}

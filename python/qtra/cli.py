@@ -1,7 +1,20 @@
-"""The ``qtra`` command line: ``qtra reproduce [--out DIR] [--quick] [--tune]``.
+"""The ``qtra`` command line.
 
-The main job of the project: every controller on every scenario with the
-shipped parameters (or freshly tuned ones with ``--tune``), then
+- ``qtra reproduce [--out DIR] [--quick] [--tune]``: the main job, below;
+- ``qtra simulate CONTROLLER SCENARIO``: one run, its metrics on stdout, an
+  MCAP log and a figure on request;
+- ``qtra tune CONTROLLER``: M-CBDCS on the closed-loop cost, the gains to a
+  JSON file that ``qtra simulate --gains`` reads;
+- ``qtra montecarlo CONTROLLER SCENARIO``: many runs with a perturbed
+  inertia and their own noise seeds, the success rate on stdout, every run
+  to a CSV file on request.
+
+Every command prints one line on stderr and exits 2 on bad input (a
+``QtraError``, or a bad option, as argparse does), 1 when the operating
+system refuses a file, 70 on a bug in qtra; never a traceback.
+
+``qtra reproduce`` runs every controller on every scenario with the shipped
+parameters (or freshly tuned ones with ``--tune``), then
 
 - ``figure7_step.png`` … ``figure10_tracking.png``: the paper's Figures 7–10
   redrawn (roll, pitch, yaw against the reference, every controller, a zoomed
@@ -19,11 +32,14 @@ and a one-screen summary on stdout. ``--quick`` shortens every run to 3 s
 from __future__ import annotations
 
 import argparse
+import csv
+import inspect
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Literal, TypedDict
+from typing import Any, Literal, TypedDict
 
 import matplotlib
 import numpy as np
@@ -138,9 +154,183 @@ def reproduce(
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``qtra`` console script."""
-    parser = argparse.ArgumentParser(prog="qtra", description="Attitude control of quad tilt-rotor aircraft.")
+def _bad(message: str) -> qtra.QtraError:
+    """A bad-input error raised by the command line itself (exit 2)."""
+    return qtra.QtraError(message)
+
+
+def _read_gains(path: Path, controller: str) -> Gains:
+    """A gains file: ``qtra tune --out``'s (``{"controller", "gains", ...}``),
+    ``qtra reproduce``'s ``gains.json`` (controller -> gains) or a bare
+    ``{key: values}``."""
+    try:
+        data = json.loads(path.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise _bad(f"--gains {str(path)!r}: not a JSON file: {e}") from None
+    if not isinstance(data, dict):
+        raise _bad(f"--gains {str(path)!r}: must hold a JSON object, got {type(data).__name__}")
+    if isinstance(data.get("gains"), dict):
+        if data.get("controller", controller) != controller:
+            raise _bad(f"--gains {str(path)!r}: holds gains of {data['controller']!r}, not of {controller!r}")
+        data = data["gains"]
+    elif isinstance(data.get(controller), dict):
+        data = data[controller]
+    out: Gains = {}
+    for k, v in data.items():
+        try:
+            out[k] = np.asarray(v, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise _bad(f"--gains {str(path)!r}: gains[{k!r}] must be numbers, got {v!r}") from None
+    return out
+
+
+def _channels(v: npt.NDArray[np.float64]) -> str:
+    return "  ".join(f"{x:10.4g}" for x in v)
+
+
+def simulate(args: argparse.Namespace) -> int:
+    """``qtra simulate``: one run, its metrics, optionally a log and a figure."""
+    gains = _read_gains(args.gains, args.controller) if args.gains else None
+    kwargs: dict[str, Any] = {}
+    if args.allocator is not None:
+        # simulate(allocator=...) selects the rigid body's allocator; a build
+        # whose simulate has none says so instead of a TypeError.
+        if "allocator" not in inspect.signature(qtra.simulate).parameters:
+            raise _bad(f"--allocator {args.allocator!r}: this qtra's simulate has no allocator= option")
+        kwargs["allocator"] = args.allocator
+    res = qtra.simulate(
+        args.controller,
+        args.scenario,
+        plant=args.plant,
+        dt=args.dt,
+        duration=args.duration,
+        seed=args.seed,
+        gains=gains,
+        log=args.log,
+        **kwargs,
+    )
+    lines = [f"{res!r}", f"{'':22s}{'roll':>10s}  {'pitch':>10s}  {'yaw':>10s}"]
+    lines += [f"{name:22s}{_channels(res.metrics[name])}" for name in qtra.METRICS]
+    if args.log:
+        lines.append(f"log  : {args.log}")
+    if args.plot:
+        plot.attitude_figure([res]).savefig(args.plot, dpi=110)
+        lines.append(f"plot : {args.plot}")
+    print("\n".join(lines))
+    return 0
+
+
+def tune(args: argparse.Namespace) -> int:
+    """``qtra tune``: M-CBDCS on the closed-loop cost; the gains as JSON."""
+    if args.particles < 1:
+        raise _bad(f"--particles must be >= 1, got {args.particles}")
+    iterations = args.iterations
+    if args.evaluations is not None:
+        # M-CBDCS evaluates every particle once per iteration (the first
+        # iteration being the initial population).
+        if args.evaluations < args.particles:
+            raise _bad(f"--evaluations must be >= --particles ({args.particles}), got {args.evaluations}")
+        iterations = args.evaluations // args.particles
+    tr = qtra.tune(
+        args.controller,
+        tuple(args.scenarios),
+        particles=args.particles,
+        communities=args.communities,
+        iterations=iterations,
+        seed=args.seed,
+        threads=args.threads,
+        fitness=args.fitness,
+        progress=not args.quiet,
+    )
+    record = {
+        "controller": tr.controller,
+        "scenarios": list(args.scenarios),
+        "fitness": tr.fitness,
+        "best_fitness": tr.best_fitness,
+        "default_fitness": tr.default_fitness,
+        "evaluations": tr.evaluations,
+        "iterations": tr.iterations,
+        "seed": args.seed,
+        "gains": {k: v.tolist() for k, v in tr.gains.items()},
+    }
+    lines = [
+        f"qtra tune {tr.controller} on {', '.join(args.scenarios)}: fitness {tr.best_fitness:.6g} "
+        f"(start {tr.default_fitness:.6g}), {tr.evaluations} evaluations in {tr.elapsed:.1f} s",
+    ]
+    if args.out:
+        args.out.write_text(json.dumps(record, indent=2) + "\n")
+        lines.append(f"gains: {args.out} (qtra simulate {tr.controller} SCENARIO --gains {args.out})")
+    else:
+        lines.append(json.dumps(record["gains"]))
+    print("\n".join(lines))
+    return 0
+
+
+def montecarlo(args: argparse.Namespace) -> int:
+    """``qtra montecarlo``: runs with a perturbed inertia and their own noise
+    seeds; the success rate, and every run to CSV."""
+    if args.runs < 1:
+        raise _bad(f"--runs must be >= 1, got {args.runs}")
+    if not 0.0 <= args.spread < 1.0:
+        raise _bad(f"--spread must be in [0, 1), got {args.spread}")
+    gains = _read_gains(args.gains, args.controller) if args.gains else None
+    rng = np.random.default_rng(args.seed)
+    scale = rng.uniform(1 - args.spread, 1 + args.spread, args.runs)
+    seeds = rng.integers(0, 2**63, args.runs, dtype=np.uint64)
+    # Chunks only pace the progress line: every run is seeded on its own, so
+    # the results are the same bits as one batch.
+    chunk = max(1, -(-args.runs // 20))
+    bar = report.Progress(-(-args.runs // chunk), "montecarlo") if not args.quiet else None
+    late, iae = [], []
+    for i in range(0, args.runs, chunk):
+        b = qtra.simulate_many(
+            args.controller,
+            args.scenario,
+            plant=args.plant,
+            duration=args.duration,
+            seeds=seeds[i : i + chunk],
+            inertia_scale=scale[i : i + chunk],
+            gains=gains,
+            threads=args.threads,
+            after=args.after,
+        )
+        late.append(np.degrees(b.max_error_after))
+        iae.append(np.degrees(b.metrics["iae"]))
+        if bar:
+            bar.update(f"{min(i + chunk, args.runs)} runs")
+    late_deg, iae_deg = np.vstack(late), np.vstack(iae)
+    worst = late_deg.max(axis=1)
+    ok = worst < args.tolerance  # NaN (a diverged run) is a failure
+    lines = [
+        f"qtra montecarlo {args.controller} on {args.scenario} ({args.plant}): {args.runs} runs, "
+        f"inertia x U[{1 - args.spread:g}, {1 + args.spread:g}], seed {args.seed}",
+        f"success (every channel within {args.tolerance:g} deg for t >= {args.after:g} s): "
+        f"{int(ok.sum())}/{args.runs} = {100 * ok.mean():.1f} %",
+        f"worst late error, deg: median {np.nanmedian(worst):.4g}, max {np.max(worst):.4g}",
+        f"IAE summed over channels, deg*s: median {np.nanmedian(iae_deg.sum(axis=1)):.4g}",
+    ]
+    if args.out:
+        with args.out.open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["run", "seed", "inertia_scale", *(f"late_error_deg_{c}" for c in CHANNELS),
+                        *(f"iae_deg_s_{c}" for c in CHANNELS), "success"])
+            for r in range(args.runs):
+                w.writerow([r, int(seeds[r]), repr(float(scale[r])), *map(repr, late_deg[r].tolist()),
+                            *map(repr, iae_deg[r].tolist()), int(ok[r])])
+        lines.append(f"runs : {args.out}")
+    print("\n".join(lines))
+    return 0
+
+
+CHANNELS = ("roll", "pitch", "yaw")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="qtra",
+        description="Attitude control of quad tilt-rotor aircraft. Exit status: 0 done, 2 bad input, "
+        "1 a file the system refused, 70 a bug in qtra.",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="every controller on every scenario: figures, metrics, logs")
     rep.add_argument("--out", type=Path, default=Path("results"), help="output directory (default: results/)")
@@ -152,23 +342,79 @@ def main(argv: list[str] | None = None) -> int:
         default="json",
         help="MCAP message encoding: json (default) or cdr (ROS 2 messages: smaller, faster)",
     )
-    args = parser.parse_args(argv)
-    if args.command == "reproduce":
-        # One line each, by whose problem it is: bad input (a QtraError),
-        # the machine (an OSError: an unwritable --out, a full disk), or a
-        # bug in qtra (a RuntimeError from the binding: report it).
-        try:
-            return reproduce(args.out, quick=args.quick, tune=args.tune, log_encoding=args.log_encoding)
-        except qtra.QtraError as e:
-            print(f"qtra reproduce: {e}", file=sys.stderr)
-            return 1
-        except OSError as e:
-            print(f"qtra reproduce: cannot write the results: {e}", file=sys.stderr)
-            return 1
-        except RuntimeError as e:
-            print(f"qtra reproduce: {e}", file=sys.stderr)
-            return 70  # EX_SOFTWARE: an internal error
-    return 2
+
+    sim = sub.add_parser("simulate", help="one closed-loop run: metrics, and a log or a figure on request")
+    sim.add_argument("controller", metavar="CONTROLLER", help=f"one of: {', '.join(qtra.CONTROLLERS)}")
+    sim.add_argument("scenario", metavar="SCENARIO", help=f"one of: {', '.join(qtra.SCENARIOS)}")
+    sim.add_argument("--plant", default="nominal", help=f"one of: {', '.join(qtra.PLANTS)} (default: nominal)")
+    sim.add_argument(
+        "--allocator", default=None, help="the rigid body's allocator: fast or socp (default: simulate's)"
+    )
+    sim.add_argument("--gains", type=Path, metavar="FILE", help="gains JSON (qtra tune --out, or {key: values})")
+    sim.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
+    sim.add_argument("--dt", type=float, default=1e-3, help="step, s (default 0.001)")
+    sim.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    sim.add_argument("--log", type=Path, metavar="FILE", help="write the run as MCAP (open in Foxglove)")
+    sim.add_argument("--plot", type=Path, metavar="FILE", help="draw roll, pitch, yaw against the reference (PNG)")
+
+    tun = sub.add_parser("tune", help="M-CBDCS on a controller's gains (the closed-loop cost of TuningProblem)")
+    tun.add_argument("controller", metavar="CONTROLLER", help=f"one of: {', '.join(qtra.CONTROLLERS)}")
+    tun.add_argument("--scenarios", nargs="+", default=["step"], metavar="SCENARIO", help="default: step")
+    budget = tun.add_mutually_exclusive_group()
+    budget.add_argument("--iterations", type=int, default=60, help="iteration budget (default 60)")
+    budget.add_argument(
+        "--evaluations", type=int, default=None, help="evaluation budget instead: particles x (iterations + 1)"
+    )
+    tun.add_argument("--particles", type=int, default=40, help="swarm size (default 40)")
+    tun.add_argument("--communities", type=int, default=4, help="communities (default 4)")
+    tun.add_argument("--fitness", default="closed_loop", help="closed_loop (default) or eq28 (annsmc only)")
+    tun.add_argument("--seed", type=int, default=0, help="default 0; the same seed, the same gains")
+    tun.add_argument("--threads", type=int, default=None, help="worker threads (default: every core)")
+    tun.add_argument("--out", type=Path, metavar="FILE", help="write the result and gains as JSON")
+    tun.add_argument("--quiet", action="store_true", help="no progress line")
+
+    mc = sub.add_parser("montecarlo", help="many runs with perturbed inertia and noise seeds: the success rate")
+    mc.add_argument("controller", metavar="CONTROLLER", help=f"one of: {', '.join(qtra.CONTROLLERS)}")
+    mc.add_argument("scenario", metavar="SCENARIO", help=f"one of: {', '.join(qtra.SCENARIOS)}")
+    mc.add_argument("--runs", type=int, default=500, help="number of runs (default 500)")
+    mc.add_argument("--plant", default="nominal", help=f"one of: {', '.join(qtra.PLANTS)} (default: nominal)")
+    mc.add_argument("--after", type=float, default=3.0, help="success window starts here, s (default 3)")
+    mc.add_argument("--tolerance", type=float, default=0.5, help="success: within this many degrees (default 0.5)")
+    mc.add_argument("--spread", type=float, default=0.2, help="inertia off by U[1-spread, 1+spread] (default 0.2)")
+    mc.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run (default 10)")
+    mc.add_argument("--gains", type=Path, metavar="FILE", help="gains JSON (qtra tune --out, or {key: values})")
+    mc.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
+    mc.add_argument("--threads", type=int, default=None, help="worker threads (default: every core)")
+    mc.add_argument("--out", type=Path, metavar="FILE", help="write every run as CSV")
+    mc.add_argument("--quiet", action="store_true", help="no progress line")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``qtra`` console script."""
+    args = _parser().parse_args(argv)
+    commands: dict[str, Callable[[argparse.Namespace], int]] = {
+        "reproduce": lambda a: reproduce(a.out, quick=a.quick, tune=a.tune, log_encoding=a.log_encoding),
+        "simulate": simulate,
+        "tune": tune,
+        "montecarlo": montecarlo,
+    }
+    # One line each, by whose problem it is: bad input (a QtraError), the
+    # machine (an OSError: an unwritable --out, a missing --gains file), or a
+    # bug in qtra (a RuntimeError from the binding: report it).
+    try:
+        return commands[args.command](args)
+    except qtra.QtraError as e:
+        print(f"qtra {args.command}: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        # reproduce only writes; the others also read a --gains file.
+        what = "cannot write the results: " if args.command == "reproduce" else ""
+        print(f"qtra {args.command}: {what}{e}", file=sys.stderr)
+        return 1
+    except RuntimeError as e:
+        print(f"qtra {args.command}: {e}", file=sys.stderr)
+        return 70  # EX_SOFTWARE: an internal error
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@ EXAMPLE_OUTPUTS = {
     "bench_vs_numpy.py": [],
     "compare_allocators.py": ["compare_allocators.png"],
     "tune_annsmc.py": ["tune_annsmc.png"],
+    "tune_with_cma.py": [],
 }
 
 

@@ -264,8 +264,8 @@ def minimize(
 
 
 def tune(
-    controller: str,
-    scenarios: Sequence[str] = ("step",),
+    controller: str | TuningProblem,
+    scenarios: Sequence[str] | None = None,
     *,
     particles: int = 40,
     communities: int = 4,
@@ -278,8 +278,10 @@ def tune(
     """Tune a controller's gains with M-CBDCS (docs/MODEL.md §8).
 
     Args:
-        controller: a name from :data:`CONTROLLERS`.
-        scenarios: the scenarios the fitness flies (names from :data:`SCENARIOS`).
+        controller: a name from :data:`CONTROLLERS`, or a :class:`TuningProblem`,
+            whose cost (controller, scenarios, plant) is then the one minimised.
+        scenarios: the scenarios the fitness flies (names from :data:`SCENARIOS`);
+            None is ``("step",)`` for a name and must stay None for a problem.
         particles, communities: the swarm (n particles in q communities).
         iterations: the iteration budget.
         seed: the same seed gives the same result for any ``threads``.

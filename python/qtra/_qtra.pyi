@@ -234,8 +234,8 @@ class TuneResult:
     def elapsed(self) -> float: ...
 
 def tune(
-    controller: str,
-    scenarios: Sequence[str],
+    controller: str | TuningProblem,
+    scenarios: Sequence[str] | None,
     particles: int,
     communities: int,
     iterations: int,
@@ -267,6 +267,7 @@ class TuningProblem:
     def __call__(self, x: npt.ArrayLike) -> float: ...
     def evaluate(self, X: npt.ArrayLike, *, threads: int | None = None) -> npt.NDArray[np.float64]: ...
     def gains(self, x: npt.ArrayLike) -> dict[str, npt.NDArray[np.float64]]: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[str, list[str]], dict[str, str]]: ...
 
 def _guarded_panic() -> NoReturn:
     """Panics inside the binding's guard: the test suite's check that a bug

@@ -231,9 +231,17 @@ def tune(args: argparse.Namespace) -> int:
         if args.evaluations < args.particles:
             raise _bad(f"--evaluations must be >= --particles ({args.particles}), got {args.evaluations}")
         iterations = args.evaluations // args.particles
+    target: str | qtra.TuningProblem = args.controller
+    scenarios: tuple[str, ...] | None = tuple(args.scenarios)
+    if args.fitness == "eq28":
+        # eq (28) fits ANNSMC's networks to samples: no closed loop, no plant.
+        if args.plant != "nominal":
+            raise _bad(f"--plant {args.plant!r}: applies to --fitness closed_loop only")
+    else:
+        target, scenarios = qtra.TuningProblem(args.controller, tuple(args.scenarios), plant=args.plant), None
     tr = qtra.tune(
-        args.controller,
-        tuple(args.scenarios),
+        target,
+        scenarios,
         particles=args.particles,
         communities=args.communities,
         iterations=iterations,
@@ -245,6 +253,7 @@ def tune(args: argparse.Namespace) -> int:
     record = {
         "controller": tr.controller,
         "scenarios": list(args.scenarios),
+        "plant": args.plant,
         "fitness": tr.fitness,
         "best_fitness": tr.best_fitness,
         "default_fitness": tr.default_fitness,
@@ -365,6 +374,7 @@ def _parser() -> argparse.ArgumentParser:
     budget.add_argument(
         "--evaluations", type=int, default=None, help="evaluation budget instead: particles x (iterations + 1)"
     )
+    tun.add_argument("--plant", default="nominal", help=f"one of: {', '.join(qtra.PLANTS)} (default: nominal)")
     tun.add_argument("--particles", type=int, default=40, help="swarm size (default 40)")
     tun.add_argument("--communities", type=int, default=4, help="communities (default 4)")
     tun.add_argument("--fitness", default="closed_loop", help="closed_loop (default) or eq28 (annsmc only)")

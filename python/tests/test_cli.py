@@ -147,3 +147,17 @@ def test_the_allocator_option_reaches_simulate():
         assert p.returncode == 0, p.stderr
     else:
         assert p.returncode == 2 and "no allocator= option" in p.stderr, p.stderr
+
+
+def test_tune_on_the_rigid_body_minimises_that_problem(tmp_path):
+    out = tmp_path / "rb.json"
+    p = qtra_cli("tune", "smc_sat", "--plant", "rigid_body", "--iterations", 2, "--particles", 6, "--communities", 2,
+                 "--quiet", "--out", out)
+    assert p.returncode == 0, p.stderr
+    record = json.loads(out.read_text())
+    assert record["plant"] == "rigid_body"
+    problem = qtra.TuningProblem("smc_sat", ["step"], plant="rigid_body")
+    tr = qtra.tune(problem, particles=6, communities=2, iterations=2)
+    assert record["best_fitness"] == tr.best_fitness == problem(tr.x)
+    bad = qtra_cli("tune", "annsmc", "--fitness", "eq28", "--plant", "rigid_body")
+    assert bad.returncode == 2 and "--plant 'rigid_body': applies to --fitness closed_loop only" in bad.stderr

@@ -152,3 +152,36 @@ def test_bad_points_are_refused_naming_the_argument(call, match):
 def test_bad_problems_are_refused_naming_the_argument(args, kwargs, match):
     with pytest.raises(qtra.QtraError, match=match):
         qtra.TuningProblem(*args, **kwargs)
+
+
+def test_tune_of_a_problem_minimises_its_own_cost_plant_included():
+    p = qtra.TuningProblem("smc_sat", ["step"], plant="rigid_body")
+    tr = qtra.tune(p, particles=8, communities=2, iterations=2, seed=2)
+    assert tr.controller == "smc_sat" and tr.evaluations == 16
+    assert p(tr.x) == tr.best_fitness
+    # The nominal problem's tune is another run with another cost.
+    nominal = qtra.tune("smc_sat", particles=8, communities=2, iterations=2, seed=2)
+    assert qtra.TuningProblem("smc_sat", ["step"])(nominal.x) == nominal.best_fitness
+    assert nominal.best_fitness != tr.best_fitness
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda p: qtra.tune(p, ["step"]), "scenarios must be None when controller is a TuningProblem"),
+        (lambda p: qtra.tune(p, fitness="eq28"), "not a TuningProblem's cost"),
+        (lambda p: qtra.tune(3), "controller must be a name, one of: annsmc.*or a qtra.TuningProblem"),
+    ],
+)
+def test_tune_refuses_what_a_problem_already_fixes(call, match):
+    with pytest.raises(qtra.QtraError, match=match):
+        call(qtra.TuningProblem("smc", ["step"]))
+
+
+def test_a_problem_pickles_to_the_same_cost():
+    import pickle
+
+    p = qtra.TuningProblem("stsmc", ["step", "tracking"], plant="rigid_body")
+    q = pickle.loads(pickle.dumps(p))
+    assert repr(q) == repr(p) and q.names == p.names
+    assert q(p.x0) == p(p.x0)

@@ -39,14 +39,19 @@ pub fn closed_loop_cost(
 /// box-bounded function of a point (`docs/API.md`).
 #[pyclass(frozen, module = "qtra", name = "TuningProblem")]
 pub struct TuningProblem {
-    cost: ClosedLoopCost<AnyGains>,
-    kind: ControllerKind,
-    scenario_kinds: Vec<ScenarioKind>,
+    pub(crate) cost: ClosedLoopCost<AnyGains>,
+    pub(crate) kind: ControllerKind,
+    pub(crate) scenario_kinds: Vec<ScenarioKind>,
     names: Vec<String>,
     x0: Vec<f64>,
 }
 
 impl TuningProblem {
+    /// The scenarios' names, in order.
+    pub(crate) fn scenario_names(&self) -> Vec<&'static str> {
+        self.scenario_kinds.iter().map(|k| k.name()).collect()
+    }
+
     fn dim_(&self) -> usize {
         self.cost.space().dim()
     }
@@ -86,6 +91,9 @@ impl TuningProblem {
         Ok(values)
     }
 }
+
+/// `TuningProblem(controller, scenarios)`'s positional arguments.
+type NewArgs = (&'static str, Vec<&'static str>);
 
 /// A numpy shape as Python prints it: `(3,)`, `(2, 6)`, `()`.
 fn dims(shape: &[usize]) -> String {
@@ -222,6 +230,16 @@ impl TuningProblem {
             let g = self.cost.space().decode(&x)?;
             gains_dict(py, &g).map_err(|e| Error::Internal(e.to_string()))
         })
+    }
+
+    /// Pickles as its constructor's arguments (the cost is rebuilt, the same bits).
+    fn __getnewargs_ex__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(NewArgs, Bound<'py, PyDict>)> {
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("plant", self.cost.plant().name())?;
+        Ok(((self.kind.name(), self.scenario_names()), kwargs))
     }
 
     fn __repr__(&self) -> String {

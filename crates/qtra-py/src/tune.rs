@@ -18,6 +18,7 @@ use qtra_tune::{Budget, McbdcsSettings, Method, Observer, OptResult, ProgressLin
 use crate::args;
 use crate::error::{guard, Error};
 use crate::optim::count;
+use crate::problem::TuningProblem;
 use crate::sim::{controller_kind, gains_dict, scenario_names, shipped};
 
 /// `scenarios`: a non-empty sequence of scenario names (a bare str is refused).
@@ -59,8 +60,34 @@ pub fn tune<'py>(
     progress: &Bound<'py, PyAny>,
 ) -> Result<TuneResult, Error> {
     guard(|| {
-        let kind = controller_kind(controller)?;
-        let scenarios = self::scenarios(scenarios)?;
+        // A TuningProblem brings its own controller, scenarios and plant; a
+        // name flies the nominal plant on `scenarios` (default: step).
+        let problem = controller.cast::<TuningProblem>().ok().map(|p| p.get());
+        let (kind, scenarios) = match problem {
+            Some(p) => {
+                if !scenarios.is_none() {
+                    return Err(Error::Arg(format!(
+                        "scenarios must be None when controller is a TuningProblem (it flies its own, {:?}), got {}",
+                        p.scenario_names(),
+                        args::show(scenarios)
+                    )));
+                }
+                (p.kind, p.scenario_kinds.clone())
+            }
+            None => {
+                if !controller.is_instance_of::<PyString>() {
+                    return Err(Error::Arg(format!(
+                        "controller must be a name, one of: {}, or a qtra.TuningProblem; got {}",
+                        crate::sim::controller_names().join(", "),
+                        args::show(controller)
+                    )));
+                }
+                let kind = controller_kind(controller)?;
+                let scenarios =
+                    if scenarios.is_none() { vec![ScenarioKind::Step] } else { self::scenarios(scenarios)? };
+                (kind, scenarios)
+            }
+        };
         let particles = count("particles", particles, 100_000)? as usize;
         let communities = count("communities", communities, 100_000)? as usize;
         if communities > particles {
@@ -89,13 +116,26 @@ pub fn tune<'py>(
         };
         let (gains, best, default, run) = match fitness {
             "closed_loop" => {
-                // The cost of `qtra.TuningProblem(controller, scenarios)`, the same object.
-                let cost = crate::problem::closed_loop_cost(kind, &scenarios, PlantKind::Nominal)?;
-                let t =
-                    py.detach(|| qtra_tune::tuning::tune_with(&cost, method, budget, seed, threads, observers()))?;
+                // The problem's own cost, or the one `TuningProblem(controller, scenarios)` builds.
+                let own;
+                let cost = match problem {
+                    Some(p) => &p.cost,
+                    None => {
+                        own = crate::problem::closed_loop_cost(kind, &scenarios, PlantKind::Nominal)?;
+                        &own
+                    }
+                };
+                let t = py.detach(|| qtra_tune::tuning::tune_with(cost, method, budget, seed, threads, observers()))?;
                 (t.gains, t.cost.total, t.default_cost.total, t.run)
             }
             _ => {
+                if problem.is_some() {
+                    return Err(Error::Arg(
+                        "fitness 'eq28' fits ANNSMC's RBF networks to eq (28), not a TuningProblem's cost: \
+                         controller must be 'annsmc', got a TuningProblem"
+                            .into(),
+                    ));
+                }
                 let AnyGains::Annsmc(base) = shipped(kind) else {
                     return Err(Error::Arg(format!(
                         "fitness 'eq28' fits ANNSMC's RBF networks (eq 28): controller must be 'annsmc', got {}",

@@ -233,10 +233,7 @@ impl TuningProblem {
     }
 
     /// Pickles as its constructor's arguments (the cost is rebuilt, the same bits).
-    fn __getnewargs_ex__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(NewArgs, Bound<'py, PyDict>)> {
+    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<(NewArgs, Bound<'py, PyDict>)> {
         let kwargs = PyDict::new(py);
         kwargs.set_item("plant", self.cost.plant().name())?;
         Ok(((self.kind.name(), self.scenario_names()), kwargs))

@@ -5,6 +5,10 @@
 //! (ITAE plus chattering and saturation penalties over the scenarios), for
 //! any controller. `fitness="eq28"`: the supervised fitness of eq (28) on
 //! ANNSMC's networks (`qtra_tune::supervised`), annsmc only.
+//!
+//! `controller` is a name or a `TuningProblem` (`crate::problem`): the
+//! closed-loop run minimises that problem's own cost, and a name gets the
+//! cost `TuningProblem(controller, scenarios)` would build — one definition.
 
 use numpy::PyArray;
 use pyo3::prelude::*;

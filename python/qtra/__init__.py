@@ -43,6 +43,7 @@ from qtra._qtra import (
     QtraError,
     SimResult,
     TuneResult,
+    TuningProblem,
     __version__,
 )
 
@@ -62,6 +63,7 @@ __all__ = [
     "QtraError",
     "SimResult",
     "TuneResult",
+    "TuningProblem",
     "__version__",
     "allocate",
     "default_gains",
@@ -312,8 +314,8 @@ def minimize(
 
 
 def tune(
-    controller: str,
-    scenarios: Sequence[str] = ("step",),
+    controller: str | TuningProblem,
+    scenarios: Sequence[str] | None = None,
     *,
     particles: int = 40,
     communities: int = 4,
@@ -326,19 +328,10 @@ def tune(
     """Tune a controller's gains with M-CBDCS (docs/MODEL.md §8).
 
     Args:
-        controller: a name from :data:`CONTROLLERS`, or your own controller
-            written in Python (a :class:`Controller`: an object with
-            ``update(t, measured, reference)``, or a plain function with that
-            signature). The Rust loop calls it once per step and treats its
-            torque exactly like a built-in controller's (clamp, recording,
-            metrics, allocation on the rigid body, MCAP log);
-            ``SimResult.controller`` is then ``"python"``, ``gains`` must be
-            ``None``, and ``sliding``/``mu`` are NaN. An exception it raises
-            stops the run and propagates as itself; a result that is not 3
-            finite numbers raises :class:`QtraError` naming the step. A Rust
-            controller compiled in (docs/ADDING_A_CONTROLLER.md) is the fast
-            path: a Python call costs about a microsecond per step.
-        scenarios: the scenarios the fitness flies (names from :data:`SCENARIOS`).
+        controller: a name from :data:`CONTROLLERS`, or a :class:`TuningProblem`,
+            whose cost (controller, scenarios, plant) is then the one minimised.
+        scenarios: the scenarios the fitness flies (names from :data:`SCENARIOS`);
+            None is ``("step",)`` for a name and must stay None for a problem.
         particles, communities: the swarm (n particles in q communities).
         iterations: the iteration budget.
         seed: the same seed gives the same result for any ``threads``.

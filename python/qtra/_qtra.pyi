@@ -23,6 +23,7 @@ __all__ = [
     "QtraError",
     "SimResult",
     "TuneResult",
+    "TuningProblem",
     "__version__",
     "_guarded_panic",
     "allocate",
@@ -224,6 +225,8 @@ class TuneResult:
     @property
     def history(self) -> npt.NDArray[np.float64]: ...
     @property
+    def x(self) -> npt.NDArray[np.float64]: ...  # the best point of the search space
+    @property
     def evaluations(self) -> int: ...
     @property
     def iterations(self) -> int: ...
@@ -235,8 +238,8 @@ class TuneResult:
     def elapsed(self) -> float: ...
 
 def tune(
-    controller: str,
-    scenarios: Sequence[str],
+    controller: str | TuningProblem,
+    scenarios: Sequence[str] | None,
     particles: int,
     communities: int,
     iterations: int,
@@ -245,6 +248,30 @@ def tune(
     fitness: str,
     progress: bool,
 ) -> TuneResult: ...
+
+@final
+class TuningProblem:
+    """The closed-loop cost of qtra.tune as a box-bounded function of a point."""
+
+    def __new__(cls, controller: str, scenarios: Sequence[str], *, plant: str = "nominal") -> TuningProblem: ...
+    @property
+    def dim(self) -> int: ...
+    @property
+    def names(self) -> list[str]: ...
+    @property
+    def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    @property
+    def x0(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def controller(self) -> str: ...
+    @property
+    def scenarios(self) -> tuple[str, ...]: ...
+    @property
+    def plant(self) -> str: ...
+    def __call__(self, x: npt.ArrayLike) -> float: ...
+    def evaluate(self, X: npt.ArrayLike, *, threads: int | None = None) -> npt.NDArray[np.float64]: ...
+    def gains(self, x: npt.ArrayLike) -> dict[str, npt.NDArray[np.float64]]: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[str, list[str]], dict[str, str]]: ...
 
 def _guarded_panic() -> NoReturn:
     """Panics inside the binding's guard: the test suite's check that a bug

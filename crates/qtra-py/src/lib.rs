@@ -27,6 +27,7 @@ mod batch;
 mod error;
 mod faults;
 mod optim;
+mod problem;
 mod pyctl;
 mod sim;
 mod tune;
@@ -62,6 +63,7 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<optim::MinimizeResult>()?;
     m.add_function(wrap_pyfunction!(optim::minimize, m)?)?;
     m.add_class::<tune::TuneResult>()?;
+    m.add_class::<problem::TuningProblem>()?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::effectiveness, m)?)?;

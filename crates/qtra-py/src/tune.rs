@@ -5,22 +5,28 @@
 //! (ITAE plus chattering and saturation penalties over the scenarios), for
 //! any controller. `fitness="eq28"`: the supervised fitness of eq (28) on
 //! ANNSMC's networks (`qtra_tune::supervised`), annsmc only.
+//!
+//! `controller` is a name or a `TuningProblem` (`crate::problem`): the
+//! closed-loop run minimises that problem's own cost, and a name gets the
+//! cost `TuningProblem(controller, scenarios)` would build — one definition.
 
 use numpy::PyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString};
 
 use qtra_core::controller::AnyGains;
+use qtra_core::plant::PlantKind;
 use qtra_core::scenario::ScenarioKind;
 use qtra_tune::{Budget, McbdcsSettings, Method, Observer, OptResult, ProgressLine};
 
 use crate::args;
 use crate::error::{guard, Error};
 use crate::optim::count;
+use crate::problem::TuningProblem;
 use crate::sim::{controller_kind, gains_dict, scenario_names, shipped};
 
 /// `scenarios`: a non-empty sequence of scenario names (a bare str is refused).
-fn scenarios(obj: &Bound<'_, PyAny>) -> Result<Vec<ScenarioKind>, Error> {
+pub(crate) fn scenarios(obj: &Bound<'_, PyAny>) -> Result<Vec<ScenarioKind>, Error> {
     let list = scenario_names().join(", ");
     let bad = || Error::Arg(format!("scenarios must be a sequence of names from: {list}; got {}", args::show(obj)));
     if obj.is_instance_of::<PyString>() {
@@ -58,8 +64,34 @@ pub fn tune<'py>(
     progress: &Bound<'py, PyAny>,
 ) -> Result<TuneResult, Error> {
     guard(|| {
-        let kind = controller_kind(controller)?;
-        let scenarios = self::scenarios(scenarios)?;
+        // A TuningProblem brings its own controller, scenarios and plant; a
+        // name flies the nominal plant on `scenarios` (default: step).
+        let problem = controller.cast::<TuningProblem>().ok().map(|p| p.get());
+        let (kind, scenarios) = match problem {
+            Some(p) => {
+                if !scenarios.is_none() {
+                    return Err(Error::Arg(format!(
+                        "scenarios must be None when controller is a TuningProblem (it flies its own, {:?}), got {}",
+                        p.scenario_names(),
+                        args::show(scenarios)
+                    )));
+                }
+                (p.kind, p.scenario_kinds.clone())
+            }
+            None => {
+                if !controller.is_instance_of::<PyString>() {
+                    return Err(Error::Arg(format!(
+                        "controller must be a name, one of: {}, or a qtra.TuningProblem; got {}",
+                        crate::sim::controller_names().join(", "),
+                        args::show(controller)
+                    )));
+                }
+                let kind = controller_kind(controller)?;
+                let scenarios =
+                    if scenarios.is_none() { vec![ScenarioKind::Step] } else { self::scenarios(scenarios)? };
+                (kind, scenarios)
+            }
+        };
         let particles = count("particles", particles, 100_000)? as usize;
         let communities = count("communities", communities, 100_000)? as usize;
         if communities > particles {
@@ -88,11 +120,26 @@ pub fn tune<'py>(
         };
         let (gains, best, default, run) = match fitness {
             "closed_loop" => {
-                let t = py
-                    .detach(|| qtra_tune::tuning::tune(kind, &scenarios, method, budget, seed, threads, observers()))?;
+                // The problem's own cost, or the one `TuningProblem(controller, scenarios)` builds.
+                let own;
+                let cost = match problem {
+                    Some(p) => &p.cost,
+                    None => {
+                        own = crate::problem::closed_loop_cost(kind, &scenarios, PlantKind::Nominal)?;
+                        &own
+                    }
+                };
+                let t = py.detach(|| qtra_tune::tuning::tune_with(cost, method, budget, seed, threads, observers()))?;
                 (t.gains, t.cost.total, t.default_cost.total, t.run)
             }
             _ => {
+                if problem.is_some() {
+                    return Err(Error::Arg(
+                        "fitness 'eq28' fits ANNSMC's RBF networks to eq (28), not a TuningProblem's cost: \
+                         controller must be 'annsmc', got a TuningProblem"
+                            .into(),
+                    ));
+                }
                 let AnyGains::Annsmc(base) = shipped(kind) else {
                     return Err(Error::Arg(format!(
                         "fitness 'eq28' fits ANNSMC's RBF networks (eq 28): controller must be 'annsmc', got {}",
@@ -123,6 +170,10 @@ pub struct TuneResult {
     /// defaults for closed_loop, the shipped networks for eq28).
     #[pyo3(get)]
     default_fitness: f64,
+    /// The best point of the search space, (d,): for closed_loop a point of
+    /// `TuningProblem(controller, scenarios)`, for eq28 of the networks' space.
+    #[pyo3(get)]
+    x: Py<PyArray<f64, numpy::Ix1>>,
     /// Best fitness after each iteration.
     #[pyo3(get)]
     history: Py<PyArray<f64, numpy::Ix1>>,
@@ -158,6 +209,7 @@ impl TuneResult {
             best_fitness: best,
             default_fitness: default,
             history: PyArray::from_vec(py, run.history.iter().map(|h| h.best).collect()).unbind(),
+            x: PyArray::from_vec(py, run.x.clone()).unbind(),
             evaluations: run.evaluations,
             iterations: run.iterations,
             controller,

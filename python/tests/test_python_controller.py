@@ -101,3 +101,6 @@ def test_gains_with_a_python_controller_and_a_non_controller_are_qtra_errors():
         qtra.simulate(lambda t, y, r: np.zeros(3), "step", gains={"c": [1, 1, 1]})
     with pytest.raises(qtra.QtraError, match="controller must be a name"):
         qtra.simulate(42, "step")  # type: ignore[arg-type]
+    # A dict has a callable update(), but it is data, not a controller.
+    with pytest.raises(qtra.QtraError, match="controller must be a name"):
+        qtra.simulate({}, "step")  # type: ignore[arg-type]

@@ -32,8 +32,12 @@ use crate::error::Error;
 pub const NAME: &str = "python";
 
 /// `obj` as a Python controller, if it is one: its `update` method, or
-/// `obj` itself when it is a plain callable; and its `reset`, if any.
+/// `obj` itself when it is a plain callable; and its `reset`, if any. A dict
+/// or a set is data, not a controller, whatever its `update` method does.
 pub fn resolve<'py>(obj: &Bound<'py, PyAny>) -> Option<(Bound<'py, PyAny>, Option<Bound<'py, PyAny>>)> {
+    if obj.is_instance_of::<pyo3::types::PyDict>() || obj.is_instance_of::<pyo3::types::PySet>() {
+        return None;
+    }
     let reset = obj.getattr("reset").ok().filter(|r| r.is_callable());
     match obj.getattr("update") {
         Ok(update) if update.is_callable() => Some((update, reset)),

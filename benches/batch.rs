@@ -31,7 +31,7 @@ fn main() {
                     .map(|_| {
                         let t = Instant::now();
                         let r = run_batch(
-                            &gains,
+                            || gains.build(&params.inertia),
                             &params,
                             RUNS,
                             spec,

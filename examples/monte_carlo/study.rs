@@ -132,8 +132,9 @@ pub fn runs_of(
 ) -> Result<Vec<Run>, BatchError> {
     let params = Params::default();
     let spec = |i: usize| spec(i as u64);
+    let gains = gains.of(controller);
     let summaries = run_batch(
-        &gains.of(controller),
+        || gains.build(&params.inertia),
         &params,
         runs as usize,
         spec,

@@ -37,6 +37,7 @@ from qtra._qtra import (
     METRICS,
     PLANTS,
     SCENARIOS,
+    Aircraft,
     AllocResult,
     BatchResult,
     MinimizeResult,
@@ -55,6 +56,7 @@ __all__ = [
     "METRICS",
     "PLANTS",
     "SCENARIOS",
+    "Aircraft",
     "AllocResult",
     "BatchResult",
     "Controller",
@@ -117,6 +119,8 @@ def simulate(
     faults: Sequence[Mapping[str, object]] | None = None,
     log_encoding: Literal["json", "cdr"] = "json",
     allocator: Literal["fast", "socp"] | None = None,
+    aircraft: Aircraft | None = None,
+    model: Aircraft | None = None,
 ) -> SimResult:
     """Run one closed loop (docs/MODEL.md §4) and return every sample and the metrics.
 
@@ -142,6 +146,10 @@ def simulate(
             constrained optimum on clarabel). ``None`` means ``"fast"`` on the
             rigid body; the nominal plant has no rotors, and any allocator
             there raises :class:`QtraError`.
+        aircraft: the :class:`Aircraft` flown (``None``: ``Aircraft()``, Table 1).
+        model: the aircraft the controller believes it flies (its inertia is
+            the controller's nominal model; ``None``: the same as
+            ``aircraft``), for model-mismatch studies.
         dt: step h in seconds (default 1 ms, 1 kHz).
         duration: simulated time in seconds; N = round(duration/dt) samples.
         seed: seed of every random source (the sensor noise).
@@ -185,7 +193,7 @@ def simulate(
         ``metrics`` (name -> (3,) array, roll/pitch/yaw).
     """
     return _qtra.simulate(
-        controller, scenario, plant, dt, duration, seed, gains, log, faults, log_encoding, allocator
+        controller, scenario, plant, dt, duration, seed, gains, log, faults, log_encoding, allocator, aircraft, model
     )
 
 
@@ -202,6 +210,8 @@ def simulate_many(
     threads: int | None = None,
     after: float = 3.0,
     allocator: Literal["fast", "socp"] | None = None,
+    aircraft: Aircraft | None = None,
+    model: Aircraft | None = None,
 ) -> BatchResult:
     """Run many closed loops in parallel inside Rust (rayon, GIL released).
 
@@ -209,8 +219,8 @@ def simulate_many(
     diagonal by ``inertia_scale[i]`` (on top of the scenario's own scale; the
     controller keeps the nominal model). Either may be a single value, which
     is then shared by every run. Only metrics are kept, no trajectories.
-    ``allocator`` is as in :func:`simulate` (``None``: ``"fast"`` on the
-    rigid body; an error on the nominal plant).
+    ``allocator``, ``aircraft`` and ``model`` are as in :func:`simulate`
+    (the inertia scale multiplies the flown aircraft's, never the model's).
 
     Returns:
         A :class:`BatchResult`: ``metrics`` name -> (M, 3), and
@@ -220,7 +230,8 @@ def simulate_many(
         same results for any ``threads``.
     """
     return _qtra.simulate_many(
-        controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator
+        controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator,
+        aircraft, model,
     )
 
 
@@ -257,6 +268,7 @@ def allocate(
     *,
     method: str = "socp",
     failed_rotor: int | None = None,
+    aircraft: Aircraft | None = None,
 ) -> AllocResult:
     """Control allocation of the tilt-rotor (docs/MODEL.md §3).
 
@@ -266,20 +278,21 @@ def allocate(
             (the core's no-alloc pseudo-inverse with priority desaturation,
             the real-time fallback).
         failed_rotor: None or the index 0-3 of a rotor that produces nothing.
+        aircraft: whose rotors (``None``: ``Aircraft()``).
 
     Returns:
         An :class:`AllocResult` with ``thrusts`` (4,) N, ``tilts`` (4,) rad,
         ``achieved`` (4,) the wrench actually produced, ``undelivered`` (4,)
         and ``status`` (one of :data:`ALLOC_STATUS`).
     """
-    return _qtra.allocate(wrench, method, failed_rotor)
+    return _qtra.allocate(wrench, method, failed_rotor, aircraft)
 
 
-def effectiveness() -> dict[str, object]:
+def effectiveness(aircraft: Aircraft | None = None) -> dict[str, object]:
     """The effectiveness matrix (rows Fz, Mx, My, Mz, Fx; columns the rotors'
     vertical and horizontal thrust components), the rotor geometry and the
-    limits that allocation uses."""
-    return _qtra.effectiveness()
+    limits that allocation uses, for ``aircraft`` (``None``: ``Aircraft()``)."""
+    return _qtra.effectiveness(aircraft)
 
 
 def minimize(

@@ -17,6 +17,7 @@ __all__ = [
     "METRICS",
     "PLANTS",
     "SCENARIOS",
+    "Aircraft",
     "AllocResult",
     "BatchResult",
     "MinimizeResult",
@@ -139,6 +140,8 @@ def simulate(
     faults: Sequence[Mapping[str, object]] | None = None,
     log_encoding: Literal["json", "cdr"] | None = None,
     allocator: Literal["fast", "socp"] | None = None,
+    aircraft: Aircraft | None = None,
+    model: Aircraft | None = None,
 ) -> SimResult: ...
 def simulate_many(
     controller: str,
@@ -152,6 +155,8 @@ def simulate_many(
     threads: int | None,
     after: float,
     allocator: Literal["fast", "socp"] | None = None,
+    aircraft: Aircraft | None = None,
+    model: Aircraft | None = None,
 ) -> BatchResult: ...
 def default_gains(controller: str) -> dict[str, npt.NDArray[np.float64]]: ...
 def gain_parameters(controller: str) -> list[dict[str, Any]]: ...
@@ -176,8 +181,72 @@ class AllocResult:
     @property
     def failed_rotor(self) -> int | None: ...
 
-def allocate(wrench: npt.ArrayLike, method: str, failed_rotor: int | None) -> AllocResult: ...
-def effectiveness() -> dict[str, object]: ...
+def allocate(
+    wrench: npt.ArrayLike, method: str, failed_rotor: int | None, aircraft: Aircraft | None = None
+) -> AllocResult: ...
+def effectiveness(aircraft: Aircraft | None = None) -> dict[str, object]: ...
+
+@final
+class Aircraft:
+    """The physical parameters of the aircraft; ``Aircraft()`` is Table 1."""
+
+    def __new__(
+        cls,
+        *,
+        mass: float = 6.25,
+        ixx: float = 4.568,
+        iyy: float = 3.109,
+        izz: float = 2.796,
+        ixz: float = 0.028,
+        torque_limit: Sequence[float] | npt.ArrayLike = (12.0, 12.0, 4.0),
+        arm: Sequence[float] | npt.ArrayLike = (0.4, 0.4, 0.4),
+        k_thrust: float = 4e-05,
+        k_torque: float = 6.666666666666667e-07,
+        rotor_speed_min: float = 100.0,
+        rotor_speed_max: float = 900.0,
+        tilt_max: float = 0.2617993877991494,
+        tilt_rate_max: float = 2.0,
+        motor_tau: float = 0.02,
+        servo_tau: float = 0.05,
+        g: float = 9.81,
+    ) -> Aircraft: ...
+    def to_dict(self) -> dict[str, float | tuple[float, float, float]]: ...
+    @staticmethod
+    def from_dict(d: Mapping[str, object]) -> Aircraft: ...
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    @property
+    def mass(self) -> float: ...
+    @property
+    def ixx(self) -> float: ...
+    @property
+    def iyy(self) -> float: ...
+    @property
+    def izz(self) -> float: ...
+    @property
+    def ixz(self) -> float: ...
+    @property
+    def torque_limit(self) -> tuple[float, float, float]: ...
+    @property
+    def arm(self) -> tuple[float, float, float]: ...
+    @property
+    def k_thrust(self) -> float: ...
+    @property
+    def k_torque(self) -> float: ...
+    @property
+    def rotor_speed_min(self) -> float: ...
+    @property
+    def rotor_speed_max(self) -> float: ...
+    @property
+    def tilt_max(self) -> float: ...
+    @property
+    def tilt_rate_max(self) -> float: ...
+    @property
+    def motor_tau(self) -> float: ...
+    @property
+    def servo_tau(self) -> float: ...
+    @property
+    def g(self) -> float: ...
 
 @final
 class MinimizeResult:

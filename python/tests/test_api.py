@@ -27,10 +27,11 @@ def test_qtra_error_is_a_value_error():
 def test_simulate_signature_is_the_api_one():
     sig = inspect.signature(qtra.simulate)
     params = sig.parameters
-    # docs/API.md's parameters in its order; later ones are additions (faults=, log_encoding=, allocator=).
+    # docs/API.md's parameters in its order; later ones are additions.
     assert list(params)[:8] == ["controller", "scenario", "plant", "dt", "duration", "seed", "gains", "log"]
-    assert list(params)[8:] == ["faults", "log_encoding", "allocator"]
-    for name, default in [("faults", None), ("log_encoding", "json"), ("allocator", None)]:
+    assert list(params)[8:] == ["faults", "log_encoding", "allocator", "aircraft", "model"]
+    additions = [("faults", None), ("log_encoding", "json"), ("allocator", None), ("aircraft", None), ("model", None)]
+    for name, default in additions:
         assert params[name].kind is inspect.Parameter.KEYWORD_ONLY and params[name].default == default
     assert params["controller"].kind is inspect.Parameter.POSITIONAL_OR_KEYWORD
     for name, default in [("plant", "nominal"), ("dt", 1e-3), ("duration", 10.0), ("seed", 0),

@@ -33,22 +33,25 @@ thread_local! {
         const { RefCell::new([None, None, None, None, None]) };
 }
 
-/// `wrench` allocated by `kind` for the default aircraft with rotor
+/// `wrench` allocated by `kind` for the aircraft `params` with rotor
 /// `failed` out. The SOCP has the offline settings (a 100 ms time limit:
 /// outside a control loop, a busy machine should not turn an answer into a
-/// fallback).
-fn allocate_default(w: &Wrench, kind: AllocatorKind, failed: Option<usize>) -> Result<Allocation, Error> {
-    let params = Params::default();
+/// fallback); it is set up once per rotor configuration for the default
+/// aircraft, and per call for any other.
+fn allocate_for(params: &Params, w: &Wrench, kind: AllocatorKind, failed: Option<usize>) -> Result<Allocation, Error> {
     match kind {
         AllocatorKind::Fast => {
-            let fast = FastAllocator::new(Effectiveness::from_params(&params)?, Limits::from_params(&params)?, failed)?;
+            let fast = FastAllocator::new(Effectiveness::from_params(params)?, Limits::from_params(params)?, failed)?;
             Ok(fast.allocate(w)?)
+        }
+        AllocatorKind::Socp if *params != Params::default() => {
+            Ok(SocpAllocator::new(params, failed, SocpSettings::OFFLINE)?.allocate(w)?)
         }
         AllocatorKind::Socp => DEFAULT_SOCP.with(|cell| {
             let mut cache = cell.borrow_mut();
             let slot = &mut cache[failed.unwrap_or(ROTORS)];
             if slot.is_none() {
-                *slot = Some(SocpAllocator::new(&params, failed, SocpSettings::OFFLINE)?);
+                *slot = Some(SocpAllocator::new(params, failed, SocpSettings::OFFLINE)?);
             }
             Ok(slot.as_mut().expect("just built").allocate(w)?)
         }),
@@ -87,18 +90,21 @@ fn wrench(obj: &Bound<'_, PyAny>) -> Result<Wrench, Error> {
 
 /// One allocation; the arguments are those of `qtra.allocate` (`docs/API.md`).
 #[pyfunction]
+#[pyo3(signature = (wrench, method, failed_rotor, aircraft=None))]
 pub fn allocate<'py>(
     py: Python<'py>,
     wrench: &Bound<'py, PyAny>,
     method: &Bound<'py, PyAny>,
     failed_rotor: &Bound<'py, PyAny>,
+    aircraft: Option<&Bound<'py, PyAny>>,
 ) -> Result<AllocResult, Error> {
     guard(|| {
         let w = self::wrench(wrench)?;
         let method = args::choice("method", method, &METHODS)?;
         let failed = self::failed_rotor(failed_rotor)?;
+        let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
         let kind = AllocatorKind::from_name(method).expect("name taken from METHODS");
-        let allocation = allocate_default(&w, kind, failed)?;
+        let allocation = allocate_for(&params, &w, kind, failed)?;
         Ok(AllocResult::new(py, &allocation, method, failed))
     })
 }
@@ -162,9 +168,10 @@ impl AllocResult {
 
 /// The effectiveness matrix, rotor geometry and limits that allocation uses.
 #[pyfunction]
-pub fn effectiveness<'py>(py: Python<'py>) -> Result<Bound<'py, PyDict>, Error> {
+#[pyo3(signature = (aircraft=None))]
+pub fn effectiveness<'py>(py: Python<'py>, aircraft: Option<&Bound<'py, PyAny>>) -> Result<Bound<'py, PyDict>, Error> {
     guard(|| {
-        let params = Params::default();
+        let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
         let eff = Effectiveness::from_params(&params)?;
         let lim = Limits::from_params(&params)?;
         let internal = |e: PyErr| Error::Internal(e.to_string());

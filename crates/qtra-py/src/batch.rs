@@ -47,7 +47,7 @@ fn seeds(obj: &Bound<'_, PyAny>) -> Result<Vec<u64>, Error> {
 /// Runs `controller` on `scenario` once per (seed, inertia scale) pair; see
 /// `qtra.simulate_many`.
 #[pyfunction]
-#[pyo3(signature = (controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator=None))]
+#[pyo3(signature = (controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator=None, aircraft=None, model=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_many<'py>(
     py: Python<'py>,
@@ -62,6 +62,8 @@ pub fn simulate_many<'py>(
     threads: &Bound<'py, PyAny>,
     after: &Bound<'py, PyAny>,
     allocator: Option<&Bound<'py, PyAny>>,
+    aircraft: Option<&Bound<'py, PyAny>>,
+    model: Option<&Bound<'py, PyAny>>,
 ) -> Result<BatchResult, Error> {
     guard(|| {
         let kind = controller_kind(controller)?;
@@ -98,7 +100,8 @@ pub fn simulate_many<'py>(
         qtra_core::error::non_negative("after", after)?;
         let threads = args::threads(threads)?;
         let gains = gains_for(kind, gains)?;
-        let params = Params::default();
+        let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
+        let model = crate::aircraft::aircraft_arg("model", model, params)?.inertia;
         let base = Scenario::new(scenario_kind);
         cfg.validate(AnyPlant::new(plant, &params, &base)?.max_dt())?;
 
@@ -112,7 +115,15 @@ pub fn simulate_many<'py>(
         };
         let results: Vec<RunSummary> = py
             .detach(|| {
-                run_batch(&gains, &params, m, spec, |p, s| qtra_alloc::plant(plant, allocator, p, s), after, threads)
+                run_batch(
+                    || gains.build(&model),
+                    &params,
+                    m,
+                    spec,
+                    |p, s| qtra_alloc::plant(plant, allocator, p, s),
+                    after,
+                    threads,
+                )
             })
             .map_err(|e| match e {
                 BatchError::Input(e) => Error::Core(e),

@@ -21,6 +21,7 @@
 
 use pyo3::prelude::*;
 
+mod aircraft;
 mod alloc;
 mod args;
 mod batch;
@@ -59,6 +60,7 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::gain_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(sim::read_log, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
+    m.add_class::<aircraft::Aircraft>()?;
     m.add_class::<alloc::AllocResult>()?;
     m.add_class::<optim::MinimizeResult>()?;
     m.add_function(wrap_pyfunction!(optim::minimize, m)?)?;

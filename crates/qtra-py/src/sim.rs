@@ -11,7 +11,7 @@ use qtra_core::allocation::AllocStatus;
 use qtra_core::closed_loop::{SimConfig, Simulation, Sink};
 use qtra_core::controller::{AnyGains, ControllerKind, ParamSet};
 use qtra_core::metrics::MetricsAccumulator;
-use qtra_core::params::Params;
+use qtra_core::params::{Inertia, Params};
 use qtra_core::plant::{AnyPlant, Plant, PlantKind};
 use qtra_core::runner::{run, Trajectory};
 use qtra_core::scenario::{Scenario, ScenarioKind};
@@ -195,8 +195,10 @@ pub struct Job {
     pub gains: Option<AnyGains>,
     /// The case.
     pub scenario: Scenario,
-    /// Aircraft.
+    /// The aircraft flown (the plant).
     pub params: Params,
+    /// The inertia the controller believes (`model=`; the aircraft's by default).
+    pub model: Inertia,
     /// dt, duration, seed.
     pub config: SimConfig,
     /// Which plant.
@@ -292,6 +294,7 @@ pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimRes
             gains,
             scenario: Scenario::new(scenario_kind),
             params: Params::default(),
+            model: Params::default().inertia,
             config: info.config(),
             plant,
             allocator: None,
@@ -328,7 +331,7 @@ fn controller_arg<'py>(obj: &Bound<'py, PyAny>) -> Result<ControllerArg<'py>, Er
 /// (`docs/API.md`), all passed explicitly by the typed Python wrapper
 /// (`faults`, beyond docs/API.md, see [`crate::faults`]).
 #[pyfunction]
-#[pyo3(signature = (controller, scenario, plant, dt, duration, seed, gains, log, faults=None, log_encoding=None, allocator=None))]
+#[pyo3(signature = (controller, scenario, plant, dt, duration, seed, gains, log, faults=None, log_encoding=None, allocator=None, aircraft=None, model=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -343,6 +346,8 @@ pub fn simulate<'py>(
     faults: Option<&Bound<'py, PyAny>>,
     log_encoding: Option<&Bound<'py, PyAny>>,
     allocator: Option<&Bound<'py, PyAny>>,
+    aircraft: Option<&Bound<'py, PyAny>>,
+    model: Option<&Bound<'py, PyAny>>,
 ) -> Result<SimResult, Error> {
     guard(|| {
         let encoding = log_encoding_arg(log_encoding)?;
@@ -362,7 +367,9 @@ pub fn simulate<'py>(
             ControllerArg::Python(..) => (crate::pyctl::NAME, None),
         };
         let scenario = Scenario::new(scenario_kind);
-        let mut job = Job { controller: name, gains, scenario, params: Params::default(), config, plant, allocator };
+        let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
+        let model = crate::aircraft::aircraft_arg("model", model, params)?.inertia;
+        let mut job = Job { controller: name, gains, scenario, params, model, config, plant, allocator };
         if let Some(f) = faults {
             crate::faults::apply(f, job.config.dt, &mut job.scenario)?;
         }
@@ -393,7 +400,7 @@ pub fn simulate<'py>(
 /// The run of a built-in controller, GIL released.
 fn run_job(job: &Job) -> Result<Trajectory, qtra_core::Error> {
     let gains = job.gains.ok_or(qtra_core::Error::UnknownName { arg: "controller", expected: "a built-in" })?;
-    let controller = gains.build(&job.params.inertia)?;
+    let controller = gains.build(&job.model)?;
     let plant = qtra_alloc::plant(job.plant, job.allocator, &job.params, &job.scenario)?;
     run(controller, plant, &job.scenario, &job.params, job.config)
 }

@@ -24,8 +24,9 @@
 //!     config: SimConfig { duration: 1.0, seed: i as u64, ..SimConfig::default() },
 //! };
 //! let plant = |p: &Params, s: &Scenario| AnyPlant::new(PlantKind::Nominal, p, s);
-//! let one = run_batch(&gains, &params, 4, spec, plant, 0.5, Some(1))?;
-//! let two = run_batch(&gains, &params, 4, spec, plant, 0.5, Some(2))?;
+//! let controller = || gains.build(&params.inertia);
+//! let one = run_batch(controller, &params, 4, spec, plant, 0.5, Some(1))?;
+//! let two = run_batch(controller, &params, 4, spec, plant, 0.5, Some(2))?;
 //! for (a, b) in one.iter().zip(&two) {
 //!     assert_eq!(a.max_error_after.map(f64::to_bits), b.max_error_after.map(f64::to_bits));
 //!     assert!(a.max_error_after.iter().all(|e| *e < 0.01));
@@ -35,7 +36,7 @@
 #![warn(missing_docs)]
 
 use qtra_core::closed_loop::{Sample, SimConfig, Simulation, Sink};
-use qtra_core::controller::GainSet;
+use qtra_core::controller::Controller;
 use qtra_core::metrics::{Metrics, MetricsAccumulator};
 use qtra_core::model::angles;
 use qtra_core::params::Params;
@@ -128,16 +129,15 @@ pub fn pool_size(threads: Option<usize>) -> usize {
     threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
 }
 
-/// One closed-loop run of `gains` on `plant` as `spec` says, streamed into
-/// the metrics and a [`MaxErrorAfter`] from `after`.
-pub fn run_one<G: GainSet, P: Plant>(
-    gains: &G,
+/// One closed-loop run of `controller` on `plant` as `spec` says, streamed
+/// into the metrics and a [`MaxErrorAfter`] from `after`.
+pub fn run_one<C: Controller, P: Plant>(
+    controller: C,
+    plant: P,
     params: &Params,
     spec: &RunSpec,
-    plant: P,
     after: f64,
 ) -> Result<RunSummary, qtra_core::Error> {
-    let controller = gains.build(&params.inertia)?;
     let mut sim = Simulation::new(controller, plant, spec.scenario, params, spec.config)?;
     let mut sink = (
         MetricsAccumulator::new(&spec.scenario, spec.config.dt, sim.steps()),
@@ -147,7 +147,9 @@ pub fn run_one<G: GainSet, P: Plant>(
     Ok(RunSummary { metrics: sink.0.finish(), max_error_after: sink.1.max() })
 }
 
-/// `runs` closed loops of `gains`, run `i` as `spec(i)` says on the plant
+/// `runs` closed loops of the aircraft `params`, run `i` as `spec(i)` says,
+/// each with a fresh `controller()` (e.g. `|| gains.build(&model)`: the
+/// controller's model may differ from the aircraft) on the plant
 /// `plant(params, scenario)` builds, on `threads` threads (`None`: every
 /// core); results in run order.
 ///
@@ -156,8 +158,8 @@ pub fn run_one<G: GainSet, P: Plant>(
 /// return instead of using rayon's global pool: a global pool started
 /// before `os.fork()` would exist in the child only as a stale handle whose
 /// worker threads were not copied, and its first job would hang.
-pub fn run_batch<G, P, S, F>(
-    gains: &G,
+pub fn run_batch<C, K, P, S, F>(
+    controller: K,
     params: &Params,
     runs: usize,
     spec: S,
@@ -166,7 +168,8 @@ pub fn run_batch<G, P, S, F>(
     threads: Option<usize>,
 ) -> Result<Vec<RunSummary>, BatchError>
 where
-    G: GainSet,
+    C: Controller,
+    K: Fn() -> Result<C, qtra_core::Error> + Sync,
     P: Plant,
     S: Fn(usize) -> RunSpec + Sync,
     F: Fn(&Params, &Scenario) -> Result<P, qtra_core::Error> + Sync,
@@ -177,7 +180,7 @@ where
         .map_err(|e| BatchError::ThreadPool(e.to_string()))?;
     let one = |i: usize| {
         let s = spec(i);
-        run_one(gains, params, &s, plant(params, &s.scenario)?, after)
+        run_one(controller()?, plant(params, &s.scenario)?, params, &s, after)
     };
     Ok(pool.install(|| (0..runs).into_par_iter().map(one).collect::<Result<Vec<_>, _>>())?)
 }
@@ -212,11 +215,13 @@ mod tests {
             let m = r.metrics.values.as_flattened().iter().chain(&r.max_error_after);
             m.map(|v| v.to_bits()).collect::<Vec<u64>>()
         };
-        let batch = run_batch(&g, &params, 7, spec, nominal, 1.0, Some(2)).unwrap();
-        let serial = run_batch(&g, &params, 7, spec, nominal, 1.0, Some(1)).unwrap();
+        let controller = || g.build(&params.inertia);
+        let batch = run_batch(controller, &params, 7, spec, nominal, 1.0, Some(2)).unwrap();
+        let serial = run_batch(controller, &params, 7, spec, nominal, 1.0, Some(1)).unwrap();
         for (i, r) in batch.iter().enumerate() {
             let s = spec(i);
-            let alone = run_one(&g, &params, &s, nominal(&params, &s.scenario).unwrap(), 1.0).unwrap();
+            let alone =
+                run_one(controller().unwrap(), nominal(&params, &s.scenario).unwrap(), &params, &s, 1.0).unwrap();
             assert_eq!(bits(r), bits(&alone), "run {i} against itself alone");
             assert_eq!(bits(r), bits(&serial[i]), "run {i} on 1 thread");
             assert_ne!(r.max_error_after, [0.0; 3], "the window saw samples");
@@ -256,7 +261,7 @@ mod tests {
         let params = Params::default();
         let mut g = AnyGains::default_for(ControllerKind::Smc);
         qtra_core::controller::ParamSet::set(&mut g, "c", &[0.0, 1.0, 1.0]).unwrap();
-        let e = run_batch(&g, &params, 3, spec, nominal, 0.0, Some(1)).unwrap_err();
+        let e = run_batch(|| g.build(&params.inertia), &params, 3, spec, nominal, 0.0, Some(1)).unwrap_err();
         assert_eq!(e.to_string(), "c[0] must be finite and > 0, got 0");
     }
 }

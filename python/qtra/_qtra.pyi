@@ -322,7 +322,9 @@ def tune(
 class TuningProblem:
     """The closed-loop cost of qtra.tune as a box-bounded function of a point."""
 
-    def __new__(cls, controller: str, scenarios: Sequence[str], *, plant: str = "nominal") -> TuningProblem: ...
+    def __new__(
+        cls, controller: str, scenarios: Sequence[str], *, plant: str = "nominal", aircraft: Aircraft | None = None
+    ) -> TuningProblem: ...
     @property
     def dim(self) -> int: ...
     @property

@@ -106,3 +106,14 @@ def test_an_aircraft_that_is_not_one_is_a_qtra_error(call):
             qtra.effectiveness(aircraft=object())  # type: ignore[arg-type]
     with pytest.raises(qtra.QtraError, match=r"model must be a qtra\.Aircraft or None"):
         qtra.simulate("smc", "step", model=1.0)  # type: ignore[arg-type]
+
+
+def test_a_tuning_problem_flies_its_aircraft_and_pickles_with_it():
+    heavy = qtra.Aircraft(ixx=6.0, iyy=4.0, izz=3.5)
+    p = qtra.TuningProblem("smc_sat", ["step"], aircraft=heavy)
+    q = qtra.TuningProblem("smc_sat", ["step"])
+    assert p(p.x0) != q(q.x0)
+    back = pickle.loads(pickle.dumps(p))
+    assert back(back.x0) == p(p.x0)
+    with pytest.raises(qtra.QtraError, match=r"aircraft must be a qtra\.Aircraft or None"):
+        qtra.TuningProblem("smc_sat", ["step"], aircraft="heavy")  # type: ignore[arg-type]

@@ -15,6 +15,7 @@ use pyo3::types::{PyDict, PyTuple};
 use rayon::prelude::*;
 
 use qtra_core::controller::{AnyGains, ControllerKind};
+use qtra_core::params::Params;
 use qtra_core::plant::PlantKind;
 use qtra_core::scenario::ScenarioKind;
 use qtra_tune::tuning::{ClosedLoopCost, GainSpace};
@@ -26,13 +27,14 @@ use crate::sim::{controller_kind, gains_dict, plant_kind, shipped};
 
 /// The one closed-loop cost of `qtra.tune` and `qtra.TuningProblem`: the
 /// controller's declared search space over its core defaults, `scenarios`,
-/// 10 s at 1 kHz, noise seed 0, on `plant`.
+/// 10 s at 1 kHz, noise seed 0, on `plant` of the aircraft `params`.
 pub fn closed_loop_cost(
     kind: ControllerKind,
     scenarios: &[ScenarioKind],
     plant: PlantKind,
+    params: Params,
 ) -> Result<ClosedLoopCost<AnyGains>, Error> {
-    Ok(ClosedLoopCost::new(GainSpace::new(kind)?, scenarios)?.with_plant(plant)?)
+    Ok(ClosedLoopCost::new(GainSpace::new(kind)?, scenarios)?.with_plant(plant)?.with_params(params)?)
 }
 
 /// The closed-loop cost of a controller's gains over scenarios, as a
@@ -106,11 +108,12 @@ fn dims(shape: &[usize]) -> String {
 #[pymethods]
 impl TuningProblem {
     #[new]
-    #[pyo3(signature = (controller, scenarios, *, plant = None), text_signature = "(controller, scenarios, *, plant='nominal')")]
+    #[pyo3(signature = (controller, scenarios, *, plant = None, aircraft = None), text_signature = "(controller, scenarios, *, plant='nominal', aircraft=None)")]
     fn new(
         controller: &Bound<'_, PyAny>,
         scenarios: &Bound<'_, PyAny>,
         plant: Option<&Bound<'_, PyAny>>,
+        aircraft: Option<&Bound<'_, PyAny>>,
     ) -> Result<Self, Error> {
         guard(|| {
             let kind = controller_kind(controller)?;
@@ -119,7 +122,8 @@ impl TuningProblem {
                 None => PlantKind::Nominal,
                 Some(p) => plant_kind(p)?,
             };
-            let cost = closed_loop_cost(kind, &scenario_kinds, plant)?;
+            let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
+            let cost = closed_loop_cost(kind, &scenario_kinds, plant, params)?;
             let names = cost.space().names();
             let x0 = cost.space().encode(&shipped(kind));
             Ok(TuningProblem { cost, kind, scenario_kinds, names, x0 })
@@ -236,6 +240,7 @@ impl TuningProblem {
     fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<(NewArgs, Bound<'py, PyDict>)> {
         let kwargs = PyDict::new(py);
         kwargs.set_item("plant", self.cost.plant().name())?;
+        kwargs.set_item("aircraft", crate::aircraft::Aircraft { params: *self.cost.params() })?;
         Ok(((self.kind.name(), self.scenario_names()), kwargs))
     }
 

@@ -15,6 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString};
 
 use qtra_core::controller::AnyGains;
+use qtra_core::params::Params;
 use qtra_core::plant::PlantKind;
 use qtra_core::scenario::ScenarioKind;
 use qtra_tune::{Budget, McbdcsSettings, Method, Observer, OptResult, ProgressLine};
@@ -125,7 +126,8 @@ pub fn tune<'py>(
                 let cost = match problem {
                     Some(p) => &p.cost,
                     None => {
-                        own = crate::problem::closed_loop_cost(kind, &scenarios, PlantKind::Nominal)?;
+                        own =
+                            crate::problem::closed_loop_cost(kind, &scenarios, PlantKind::Nominal, Params::default())?;
                         &own
                     }
                 };

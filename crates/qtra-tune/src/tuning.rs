@@ -261,6 +261,25 @@ impl<G: GainSet> ClosedLoopCost<G> {
         Ok(self)
     }
 
+    /// Flies every evaluation on the aircraft `params` (default Table 1),
+    /// its controller built on that aircraft's inertia.
+    pub fn with_params(mut self, params: Params) -> Result<Self, Error> {
+        params.validate()?;
+        let probe = &self.scenarios[0];
+        let max_dt = match self.plant {
+            PlantKind::Nominal => NominalPlant::new(&params, probe)?.max_dt(),
+            PlantKind::RigidBody => RigidBodyPlant::new(&params, probe)?.max_dt(),
+        };
+        self.config.validate(max_dt)?;
+        self.params = params;
+        Ok(self)
+    }
+
+    /// The aircraft every evaluation flies.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
     /// The plant every evaluation flies.
     pub fn plant(&self) -> PlantKind {
         self.plant

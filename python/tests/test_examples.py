@@ -29,6 +29,7 @@ EXAMPLE_OUTPUTS = {
     "compare_allocators.py": ["compare_allocators.png"],
     "tune_annsmc.py": ["tune_annsmc.png"],
     "tune_with_cma.py": [],
+    "own_controller.py": ["own_controller.png"],
 }
 
 

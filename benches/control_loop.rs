@@ -105,6 +105,7 @@ fn rk4_rigid_body(c: &mut Criterion) {
         servo_tau: params.servo_tau,
         tilt_rate_max: params.tilt_rate_max,
         failed: None,
+        rotor_inertia: params.rotor_inertia,
         disturbance: |t| scenario.disturbance_at(t),
     };
     plant.step(0.0, &u, 1e-3);

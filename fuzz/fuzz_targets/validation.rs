@@ -27,6 +27,7 @@ fuzz_target!(|data: &[u8]| {
         tilt_rate_max: v[17],
         motor_tau: v[18],
         servo_tau: v[18],
+        rotor_inertia: 0.0,
     };
     let ok = p.validate().is_ok();
     let s = Scenario::new(ScenarioKind::Step);

@@ -117,3 +117,20 @@ def test_a_tuning_problem_flies_its_aircraft_and_pickles_with_it():
     assert back(back.x0) == p(p.x0)
     with pytest.raises(qtra.QtraError, match=r"aircraft must be a qtra\.Aircraft or None"):
         qtra.TuningProblem("smc_sat", ["step"], aircraft="heavy")  # type: ignore[arg-type]
+
+
+def test_rotor_inertia_adds_the_rotor_torques_on_the_rigid_body_only():
+    spun = qtra.Aircraft(rotor_inertia=2e-4)
+    assert spun.rotor_inertia == 2e-4 and qtra.Aircraft().rotor_inertia == 0.0
+    with pytest.raises(qtra.QtraError, match="Aircraft: rotor_inertia must be finite and >= 0, got -1"):
+        qtra.Aircraft(rotor_inertia=-1.0)
+    # The nominal model has no rotors.
+    a = qtra.simulate("smc_sat", "tracking", duration=2.0)
+    b = qtra.simulate("smc_sat", "tracking", duration=2.0, aircraft=spun)
+    np.testing.assert_array_equal(a.state, b.state)
+    # The truth plant feels them: yaw above all, where they are as large as the authority.
+    a = qtra.simulate("smc_sat", "tracking", plant="rigid_body", duration=2.0)
+    b = qtra.simulate("smc_sat", "tracking", plant="rigid_body", duration=2.0, aircraft=spun)
+    dev = np.abs(a.state - b.state).max(axis=0)
+    assert dev[4] > 1e-6, dev
+    np.testing.assert_array_equal(a.rotor_speed_cmd.shape, b.rotor_speed_cmd.shape)

@@ -6,7 +6,7 @@
 //! coefficient, actuator ranges and lags) is **not in the paper**: these are
 //! the project's choices, marked as such on each field.
 
-use crate::error::{finite, positive, positive_all, Error};
+use crate::error::{finite, non_negative, positive, positive_all, Error};
 use crate::{Mat3, Vec3};
 
 /// Inertia tensor, aircraft convention (symmetric about the x–z plane,
@@ -110,6 +110,10 @@ pub struct Params {
     pub motor_tau: f64,
     /// Tilt servo time constant, s. Project choice.
     pub servo_tau: f64,
+    /// Each rotor's moment of inertia J_r about its spin axis (rotor and
+    /// motor bell), kg·m²; its gyroscopic, spin-up and tilt-precession
+    /// torques act on the rigid body (`docs/MODEL.md` §3). 0 leaves them out.
+    pub rotor_inertia: f64,
 }
 
 impl Default for Params {
@@ -128,6 +132,7 @@ impl Default for Params {
             tilt_rate_max: 2.0,
             motor_tau: 0.02,
             servo_tau: 0.05,
+            rotor_inertia: 0.0,
         }
     }
 }
@@ -154,6 +159,7 @@ impl Params {
         positive("tilt_rate_max", self.tilt_rate_max)?;
         positive("motor_tau", self.motor_tau)?;
         positive("servo_tau", self.servo_tau)?;
+        non_negative("rotor_inertia", self.rotor_inertia)?;
         Ok(())
     }
 }

@@ -129,6 +129,7 @@ proptest! {
             k_thrust: v[12] * 1e-5, k_torque: v[13] * 1e-7,
             rotor_speed_min: v[14] * 10.0, rotor_speed_max: v[15] * 30.0,
             tilt_max: v[16] / 20.0, tilt_rate_max: v[17], motor_tau: v[18] / 100.0, servo_tau: v[18] / 50.0,
+            rotor_inertia: 0.0,
         };
         let ok = p.validate().is_ok();
         let scenario = Scenario::new(ScenarioKind::Step);

@@ -12,7 +12,7 @@ use crate::args;
 use crate::error::Error;
 
 /// The fields, in constructor order: Python name and unit.
-const FIELDS: [(&str, &str); 16] = [
+const FIELDS: [(&str, &str); 17] = [
     ("mass", "kg"),
     ("ixx", "kg·m²"),
     ("iyy", "kg·m²"),
@@ -28,6 +28,7 @@ const FIELDS: [(&str, &str); 16] = [
     ("tilt_rate_max", "rad/s"),
     ("motor_tau", "s"),
     ("servo_tau", "s"),
+    ("rotor_inertia", "kg·m²"),
     ("g", "m/s²"),
 ];
 
@@ -76,11 +77,11 @@ impl Aircraft {
     #[new]
     #[pyo3(signature = (*, mass=None, ixx=None, iyy=None, izz=None, ixz=None, torque_limit=None, arm=None,
         k_thrust=None, k_torque=None, rotor_speed_min=None, rotor_speed_max=None, tilt_max=None,
-        tilt_rate_max=None, motor_tau=None, servo_tau=None, g=None),
+        tilt_rate_max=None, motor_tau=None, servo_tau=None, rotor_inertia=None, g=None),
         text_signature = "(*, mass=6.25, ixx=4.568, iyy=3.109, izz=2.796, ixz=0.028, torque_limit=(12.0, 12.0, 4.0), \
         arm=(0.4, 0.4, 0.4), k_thrust=4e-05, k_torque=6.666666666666667e-07, rotor_speed_min=100.0, \
         rotor_speed_max=900.0, tilt_max=0.2617993877991494, tilt_rate_max=2.0, motor_tau=0.02, servo_tau=0.05, \
-        g=9.81)")]
+        rotor_inertia=0.0, g=9.81)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mass: Option<&Bound<'_, PyAny>>,
@@ -98,6 +99,7 @@ impl Aircraft {
         tilt_rate_max: Option<&Bound<'_, PyAny>>,
         motor_tau: Option<&Bound<'_, PyAny>>,
         servo_tau: Option<&Bound<'_, PyAny>>,
+        rotor_inertia: Option<&Bound<'_, PyAny>>,
         g: Option<&Bound<'_, PyAny>>,
     ) -> Result<Self, Error> {
         let d = Params::default();
@@ -126,6 +128,7 @@ impl Aircraft {
             tilt_rate_max: real("tilt_rate_max", tilt_rate_max, d.tilt_rate_max)?,
             motor_tau: real("motor_tau", motor_tau, d.motor_tau)?,
             servo_tau: real("servo_tau", servo_tau, d.servo_tau)?,
+            rotor_inertia: real("rotor_inertia", rotor_inertia, d.rotor_inertia)?,
         };
         p.validate().map_err(refused)?;
         // The rigid body's geometry must allocate a hover: the effectiveness
@@ -175,6 +178,7 @@ impl Aircraft {
             get("tilt_rate_max").as_ref(),
             get("motor_tau").as_ref(),
             get("servo_tau").as_ref(),
+            get("rotor_inertia").as_ref(),
             get("g").as_ref(),
         )
     }
@@ -257,6 +261,10 @@ impl Aircraft {
         self.params.servo_tau
     }
     #[getter]
+    fn rotor_inertia(&self) -> f64 {
+        self.params.rotor_inertia
+    }
+    #[getter]
     fn g(&self) -> f64 {
         self.params.g
     }
@@ -281,6 +289,7 @@ impl Aircraft {
             "tilt_rate_max" => p.tilt_rate_max,
             "motor_tau" => p.motor_tau,
             "servo_tau" => p.servo_tau,
+            "rotor_inertia" => p.rotor_inertia,
             _ => p.g,
         };
         Ok(v.into_pyobject(py)?.into_any())

@@ -29,8 +29,23 @@
 //! The commands are inside the limits, so speed and angle limits hold; the
 //! servo rate limit acts in the dynamics. Translation is not simulated: the
 //! plant is the attitude of a hovering aircraft, and the allocation keeps the
-//! net horizontal force at zero. Rotor gyroscopic and spin-up torques are left
-//! out.
+//! net horizontal force at zero.
+//!
+//! **Rotor inertia** (J_r = `Params::rotor_inertia`, 0 by default): rotor i's
+//! angular momentum h_i = J_r·s_i·ω_i·a_i about its tilted axis
+//! a_i = (−sin γ_i, 0, cos γ_i) adds to the body's, so the torque on the body
+//! gains −ω × Σh_i (gyroscopic) and −Σḣ_i, ḣ_i = J_r·s_i·(ω̇_i·a_i +
+//! ω_i·γ̇_i·∂a_i/∂γ) (spin-up reaction and tilt precession), with ω̇_i and γ̇_i
+//! the actuator rates of the same RK4 stage:
+//!
+//! ```text
+//! I ω̇ = τ − ω × (Iω + Σh_i) − Σḣ_i
+//! ```
+//!
+//! τ's drag term −s_i·k_Q·ω_i²·a_i is the aerodynamic torque on the rotor,
+//! passed to the body through the motor; the motor torque itself is
+//! internal. With J_r = 0 the extra term is skipped and the plant is exactly
+//! the one above.
 //!
 //! A failed rotor (see [`RigidBodyPlant::fail_rotor`]) produces no thrust
 //! from then on; the allocator is told and redistributes over the other three.
@@ -40,7 +55,9 @@
 
 use nalgebra::SVector;
 
-use crate::allocation::{actuator_commands, Allocator, Effectiveness, FastAllocator, Limits, Vars, Wrench, ROTORS};
+use crate::allocation::{
+    actuator_commands, Allocator, Effectiveness, FastAllocator, Limits, Vars, Wrench, ROTORS, SPIN,
+};
 use crate::error::Error;
 use crate::integrate::{rk4_step, Dynamics};
 use crate::model::{interleave, NominalModel};
@@ -108,6 +125,9 @@ pub struct RigidBodyDynamics<'a, F: Fn(f64) -> Vec3> {
     pub tilt_rate_max: f64,
     /// A rotor that produces no thrust.
     pub failed: Option<usize>,
+    /// J_r, each rotor's inertia about its spin axis, kg·m² (0: no rotor
+    /// gyroscopic, spin-up or precession torque).
+    pub rotor_inertia: f64,
     /// d(t), rad/s², at the RK4 stage times.
     pub disturbance: F,
 }
@@ -129,6 +149,33 @@ impl<F: Fn(f64) -> Vec3> RigidBodyDynamics<'_, F> {
         }
         v
     }
+
+    /// The torque the spinning rotors put on the body, besides their thrust
+    /// and drag (`docs/MODEL.md` §3): with h_i = J_r·s_i·ω_i·a_i(γ_i) each
+    /// rotor's angular momentum in body axes,
+    /// −ω × Σh_i (gyroscopic) − Σ J_r·s_i·(ω̇_i·a_i + ω_i·γ̇_i·∂a_i/∂γ)
+    /// (spin-up and tilt precession), from this state's rotor speeds and
+    /// tilts and their rates `dx`. A failed rotor carries no momentum.
+    #[inline]
+    pub fn rotor_torque(&self, x: &RigidBodyState, dx: &RigidBodyState) -> Vec3 {
+        let omega = Vec3::new(x[3], x[4], x[5]);
+        let mut h = Vec3::zeros();
+        let mut h_dot = Vec3::zeros();
+        for i in 0..ROTORS {
+            if Some(i) == self.failed {
+                continue;
+            }
+            let (sg, cg) = libm::sincos(x[TILT + i]);
+            // a_i = (−sin γ, 0, cos γ); ∂a_i/∂γ = (−cos γ, 0, −sin γ).
+            let axis = Vec3::new(-sg, 0.0, cg);
+            let turn = Vec3::new(-cg, 0.0, -sg);
+            let js = self.rotor_inertia * SPIN[i];
+            let (w, w_dot, g_dot) = (x[SPEED + i], dx[SPEED + i], dx[TILT + i]);
+            h += axis * (js * w);
+            h_dot += axis * (js * w_dot) + turn * (js * w * g_dot);
+        }
+        -omega.cross(&h) - h_dot
+    }
 }
 
 impl<F: Fn(f64) -> Vec3> Dynamics<14> for RigidBodyDynamics<'_, F> {
@@ -138,21 +185,25 @@ impl<F: Fn(f64) -> Vec3> Dynamics<14> for RigidBodyDynamics<'_, F> {
     fn derivative(&self, t: f64, x: &RigidBodyState, cmd: &Commands) -> RigidBodyState {
         let omega = Vec3::new(x[3], x[4], x[5]);
         let angles = euler_rates(x[0], x[1], &omega);
-        let w = self.eff.wrench(&self.thrust_components(x));
-        let torque = Vec3::new(w[1], w[2], w[3]);
-        let acc = self.model.angular_acceleration(&omega, &torque, &(self.disturbance)(t));
         let mut dx = RigidBodyState::zeros();
+        // The actuators first: the rotor torque needs their rates.
+        for i in 0..ROTORS {
+            dx[SPEED + i] = (cmd[i] - x[SPEED + i]) / self.motor_tau;
+            let rate = (cmd[ROTORS + i] - x[TILT + i]) / self.servo_tau;
+            dx[TILT + i] = rate.clamp(-self.tilt_rate_max, self.tilt_rate_max);
+        }
+        let w = self.eff.wrench(&self.thrust_components(x));
+        let mut torque = Vec3::new(w[1], w[2], w[3]);
+        if self.rotor_inertia != 0.0 {
+            torque += self.rotor_torque(x, &dx);
+        }
+        let acc = self.model.angular_acceleration(&omega, &torque, &(self.disturbance)(t));
         dx[0] = angles[0];
         dx[1] = angles[1];
         dx[2] = angles[2];
         dx[3] = acc[0];
         dx[4] = acc[1];
         dx[5] = acc[2];
-        for i in 0..ROTORS {
-            dx[SPEED + i] = (cmd[i] - x[SPEED + i]) / self.motor_tau;
-            let rate = (cmd[ROTORS + i] - x[TILT + i]) / self.servo_tau;
-            dx[TILT + i] = rate.clamp(-self.tilt_rate_max, self.tilt_rate_max);
-        }
         dx
     }
 }
@@ -301,6 +352,7 @@ impl<A: Allocator> RigidBodyPlant<A> {
             servo_tau: self.params.servo_tau,
             tilt_rate_max: self.params.tilt_rate_max,
             failed: self.failed,
+            rotor_inertia: self.params.rotor_inertia,
             disturbance: move |t| scenario.disturbance_at(t),
         }
     }

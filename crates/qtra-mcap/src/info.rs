@@ -20,6 +20,10 @@ pub const METADATA_NAME: &str = "qtra.run";
 /// older reader would misread.
 pub const FORMAT_VERSION: &str = "1";
 
+/// The format versions [`RunInfo::from_metadata`] reads; any other is
+/// refused rather than misread.
+pub const KNOWN_FORMAT_VERSIONS: [&str; 1] = [FORMAT_VERSION];
+
 /// The parameters of one run, as logged.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunInfo {
@@ -91,13 +95,24 @@ impl RunInfo {
         m
     }
 
-    /// Parses [`RunInfo::to_metadata`]'s map back.
+    /// Parses [`RunInfo::to_metadata`]'s map back; a `format_version` not in
+    /// [`KNOWN_FORMAT_VERSIONS`] (or none) is a [`LogError::Format`].
     pub fn from_metadata(m: &BTreeMap<String, String>) -> Result<Self, LogError> {
         let get = |key: &str| m.get(key).ok_or_else(|| LogError::format(METADATA_NAME, format!("missing key {key:?}")));
         let num = |key: &str| -> Result<f64, LogError> {
             let s = get(key)?;
             s.parse::<f64>().map_err(|_| LogError::format(METADATA_NAME, format!("{key} is not a number: {s:?}")))
         };
+        let version = get("format_version")?;
+        if !KNOWN_FORMAT_VERSIONS.contains(&version.as_str()) {
+            return Err(LogError::format(
+                METADATA_NAME,
+                format!(
+                    "format_version {version:?} is not one this reader knows ({})",
+                    KNOWN_FORMAT_VERSIONS.join(", ")
+                ),
+            ));
+        }
         let seed = get("seed")?;
         let seed = seed
             .parse::<u64>()

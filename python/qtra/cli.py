@@ -23,7 +23,7 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Literal, TypedDict
+from typing import Literal, NoReturn, TypedDict
 
 import matplotlib
 import numpy as np
@@ -138,9 +138,20 @@ def reproduce(
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (the usage is ``--help``'s)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {_one_line(message)} (see {self.prog} --help)\n")
+
+
+def _one_line(text: object) -> str:
+    return " ".join(str(text).split())
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``qtra`` console script."""
-    parser = argparse.ArgumentParser(prog="qtra", description="Attitude control of quad tilt-rotor aircraft.")
+    parser = _Parser(prog="qtra", description="Attitude control of quad tilt-rotor aircraft.")
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="every controller on every scenario: figures, metrics, logs")
     rep.add_argument("--out", type=Path, default=Path("results"), help="output directory (default: results/)")
@@ -157,17 +168,28 @@ def main(argv: list[str] | None = None) -> int:
         # One line each, by whose problem it is: bad input (a QtraError),
         # the machine (an OSError: an unwritable --out, a full disk), or a
         # bug in qtra (a RuntimeError from the binding: report it).
+        # Anything else is a bug too, and Ctrl-C is the user's: one line each,
+        # never a traceback.
+        def say(text: str) -> None:
+            print(f"qtra reproduce: {_one_line(text)}", file=sys.stderr)
+
         try:
             return reproduce(args.out, quick=args.quick, tune=args.tune, log_encoding=args.log_encoding)
         except qtra.QtraError as e:
-            print(f"qtra reproduce: {e}", file=sys.stderr)
+            say(str(e))
             return 1
         except OSError as e:
-            print(f"qtra reproduce: cannot write the results: {e}", file=sys.stderr)
+            say(f"cannot write the results: {e}")
             return 1
         except RuntimeError as e:
-            print(f"qtra reproduce: {e}", file=sys.stderr)
+            say(str(e))
             return 70  # EX_SOFTWARE: an internal error
+        except KeyboardInterrupt:
+            say("interrupted")
+            return 130  # 128 + SIGINT, as a shell reports it
+        except Exception as e:
+            say(f"internal error (please report): {type(e).__name__}: {e}")
+            return 70
     return 2
 
 

@@ -73,6 +73,40 @@ def test_arrays_are_views_of_rust_buffers_not_copies():
     assert res.state is res.state
 
 
+def _arrays(obj):
+    """Every numpy array a result exposes: attributes and dict values."""
+    for name in dir(obj):
+        if name.startswith("_"):
+            continue
+        v = getattr(obj, name)
+        if isinstance(v, np.ndarray):
+            yield name, v
+        elif isinstance(v, dict):
+            yield from ((f"{name}[{k!r}]", a) for k, a in v.items() if isinstance(a, np.ndarray))
+
+
+@pytest.mark.parametrize("plant", ["nominal", "rigid_body"])
+def test_result_arrays_are_read_only_so_a_write_cannot_change_the_run(plant):
+    res = qtra.simulate("smc_sat", "step", plant=plant, duration=0.1)
+    batch = qtra.simulate_many("smc_sat", "step", plant=plant, duration=0.1, seeds=[1, 2], after=0.05)
+    names = []
+    for label, obj in (("SimResult", res), ("BatchResult", batch)):
+        for name, arr in _arrays(obj):
+            names.append(f"{label}.{name}")
+            assert not arr.flags.writeable, f"{label}.{name}"
+    assert {"SimResult.state", "SimResult.metrics['iae']", "BatchResult.max_error_after"} <= set(names)
+    if plant == "rigid_body":
+        assert "SimResult.rotor_speed" in names
+    before = res.state[0, 0]
+    with pytest.raises(ValueError, match="read-only"):
+        res.state[0, 0] = 1.0
+    assert res.state[0, 0] == before
+    # A copy is the caller's to change.
+    mine = res.state.copy()
+    mine[0, 0] = 1.0
+    assert mine[0, 0] == 1.0 and res.state[0, 0] == before
+
+
 def test_n_is_round_duration_over_dt():
     assert len(qtra.simulate("dipid", "step", dt=1e-3, duration=0.0104)) == 10
     assert len(qtra.simulate("dipid", "step", dt=1e-3, duration=0.0106)) == 11

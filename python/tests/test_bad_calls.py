@@ -269,8 +269,11 @@ if _HAS_FAULTS:
         ("unknown field", [{"kind": "sensor_dropout", "start": 1.0, "end": 2.0, "when": 3}], 'faults[0]', "when"),
         ("not a list", {"kind": "sensor_dropout"}, "faults", None),
         ("two sensor faults", [{"kind": "sensor_dropout", "start": 1.0, "end": 2.0}] * 2, "faults[1]", None),
+        ("start at the end", [{"kind": "sensor_dropout", "start": 2.0, "end": 3.0}], 'faults[0]["start"]', 2.0),
+        ("start negative", [{"kind": "rotor_failed", "rotor": 0, "start": -0.5}], 'faults[0]["start"]', -0.5),
     ]:
-        case(f"faults {label}", sim(faults=faults), arg, value, show_value=value is not None)
+        # A 2 s run, so that every start above but the last two is inside it.
+        case(f"faults {label}", sim(faults=faults, duration=2.0), arg, value, show_value=value is not None)
 
 
 @pytest.mark.parametrize("c", BATTERY, ids=repr)

@@ -21,12 +21,25 @@ def test_each_run_equals_the_corresponding_single_simulation():
         np.testing.assert_array_equal(batch.max_error_after[i], e)
 
 
+@pytest.mark.parametrize("after, duration", [(2.0, 2.0), (3.0, 2.0), (25.5, 10.0)])
+def test_an_after_at_or_past_the_end_is_a_qtra_error_not_a_perfect_score(after, duration):
+    with pytest.raises(qtra.QtraError, match=rf"^after must be < duration \({duration:g}\), got {after:g}$"):
+        qtra.simulate_many("smc_sat", "step", duration=duration, after=after)
+
+
+def test_the_default_after_of_3_s_needs_a_run_longer_than_3_s():
+    with pytest.raises(qtra.QtraError, match=r"^after must be < duration \(2\), got 3$"):
+        qtra.simulate_many("smc_sat", "step", duration=2.0)
+    last = qtra.simulate_many("smc_sat", "step", duration=2.0, after=1.999)
+    assert (last.max_error_after > 0).all()  # the last sample is in the window
+
+
 def test_inertia_scale_multiplies_the_scenarios_own_mismatch():
     # disturbance already runs the plant at 1.1x nominal: a scale of 1 is that case.
-    one = qtra.simulate_many("dipid", "disturbance", duration=2.0, inertia_scale=[1.0])
+    one = qtra.simulate_many("dipid", "disturbance", duration=2.0, inertia_scale=[1.0], after=1.0)
     res = qtra.simulate("dipid", "disturbance", duration=2.0)
     np.testing.assert_array_equal(one.metrics["iae"][0], res.metrics["iae"])
-    heavier = qtra.simulate_many("dipid", "step", duration=2.0, inertia_scale=[0.8, 1.0, 1.2])
+    heavier = qtra.simulate_many("dipid", "step", duration=2.0, inertia_scale=[0.8, 1.0, 1.2], after=1.0)
     rise = heavier.metrics["rise_time"][:, 0]
     assert not np.all(rise == rise[0])  # the plant really changed
     np.testing.assert_array_equal(heavier.inertia_scale, [0.8, 1.0, 1.2])
@@ -34,7 +47,7 @@ def test_inertia_scale_multiplies_the_scenarios_own_mismatch():
 
 
 def test_same_result_for_any_thread_count():
-    kw = dict(duration=1.0, seeds=range(16), inertia_scale=np.linspace(0.8, 1.2, 16))
+    kw = dict(duration=1.0, seeds=range(16), inertia_scale=np.linspace(0.8, 1.2, 16), after=0.5)
     a = qtra.simulate_many("stsmc", "noise", threads=1, **kw)
     b = qtra.simulate_many("stsmc", "noise", threads=2, **kw)
     c = qtra.simulate_many("stsmc", "noise", threads=None, **kw)
@@ -47,12 +60,12 @@ def test_same_result_for_any_thread_count():
 def test_parallel_runs_work_in_a_forked_child():
     # Use the thread pool in the parent first, then fork: a global rayon pool
     # would leave the child with no workers and hang; the per-call pool cannot.
-    parent = qtra.simulate_many("smc", "step", duration=0.5, seeds=range(4), threads=2)
+    parent = qtra.simulate_many("smc", "step", duration=0.5, seeds=range(4), threads=2, after=0.0)
     pid = os.fork()
     if pid == 0:  # child: exit code says whether it agreed with the parent
         ok = False
         try:
-            child = qtra.simulate_many("smc", "step", duration=0.5, seeds=range(4), threads=2)
+            child = qtra.simulate_many("smc", "step", duration=0.5, seeds=range(4), threads=2, after=0.0)
             ok = np.array_equal(child.metrics["iae"], parent.metrics["iae"])
         finally:
             os._exit(0 if ok else 1)

@@ -192,3 +192,17 @@ def test_reproduce_reports_an_unwritable_out_in_one_line_and_exits_1(capsys):
     err = capsys.readouterr().err
     assert err.startswith("qtra reproduce: cannot write the results: [Errno 2]") and "/proc/qtra_nope" in err, err
     assert err.count("\n") == 1, err
+
+
+@pytest.mark.skipif("mcap" not in qtra.FEATURES, reason="built without MCAP")
+def test_read_log_refuses_a_format_version_it_does_not_know(tmp_path):
+    path = tmp_path / "run.mcap"
+    qtra.simulate("smc", "step", duration=0.01, log=path)
+    data = bytearray(path.read_bytes())
+    # The metadata value is an MCAP string: u32 length 1, then "1".
+    at = data.find(b"format_version\x01\x00\x00\x001")
+    assert at > 0
+    data[at + 18] = ord("9")
+    path.write_bytes(bytes(data))
+    with pytest.raises(qtra.QtraError, match=r'format_version "9" is not one this reader knows \(1\)'):
+        qtra.read_log(path)

@@ -84,16 +84,63 @@ def test_qtra_reproduce_quick_writes_every_figure_and_the_metrics(tmp_path):
         assert len(back) == 3000 and (back.scenario, back.controller) == tuple(logs[0].stem.split("_", 1))
 
 
-def test_console_script_is_installed():
-    import shutil
+def console_script():
+    """The ``qtra`` script pip installed with this interpreter's package.
 
-    # The script installed beside this interpreter, not another install on PATH.
-    beside = Path(sys.executable).with_name("qtra")
-    exe = str(beside) if beside.exists() else shutil.which("qtra")
-    if exe is None:
-        pytest.skip("qtra console script not on PATH (package not pip-installed)")
+    Not skipped when absent: the tests run on the installed package, so a
+    missing script is a broken install.
+    """
+    import sysconfig
+
+    for d in (sysconfig.get_path("scripts"), str(Path(sys.executable).parent)):
+        exe = Path(d) / "qtra"
+        if exe.exists():
+            return str(exe)
+    raise AssertionError(f"no qtra console script in {sysconfig.get_path('scripts')} (is the package pip-installed?)")
+
+
+def test_console_script_is_installed():
+    exe = console_script()
     p = subprocess.run([exe, "reproduce", "--help"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0 and "--quick" in p.stdout and "--tune" in p.stdout
     assert "--log-encoding" in p.stdout
     bad = subprocess.run([exe, "reproduce", "--log-encoding", "xml"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "xml" in bad.stderr and "--log-encoding" in bad.stderr
+
+
+@pytest.mark.parametrize(
+    "args, status, says",
+    [
+        (["reproduce", "--quick", "--out", "/proc/nope/x"], 1, "/proc/nope"),
+        (["reproduce", "--quick", "--out", "/dev/null/x"], 1, "/dev/null/x"),
+        (["reproduce", "--log-encoding", "xml"], 2, "xml"),
+        (["reproduce", "--frobnicate"], 2, "--frobnicate"),
+        (["frobnicate"], 2, "frobnicate"),
+        ([], 2, "command"),
+    ],
+)
+def test_every_cli_failure_is_one_line_on_stderr_and_a_nonzero_status(args, status, says, tmp_path):
+    p = subprocess.run([console_script(), *args], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert p.returncode == status, (p.returncode, p.stderr)
+    assert "Traceback" not in p.stderr and p.stdout == "", p.stderr
+    lines = p.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("qtra") and says in lines[0], p.stderr
+
+
+@pytest.mark.parametrize(
+    "exc, status, says",
+    [
+        (ValueError("a bug\non two lines"), 70, "internal error (please report): ValueError: a bug on two lines"),
+        (KeyboardInterrupt(), 130, "interrupted"),
+    ],
+)
+def test_an_unexpected_exception_in_reproduce_is_one_line_too(exc, status, says, monkeypatch, capsys):
+    from qtra import cli
+
+    def boom(*args, **kwargs):
+        raise exc
+
+    monkeypatch.setattr(cli, "reproduce", boom)
+    assert cli.main(["reproduce", "--quick"]) == status
+    err = capsys.readouterr().err
+    assert err == f"qtra reproduce: {says}\n", err

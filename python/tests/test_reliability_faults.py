@@ -120,3 +120,22 @@ def test_a_saturating_demand_is_clamped_and_flagged():
     limit = np.array([12.0, 12.0, 4.0])
     assert (np.abs(res.control) <= limit + 1e-12).all()
     assert np.isfinite(res.state).all()
+
+
+@pytest.mark.parametrize(
+    "fault",
+    [
+        {"kind": "sensor_nan", "component": 0, "start": 4.0, "steps": 1},
+        {"kind": "sensor_dropout", "start": 9.0, "end": 9.5},
+        {"kind": "sensor_dropout", "start": -1.0, "end": 0.5},
+        {"kind": "rotor_failed", "rotor": 0, "start": 4.0},
+        {"kind": "rotor_stuck", "rotor": 1, "start": 12.5},
+    ],
+)
+def test_a_fault_that_starts_outside_the_run_is_a_qtra_error_naming_its_start(fault):
+    plant = "rigid_body" if fault["kind"].startswith("rotor") else "nominal"
+    if plant not in PLANTS:
+        pytest.skip("no rigid-body plant in this build")
+    msg = rf'^faults\[0\]\["start"\] must be in \[0, duration\) = \[0, 4\) s, got {fault["start"]:g}$'
+    with pytest.raises(qtra.QtraError, match=msg):
+        run(plant=plant, duration=4.0, faults=[fault])

@@ -148,7 +148,8 @@ pub struct Simulation<C: Controller, P: Plant> {
 }
 
 impl<C: Controller, P: Plant> Simulation<C, P> {
-    /// Checks everything once, so the loop itself never fails.
+    /// Checks everything once, so the loop itself never fails; a sensor or
+    /// rotor fault must start in `[0, duration)`.
     pub fn new(
         controller: C,
         mut plant: P,
@@ -159,6 +160,14 @@ impl<C: Controller, P: Plant> Simulation<C, P> {
         params.validate()?;
         scenario.validate()?;
         config.validate(plant.max_dt())?;
+        // A fault that starts outside the run would be flown as no fault.
+        let in_run = |start: f64| start >= 0.0 && start < config.duration;
+        if let Some(f) = scenario.sensor_fault.filter(|f| !in_run(f.start)) {
+            return Err(Error::invalid("sensor_fault.start", "in [0, duration)", f.start));
+        }
+        if let Some(f) = scenario.rotor_fault.filter(|f| !in_run(f.start)) {
+            return Err(Error::invalid("rotor_fault.start", "in [0, duration)", f.start));
+        }
         plant.reset(&scenario.x0);
         Ok(Simulation {
             controller,

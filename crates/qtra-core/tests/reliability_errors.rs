@@ -320,3 +320,38 @@ fn non_finite_inputs_to_a_running_controller_are_faults_not_panics() {
         }
     }
 }
+
+#[test]
+fn a_fault_that_starts_outside_the_run_is_refused_naming_its_start() {
+    // A fault starting at or after the end (or before t = 0) never meets
+    // the run as written: refused instead of silently flown fault-free.
+    let params = Params::default();
+    let ctl = || AnyGains::default_for(ControllerKind::Smc).build(&params.inertia).unwrap();
+    let cfg = config(1e-3, 5.0);
+    let sensor = |start: f64| SensorFault { kind: SensorFaultKind::Dropout, start, end: start + 1.0 };
+    let rotor = |start: f64| RotorFault { kind: RotorFaultKind::Failed, rotor: 1, start };
+    for start in [5.0, 7.5, -0.5] {
+        let mut s = Scenario::new(ScenarioKind::Step);
+        s.sensor_fault = Some(sensor(start));
+        let plant = NominalPlant::new(&params, &s).unwrap();
+        refused(
+            Simulation::new(ctl(), plant, s, &params, cfg).map(|_| ()),
+            "sensor_fault.start",
+            &format!("sensor_fault.start must be in [0, duration), got {start}"),
+        );
+        let mut s = Scenario::new(ScenarioKind::Step);
+        s.rotor_fault = Some(rotor(start));
+        let plant = RigidBodyPlant::new(&params, &s).unwrap();
+        refused(
+            Simulation::new(ctl(), plant, s, &params, cfg).map(|_| ()),
+            "rotor_fault.start",
+            &format!("rotor_fault.start must be in [0, duration), got {start}"),
+        );
+    }
+    // Inside the run, both are flown.
+    let mut s = Scenario::new(ScenarioKind::Step);
+    s.sensor_fault = Some(sensor(4.999));
+    s.rotor_fault = Some(rotor(0.0));
+    let plant = RigidBodyPlant::new(&params, &s).unwrap();
+    assert!(Simulation::new(ctl(), plant, s, &params, cfg).is_ok());
+}

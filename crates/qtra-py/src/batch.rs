@@ -4,7 +4,7 @@
 //! Monte-Carlo study of thousands of runs costs memory only for its M×3
 //! results). Here: argument conversion and the result's numpy arrays.
 
-use numpy::ndarray::{Array1, Array2};
+use numpy::ndarray::Array1;
 use numpy::PyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -17,7 +17,7 @@ use qtra_sim::{run_batch, BatchError, RunSpec, RunSummary};
 
 use crate::args;
 use crate::error::{guard, Error};
-use crate::sim::{config, controller_kind, gains_for, plant_kind, scenario_kind};
+use crate::sim::{config, controller_kind, gains_for, plant_kind, read_only, rows, scenario_kind};
 
 /// Most runs in one call (the results alone are then ~0.5 GB).
 pub const MAX_RUNS: usize = 1_000_000;
@@ -98,6 +98,10 @@ pub fn simulate_many<'py>(
         let params = Params::default();
         let base = Scenario::new(scenario_kind);
         cfg.validate(AnyPlant::new(plant, &params, &base)?.max_dt())?;
+        if after >= cfg.duration {
+            // An empty window would score every run a perfect 0.
+            return Err(Error::Arg(format!("after must be < duration ({}), got {after}", cfg.duration)));
+        }
 
         let pick = |v: &[f64], i: usize| if v.len() == 1 { v[0] } else { v[i] };
         let spec = |i: usize| RunSpec {
@@ -118,16 +122,16 @@ pub fn simulate_many<'py>(
         let metrics = PyDict::new(py);
         for (j, name) in NAMES.iter().enumerate().take(COUNT) {
             let flat: Vec<f64> = results.iter().flat_map(|r| r.metrics.values[j]).collect();
-            metrics.set_item(*name, to_rows(py, flat, 3)?).map_err(internal)?;
+            metrics.set_item(*name, rows(py, flat, 3)?).map_err(internal)?;
         }
         let max_err: Vec<f64> = results.iter().flat_map(|r| r.max_error_after).collect();
         let seeds_full: Vec<u64> = (0..m).map(|i| if seeds.len() == 1 { seeds[0] } else { seeds[i] }).collect();
         let scales_full: Vec<f64> = (0..m).map(|i| pick(&scales, i)).collect();
         Ok(BatchResult {
             metrics: metrics.unbind(),
-            max_error_after: to_rows(py, max_err, 3)?,
-            seeds: PyArray::from_owned_array(py, Array1::from_vec(seeds_full)).unbind(),
-            inertia_scale: PyArray::from_owned_array(py, Array1::from_vec(scales_full)).unbind(),
+            max_error_after: rows(py, max_err, 3)?,
+            seeds: read_only(PyArray::from_owned_array(py, Array1::from_vec(seeds_full)))?.unbind(),
+            inertia_scale: read_only(PyArray::from_owned_array(py, Array1::from_vec(scales_full)))?.unbind(),
             after,
             controller: kind.name(),
             scenario: scenario_kind.name(),
@@ -136,13 +140,8 @@ pub fn simulate_many<'py>(
     })
 }
 
-fn to_rows(py: Python<'_>, v: Vec<f64>, w: usize) -> Result<Py<PyArray<f64, numpy::Ix2>>, Error> {
-    let n = v.len() / w;
-    let a = Array2::from_shape_vec((n, w), v).map_err(|e| Error::Internal(e.to_string()))?;
-    Ok(PyArray::from_owned_array(py, a).unbind())
-}
-
-/// M runs' results, row i for (seeds[i], inertia_scale[i]).
+/// M runs' results, row i for (seeds[i], inertia_scale[i]); every array
+/// read-only.
 #[pyclass(frozen, module = "qtra", name = "BatchResult")]
 pub struct BatchResult {
     /// Metric name -> (M, 3) array.

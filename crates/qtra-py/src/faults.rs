@@ -10,7 +10,8 @@
 //!
 //! A sensor fault lasts `start ≤ t < end`, or N samples from `start` with
 //! `steps` (end = start + N·dt, so `steps=1` is exactly one sample); a rotor
-//! fault lasts to the end of the run. At most one of each. Every refusal
+//! fault lasts to the end of the run. Every `start` lies in `[0, duration)`.
+//! At most one of each. Every refusal
 //! names the entry and its field: `faults[0]["component"] must be in 0..6, got 6`.
 
 use pyo3::prelude::*;
@@ -56,8 +57,9 @@ fn index(d: &Bound<'_, PyDict>, i: usize, name: &str, n: usize) -> Result<usize,
 }
 
 /// Writes the faults of `obj` (None or a list of dicts) into `scenario`;
-/// `dt` turns `steps` into an end time.
-pub fn apply(obj: &Bound<'_, PyAny>, dt: f64, scenario: &mut Scenario) -> Result<(), Error> {
+/// `dt` turns `steps` into an end time; each `start` must lie in
+/// `[0, duration)`, or the fault would never meet the run.
+pub fn apply(obj: &Bound<'_, PyAny>, dt: f64, duration: f64, scenario: &mut Scenario) -> Result<(), Error> {
     if obj.is_none() {
         return Ok(());
     }
@@ -89,6 +91,11 @@ pub fn apply(obj: &Bound<'_, PyAny>, dt: f64, scenario: &mut Scenario) -> Result
             }
         }
         let start = time(d, i, "start")?;
+        if !(0.0..duration).contains(&start) {
+            return Err(Error::Arg(format!(
+                "faults[{i}][\"start\"] must be in [0, duration) = [0, {duration}) s, got {start}"
+            )));
+        }
         match kind {
             "sensor_nan" | "sensor_dropout" => {
                 if scenario.sensor_fault.is_some() {

@@ -295,7 +295,7 @@ pub fn simulate<'py>(
         let gains = gains_for(kind, gains)?;
         let mut job = Job { gains, scenario: Scenario::new(scenario_kind), params: Params::default(), config, plant };
         if let Some(f) = faults {
-            crate::faults::apply(f, job.config.dt, &mut job.scenario)?;
+            crate::faults::apply(f, job.config.dt, job.config.duration, &mut job.scenario)?;
         }
         // dt and duration by the core's rules, against this plant's dt
         // limit; then the binding's cap on recorded samples, before anything
@@ -370,23 +370,44 @@ pub fn gain_parameters<'py>(py: Python<'py>, controller: &Bound<'py, PyAny>) -> 
     })
 }
 
-/// A `(n,)` array over `v` (no copy).
-fn col<T: numpy::Element>(py: Python<'_>, v: Vec<T>) -> Py<PyArray<T, numpy::Ix1>> {
-    PyArray::from_owned_array(py, Array1::from_vec(v)).unbind()
+/// `a` made read-only (`flags.writeable = False`): a result is a record of
+/// the run, and these arrays are views of its buffers, so an in-place write
+/// would silently change what every later reader sees (docs/API.md).
+pub fn read_only<'py, T, D>(a: Bound<'py, PyArray<T, D>>) -> Result<Bound<'py, PyArray<T, D>>, Error> {
+    a.getattr("flags")
+        .and_then(|f| f.setattr("writeable", false))
+        .map_err(|e| Error::Internal(format!("cannot make a result array read-only: {e}")))?;
+    Ok(a)
 }
 
-/// A `(n, w)` row-major array over `v` (no copy).
-fn rows<T: numpy::Element>(py: Python<'_>, v: Vec<T>, w: usize) -> Result<Py<PyArray<T, numpy::Ix2>>, Error> {
+/// A read-only `(n,)` array over `v` (no copy).
+fn col<T: numpy::Element>(py: Python<'_>, v: Vec<T>) -> Result<Py<PyArray<T, numpy::Ix1>>, Error> {
+    Ok(read_only(PyArray::from_owned_array(py, Array1::from_vec(v)))?.unbind())
+}
+
+/// A read-only `(n, w)` row-major array over `v` (no copy).
+pub fn rows<T: numpy::Element>(py: Python<'_>, v: Vec<T>, w: usize) -> Result<Py<PyArray<T, numpy::Ix2>>, Error> {
     let n = v.len() / w;
     let a = Array2::from_shape_vec((n, w), v).map_err(|e| Error::Internal(e.to_string()))?;
-    Ok(PyArray::from_owned_array(py, a).unbind())
+    Ok(read_only(PyArray::from_owned_array(py, a))?.unbind())
 }
 
-/// The metrics as a dict name -> (3,) array.
-pub fn metrics_dict<'py>(py: Python<'py>, m: &qtra_core::metrics::Metrics) -> PyResult<Bound<'py, PyDict>> {
+/// `d` with every array value made read-only (the gains a run flew with
+/// are part of its record; `default_gains` hands out writable copies).
+fn read_only_values<'py>(d: Bound<'py, PyDict>) -> Result<Bound<'py, PyDict>, Error> {
+    for v in d.values() {
+        v.getattr("flags")
+            .and_then(|f| f.setattr("writeable", false))
+            .map_err(|e| Error::Internal(format!("cannot make a result array read-only: {e}")))?;
+    }
+    Ok(d)
+}
+
+/// The metrics as a dict name -> read-only (3,) array.
+pub fn metrics_dict<'py>(py: Python<'py>, m: &qtra_core::metrics::Metrics) -> Result<Bound<'py, PyDict>, Error> {
     let d = PyDict::new(py);
     for (name, v) in m.iter() {
-        d.set_item(name, PyArray::from_vec(py, v.to_vec()))?;
+        d.set_item(name, read_only(PyArray::from_vec(py, v.to_vec()))?).map_err(|e| Error::Internal(e.to_string()))?;
     }
     Ok(d)
 }
@@ -496,7 +517,7 @@ impl SimResult {
             .collect();
         let metrics = traj.metrics.ok_or_else(|| Error::Internal("run returned no metrics".into()))?;
         Ok(SimResult {
-            t: col(py, traj.t),
+            t: col(py, traj.t)?,
             state: rows(py, traj.state, 6)?,
             measured: rows(py, traj.measured, 6)?,
             reference: rows(py, traj.reference, 6)?,
@@ -505,16 +526,16 @@ impl SimResult {
             sliding_rate: rows(py, traj.sliding_rate, 3)?,
             mu: rows(py, traj.mu, 3)?,
             integrator: rows(py, traj.integrator, 3)?,
-            fault: col(py, traj.fault),
+            fault: col(py, traj.fault)?,
             saturated: rows(py, traj.saturated, 3)?,
             rotor_speed: quad(traj.rotor_speed)?,
             tilt: quad(traj.tilt)?,
             rotor_speed_cmd: quad(traj.rotor_speed_cmd)?,
             tilt_cmd: quad(traj.tilt_cmd)?,
             undelivered: quad(traj.undelivered)?,
-            allocation_status: if has_actuators { Some(col(py, status)) } else { None },
-            metrics: metrics_dict(py, &metrics).map_err(internal)?.unbind(),
-            gains: gains_dict(py, &job.gains).map_err(internal)?.unbind(),
+            allocation_status: if has_actuators { Some(col(py, status)?) } else { None },
+            metrics: metrics_dict(py, &metrics)?.unbind(),
+            gains: read_only_values(gains_dict(py, &job.gains).map_err(internal)?)?.unbind(),
             controller: kind.name(),
             scenario: scenario.name(),
             plant: job.plant.name(),

@@ -129,7 +129,8 @@ pub fn pool_size(threads: Option<usize>) -> usize {
 }
 
 /// One closed-loop run of `gains` on `plant` as `spec` says, streamed into
-/// the metrics and a [`MaxErrorAfter`] from `after`.
+/// the metrics and a [`MaxErrorAfter`] from `after`, which must lie in
+/// `[0, duration)`: an empty window would score the run a perfect 0.
 pub fn run_one<G: GainSet, P: Plant>(
     gains: &G,
     params: &Params,
@@ -137,6 +138,9 @@ pub fn run_one<G: GainSet, P: Plant>(
     plant: P,
     after: f64,
 ) -> Result<RunSummary, qtra_core::Error> {
+    if !(after >= 0.0 && after < spec.config.duration) {
+        return Err(qtra_core::Error::invalid("after", "in [0, duration)", after));
+    }
     let controller = gains.build(&params.inertia)?;
     let mut sim = Simulation::new(controller, plant, spec.scenario, params, spec.config)?;
     let mut sink = (
@@ -249,6 +253,20 @@ mod tests {
         assert_eq!(m.max(), [2.0, 0.0, 0.0]);
         m.record(&sample(0.005, f64::NAN));
         assert!(m.max()[0].is_nan(), "a NaN sticks");
+    }
+
+    #[test]
+    fn an_after_outside_zero_to_duration_is_refused_naming_after() {
+        // An empty window would score every run a perfect 0.
+        let params = Params::default();
+        let g = AnyGains::default_for(ControllerKind::SmcSat);
+        for after in [2.0, 2.5, -0.1, f64::NAN, f64::INFINITY] {
+            let e = run_batch(&g, &params, 2, spec, nominal, after, Some(1)).unwrap_err();
+            assert!(matches!(e, BatchError::Input(qtra_core::Error::Invalid { arg: "after", .. })), "{e:?}");
+            assert_eq!(e.to_string(), format!("after must be in [0, duration), got {after}"));
+        }
+        let last = run_batch(&g, &params, 2, spec, nominal, 1.999, Some(1)).unwrap();
+        assert!(last.iter().all(|r| r.max_error_after.iter().all(|e| *e > 0.0)), "the last sample is in");
     }
 
     #[test]

@@ -31,7 +31,13 @@ def test_eq28_fits_annsmc_networks():
         pytest.skip("annsmc not in this build")
     tr = qtra.tune("annsmc", ("disturbance",), fitness="eq28", **SMALL)
     assert tr.fitness == "eq28" and tr.gains["centers"].shape == (3, 4, 2)
-    assert tr.best_fitness <= tr.history[0]
+    # The fit moves the networks, and only them, and beats the default ones
+    # under the same eq. 28 cost (history is a running best: its first entry
+    # could not be beaten by construction).
+    default = qtra.default_gains("annsmc")
+    moved = {k for k in default if not np.array_equal(default[k], tr.gains[k])}
+    assert moved == {"centers", "widths", "weights"}, moved
+    assert tr.best_fitness == tr.history[-1] < tr.default_fitness, (tr.best_fitness, tr.default_fitness)
     with pytest.raises(qtra.QtraError, match="eq28"):
         qtra.tune("smc", fitness="eq28", **SMALL)
 

@@ -10,7 +10,22 @@ use qtra_testkit::{allocations_in, CountingAllocator};
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
-fn check(overflow: Overflow, capacity: usize) {
+/// An output slower than the loop (discarding what it gets), so that the
+/// small buffer really fills: the loop then drops, or waits.
+struct Slow;
+
+impl std::io::Write for Slow {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        std::thread::sleep(std::time::Duration::from_micros(200));
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+fn check(overflow: Overflow, capacity: usize) -> qtra_mcap::WriteStats {
     let params = Params::default();
     let scenario = Scenario::new(ScenarioKind::Noise);
     let config = SimConfig { duration: 3.0, ..SimConfig::default() };
@@ -18,8 +33,7 @@ fn check(overflow: Overflow, capacity: usize) {
     let plant = AnyPlant::new(PlantKind::RigidBody, &params, &scenario).unwrap();
     let mut sim = Simulation::new(controller, plant, scenario, &params, config).unwrap();
     let info = RunInfo::new("stsmc", "noise", "rigid_body", &config);
-    let mut sink =
-        StreamSink::new(Box::new(std::io::sink()), &info, capacity, overflow, WriterOptions::default()).unwrap();
+    let mut sink = StreamSink::new(Box::new(Slow), &info, capacity, overflow, WriterOptions::default()).unwrap();
     // Start-up: the first sends set up the channel's per-thread state.
     for _ in 0..100 {
         let s = sim.step().unwrap();
@@ -33,15 +47,18 @@ fn check(overflow: Overflow, capacity: usize) {
     let stats = sink.finish(None).unwrap();
     assert_eq!(n, 0, "{overflow:?}: {n} allocations in the loop");
     assert_eq!(stats.samples + stats.dropped, 3000);
+    stats
 }
 
 #[test]
 fn recording_allocates_nothing_when_dropping() {
-    check(Overflow::Drop, 8);
+    let stats = check(Overflow::Drop, 8);
+    assert!(stats.dropped > 0, "the slow output must have made the loop drop");
 }
 
 #[test]
 fn recording_allocates_nothing_when_blocking() {
     // A small buffer, so that the loop does wait on the writer thread.
-    check(Overflow::Block, 4);
+    let stats = check(Overflow::Block, 4);
+    assert_eq!((stats.samples, stats.dropped), (3000, 0), "blocking drops nothing");
 }

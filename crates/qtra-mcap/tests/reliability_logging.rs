@@ -99,24 +99,39 @@ fn a_process_killed_while_logging_leaves_every_flushed_sample_readable() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// A full disk (/dev/full: every write fails with ENOSPC) under a running
-/// loop: the loop finishes with exactly the values of an unlogged run, and
-/// the failure is reported at `finish`, never as a panic.
+/// A disk that fills up: the first `room` bytes are written, every later
+/// write fails with ENOSPC, as on a full file system (and always, unlike
+/// `/dev/full`, which not every system has).
+struct FillingDisk {
+    room: usize,
+    written: usize,
+}
+
+impl std::io::Write for FillingDisk {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = buf.len().min(self.room - self.written);
+        if n == 0 {
+            return Err(std::io::Error::from_raw_os_error(ENOSPC));
+        }
+        self.written += n;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+const ENOSPC: i32 = 28;
+
+/// A disk that fills up under a running loop: the loop finishes with exactly
+/// the values of an unlogged run, and the failure (ENOSPC, with the bytes
+/// that made it) is reported at `finish`, never as a panic.
 #[test]
 fn a_full_disk_fails_the_log_not_the_flight() {
-    if !std::path::Path::new("/dev/full").exists() {
-        eprintln!("no /dev/full on this system; skipped");
-        return;
-    }
-    let out = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
-    let mut sink = match StreamSink::new(Box::new(out), &info(3.0), 64, Overflow::Drop, WriterOptions::default()) {
-        Ok(s) => s,
-        // The head itself may already fail: the error says so.
-        Err(e) => {
-            assert!(e.to_string().to_lowercase().contains("space") || e.io_error().is_some(), "{e}");
-            return;
-        }
-    };
+    let disk = FillingDisk { room: 64 * 1024, written: 0 };
+    let mut sink = StreamSink::new(Box::new(disk), &info(3.0), 64, Overflow::Drop, WriterOptions::default())
+        .expect("the head fits in the room left");
     let mut logged = Trajectory::with_capacity(3000);
     let mut sim = simulation(3.0);
     sim.run(&mut |s: &Sample| {
@@ -124,7 +139,8 @@ fn a_full_disk_fails_the_log_not_the_flight() {
         logged.record(s);
     });
     let err = sink.finish(None).unwrap_err();
-    assert!(err.io_error().is_some(), "{err}");
+    assert_eq!(err.io_error().and_then(|e| e.raw_os_error()), Some(ENOSPC), "{err}");
+    assert!(matches!(err, qtra_mcap::LogError::Write { bytes_written, .. } if bytes_written == 64 * 1024), "{err:?}");
 
     let (params, scenario, config) = setup(3.0);
     let c = AnyGains::default_for(ControllerKind::Annsmc).build(&params.inertia).unwrap();

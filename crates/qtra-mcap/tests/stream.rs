@@ -92,8 +92,13 @@ fn a_dropping_stream_never_waits_and_counts_what_it_dropped() {
 }
 
 #[test]
-fn zero_capacity_is_refused() {
+fn zero_capacity_is_refused_naming_capacity() {
     let (_, info) = real_run(ControllerKind::Smc, ScenarioKind::Step, 0.01, 0);
     let r = StreamSink::new(Box::new(Vec::new()), &info, 0, Overflow::Block, WriterOptions::default());
-    assert!(r.is_err());
+    let e = r.err().expect("capacity 0 accepted");
+    assert!(
+        matches!(e, qtra_mcap::LogError::Invalid(qtra_core::Error::OutOfRange { arg: "capacity", value: 0, .. })),
+        "{e:?}"
+    );
+    assert_eq!(e.to_string(), "cannot log this run: capacity must be >= 1, got 0");
 }

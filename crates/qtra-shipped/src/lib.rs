@@ -153,7 +153,8 @@ mod tests {
     }
 
     #[test]
-    fn every_controller_has_a_tuned_set_no_worse_than_its_defaults() {
+    fn every_controller_has_a_tuned_set_whose_recorded_cost_is_no_worse_than_the_defaults() {
+        // The file's own numbers; qtra-tune's tests recompute both costs.
         let f = shipped();
         assert!(f.command.contains("qtra-tune") && f.evaluations > 0, "provenance recorded");
         for kind in ControllerKind::ALL {

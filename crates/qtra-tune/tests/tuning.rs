@@ -62,7 +62,7 @@ fn a_small_tuning_improves_on_a_bad_start() {
 }
 
 #[test]
-fn the_recorded_cost_is_what_the_cost_function_gives_today() {
+fn the_recorded_costs_are_what_the_cost_function_gives_today_and_tuned_beats_defaults() {
     // Guards against shipping numbers the code no longer reproduces: a
     // change to a control law or the loop (the anti-windup feedback once)
     // must be followed by re-tuning, for every controller.
@@ -74,5 +74,10 @@ fn the_recorded_cost_is_what_the_cost_function_gives_today() {
         let e = &f.controllers[kind.name()];
         let j = cost.breakdown(&qtra_tune::shipped_gains(kind)).total;
         assert!((j - e.cost).abs() <= 1e-9 * e.cost, "{}: {j} vs {}", kind.name(), e.cost);
+        // Both sides computed, not read: the file's two numbers could agree
+        // with each other and with nothing the code does.
+        let j0 = cost.breakdown(&AnyGains::default_for(kind)).total;
+        assert!((j0 - e.default_cost).abs() <= 1e-9 * e.default_cost, "{}: {j0} vs {}", kind.name(), e.default_cost);
+        assert!(j <= j0, "{}: tuned {j} vs defaults {j0}", kind.name());
     }
 }

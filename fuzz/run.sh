@@ -11,6 +11,9 @@ export RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4
  -Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing -Cdebug-assertions -Coverflow-checks"
 # Nightly if installed, else the stable compiler with its nightly features unlocked.
 if rustup toolchain list 2>/dev/null | grep -q nightly; then tc=+nightly; else tc=; export RUSTC_BOOTSTRAP=1; fi
-cargo $tc build --release --bin "$target"
+# An explicit --target (the host's), as cargo-fuzz does: RUSTFLAGS then
+# instrument the target only, not the build scripts (which would not link).
+host=$(rustc -vV | sed -n 's/^host: //p')
+cargo $tc build --release --target "$host" --bin "$target"
 mkdir -p "corpus/$target" artifacts
-exec "target/release/$target" "corpus/$target" -artifact_prefix=artifacts/ -max_total_time="$secs" -print_final_stats=1
+exec "target/$host/release/$target" "corpus/$target" -artifact_prefix=artifacts/ -max_total_time="$secs" -print_final_stats=1

@@ -6,7 +6,9 @@
 use libfuzzer_sys::fuzz_target;
 use qtra_core::closed_loop::{Sample, SimConfig};
 use qtra_core::prelude::*;
-use qtra_core::scenario::{Disturbance, Reference, RotorFault, RotorFaultKind, SensorFault, SensorFaultKind, SensorNoise};
+use qtra_core::scenario::{
+    Disturbance, Reference, RotorFault, RotorFaultKind, SensorFault, SensorFaultKind, SensorNoise,
+};
 
 #[path = "common.rs"]
 mod common;
@@ -28,7 +30,11 @@ fuzz_target!(|data: &[u8]| {
     }
     let f = common::byte(data, &mut at);
     if f & 1 != 0 {
-        let kind = if f & 2 != 0 { SensorFaultKind::Dropout } else { SensorFaultKind::Nan { component: (f >> 2) as usize % 8 } };
+        let kind = if f & 2 != 0 {
+            SensorFaultKind::Dropout
+        } else {
+            SensorFaultKind::Nan { component: (f >> 2) as usize % 8 }
+        };
         s.sensor_fault = Some(SensorFault { kind, start: v[12], end: v[12] + v[13] });
     }
     if f & 128 != 0 {

@@ -16,8 +16,11 @@ fuzz_target!(|data: &[u8]| {
         let y: [f64; 6] = common::floats(data, &mut at);
         let r: [f64; 9] = common::floats(data, &mut at);
         let [h] = common::floats(data, &mut at);
-        let reference =
-            RefSample { r: Vec3::new(r[0], r[1], r[2]), rd: Vec3::new(r[3], r[4], r[5]), rdd: Vec3::new(r[6], r[7], r[8]) };
+        let reference = RefSample {
+            r: Vec3::new(r[0], r[1], r[2]),
+            rd: Vec3::new(r[3], r[4], r[5]),
+            rdd: Vec3::new(r[6], r[7], r[8]),
+        };
         let u = c.update(&State::from(y), &reference, h);
         assert!(u.iter().all(|v| v.is_finite()), "{}: {u:?}", kind.name());
         let _ = c.status();

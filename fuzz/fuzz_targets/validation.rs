@@ -1,5 +1,7 @@
 //! Parameter, gains, scenario and configuration validation with arbitrary
-//! f64: `validate` decides without a panic, and the constructors agree with it.
+//! f64: `validate` decides without a panic; the nominal plant and the gains'
+//! constructors agree with it, and the rotor geometry (allocator, rigid body)
+//! never accepts what it refuses.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -31,7 +33,14 @@ fuzz_target!(|data: &[u8]| {
     let ok = p.validate().is_ok();
     let s = Scenario::new(ScenarioKind::Step);
     assert_eq!(NominalPlant::new(&p, &s).is_ok(), ok);
-    assert_eq!(FastAllocator::from_params(&p).is_ok(), ok);
+    // The rotor geometry may still be refused for valid but absurd values
+    // (a numerically rank-deficient effectiveness matrix): refused params
+    // are always refused, and the allocator and the rigid body agree.
+    let fast = FastAllocator::from_params(&p).is_ok();
+    assert_eq!(RigidBodyPlant::new(&p, &s).is_ok(), fast);
+    if !ok {
+        assert!(!fast);
+    }
 
     let kind = ControllerKind::ALL[common::byte(data, &mut at) as usize % ControllerKind::ALL.len()];
     let mut g = AnyGains::default_for(kind);

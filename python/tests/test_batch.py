@@ -73,7 +73,7 @@ def test_parallel_runs_work_in_a_forked_child():
     assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
 
 
-def test_threads_are_used_and_the_gil_is_released():
+def test_the_gil_is_released_while_a_batch_runs():
     """While a batch runs in Rust, another Python thread keeps running."""
     import threading
     import time

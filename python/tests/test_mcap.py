@@ -143,7 +143,9 @@ def test_every_message_validates_against_its_channel_schema(logs, case):
 
 
 def test_nan_fields_are_left_out_not_written_as_nan(logs):
-    # DIPID has no sliding variable or mu: their channels are absent.
+    # DIPID has no sliding variable or mu: their channels are absent, in
+    # every message (not just the first).
+    controls = 0
     for _, channel, message in _messages(logs[("dipid", "step", "nominal")]):
         text = message.data.decode()
         assert "NaN" not in text and "Infinity" not in text
@@ -151,7 +153,8 @@ def test_nan_fields_are_left_out_not_written_as_nan(logs):
             msg = json.loads(text)
             assert msg["sliding"] == {} and msg["mu"] == {}
             assert set(msg["u"]) == {"roll", "pitch", "yaw"}
-            break
+            controls += 1
+    assert controls > 1, controls
 
 
 @pytest.mark.parametrize("case", CASES)

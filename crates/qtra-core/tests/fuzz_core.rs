@@ -140,11 +140,12 @@ proptest! {
             prop_assert!(rigid.is_err());
         }
         if let Ok(mut plant) = rigid {
+            // The property is the absence of a panic: with valid but absurd
+            // values (an inertia of 1e-300) the state may well overflow.
             let h = plant.max_dt();
             for k in 0..20 {
                 plant.step(k as f64 * h, &Vec3::from(u), h);
             }
-            let _ = plant.attitude();
         }
     }
 

@@ -30,7 +30,7 @@ fn rbf_arrays_have_the_api_shapes() {
 }
 
 #[test]
-fn every_key_round_trips_and_reaches_the_controller() {
+fn every_key_round_trips_and_the_gains_it_sets_still_build_a_controller() {
     let inertia = Params::default().inertia;
     for kind in [ControllerKind::Annsmc, ControllerKind::Cnnsmc] {
         for (key, n) in keys_of(kind).iter().map(|p| (p.name, p.len())) {

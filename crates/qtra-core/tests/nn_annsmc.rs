@@ -47,6 +47,7 @@ fn chattering(gains: AnyGains, kind: ScenarioKind) -> [f64; 3] {
 /// forward (ρ = 1).
 #[test]
 fn annsmc_chatters_less_than_half_of_smc_at_equal_c_and_eta() {
+    let mut ratios = Vec::new();
     for (c, eta, lambda, rho) in [
         (5.0, 2.0, 20.0, 0.0),
         (5.0, 2.0, 0.0, 0.0),
@@ -65,6 +66,7 @@ fn annsmc_chatters_less_than_half_of_smc_at_equal_c_and_eta() {
         let a = chattering(AnyGains::Annsmc(g), ScenarioKind::Step);
         let s = chattering(AnyGains::Smc(smc), ScenarioKind::Step);
         for k in 0..3 {
+            ratios.push(a[k] / s[k]);
             assert!(
                 a[k] < 0.5 * s[k],
                 "c={c} eta={eta} lambda={lambda} rho={rho} channel {k}: annsmc {} vs smc {}",
@@ -73,6 +75,11 @@ fn annsmc_chatters_less_than_half_of_smc_at_equal_c_and_eta() {
             );
         }
     }
+    // The range README.md states ("0.095–0.355× at equal c and η"), to its
+    // three digits.
+    let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ratios.iter().copied().fold(0.0, f64::max);
+    assert!((0.0945..0.0955).contains(&lo) && (0.3545..0.3555).contains(&hi), "{lo}–{hi}");
 }
 
 /// The default shipped gains are the ones compared above.

@@ -96,12 +96,14 @@ fn rotor_fault(kind: RotorFaultKind, rotor: usize) -> Scenario {
 /// allocation flags what it cannot deliver. It cannot deliver much: with one
 /// corner of the square gone, roll and pitch balance ask the opposite rotor
 /// for zero thrust, below its minimum speed, so a residual torque remains and
-/// no controller holds the attitude (measured: 16–32° off after 3 s on the
-/// shipped gains). The safe-degradation claim is about the signals, not the
-/// flight.
+/// no controller holds the attitude: 16–32° off on the worst axis 3 s after
+/// the failure with the core defaults flown here (checked below; 14–45° with
+/// the shipped gains). The safe-degradation claim is about the signals, not
+/// the flight.
 #[test]
 fn a_failed_rotor_mid_flight_stops_is_flagged_and_nothing_goes_non_finite() {
     let params = Params::default();
+    let (mut least, mut most) = (f64::INFINITY, 0.0f64);
     for rotor in 0..ROTORS {
         let scenario = rotor_fault(RotorFaultKind::Failed, rotor);
         for kind in ControllerKind::ALL {
@@ -131,8 +133,12 @@ fn a_failed_rotor_mid_flight_stops_is_flagged_and_nothing_goes_non_finite() {
             // Anti-windup keeps the integrators bounded while the torque is short.
             let worst = traj.integrator.iter().filter(|v| v.is_finite()).fold(0.0f64, |m, v| m.max(v.abs()));
             assert!(worst < 100.0, "{name}: integrator wound up to {worst}");
+            let off = (0..3).map(|a| (traj.state[6 * k + 2 * a] - traj.reference[6 * k + 2 * a]).abs());
+            let off = off.fold(0.0, f64::max).to_degrees();
+            (least, most) = (least.min(off), most.max(off));
         }
     }
+    assert!(least.round() == 16.0 && most.round() == 32.0, "worst-axis error after 3 s: {least:.1}–{most:.1}°");
 }
 
 #[test]

@@ -4,19 +4,36 @@
 //!
 //! `-- --plant rigid_body` flies the rigid-body plant of `docs/MODEL.md` §3
 //! instead (actuators behind control allocation), `-- --plant both` puts the
-//! two plants' rows side by side.
+//! two plants' rows side by side. `--markdown` prints instead the README's
+//! Results tables (`qtra::results`) with their markers, and
+//! `--update-readme` rewrites them in README.md (`tests/readme_results.rs`
+//! checks that the committed ones are fresh).
 
 use qtra::core::prelude::*;
 use qtra::core::runner::run_metrics;
 
 fn main() -> Result<(), Error> {
     let args: Vec<String> = std::env::args().collect();
+    if args.iter().any(|a| a == "--update-readme") {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
+        let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
+        let text = qtra::results::update_readme(&text).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(path, text).unwrap_or_else(|e| panic!("cannot write {path}: {e}"));
+        return Ok(());
+    }
     let plants: Vec<PlantKind> = match args.iter().position(|a| a == "--plant").and_then(|i| args.get(i + 1)) {
         None => vec![PlantKind::Nominal],
         Some(name) if name == "both" => PlantKind::ALL.to_vec(),
         Some(name) => vec![PlantKind::from_name(name)
             .ok_or(Error::UnknownName { arg: "plant", expected: "nominal, rigid_body, both" })?],
     };
+    if args.iter().any(|a| a == "--markdown") {
+        for &plant in &plants {
+            let (open, close) = qtra::results::markers(plant);
+            println!("{open}\n{}{close}", qtra::results::readme_table(plant)?);
+        }
+        return Ok(());
+    }
     let params = Params::default();
     let config = SimConfig::default();
     let shown = [

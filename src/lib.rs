@@ -8,7 +8,8 @@
 //!   controllers, closed loop, metrics);
 //! - [`tune`]: M-CBDCS and PSO on rayon, controller tuning;
 //! - [`alloc`]: constrained control allocation on clarabel;
-//! - [`mcap`]: telemetry that opens in Foxglove.
+//! - [`mcap`]: telemetry that opens in Foxglove;
+//! - [`results`]: the README's Results tables, generated.
 #![warn(missing_docs)]
 
 pub use qtra_alloc as alloc;
@@ -17,3 +18,5 @@ pub use qtra_mcap as mcap;
 pub use qtra_shipped as shipped;
 pub use qtra_sim as sim;
 pub use qtra_tune as tune;
+
+pub mod results;

@@ -1,0 +1,44 @@
+//! README.md's Results tables are the output of a fresh run: this test
+//! regenerates them (`qtra::results`, 2 plants × 6 controllers × 4 cases of
+//! 10 s) and fails when the committed text between the markers differs.
+//! Fix a failure with `cargo run --release --example metrics_table -- --update-readme`.
+
+use qtra::core::plant::PlantKind;
+use qtra::results::{markers, update_readme};
+
+const README: &str = include_str!("../README.md");
+
+#[test]
+fn the_readme_results_tables_are_what_a_fresh_run_gives() {
+    for plant in PlantKind::ALL {
+        let (open, close) = markers(plant);
+        assert!(README.contains(&open) && README.contains(&close), "README.md lacks {open} … {close}");
+    }
+    let fresh = update_readme(README).unwrap();
+    if fresh != README {
+        let diff: Vec<String> = README
+            .lines()
+            .zip(fresh.lines())
+            .filter(|(a, b)| a != b)
+            .map(|(a, b)| format!("  committed: {a}\n  fresh:     {b}"))
+            .collect();
+        panic!(
+            "README.md's Results tables differ from a fresh run \
+             (cargo run --release --example metrics_table -- --update-readme):\n{}",
+            diff.join("\n")
+        );
+    }
+}
+
+#[test]
+fn a_changed_figure_is_caught() {
+    // The check above can fail: one digit of one cell is enough.
+    let (open, _) = markers(PlantKind::Nominal);
+    let at = README.find(&open).unwrap();
+    let cell = README[at..].find("| annsmc | ").unwrap() + at + "| annsmc | ".len();
+    let mut edited = README.to_string();
+    let digit = if &edited[cell..cell + 1] == "9" { "8" } else { "9" };
+    edited.replace_range(cell..cell + 1, digit);
+    assert_ne!(update_readme(&edited).unwrap(), edited);
+    assert_eq!(update_readme(&edited).unwrap(), README);
+}

@@ -109,8 +109,9 @@ def simulate(
             still returned; the file keeps every chunk written before.
         log_encoding: how the log encodes its messages: ``"json"`` (JSON with
             JSON Schemas, readable by anything) or ``"cdr"`` (ROS 2 messages,
-            CDR-encoded: the same fields in a quarter of the writing time,
-            files 15 % smaller, infinities kept; decode it outside qtra with
+            CDR-encoded: the same fields about 3x faster to write (2.5-3.5x,
+            BENCHMARKS.md §7), files 15 % smaller, infinities kept; decode it
+            outside qtra with
             ``mcap-ros2-support``).
             Foxglove opens both.
         faults: fault injection (beyond the paper), a list of dicts, at most
@@ -128,14 +129,16 @@ def simulate(
               (``plant="rigid_body"``): the motor freezes at its speed and
               tilt, undetected.
 
-            While the sensor is faulty the controller holds its last torque
+            Every ``start`` must lie in ``[0, duration)`` (a QtraError
+            otherwise). While the sensor is faulty the controller holds its last torque
             (zero after 20 faulty samples), freezes its integrators and
             adaptation and sets ``SimResult.fault``; no NaN reaches the plant.
 
     Returns:
         A :class:`SimResult` with arrays ``t`` (N,), ``state``, ``measured``,
         ``reference`` (N, 6), ``control``, ``sliding``, ``mu`` (N, 3) and
-        ``metrics`` (name -> (3,) array, roll/pitch/yaw).
+        ``metrics`` (name -> (3,) array, roll/pitch/yaw); every array
+        read-only (``.copy()`` one to change it).
     """
     return _qtra.simulate(controller, scenario, plant, dt, duration, seed, gains, log, faults, log_encoding)
 
@@ -164,8 +167,10 @@ def simulate_many(
         A :class:`BatchResult`: ``metrics`` name -> (M, 3), and
         ``max_error_after`` (M, 3), the largest |attitude − reference| (rad,
         true state) over t ≥ ``after`` seconds — the input of a success
-        criterion such as "within 0.5° after 3 s". The same inputs give the
-        same results for any ``threads``.
+        criterion such as "within 0.5° after 3 s"; ``after`` must lie in
+        ``[0, duration)`` (a QtraError otherwise: an empty window would score
+        every run 0). The same inputs give the same results for any
+        ``threads``. Every array is read-only.
     """
     return _qtra.simulate_many(
         controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after

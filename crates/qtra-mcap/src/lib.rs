@@ -5,8 +5,8 @@
 //! were written from. Two encodings of the same messages ([`Encoding`]):
 //! JSON with JSON Schemas and a `foxglove.FrameTransform` on `/tf` (the
 //! default, [`messages`]), or ROS 2 messages in CDR with a
-//! `foxglove_msgs/msg/FrameTransform` ([`cdr`]) — a quarter of the writing time,
-//! for long or many runs. The reader takes either.
+//! `foxglove_msgs/msg/FrameTransform` ([`cdr`]) — several times faster to
+//! write (`BENCHMARKS.md` §7), for long or many runs. The reader takes either.
 //!
 //! | topic | content | when |
 //! |---|---|---|

@@ -96,7 +96,8 @@ pub enum Encoding {
     #[default]
     Json,
     /// ROS 2 messages (`ros2msg` schemas), CDR-encoded ([`crate::cdr`]):
-    /// a quarter of JSON's writing time, 14–17 % smaller files; NaN and ±∞
+    /// several times faster to write than JSON (`BENCHMARKS.md` §7),
+    /// smaller files; NaN and ±∞
     /// kept as they are;
     /// `foxglove_msgs/msg/FrameTransform` on `/tf`.
     Cdr,

@@ -7,7 +7,10 @@
 //! two plants' rows side by side. `-- --allocator socp` flies the rigid body
 //! on the SOCP allocator instead of the fast one (`fast`, the default); with
 //! `--allocator` the output ends with how many steps of each rigid-body run
-//! fell back to the fast allocator.
+//! fell back to the fast allocator. `--markdown` prints instead the README's
+//! Results tables (`qtra::results`) with their markers, and
+//! `--update-readme` rewrites them in README.md (`tests/readme_results.rs`
+//! checks that the committed ones are fresh).
 
 use qtra::alloc::AllocatorKind;
 use qtra::core::closed_loop::{Sample, Sink};
@@ -15,12 +18,26 @@ use qtra::core::prelude::*;
 
 fn main() -> Result<(), Error> {
     let args: Vec<String> = std::env::args().collect();
+    if args.iter().any(|a| a == "--update-readme") {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
+        let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
+        let text = qtra::results::update_readme(&text).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(path, text).unwrap_or_else(|e| panic!("cannot write {path}: {e}"));
+        return Ok(());
+    }
     let plants: Vec<PlantKind> = match args.iter().position(|a| a == "--plant").and_then(|i| args.get(i + 1)) {
         None => vec![PlantKind::Nominal],
         Some(name) if name == "both" => PlantKind::ALL.to_vec(),
         Some(name) => vec![PlantKind::from_name(name)
             .ok_or(Error::UnknownName { arg: "plant", expected: "nominal, rigid_body, both" })?],
     };
+    if args.iter().any(|a| a == "--markdown") {
+        for &plant in &plants {
+            let (open, close) = qtra::results::markers(plant);
+            println!("{open}\n{}{close}", qtra::results::readme_table(plant)?);
+        }
+        return Ok(());
+    }
     let allocator = match args.iter().position(|a| a == "--allocator").map(|i| args.get(i + 1)) {
         None => None,
         Some(name) => Some(

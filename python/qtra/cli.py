@@ -39,7 +39,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Literal, TypedDict
+from typing import Any, Literal, NoReturn, TypedDict
 
 import matplotlib
 import numpy as np
@@ -334,8 +334,19 @@ def montecarlo(args: argparse.Namespace) -> int:
 CHANNELS = ("roll", "pitch", "yaw")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (the usage is ``--help``'s)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {_one_line(message)} (see {self.prog} --help)\n")
+
+
+def _one_line(text: object) -> str:
+    return " ".join(str(text).split())
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="qtra",
         description="Attitude control of quad tilt-rotor aircraft. Exit status: 0 done, 2 bad input, "
         "1 a file the system refused, 70 a bug in qtra.",
@@ -409,22 +420,32 @@ def main(argv: list[str] | None = None) -> int:
         "tune": tune,
         "montecarlo": montecarlo,
     }
-    # One line each, by whose problem it is: bad input (a QtraError), the
-    # machine (an OSError: an unwritable --out, a missing --gains file), or a
-    # bug in qtra (a RuntimeError from the binding: report it).
+    # One line each, never a traceback, by whose problem it is: bad input (a
+    # QtraError), the machine (an OSError: an unwritable --out, a missing
+    # --gains file), a bug in qtra (a RuntimeError from the binding, or any
+    # other exception: report it), or the user's Ctrl-C.
+    def say(text: object) -> None:
+        print(f"qtra {args.command}: {_one_line(text)}", file=sys.stderr)
+
     try:
         return commands[args.command](args)
     except qtra.QtraError as e:
-        print(f"qtra {args.command}: {e}", file=sys.stderr)
+        say(e)
         return 2
     except OSError as e:
         # reproduce only writes; the others also read a --gains file.
         what = "cannot write the results: " if args.command == "reproduce" else ""
-        print(f"qtra {args.command}: {what}{e}", file=sys.stderr)
+        say(f"{what}{e}")
         return 1
     except RuntimeError as e:
-        print(f"qtra {args.command}: {e}", file=sys.stderr)
+        say(e)
         return 70  # EX_SOFTWARE: an internal error
+    except KeyboardInterrupt:
+        say("interrupted")
+        return 130  # 128 + SIGINT, as a shell reports it
+    except Exception as e:
+        say(f"internal error (please report): {type(e).__name__}: {e}")
+        return 70
 
 
 if __name__ == "__main__":

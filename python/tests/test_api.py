@@ -74,6 +74,40 @@ def test_arrays_are_views_of_rust_buffers_not_copies():
     assert res.state is res.state
 
 
+def _arrays(obj):
+    """Every numpy array a result exposes: attributes and dict values."""
+    for name in dir(obj):
+        if name.startswith("_"):
+            continue
+        v = getattr(obj, name)
+        if isinstance(v, np.ndarray):
+            yield name, v
+        elif isinstance(v, dict):
+            yield from ((f"{name}[{k!r}]", a) for k, a in v.items() if isinstance(a, np.ndarray))
+
+
+@pytest.mark.parametrize("plant", ["nominal", "rigid_body"])
+def test_result_arrays_are_read_only_so_a_write_cannot_change_the_run(plant):
+    res = qtra.simulate("smc_sat", "step", plant=plant, duration=0.1)
+    batch = qtra.simulate_many("smc_sat", "step", plant=plant, duration=0.1, seeds=[1, 2], after=0.05)
+    names = []
+    for label, obj in (("SimResult", res), ("BatchResult", batch)):
+        for name, arr in _arrays(obj):
+            names.append(f"{label}.{name}")
+            assert not arr.flags.writeable, f"{label}.{name}"
+    assert {"SimResult.state", "SimResult.metrics['iae']", "BatchResult.max_error_after"} <= set(names)
+    if plant == "rigid_body":
+        assert "SimResult.rotor_speed" in names
+    before = res.state[0, 0]
+    with pytest.raises(ValueError, match="read-only"):
+        res.state[0, 0] = 1.0
+    assert res.state[0, 0] == before
+    # A copy is the caller's to change.
+    mine = res.state.copy()
+    mine[0, 0] = 1.0
+    assert mine[0, 0] == 1.0 and res.state[0, 0] == before
+
+
 def test_n_is_round_duration_over_dt():
     assert len(qtra.simulate("dipid", "step", dt=1e-3, duration=0.0104)) == 10
     assert len(qtra.simulate("dipid", "step", dt=1e-3, duration=0.0106)) == 11
@@ -160,7 +194,16 @@ def test_annsmc_alone_is_meaningful_on_tracking():
     res = qtra.simulate("annsmc", "tracking")
     assert np.all(res.mu >= 0)  # docs/MODEL.md §5: μ_N ≥ 0 at all times
     assert np.all(np.isfinite(res.mu))
-    assert np.all(res.metrics["max_tracking_error_pct"] < 5.0)
+    # README's figure, to its three digits: 0.117 % (the paper's: 1.89 %).
+    assert round(float(res.metrics["max_tracking_error_pct"].max()), 3) == 0.117
+
+
+def test_annsmc_chatters_at_the_readmes_0_06_of_plain_smc_on_the_step():
+    if "annsmc" not in qtra.CONTROLLERS:
+        pytest.skip("annsmc not in this build")
+    a = qtra.simulate("annsmc", "step").metrics["chattering"][0]
+    s = qtra.simulate("smc", "step").metrics["chattering"][0]
+    assert round(float(a / s), 2) == 0.06, a / s
 
 
 def test_rigid_body_plant_records_its_actuators():

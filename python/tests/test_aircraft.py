@@ -69,8 +69,8 @@ def test_a_heavier_aircraft_and_a_wrong_model_change_the_flight():
     # as the nominal one does; the torque it needs grows with the inertia.
     assert np.abs(known.control).max() > np.abs(base.control).max()
     # The model mismatch is what inertia_scale expresses too: the same run.
-    scaled = qtra.simulate_many("smc_sat", "step", duration=3.0, inertia_scale=1.3)
-    same = qtra.simulate_many("smc_sat", "step", duration=3.0, aircraft=heavy, model=qtra.Aircraft())
+    scaled = qtra.simulate_many("smc_sat", "step", duration=3.0, inertia_scale=1.3, after=1.0)
+    same = qtra.simulate_many("smc_sat", "step", duration=3.0, aircraft=heavy, model=qtra.Aircraft(), after=1.0)
     np.testing.assert_allclose(same.max_error_after, scaled.max_error_after, rtol=1e-12)
 
 

@@ -41,7 +41,7 @@ def test_the_rigid_body_flies_the_socp_without_falling_back():
 
 
 def test_simulate_many_takes_the_allocator():
-    kw = dict(plant="rigid_body", duration=1.0, seeds=[0, 1])
+    kw = dict(plant="rigid_body", duration=1.0, seeds=[0, 1], after=0.5)
     default = qtra.simulate_many("smc_sat", "noise", **kw)
     fast = qtra.simulate_many("smc_sat", "noise", allocator="fast", **kw)
     socp = qtra.simulate_many("smc_sat", "noise", allocator="socp", **kw)

@@ -113,8 +113,12 @@ def test_montecarlo_reports_the_success_rate_and_writes_every_run(tmp_path):
          1, "No such file"),
         (["montecarlo", "smc", "noise", "--runs", "0"], 2, "--runs must be >= 1"),
         (["montecarlo", "smc", "noise", "--spread", "1.5"], 2, "--spread must be in [0, 1)"),
-        (["montecarlo", "smc", "noise", "--runs", "2", "--duration", "0.5", "--out", "/nonexistent/r.csv"],
-         1, "No such file"),
+        (
+            ["montecarlo", "smc", "noise", "--runs", "2", "--duration", "0.5", "--after", "0.2",
+             "--out", "/nonexistent/r.csv"],
+            1,
+            "No such file",
+        ),
     ],
 )
 def test_bad_input_is_one_line_and_an_exit_status_never_a_traceback(args, status, message):

@@ -1,0 +1,82 @@
+//! The run both sides fly, and the line format both print, so the firmware
+//! (`src/main.rs`, Cortex-M4F under QEMU) and the host reference
+//! (`src/bin/host.rs`) cannot drift apart: scripts/mcu.sh compares their
+//! outputs byte for byte.
+//!
+//! The case: annsmc with the core's default gains (`AnnsmcGains::default()`,
+//! not the shipped tuned set: that lives in JSON behind serde, which the
+//! no_std core does not carry) against the nominal plant on the paper's step
+//! case, 1 kHz, [`DURATION`] seconds.
+#![no_std]
+
+use core::fmt::Write;
+
+use qtra_core::prelude::*;
+
+/// Seconds flown. The paper's 10 s would print 10⁴ lines through
+/// semihosting; 2 s covers the step's whole transient (settling ≈ 1 s).
+pub const DURATION: f64 = 2.0;
+
+/// The nominal parameters, the step case and its configuration.
+pub fn case() -> (Params, Scenario, SimConfig) {
+    let config = SimConfig { duration: DURATION, ..SimConfig::default() };
+    (Params::default(), Scenario::new(ScenarioKind::Step), config)
+}
+
+/// annsmc (default gains) against the nominal plant on [`case`].
+pub fn annsmc_run() -> Result<Simulation<Annsmc, NominalPlant>, Error> {
+    let (params, scenario, config) = case();
+    let controller = Annsmc::new(AnnsmcGains::default(), &params.inertia)?;
+    let plant = NominalPlant::new(&params, &scenario)?;
+    Simulation::new(controller, plant, scenario, &params, config)
+}
+
+/// smc_sat (default gains) against the nominal plant on [`case`] (cost only).
+pub fn smc_sat_run() -> Result<Simulation<SmcSat, NominalPlant>, Error> {
+    let (params, scenario, config) = case();
+    let controller = SmcSat::new(SmcSatGains::default(), &params.inertia)?;
+    let plant = NominalPlant::new(&params, &scenario)?;
+    Simulation::new(controller, plant, scenario, &params, config)
+}
+
+/// Longest [`line`]: k, 6 state and 3 torque words of 16 hex digits, separators.
+pub const LINE_MAX: usize = 12 + 9 * 17 + 1;
+
+/// A fixed buffer `core::fmt` can write into (no heap on the firmware).
+pub struct Line {
+    buf: [u8; LINE_MAX],
+    len: usize,
+}
+
+impl Line {
+    /// The text written so far.
+    pub fn as_str(&self) -> &str {
+        // Only `write_str` fills the buffer, and it copies whole `&str`s.
+        core::str::from_utf8(&self.buf[..self.len]).unwrap_or("")
+    }
+}
+
+impl Write for Line {
+    fn write_str(&mut self, s: &str) -> core::fmt::Result {
+        let end = self.len + s.len();
+        if end > LINE_MAX {
+            return Err(core::fmt::Error);
+        }
+        self.buf[self.len..end].copy_from_slice(s.as_bytes());
+        self.len = end;
+        Ok(())
+    }
+}
+
+/// One sample as `k x0 … x5 u0 u1 u2\n`: the true state x_k and the applied
+/// torque u_k as IEEE-754 bit patterns in hex, so equal text is equal bits.
+pub fn line(sample: &Sample) -> Line {
+    let mut out = Line { buf: [0; LINE_MAX], len: 0 };
+    // LINE_MAX fits the longest line, so the writes cannot fail.
+    let _ = write!(out, "{}", sample.k);
+    for v in sample.x.iter().chain(sample.u.iter()) {
+        let _ = write!(out, " {:016x}", v.to_bits());
+    }
+    let _ = out.write_str("\n");
+    out
+}

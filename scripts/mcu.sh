@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# The core on MCU targets (issue 21), run by .ci/run after the host no_std build:
+#  1. qtra-core --no-default-features built for thumbv7em-none-eabihf
+#     (Cortex-M4F/M7) and riscv32imac-unknown-none-elf;
+#  2. examples/firmware flown on QEMU mps2-an386 (Cortex-M4F, semihosting):
+#     its trajectory must equal the host reference's bit for bit;
+#  3. the firmware's instructions per closed-loop step (QEMU -icount) and its
+#     flash, RAM and stack, printed for BENCHMARKS.md.
+# rustup cannot fetch targets on these machines, so this uses Debian's
+# rustc-web with rust-web-src and `-Z build-std=core` (RUSTC_BOOTSTRAP lets a
+# stable compiler take the -Z flag). With rustup targets, see the README.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT="$PWD"
+
+need=()
+[ -x /usr/bin/rustc ] || need+=(rustc-web)
+[ -x /usr/bin/cargo ] || need+=(cargo-web)
+dpkg -s rust-web-src > /dev/null 2>&1 || need+=(rust-web-src)
+command -v qemu-system-arm > /dev/null || need+=(qemu-system-arm)
+if [ "${#need[@]}" -gt 0 ]; then
+    echo "== apt-get install ${need[*]}"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" > /dev/null
+fi
+# rustc-web links bare-metal targets with rust-lld, a link to an lld-N that
+# its packages do not pull in.
+if ! /usr/bin/rust-lld -flavor gnu --version > /dev/null 2>&1; then
+    lld="$(readlink /usr/bin/rust-lld)"
+    echo "== apt-get install $lld (rust-lld)"
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$lld" > /dev/null
+fi
+
+export RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1
+CARGO=/usr/bin/cargo
+# Away from the host build's target/ so it never rebuilds or clobbers it.
+export CARGO_TARGET_DIR="$ROOT/target/mcu"
+
+for target in thumbv7em-none-eabihf riscv32imac-unknown-none-elf; do
+    echo "== qtra-core --no-default-features for $target"
+    start=$SECONDS
+    "$CARGO" build --quiet -p qtra-core --no-default-features --target "$target" -Z build-std=core
+    echo "   built in $((SECONDS - start)) s"
+done
+
+echo "== examples/firmware: build (thumbv7em-none-eabihf) and host reference"
+start=$SECONDS
+(cd examples/firmware && "$CARGO" build --quiet --release --bin firmware --target thumbv7em-none-eabihf -Z build-std=core)
+(cd examples/firmware && "$CARGO" build --quiet --release --bin host)
+echo "   built in $((SECONDS - start)) s"
+elf="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/firmware"
+
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+echo "== firmware on qemu-system-arm -M mps2-an386"
+start=$SECONDS
+# -icount shift=0: virtual time advances 1 ns per guest instruction, so the
+# firmware's SysTick readings count instructions (it calibrates the ratio).
+timeout 600 qemu-system-arm -M mps2-an386 -nographic -monitor none -serial none \
+    -semihosting-config enable=on,target=native -icount shift=0,align=off \
+    -kernel "$elf" > "$work/qemu.out"
+echo "   ran in $((SECONDS - start)) s"
+"$CARGO_TARGET_DIR/release/host" > "$work/host.out"
+grep '^[0-9]' "$work/qemu.out" > "$work/qemu.traj" || true
+lines=$(wc -l < "$work/host.out")
+if [ "$lines" -eq 0 ] || ! cmp -s "$work/host.out" "$work/qemu.traj"; then
+    echo "FAIL: the QEMU trajectory differs from the host's ($lines host lines); first differences:"
+    diff "$work/host.out" "$work/qemu.traj" | head -n 6 || true
+    grep -v '^[0-9]' "$work/qemu.out" || true
+    exit 1
+fi
+echo "   trajectory: $lines samples of x_k and u_k, bit for bit equal to the host run"
+
+echo "== cost on the Cortex-M4F (thumbv7em-none-eabihf, f64 in software)"
+awk '
+    /^calibration/ { per_tick = $3 / $5 }
+    /^cost/ { printf "   %-8s %9.0f instructions per closed-loop step (%d steps)\n", $2, $6 * per_tick / $4, $4 }
+    /^stack/ { printf "   stack    %9d bytes at most\n", $2 }
+    END { if (per_tick == 0) { print "FAIL: no calibration line"; exit 1 } printf "   (%.3f instructions per SysTick tick)\n", per_tick }
+' "$work/qemu.out"
+size="$(command -v llvm-size || ls /usr/lib/llvm-*/bin/llvm-size 2>/dev/null | tail -n 1 || true)"
+if [ -n "$size" ]; then
+    "$size" -A "$elf" | awk '
+        $1 == ".vector_table" || $1 == ".text" || $1 == ".rodata" { flash += $2 }
+        $1 == ".data" { flash += $2; ram += $2 }
+        $1 == ".bss" || $1 == ".uninit" { ram += $2 }
+        END { printf "   flash %d bytes, static RAM %d bytes (llvm-size -A)\n", flash, ram }'
+fi

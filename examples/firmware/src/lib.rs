@@ -6,21 +6,16 @@
 //! The case: annsmc with the core's default gains (`AnnsmcGains::default()`,
 //! not the shipped tuned set: that lives in JSON behind serde, which the
 //! no_std core does not carry) against the nominal plant on the paper's step
-//! case, 1 kHz, [`DURATION`] seconds.
+//! case as the paper flies it: 10 s at 1 kHz (`SimConfig::default()`).
 #![no_std]
 
 use core::fmt::Write;
 
 use qtra_core::prelude::*;
 
-/// Seconds flown. The paper's 10 s would print 10⁴ lines through
-/// semihosting; 2 s covers the step's whole transient (settling ≈ 1 s).
-pub const DURATION: f64 = 2.0;
-
 /// The nominal parameters, the step case and its configuration.
 pub fn case() -> (Params, Scenario, SimConfig) {
-    let config = SimConfig { duration: DURATION, ..SimConfig::default() };
-    (Params::default(), Scenario::new(ScenarioKind::Step), config)
+    (Params::default(), Scenario::new(ScenarioKind::Step), SimConfig::default())
 }
 
 /// annsmc (default gains) against the nominal plant on [`case`].

@@ -14,22 +14,23 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
 
+updated=0
+install() {
+    echo "== apt-get install $*"
+    if [ "$updated" -eq 0 ]; then apt-get update -qq; updated=1; fi
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$@" > /dev/null
+}
 need=()
 [ -x /usr/bin/rustc ] || need+=(rustc-web)
 [ -x /usr/bin/cargo ] || need+=(cargo-web)
 dpkg -s rust-web-src > /dev/null 2>&1 || need+=(rust-web-src)
+# rust-lld, which links bare-metal targets (only a Recommends of rustc-web).
+[ -L /usr/bin/rust-lld ] || need+=(rust-web-llvm)
 command -v qemu-system-arm > /dev/null || need+=(qemu-system-arm)
-if [ "${#need[@]}" -gt 0 ]; then
-    echo "== apt-get install ${need[*]}"
-    apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" > /dev/null
-fi
-# rustc-web links bare-metal targets with rust-lld, a link to an lld-N that
-# its packages do not pull in.
+if [ "${#need[@]}" -gt 0 ]; then install "${need[@]}"; fi
+# rust-lld is a link to an lld-N that rust-web-llvm does not pull in.
 if ! /usr/bin/rust-lld -flavor gnu --version > /dev/null 2>&1; then
-    lld="$(readlink /usr/bin/rust-lld)"
-    echo "== apt-get install $lld (rust-lld)"
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$lld" > /dev/null
+    install "$(basename "$(readlink /usr/bin/rust-lld)")"
 fi
 
 export RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1

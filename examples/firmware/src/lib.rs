@@ -3,25 +3,44 @@
 //! (`src/bin/host.rs`) cannot drift apart: scripts/mcu.sh compares their
 //! outputs byte for byte.
 //!
-//! The case: annsmc with the core's default gains (`AnnsmcGains::default()`,
-//! not the shipped tuned set: that lives in JSON behind serde, which the
-//! no_std core does not carry) against the nominal plant on the paper's step
-//! case as the paper flies it: 10 s at 1 kHz (`SimConfig::default()`).
+//! The case: annsmc with the shipped gains ([`annsmc_gains`], constants that
+//! build.rs generates from crates/qtra-shipped/tuned.json) against the
+//! nominal plant on the paper's step case as the paper flies it: 10 s at
+//! 1 kHz (`SimConfig::default()`). smc_sat, timed for its cost only, flies
+//! its core defaults.
 #![no_std]
 
 use core::fmt::Write;
 
 use qtra_core::prelude::*;
 
+include!(concat!(env!("OUT_DIR"), "/shipped_annsmc.rs"));
+
+/// annsmc's shipped gains: the core defaults overwritten by
+/// [`SHIPPED_ANNSMC`], validated.
+pub fn annsmc_gains() -> Result<AnnsmcGains, Error> {
+    let mut gains = AnnsmcGains::default();
+    let mut buf = [0.0; SHIPPED_ANNSMC_LONGEST];
+    for (key, bits) in SHIPPED_ANNSMC {
+        let values = &mut buf[..bits.len()];
+        for (v, b) in values.iter_mut().zip(bits.iter()) {
+            *v = f64::from_bits(*b);
+        }
+        gains.set(key, values)?;
+    }
+    gains.validate()?;
+    Ok(gains)
+}
+
 /// The nominal parameters, the step case and its configuration.
 pub fn case() -> (Params, Scenario, SimConfig) {
     (Params::default(), Scenario::new(ScenarioKind::Step), SimConfig::default())
 }
 
-/// annsmc (default gains) against the nominal plant on [`case`].
+/// annsmc (shipped gains) against the nominal plant on [`case`].
 pub fn annsmc_run() -> Result<Simulation<Annsmc, NominalPlant>, Error> {
     let (params, scenario, config) = case();
-    let controller = Annsmc::new(AnnsmcGains::default(), &params.inertia)?;
+    let controller = Annsmc::new(annsmc_gains()?, &params.inertia)?;
     let plant = NominalPlant::new(&params, &scenario)?;
     Simulation::new(controller, plant, scenario, &params, config)
 }

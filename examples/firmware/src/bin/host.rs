@@ -1,8 +1,35 @@
 //! The host reference: the firmware's run (`qtra_firmware::annsmc_run`) on
-//! this machine, printed in the same format to stdout.
+//! this machine, printed in the same format to stdout, after checking that
+//! the firmware's generated gains are qtra-shipped's bit for bit.
 use std::io::Write;
 
+use qtra_core::controller::{ControllerKind, ParamSet};
+
+/// The first key whose values differ between the firmware's annsmc gains
+/// and qtra-shipped's, or `None` when every bit agrees.
+fn gains_differ() -> Option<String> {
+    let ours = match qtra_firmware::annsmc_gains() {
+        Ok(g) => g,
+        Err(e) => return Some(format!("the generated gains do not validate: {e}")),
+    };
+    let shipped = qtra_shipped::shipped_gains(ControllerKind::Annsmc);
+    for (i, p) in ours.params().iter().enumerate() {
+        let same = shipped.get(p.name).is_some_and(|theirs| {
+            theirs.len() == ours.values(i).len()
+                && theirs.iter().zip(ours.values(i)).all(|(a, b)| a.to_bits() == b.to_bits())
+        });
+        if !same {
+            return Some(format!("gain {} differs from qtra-shipped's", p.name));
+        }
+    }
+    None
+}
+
 fn main() {
+    if let Some(why) = gains_differ() {
+        eprintln!("{why}");
+        std::process::exit(2);
+    }
     let mut sim = match qtra_firmware::annsmc_run() {
         Ok(sim) => sim,
         Err(e) => {

@@ -38,6 +38,8 @@ def test_the_default_aircraft_is_table_1_and_round_trips():
         (dict(tilt_max=2.0), "tilt_max"),
         (dict(motor_tau=-1.0), "motor_tau"),
         (dict(mass="heavy"), "Aircraft: mass must be a real number"),
+        (dict(mass=200.0), "the rotors cannot hover it"),
+        (dict(rotor_speed_min=800.0), "the rotors cannot hover it"),
     ],
 )
 def test_a_bad_field_is_a_qtra_error_naming_it(kwargs, message):

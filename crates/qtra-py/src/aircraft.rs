@@ -131,10 +131,19 @@ impl Aircraft {
             rotor_inertia: real("rotor_inertia", rotor_inertia, d.rotor_inertia)?,
         };
         p.validate().map_err(refused)?;
-        // The rigid body's geometry must allocate a hover: the effectiveness
-        // and limits are built (and checked) from these fields.
         qtra_core::allocation::Effectiveness::from_params(&p).map_err(refused)?;
-        qtra_core::allocation::Limits::from_params(&p).map_err(refused)?;
+        let limits = qtra_core::allocation::Limits::from_params(&p).map_err(refused)?;
+        // The rigid body must be able to hover: four rotors between their
+        // least and greatest thrust bracket the weight.
+        let weight = p.mass * p.g;
+        if !(4.0 * limits.t_min < weight && weight < 4.0 * limits.t_max) {
+            return Err(Error::Arg(format!(
+                "Aircraft: the rotors cannot hover it: 4 rotors give {:.4} to {:.4} N (k_thrust·rotor_speed²), \
+                 the weight mass·g is {weight:.4} N",
+                4.0 * limits.t_min,
+                4.0 * limits.t_max
+            )));
+        }
         Ok(Aircraft { params: p })
     }
 

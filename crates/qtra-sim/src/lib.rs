@@ -2,7 +2,8 @@
 //!
 //! The std side of qtra's closed loop, shared by the Python binding
 //! (`qtra.simulate_many`), the Monte-Carlo study (`examples/monte_carlo`),
-//! the tuner and the benches: one definition of running many closed loops.
+//! and the benches (`benches/batch.rs`): one definition of running many
+//! closed loops.
 //!
 //! - [`run_batch`]: M runs of one controller, each with its own scenario
 //!   (inertia scale, disturbance, noise…) and configuration (seed), in

@@ -27,7 +27,7 @@
 //! in `controller/mod.rs`, which derives [`ControllerKind`](super::ControllerKind),
 //! [`AnyGains`](super::AnyGains) and [`AnyController`](super::AnyController)
 //! (run-time choice by name, dispatch by `match`, no heap). A law outside the
-//! core (`examples/pd_feedforward.rs`) needs no registration at all to fly:
+//! core (`examples/laws/pd_feedforward.rs`) needs no registration at all to fly:
 //! `Simulation`, the metrics, the MCAP writer, the tuner and the control-loop
 //! bench are generic over [`Law`]. See `docs/ADDING_A_CONTROLLER.md`.
 

@@ -6,10 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import qtra
 from reference_model import disturbance
 from rigid_body_reference import replay
-
-import qtra
 
 
 @pytest.mark.parametrize("rotor_inertia", [0.0, 2e-4])

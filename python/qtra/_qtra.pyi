@@ -208,7 +208,7 @@ class Aircraft:
         tilt_rate_max: float = 2.0,
         motor_tau: float = 0.02,
         servo_tau: float = 0.05,
-        rotor_inertia: float = 0.0,
+        rotor_inertia: float = 0.0002,
         g: float = 9.81,
     ) -> Aircraft: ...
     def to_dict(self) -> dict[str, float | tuple[float, float, float]]: ...

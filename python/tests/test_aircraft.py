@@ -123,15 +123,16 @@ def test_a_tuning_problem_flies_its_aircraft_and_pickles_with_it():
 
 def test_rotor_inertia_adds_the_rotor_torques_on_the_rigid_body_only():
     spun = qtra.Aircraft(rotor_inertia=2e-4)
-    assert spun.rotor_inertia == 2e-4 and qtra.Aircraft().rotor_inertia == 0.0
+    still = qtra.Aircraft(rotor_inertia=0.0)
+    assert spun.rotor_inertia == 2e-4 and qtra.Aircraft().rotor_inertia == 2e-4
     with pytest.raises(qtra.QtraError, match="Aircraft: rotor_inertia must be finite and >= 0, got -1"):
         qtra.Aircraft(rotor_inertia=-1.0)
     # The nominal model has no rotors.
-    a = qtra.simulate("smc_sat", "tracking", duration=2.0)
+    a = qtra.simulate("smc_sat", "tracking", duration=2.0, aircraft=still)
     b = qtra.simulate("smc_sat", "tracking", duration=2.0, aircraft=spun)
     np.testing.assert_array_equal(a.state, b.state)
     # The truth plant feels them: yaw above all, where they are as large as the authority.
-    a = qtra.simulate("smc_sat", "tracking", plant="rigid_body", duration=2.0)
+    a = qtra.simulate("smc_sat", "tracking", plant="rigid_body", duration=2.0, aircraft=still)
     b = qtra.simulate("smc_sat", "tracking", plant="rigid_body", duration=2.0, aircraft=spun)
     dev = np.abs(a.state - b.state).max(axis=0)
     assert dev[4] > 1e-6, dev

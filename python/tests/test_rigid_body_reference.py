@@ -27,5 +27,5 @@ def test_the_reference_tells_rotor_inertia_apart():
     # The check can fail: replaying a run with J_r on as if J_r were 0 misses.
     on = qtra.Aircraft(rotor_inertia=2e-4)
     res = qtra.simulate("stsmc", "tracking", plant="rigid_body", duration=3.0, aircraft=on)
-    att, _, _ = replay(res, qtra.Aircraft())
+    att, _, _ = replay(res, qtra.Aircraft(rotor_inertia=0.0))
     assert np.abs(att - res.state).max() > 1e-6

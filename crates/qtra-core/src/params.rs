@@ -110,9 +110,11 @@ pub struct Params {
     pub motor_tau: f64,
     /// Tilt servo time constant, s. Project choice.
     pub servo_tau: f64,
-    /// Each rotor's moment of inertia J_r about its spin axis (rotor and
+    /// Each rotor's moment of inertia J_r about its spin axis (propeller and
     /// motor bell), kg·m²; its gyroscopic, spin-up and tilt-precession
     /// torques act on the rigid body (`docs/MODEL.md` §3). 0 leaves them out.
+    /// Project choice, 2e-4 (`docs/MODEL.md` §1: a 15-inch propeller and
+    /// its motor, the size these thrusts need).
     pub rotor_inertia: f64,
 }
 
@@ -132,7 +134,7 @@ impl Default for Params {
             tilt_rate_max: 2.0,
             motor_tau: 0.02,
             servo_tau: 0.05,
-            rotor_inertia: 0.0,
+            rotor_inertia: 2.0e-4,
         }
     }
 }

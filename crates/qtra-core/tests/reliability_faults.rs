@@ -96,9 +96,9 @@ fn rotor_fault(kind: RotorFaultKind, rotor: usize) -> Scenario {
 /// allocation flags what it cannot deliver. It cannot deliver much: with one
 /// corner of the square gone, roll and pitch balance ask the opposite rotor
 /// for zero thrust, below its minimum speed, so a residual torque remains and
-/// no controller holds the attitude: 16–32° off on the worst axis 3 s after
-/// the failure with the core defaults flown here (checked below; 14–45° with
-/// the shipped gains). The safe-degradation claim is about the signals, not
+/// no controller holds the attitude: 16–33° off on the worst axis 3 s after
+/// the failure with the core defaults flown here (checked below; 16–32° with
+/// the rotors' inertia left out). The safe-degradation claim is about the signals, not
 /// the flight.
 #[test]
 fn a_failed_rotor_mid_flight_stops_is_flagged_and_nothing_goes_non_finite() {
@@ -138,7 +138,7 @@ fn a_failed_rotor_mid_flight_stops_is_flagged_and_nothing_goes_non_finite() {
             (least, most) = (least.min(off), most.max(off));
         }
     }
-    assert!(least.round() == 16.0 && most.round() == 32.0, "worst-axis error after 3 s: {least:.1}–{most:.1}°");
+    assert!(least.round() == 16.0 && most.round() == 33.0, "worst-axis error after 3 s: {least:.1}–{most:.1}°");
 }
 
 #[test]

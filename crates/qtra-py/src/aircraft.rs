@@ -81,7 +81,7 @@ impl Aircraft {
         text_signature = "(*, mass=6.25, ixx=4.568, iyy=3.109, izz=2.796, ixz=0.028, torque_limit=(12.0, 12.0, 4.0), \
         arm=(0.4, 0.4, 0.4), k_thrust=4e-05, k_torque=6.666666666666667e-07, rotor_speed_min=100.0, \
         rotor_speed_max=900.0, tilt_max=0.2617993877991494, tilt_rate_max=2.0, motor_tau=0.02, servo_tau=0.05, \
-        rotor_inertia=0.0, g=9.81)")]
+        rotor_inertia=0.0002, g=9.81)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mass: Option<&Bound<'_, PyAny>>,

@@ -57,7 +57,7 @@ class SimResult:
     @property
     def t(self) -> npt.NDArray[np.float64]: ...  # (N,) s
     @property
-    def state(self) -> npt.NDArray[np.float64]: ...  # (N, 6) true [φ, φ̇, θ, θ̇, ψ, ψ̇]
+    def state(self) -> npt.NDArray[np.float64]: ...  # (N, 6) true [φ, φ̇, θ, θ̇, ψ, ψ̇]: Euler angles and Euler rates
     @property
     def measured(self) -> npt.NDArray[np.float64]: ...  # (N, 6) what the controller saw
     @property
@@ -81,9 +81,9 @@ class SimResult:
     @property
     def tilt(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad; rigid_body only
     @property
-    def rotor_speed_cmd(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad/s
+    def rotor_speed_cmd(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad/s asked (not what a stuck rotor got)
     @property
-    def tilt_cmd(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad
+    def tilt_cmd(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) rad asked
     @property
     def undelivered(self) -> npt.NDArray[np.float64] | None: ...  # (N, 4) [Fz, Mx, My, Mz]
     @property

@@ -559,10 +559,13 @@ pub struct SimResult {
     /// Rotor tilts at each step's start, rad, (N, 4); None without actuators.
     #[pyo3(get)]
     tilt: Option<Py<PyArray<f64, numpy::Ix2>>>,
-    /// Commanded rotor speeds, rad/s, (N, 4); None without actuators.
+    /// Rotor speeds the allocator asked for over each step, rad/s, (N, 4):
+    /// what was asked, not what a stuck or failed rotor got; None without
+    /// actuators.
     #[pyo3(get)]
     rotor_speed_cmd: Option<Py<PyArray<f64, numpy::Ix2>>>,
-    /// Commanded tilts, rad, (N, 4); None without actuators.
+    /// Tilts the allocator asked for over each step, rad, (N, 4) (as
+    /// asked, like `rotor_speed_cmd`); None without actuators.
     #[pyo3(get)]
     tilt_cmd: Option<Py<PyArray<f64, numpy::Ix2>>>,
     /// Wrench [Fz, Mx, My, Mz] the allocation could not deliver, (N, 4); None without actuators.

@@ -150,8 +150,6 @@ fn zero_rotor_inertia_is_the_plant_without_the_term_bit_for_bit() {
     // either; the plant skips it.
     let extra = dyn_.rotor_torque(&x, &dx);
     assert!(extra.iter().all(|v| *v == 0.0));
-    let torque = Vec3::new(0.0, 0.0, 0.0) + extra;
-    assert_eq!(torque, Vec3::zeros());
     let with_j = dynamics(&model, &eff, p.k_thrust, 1e-4).derivative(0.3, &x, &cmd);
     assert_ne!(dx, with_j, "a nonzero J_r changes the body rates");
     for i in 6..14 {

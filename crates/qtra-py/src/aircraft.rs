@@ -11,25 +11,25 @@ use qtra_core::Vec3;
 use crate::args;
 use crate::error::Error;
 
-/// The fields, in constructor order: Python name and unit.
-const FIELDS: [(&str, &str); 17] = [
-    ("mass", "kg"),
-    ("ixx", "kg·m²"),
-    ("iyy", "kg·m²"),
-    ("izz", "kg·m²"),
-    ("ixz", "kg·m²"),
-    ("torque_limit", "N·m, (roll, pitch, yaw)"),
-    ("arm", "m, (L_x, L_y, L_z)"),
-    ("k_thrust", "N/(rad/s)²"),
-    ("k_torque", "N·m/(rad/s)²"),
-    ("rotor_speed_min", "rad/s"),
-    ("rotor_speed_max", "rad/s"),
-    ("tilt_max", "rad"),
-    ("tilt_rate_max", "rad/s"),
-    ("motor_tau", "s"),
-    ("servo_tau", "s"),
-    ("rotor_inertia", "kg·m²"),
-    ("g", "m/s²"),
+/// The fields' Python names, in constructor order (`to_dict`, `from_dict`, repr).
+const FIELDS: [&str; 17] = [
+    "mass",
+    "ixx",
+    "iyy",
+    "izz",
+    "ixz",
+    "torque_limit",
+    "arm",
+    "k_thrust",
+    "k_torque",
+    "rotor_speed_min",
+    "rotor_speed_max",
+    "tilt_max",
+    "tilt_rate_max",
+    "motor_tau",
+    "servo_tau",
+    "rotor_inertia",
+    "g",
 ];
 
 /// The Python field a core error names (`u_max` is `torque_limit` here).
@@ -150,7 +150,7 @@ impl Aircraft {
     /// Every field by name (the constructor's keywords); vectors as tuples.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (name, _) in FIELDS {
+        for name in FIELDS {
             d.set_item(name, self.field(py, name)?)?;
         }
         Ok(d)
@@ -165,9 +165,11 @@ impl Aircraft {
         };
         for key in dict.keys() {
             let k: String = key.extract().map_err(|_| Error::Arg(format!("Aircraft keys must be str, got {key}")))?;
-            if !FIELDS.iter().any(|(f, _)| *f == k) {
-                let names: Vec<&str> = FIELDS.iter().map(|(f, _)| *f).collect();
-                return Err(Error::Arg(format!("unknown Aircraft field {k:?}; expected one of: {}", names.join(", "))));
+            if !FIELDS.contains(&k.as_str()) {
+                return Err(Error::Arg(format!(
+                    "unknown Aircraft field {k:?}; expected one of: {}",
+                    FIELDS.join(", ")
+                )));
             }
         }
         let get = |name: &str| dict.get_item(name).ok().flatten();
@@ -201,7 +203,7 @@ impl Aircraft {
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
         let mut parts = Vec::new();
-        for (name, _) in FIELDS {
+        for name in FIELDS {
             parts.push(format!("{name}={}", self.field(py, name)?.repr()?));
         }
         Ok(format!("Aircraft({})", parts.join(", ")))

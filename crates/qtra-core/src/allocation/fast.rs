@@ -502,19 +502,32 @@ mod tests {
     }
 
     #[test]
-    fn effectiveness_rows_follow_eq_3_and_the_geometry() {
-        let eff = Effectiveness::from_params(&Params::default()).unwrap();
+    fn effectiveness_columns_are_the_moments_of_unit_thrusts_at_the_documented_rotors() {
+        // docs/MODEL.md §3 written out for Table 1's arms (0.4 m): rotor i at
+        // (x, y) = (−σy·L, σx·L), spin s. A unit X_i (thrust along Z^b) gives
+        // Fz = 1, r × F = (y, −x, 0) and the drag torque −s·κ about Z^b; a unit
+        // Y_i (thrust along −X^b) gives Fx = −1, r × F = (0, 0, y) and the drag
+        // torque +s·κ about X^b (κ = k_Q/k_T).
+        let p = Params::default();
+        let kappa = p.k_torque / p.k_thrust;
+        let at = [(-0.4, 0.4), (-0.4, -0.4), (0.4, -0.4), (0.4, 0.4)]; // aft-left, aft-right, fwd-right, fwd-left
+        let spin = [1.0, -1.0, 1.0, -1.0];
+        let eff = Effectiveness::from_params(&p).unwrap();
         for i in 0..ROTORS {
-            // r_i × F_i for F_i = (−Y, 0, X) gives Mx = y X, My = −x X, Mz = y Y.
-            let r = eff.position(i);
+            let (x, y) = at[i];
+            assert_eq!(eff.position(i), crate::Vec3::new(x, y, 0.0));
             let mut v = Vars::zeros();
             v[i] = 1.0;
             let w = eff.wrench(&v);
-            assert!((w[1] - r[1]).abs() < 1e-15 && (w[2] + r[0]).abs() < 1e-15);
+            let want = [1.0, y, -x, -spin[i] * kappa];
+            assert!((0..4).all(|r| (w[r] - want[r]).abs() < 1e-15), "X_{i}: {w:?} vs {want:?}");
+            assert_eq!(eff.horizontal_force(&v), 0.0);
             let mut v = Vars::zeros();
             v[ROTORS + i] = 1.0;
             let w = eff.wrench(&v);
-            assert!((w[3] - r[1]).abs() < 1e-15);
+            let want = [0.0, spin[i] * kappa, 0.0, y];
+            assert!((0..4).all(|r| (w[r] - want[r]).abs() < 1e-15), "Y_{i}: {w:?} vs {want:?}");
+            assert_eq!(eff.horizontal_force(&v), -1.0);
         }
     }
 

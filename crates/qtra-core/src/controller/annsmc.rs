@@ -338,8 +338,12 @@ mod tests {
         let st = c.status();
         assert_eq!(st.sliding, Vec3::zeros());
         assert_eq!(st.sliding_rate, Vec3::zeros());
-        let expected = c.gains().network(0).output(&[0.0, 0.0]);
-        assert!(st.mu.iter().all(|m| (m - expected).abs() < 1e-15 && *m > 0.0));
+        // eq (27) at X = 0 with the defaults: weights 1.3, width 0.7, centres
+        // ±(−0.3, 2) and ±(−0.1, 2/3).
+        let unit = |cs: f64, cd: f64| libm::exp(-0.5 * (cs * cs + cd * cd) / (0.7 * 0.7));
+        let expected = 1.3 * 2.0 * (unit(0.3, 2.0) + unit(0.1, 2.0 / 3.0));
+        assert!((expected - 1.6752).abs() < 1e-4); // worked by hand
+        assert!(st.mu.iter().all(|m| (m - expected).abs() < 1e-12), "{:?} vs {expected}", st.mu);
         assert!(!st.fault);
     }
 

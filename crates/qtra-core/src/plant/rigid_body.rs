@@ -474,12 +474,20 @@ mod tests {
     fn a_roll_torque_reaches_the_body_after_the_motor_lag() {
         let mut p = plant();
         let u = Vec3::new(2.0, 0.0, 0.0);
-        for k in 0..200 {
-            p.step(k as f64 * 1e-3, &u, 1e-3);
+        let tau = Params::default().motor_tau; // 20 ms
+        let mut produced = [0.0; 201];
+        for (k, m) in produced.iter_mut().enumerate().skip(1) {
+            p.step((k - 1) as f64 * 1e-3, &u, 1e-3);
+            *m = p.wrench()[1];
         }
-        // After 10 motor time constants the produced torque equals the command.
-        let w = p.wrench();
-        assert!((w[1] - 2.0).abs() < 1e-3, "{w:?}");
+        // The rotor speeds follow their commands with the first-order lag τ, and
+        // the torque with them: a fraction of it after one step, ≈ 1 − e⁻¹ of
+        // it after τ (thrust is ∝ ω², so only roughly), all of it after 10 τ.
+        assert!(produced[1] < 0.1 * 2.0, "{}", produced[1]);
+        let at_tau = produced[(tau / 1e-3).round() as usize] / 2.0;
+        assert!((0.5..0.75).contains(&at_tau), "{at_tau}");
+        assert!(produced.windows(2).all(|w| w[1] >= w[0] - 1e-12), "not monotone");
+        assert!((produced[200] - 2.0).abs() < 1e-3, "{}", produced[200]);
         assert!(p.attitude()[1] > 0.0);
     }
 

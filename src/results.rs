@@ -1,10 +1,15 @@
-//! The README's Results tables, generated: every controller with its
-//! shipped gains on the four cases, one table per plant, as Markdown.
+//! The README's generated figures: the Results tables (every controller with
+//! its shipped gains on the four cases, one table per plant, as Markdown) and
+//! the figures of "What this says about the paper's claims", each block
+//! between its markers (`<!-- qtra:results-nominal -->` …
+//! `<!-- /qtra:results-nominal -->`, `<!-- qtra:claims -->` …).
 //! `cargo run --release --example metrics_table -- --plant both --markdown`
-//! prints them; `-- --update-readme` rewrites them in `README.md` between
-//! their markers (`<!-- qtra:results-nominal -->` … `<!-- /qtra:results-nominal -->`);
-//! `tests/readme_results.rs` fails when the committed text differs.
+//! prints the tables; `-- --update-readme` rewrites every block in
+//! `README.md`; `tests/readme_results.rs` fails when the committed text differs.
 
+use qtra_alloc::AllocatorKind;
+use qtra_core::allocation::AllocStatus;
+use qtra_core::closed_loop::Sink;
 use qtra_core::prelude::*;
 use qtra_core::runner::run_metrics;
 
@@ -17,12 +22,21 @@ struct Row {
     tracking_pct: f64,
 }
 
-fn metrics(kind: ControllerKind, plant: PlantKind, scenario: ScenarioKind) -> Result<[[f64; 3]; 5], Error> {
-    let params = Params::default();
+/// The `docs/MODEL.md` §7 metrics of one 10 s run at 1 kHz.
+fn run(gains: AnyGains, plant: PlantKind, scenario: ScenarioKind, params: &Params) -> Result<Metrics, Error> {
     let sc = Scenario::new(scenario);
-    let controller = qtra_shipped::shipped_gains(kind).build(&params.inertia)?;
-    let m = run_metrics(controller, AnyPlant::new(plant, &params, &sc)?, &sc, &params, SimConfig::default())?;
-    let get = |name: &str| m.get(name).expect("a metric of docs/MODEL.md §7");
+    let controller = gains.build(&params.inertia)?;
+    run_metrics(controller, AnyPlant::new(plant, params, &sc)?, &sc, params, SimConfig::default())
+}
+
+/// A metric of `docs/MODEL.md` §7 by name, per channel.
+fn metric(m: &Metrics, name: &str) -> [f64; 3] {
+    m.get(name).expect("a metric of docs/MODEL.md §7")
+}
+
+fn metrics(kind: ControllerKind, plant: PlantKind, scenario: ScenarioKind) -> Result<[[f64; 3]; 5], Error> {
+    let m = run(qtra_shipped::shipped_gains(kind), plant, scenario, &Params::default())?;
+    let get = |name: &str| metric(&m, name);
     Ok([get("settling_time"), get("chattering"), get("rms_error_after_1s"), get("iae"), get("max_tracking_error_pct")])
 }
 
@@ -112,21 +126,276 @@ pub fn readme_table(plant: PlantKind) -> Result<String, Error> {
 
 /// The marker pair around `plant`'s table in README.md.
 pub fn markers(plant: PlantKind) -> (String, String) {
-    (format!("<!-- qtra:results-{} -->", plant.name()), format!("<!-- /qtra:results-{} -->", plant.name()))
+    block_markers(&format!("results-{}", plant.name()))
 }
 
-/// `readme` with the text between each plant's markers replaced by a fresh
-/// [`readme_table`]; an error names a missing marker.
-pub fn update_readme(readme: &str) -> Result<String, String> {
-    let mut text = readme.to_string();
+fn block_markers(name: &str) -> (String, String) {
+    (format!("<!-- qtra:{name} -->"), format!("<!-- /qtra:{name} -->"))
+}
+
+/// ANNSMC's chattering over plain SMC's at equal c and η, every channel of
+/// `step` (`docs/MODEL.md` §7), for the five settings
+/// `crates/qtra-core/tests/nn_annsmc.rs` checks: (c, η, λ, ρ) = the defaults,
+/// the spec's λ = 0 reading, two other surfaces and gains, and ρ = 1.
+pub fn equal_c_eta_chattering_ratios() -> Result<Vec<f64>, Error> {
+    let mut ratios = Vec::new();
+    for (c, eta, lambda, rho) in [
+        (5.0, 2.0, 20.0, 0.0),
+        (5.0, 2.0, 0.0, 0.0),
+        (3.0, 1.0, 20.0, 0.0),
+        (8.0, 3.0, 20.0, 0.0),
+        (5.0, 2.0, 20.0, 1.0),
+    ] {
+        let g = AnnsmcGains {
+            c: Vec3::repeat(c),
+            eta: Vec3::repeat(eta),
+            lambda: Vec3::repeat(lambda),
+            rho: Vec3::repeat(rho),
+            ..Default::default()
+        };
+        let smc = SmcGains { c: g.c, eta: g.eta };
+        let params = Params::default();
+        let a = metric(&run(AnyGains::Annsmc(g), PlantKind::Nominal, ScenarioKind::Step, &params)?, "chattering");
+        let s = metric(&run(AnyGains::Smc(smc), PlantKind::Nominal, ScenarioKind::Step, &params)?, "chattering");
+        ratios.extend((0..3).map(|k| a[k] / s[k]));
+    }
+    Ok(ratios)
+}
+
+const AXES: [&str; 3] = ["roll", "pitch", "yaw"];
+
+/// ANNSMC against DIPID, both with the core's defaults, on the metrics the
+/// paper compares (settling time, overshoot, IAE, RMS error, max tracking
+/// error) in every case and axis: (comparisons, losses described).
+fn defaults_annsmc_vs_dipid() -> Result<(usize, Vec<String>), Error> {
+    let params = Params::default();
+    let mut total = 0;
+    let mut losses = Vec::new();
+    for case in ScenarioKind::ALL {
+        let a = run(AnyGains::default_for(ControllerKind::Annsmc), PlantKind::Nominal, case, &params)?;
+        let d = run(AnyGains::default_for(ControllerKind::Dipid), PlantKind::Nominal, case, &params)?;
+        for (name, label, unit) in [
+            ("settling_time", "settles in", " s"),
+            ("overshoot", "overshoots by", " %"),
+            ("iae", "IAE", " rad·s"),
+            ("rms_error", "RMS error", " rad"),
+            ("max_tracking_error_pct", "max tracking error", " %"),
+        ] {
+            let (av, dv) = (metric(&a, name), metric(&d, name));
+            for k in 0..3 {
+                total += 1;
+                // Not settled (NaN) is the worse of any pair.
+                let key = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
+                if key(av[k]) > key(dv[k]) {
+                    losses.push(format!(
+                        "{}: {} {label} {}{unit} against {}{unit}",
+                        case.name(),
+                        AXES[k],
+                        sig3(av[k]),
+                        sig3(dv[k])
+                    ));
+                }
+            }
+        }
+    }
+    Ok((total, losses))
+}
+
+/// The block between `<!-- qtra:claims -->` and its end marker: the figures
+/// of README's "What this says about the paper's claims", each computed here.
+pub fn claims() -> Result<String, Error> {
+    let params = Params::default();
+    let shipped = |k| run(qtra_shipped::shipped_gains(k), PlantKind::Nominal, ScenarioKind::Step, &params);
+    let chat = |k| shipped(k).map(|m| metric(&m, "chattering")[0]);
+    let ratio = chat(ControllerKind::Annsmc)? / chat(ControllerKind::Smc)?;
+    let equal = equal_c_eta_chattering_ratios()?;
+    let lo = equal.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = equal.iter().copied().fold(0.0, f64::max);
+    let tracking = metric(
+        &run(qtra_shipped::shipped_gains(ControllerKind::Annsmc), PlantKind::Nominal, ScenarioKind::Tracking, &params)?,
+        "max_tracking_error_pct",
+    )
+    .iter()
+    .copied()
+    .fold(0.0, f64::max);
+
+    // The columns' winners of the nominal table.
+    let mut best = Vec::new();
+    for (col, label) in [
+        ("settling", "the fastest settling"),
+        ("rms", "the lowest noise error"),
+        ("iae", "the lowest disturbance IAE"),
+        ("tracking", "the lowest tracking error"),
+    ] {
+        let mut winner = (f64::INFINITY, ControllerKind::Annsmc);
+        for kind in ControllerKind::ALL {
+            let r = row(kind, PlantKind::Nominal)?;
+            let v = match col {
+                "settling" => settling(r.settling).1,
+                "rms" => r.rms_deg,
+                "iae" => r.iae_deg_s,
+                _ => r.tracking_pct,
+            };
+            if v < winner.0 {
+                winner = (v, kind);
+            }
+        }
+        best.push(format!("{} has {label}", winner.1.name()));
+    }
+
+    let (total, losses) = defaults_annsmc_vs_dipid()?;
+    let defaults = |k| run(AnyGains::default_for(k), PlantKind::Nominal, ScenarioKind::Step, &params);
+    let (da, dd) = (defaults(ControllerKind::Annsmc)?, defaults(ControllerKind::Dipid)?);
+    let mut sse_dipid_wins = 0;
+    let mut sse_cases = 0;
+    for case in ScenarioKind::ALL {
+        let a = run(AnyGains::default_for(ControllerKind::Annsmc), PlantKind::Nominal, case, &params)?;
+        let d = run(AnyGains::default_for(ControllerKind::Dipid), PlantKind::Nominal, case, &params)?;
+        let (av, dv) = (metric(&a, "steady_state_error"), metric(&d, "steady_state_error"));
+        sse_cases += 3;
+        sse_dipid_wins += (0..3).filter(|&k| dv[k] < av[k]).count();
+    }
+    let (sse_a, sse_d) = (metric(&da, "steady_state_error"), metric(&dd, "steady_state_error"));
+    let (chat_a, chat_d) = (metric(&da, "chattering")[0], metric(&dd, "chattering")[0]);
+    let more = match (chat_a / chat_d).log10().floor() {
+        o if o >= 2.0 => format!("{o:.0} orders of magnitude more"),
+        _ => format!("{:.1}× as much", chat_a / chat_d),
+    };
+
+    // The rigid body: stsmc's yaw, the tuned cnnsmc.
+    let rigid = |k, p: &Params| run(qtra_shipped::shipped_gains(k), PlantKind::RigidBody, ScenarioKind::Step, p);
+    let step = Scenario::new(ScenarioKind::Step).reference.step_size();
+    let yaw_left =
+        |p: &Params| rigid(ControllerKind::Stsmc, p).map(|m| 100.0 * metric(&m, "steady_state_error")[2] / step[2]);
+    let no_rotor_inertia = Params { rotor_inertia: 0.0, ..params };
+    let (yaw_jr, yaw_0) = (yaw_left(&params)?, yaw_left(&no_rotor_inertia)?);
+    let cn = rigid(ControllerKind::Cnnsmc, &params)?;
+    let sat = metric(&cn, "saturation_fraction");
+    let pitch_off = metric(&cn, "steady_state_error")[1].to_degrees();
+    let gamma_max = match qtra_shipped::shipped_gains(ControllerKind::Cnnsmc) {
+        AnyGains::Cnnsmc(g) => g.gamma.max(),
+        _ => unreachable!("the shipped cnnsmc set is a cnnsmc set"),
+    };
+
+    let losses = match losses.len() {
+        0 => "in every case and axis".to_string(),
+        n => format!("in {} of {total} case-axis comparisons (not: {})", total - n, losses.join("; ")),
+    };
+    Ok(format!(
+        "- ANNSMC chatters far less than plain SMC with sgn switching ({ratio:.2}× here,\n  \
+         {lo:.3}–{hi:.3}× at equal c and η over five settings of c, η, λ and ρ,\n  \
+         `qtra::results::equal_c_eta_chattering_ratios`), and its tracking\n  \
+         error ({tracking:.3} %) stays well below the paper's 1.89 %.\n\
+         - It does **not** beat every baseline once every baseline is tuned with the\n  \
+         same budget: in the nominal table {best}. With hand-picked baselines (the core's\n  \
+         defaults) ANNSMC beats DIPID on settling time, overshoot, IAE, RMS error\n  \
+         and tracking error {losses}; but DIPID's integral action leaves\n  \
+         the smaller steady-state error in {sse_dipid_wins} of the {sse_cases} case-axes (step, roll: dipid\n  \
+         {:.1e} rad, annsmc {:.1e} rad), and ANNSMC chatters {more}\n  \
+         (step, roll: {} against {} N·m/s).\n\
+         - On the rigid body (rotor inertia J_r = {:.0e} kg·m² included: gyroscopic,\n  \
+         spin-up and tilt-precession torques, `docs/MODEL.md` §3), stsmc's yaw keeps\n  \
+         {yaw_jr:.1} % of the step as error over the last second (through the 50 ms tilt\n  \
+         servos; {yaw_0:.1} % without the rotors' inertia), and the tuned cnnsmc\n  \
+         (γ up to {gamma_max:.0}) limit-cycles at the torque limit through the rotor and servo\n  \
+         lags: roll/pitch commands saturated in {:.0} % / {:.0} % of the step case's\n  \
+         samples, pitch {pitch_off:.2}° off its 1° step over the last second.\n",
+        sse_d[0],
+        sse_a[0],
+        sig3(chat_a),
+        sig3(chat_d),
+        params.rotor_inertia,
+        100.0 * sat[0],
+        100.0 * sat[1],
+        best = best.join(", "),
+        more = more,
+    ))
+}
+
+/// The block between `<!-- qtra:socp -->` and its end marker: the rigid body
+/// on the SOCP allocator against the fast one, every controller and case.
+pub fn socp_comparison() -> Result<String, Error> {
+    let params = Params::default();
+    let config = SimConfig::default();
+    let (mut fallbacks, mut solves) = (0usize, 0usize);
+    // (controller, case, axis, relative IAE change)
+    let mut changes: Vec<(ControllerKind, ScenarioKind, usize, f64)> = Vec::new();
+    for ck in ControllerKind::ALL {
+        for case in ScenarioKind::ALL {
+            let scenario = Scenario::new(case);
+            let mut iae = [[0.0; 3]; 2];
+            for (i, which) in [AllocatorKind::Fast, AllocatorKind::Socp].into_iter().enumerate() {
+                let plant = qtra_alloc::plant(PlantKind::RigidBody, Some(which), &params, &scenario)?;
+                let controller = qtra_shipped::shipped_gains(ck).build(&params.inertia)?;
+                let mut sim = Simulation::new(controller, plant, scenario, &params, config)?;
+                let mut acc = MetricsAccumulator::new(&scenario, config.dt, sim.steps());
+                while let Some(sample) = sim.step() {
+                    acc.record(&sample);
+                    if which == AllocatorKind::Socp {
+                        solves += 1;
+                        fallbacks += usize::from(sample.actuators.is_some_and(|a| a.status == AllocStatus::Fallback));
+                    }
+                }
+                iae[i] = metric(&acc.finish(), "iae");
+            }
+            changes.extend((0..3).map(|k| (ck, case, k, iae[1][k] / iae[0][k] - 1.0)));
+        }
+    }
+    let roll_pitch: Vec<_> = changes.iter().filter(|c| c.2 < 2).collect();
+    let within = roll_pitch.iter().filter(|c| c.3.abs() <= 0.02).count();
+    let largest = roll_pitch.iter().max_by(|a, b| a.3.abs().total_cmp(&b.3.abs())).expect("48 cells");
+    let yaw: Vec<String> = ControllerKind::ALL
+        .iter()
+        .map(|&ck| {
+            let v: Vec<f64> = changes.iter().filter(|c| c.0 == ck && c.2 == 2).map(|c| 100.0 * c.3).collect();
+            let (lo, hi) =
+                (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+            format!("{} {lo:+.0} to {hi:+.0} %", ck.name())
+        })
+        .collect();
+    Ok(format!(
+        "With `allocator=\"socp\"` (the clarabel SOCP in the loop instead of the fast\n\
+         allocator; `cargo run --release --example metrics_table -- --plant rigid_body\n\
+         --allocator socp`) the rigid body flies every controller × scenario with\n\
+         {fallbacks} fallbacks to the fast allocator in {solves} solves; roll and pitch IAE stay\n\
+         within 2 % of the table above in {within} of {} cells (the largest change {:+.0} %,\n\
+         {}'s {} {}); yaw IAE changes by {}.\n",
+        roll_pitch.len(),
+        100.0 * largest.3,
+        largest.0.name(),
+        largest.1.name(),
+        AXES[largest.2],
+        yaw.join(", "),
+    ))
+}
+
+/// Every generated block of README.md, freshly computed: (marker name, text).
+pub fn fresh_blocks() -> Result<Vec<(String, String)>, Error> {
+    let mut blocks = Vec::new();
     for plant in PlantKind::ALL {
-        let (open, close) = markers(plant);
+        blocks.push((format!("results-{}", plant.name()), readme_table(plant)?));
+    }
+    blocks.push(("socp".into(), socp_comparison()?));
+    blocks.push(("claims".into(), claims()?));
+    Ok(blocks)
+}
+
+/// `readme` with the text between each block's markers replaced by `blocks`;
+/// an error names a missing marker.
+pub fn apply_blocks(readme: &str, blocks: &[(String, String)]) -> Result<String, String> {
+    let mut text = readme.to_string();
+    for (name, body) in blocks {
+        let (open, close) = block_markers(name);
         let start = text.find(&open).ok_or_else(|| format!("README has no {open}"))? + open.len();
         let end = text[start..].find(&close).ok_or_else(|| format!("README has no {close}"))? + start;
-        let table = readme_table(plant).map_err(|e| e.to_string())?;
-        text.replace_range(start..end, &format!("\n{table}"));
+        text.replace_range(start..end, &format!("\n{body}"));
     }
     Ok(text)
+}
+
+/// `readme` with every generated block replaced by a fresh run.
+pub fn update_readme(readme: &str) -> Result<String, String> {
+    apply_blocks(readme, &fresh_blocks().map_err(|e| e.to_string())?)
 }
 
 #[cfg(test)]

@@ -1,12 +1,21 @@
-//! README.md's Results tables are the output of a fresh run: this test
-//! regenerates them (`qtra::results`, 2 plants × 6 controllers × 4 cases of
-//! 10 s) and fails when the committed text between the markers differs.
+//! README.md's generated blocks — the Results tables and the figures of the
+//! claims — are the output of a fresh run: this test regenerates them
+//! (`qtra::results`, 2 plants × 6 controllers × 4 cases of 10 s and the runs
+//! the claims cite) and fails when the committed text between the markers differs.
 //! Fix a failure with `cargo run --release --example metrics_table -- --update-readme`.
 
 use qtra::core::plant::PlantKind;
-use qtra::results::{markers, update_readme};
+use std::sync::OnceLock;
+
+use qtra::results::{apply_blocks, equal_c_eta_chattering_ratios, fresh_blocks, markers};
 
 const README: &str = include_str!("../README.md");
+
+/// README.md with its blocks regenerated, computed once for both tests.
+fn update_readme(text: &str) -> Result<String, String> {
+    static BLOCKS: OnceLock<Vec<(String, String)>> = OnceLock::new();
+    apply_blocks(text, BLOCKS.get_or_init(|| fresh_blocks().unwrap()))
+}
 
 #[test]
 fn the_readme_results_tables_are_what_a_fresh_run_gives() {
@@ -41,4 +50,17 @@ fn a_changed_figure_is_caught() {
     edited.replace_range(cell..cell + 1, digit);
     assert_ne!(update_readme(&edited).unwrap(), edited);
     assert_eq!(update_readme(&edited).unwrap(), README);
+}
+
+/// The paper's central claim at equal c and η (`docs/MODEL.md` §7 chattering
+/// index on `step`): ANNSMC below half of plain SMC on every channel, for the
+/// defaults, `docs/MODEL.md`'s λ = 0 reading, other surfaces and switching
+/// gains, and eq (23)'s ℜ_k fed forward (ρ = 1).
+#[test]
+fn annsmc_chatters_less_than_half_of_smc_at_equal_c_and_eta() {
+    let ratios = equal_c_eta_chattering_ratios().unwrap();
+    assert_eq!(ratios.len(), 15);
+    for (i, r) in ratios.iter().enumerate() {
+        assert!(*r < 0.5, "setting {} channel {}: ratio {r}", i / 3, i % 3);
+    }
 }

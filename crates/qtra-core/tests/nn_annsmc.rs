@@ -1,8 +1,9 @@
 //! Invariants of the paper's ANNSMC (eq 22–28, `docs/MODEL.md` §5) in closed loop:
 //! μ_N stays in [0, μ_max] on every step, V = ½s² decreases outside a small
 //! band whenever the switching gain dominates the disturbance (eq 25–26),
-//! the adaptive factor learns what it must dominate, and the paper's central
-//! claim — less than half of plain SMC's chattering at equal c and η.
+//! and the adaptive factor learns what it must dominate. The paper's central
+//! claim (less than half of plain SMC's chattering at equal c and η) is
+//! checked with the README's figures, in `tests/readme_results.rs`.
 
 use proptest::prelude::*;
 use qtra_core::prelude::*;
@@ -32,57 +33,8 @@ fn annsmc(g: AnnsmcGains) -> Annsmc {
     Annsmc::new(g, &params().inertia).unwrap()
 }
 
-fn chattering(gains: AnyGains, kind: ScenarioKind) -> [f64; 3] {
-    let p = params();
-    let scenario = Scenario::new(kind);
-    let plant = NominalPlant::new(&p, &scenario).unwrap();
-    let m = run_metrics(gains.build(&p.inertia).unwrap(), plant, &scenario, &p, SimConfig::default()).unwrap();
-    m.get("chattering").unwrap()
-}
-
-/// The paper's central claim at equal c and η (`docs/MODEL.md` §7 chattering
-/// index on `step`): ANNSMC below half of plain SMC, on every channel, for
-/// the shipped defaults, for `docs/MODEL.md`'s default leakage reading (λ = 0),
-/// for other surfaces and switching gains, and with eq (23)'s ℜ_k fed
-/// forward (ρ = 1).
-#[test]
-fn annsmc_chatters_less_than_half_of_smc_at_equal_c_and_eta() {
-    let mut ratios = Vec::new();
-    for (c, eta, lambda, rho) in [
-        (5.0, 2.0, 20.0, 0.0),
-        (5.0, 2.0, 0.0, 0.0),
-        (3.0, 1.0, 20.0, 0.0),
-        (8.0, 3.0, 20.0, 0.0),
-        (5.0, 2.0, 20.0, 1.0),
-    ] {
-        let g = AnnsmcGains {
-            c: Vec3::repeat(c),
-            eta: Vec3::repeat(eta),
-            lambda: Vec3::repeat(lambda),
-            rho: Vec3::repeat(rho),
-            ..Default::default()
-        };
-        let smc = SmcGains { c: g.c, eta: g.eta };
-        let a = chattering(AnyGains::Annsmc(g), ScenarioKind::Step);
-        let s = chattering(AnyGains::Smc(smc), ScenarioKind::Step);
-        for k in 0..3 {
-            ratios.push(a[k] / s[k]);
-            assert!(
-                a[k] < 0.5 * s[k],
-                "c={c} eta={eta} lambda={lambda} rho={rho} channel {k}: annsmc {} vs smc {}",
-                a[k],
-                s[k]
-            );
-        }
-    }
-    // The range README.md states ("0.095–0.355× at equal c and η"), to its
-    // three digits.
-    let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = ratios.iter().copied().fold(0.0, f64::max);
-    assert!((0.0945..0.0955).contains(&lo) && (0.3545..0.3555).contains(&hi), "{lo}–{hi}");
-}
-
-/// The default shipped gains are the ones compared above.
+/// The default annsmc flies plain SMC's surface and switching gain, so the
+/// chattering comparison of `tests/readme_results.rs` is at equal c and η.
 #[test]
 fn default_annsmc_uses_the_default_smc_surface_and_switching_gain() {
     let a = AnnsmcGains::<4>::default();

@@ -9,8 +9,9 @@
 //! `--allocator` the output ends with how many steps of each rigid-body run
 //! fell back to the fast allocator. `--markdown` prints instead the README's
 //! Results tables (`qtra::results`) with their markers, and
-//! `--update-readme` rewrites them in README.md (`tests/readme_results.rs`
-//! checks that the committed ones are fresh).
+//! `--update-readme` rewrites every generated block of README.md and
+//! BENCHMARKS.md (`tests/readme_results.rs` checks that the committed ones
+//! are fresh).
 
 use qtra::alloc::AllocatorKind;
 use qtra::core::closed_loop::{Sample, Sink};
@@ -19,10 +20,13 @@ use qtra::core::prelude::*;
 fn main() -> Result<(), Error> {
     let args: Vec<String> = std::env::args().collect();
     if args.iter().any(|a| a == "--update-readme") {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
-        let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
-        let text = qtra::results::update_readme(&text).unwrap_or_else(|e| panic!("{e}"));
-        std::fs::write(path, text).unwrap_or_else(|e| panic!("cannot write {path}: {e}"));
+        let fresh = qtra::results::generate()?;
+        for (file, blocks) in [("README.md", &fresh.readme), ("BENCHMARKS.md", &fresh.benchmarks)] {
+            let path = format!("{}/{file}", env!("CARGO_MANIFEST_DIR"));
+            let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
+            let text = qtra::results::apply_blocks(&text, blocks).unwrap_or_else(|e| panic!("{path}: {e}"));
+            std::fs::write(&path, text).unwrap_or_else(|e| panic!("cannot write {path}: {e}"));
+        }
         return Ok(());
     }
     let plants: Vec<PlantKind> = match args.iter().position(|a| a == "--plant").and_then(|i| args.get(i + 1)) {

@@ -312,14 +312,16 @@ pub fn claims() -> Result<String, Error> {
     ))
 }
 
-/// The block between `<!-- qtra:socp -->` and its end marker: the rigid body
-/// on the SOCP allocator against the fast one, every controller and case.
-pub fn socp_comparison() -> Result<String, Error> {
+/// The rigid body on the SOCP allocator against the fast one, every
+/// controller and case: README's `<!-- qtra:socp -->` paragraph and
+/// BENCHMARKS.md's yaw table (`<!-- qtra:bench-socp-yaw -->`).
+pub fn socp_comparison() -> Result<(String, String), Error> {
     let params = Params::default();
     let config = SimConfig::default();
     let (mut fallbacks, mut solves) = (0usize, 0usize);
     // (controller, case, axis, relative IAE change)
     let mut changes: Vec<(ControllerKind, ScenarioKind, usize, f64)> = Vec::new();
+    let mut yaw_table = String::from("| | step | noise | disturbance | tracking |\n|---|---|---|---|---|\n");
     for ck in ControllerKind::ALL {
         for case in ScenarioKind::ALL {
             let scenario = Scenario::new(case);
@@ -339,7 +341,12 @@ pub fn socp_comparison() -> Result<String, Error> {
                 iae[i] = metric(&acc.finish(), "iae");
             }
             changes.extend((0..3).map(|k| (ck, case, k, iae[1][k] / iae[0][k] - 1.0)));
+            if case == ScenarioKind::Step {
+                yaw_table.push_str(&format!("| {} |", ck.name()));
+            }
+            yaw_table.push_str(&format!(" {:.3e} → {:.3e} |", iae[0][2], iae[1][2]));
         }
+        yaw_table.push('\n');
     }
     let roll_pitch: Vec<_> = changes.iter().filter(|c| c.2 < 2).collect();
     let within = roll_pitch.iter().filter(|c| c.3.abs() <= 0.02).count();
@@ -353,7 +360,7 @@ pub fn socp_comparison() -> Result<String, Error> {
             format!("{} {lo:+.0} to {hi:+.0} %", ck.name())
         })
         .collect();
-    Ok(format!(
+    let text = format!(
         "With `allocator=\"socp\"` (the clarabel SOCP in the loop instead of the fast\n\
          allocator; `cargo run --release --example metrics_table -- --plant rigid_body\n\
          --allocator socp`) the rigid body flies every controller × scenario with\n\
@@ -366,18 +373,88 @@ pub fn socp_comparison() -> Result<String, Error> {
         largest.1.name(),
         AXES[largest.2],
         yaw.join(", "),
+    );
+    Ok((text, yaw_table))
+}
+
+/// One design comparison of the ANNSMC defaults: a gain set's metric on a
+/// case, nominal plant.
+fn annsmc_metric(g: AnnsmcGains, case: ScenarioKind, name: &str) -> Result<[f64; 3], Error> {
+    Ok(metric(&run(AnyGains::Annsmc(g), PlantKind::Nominal, case, &Params::default())?, name))
+}
+
+/// BENCHMARKS.md §8's table (`<!-- qtra:bench-design -->`): the comparisons
+/// behind the hand-picked ANNSMC defaults, each re-measured.
+pub fn design_measurements() -> Result<String, Error> {
+    use ScenarioKind::{Disturbance, Noise, Step};
+    let d = AnnsmcGains::<4>::default();
+    let smc = |case, name| {
+        run(AnyGains::Smc(SmcGains { c: d.c, eta: d.eta }), PlantKind::Nominal, case, &Params::default())
+            .map(|m| metric(&m, name))
+    };
+    let tau0 = AnnsmcGains { tau_s: Vec3::zeros(), ..d };
+    let tau20 = AnnsmcGains { tau_s: Vec3::repeat(0.02), ..d };
+    let lambda0 = AnnsmcGains { lambda: Vec3::zeros(), ..d };
+    let older = AnnsmcGains { lambda: Vec3::repeat(10.0), gamma: Vec3::repeat(20.0), weights: [[1.0; 4]; 3], ..d };
+    let per = |v: [f64; 3], f: &dyn Fn(f64) -> String| v.map(f).join(" / ");
+    let ratio = |a: [f64; 3], b: [f64; 3]| [a[0] / b[0], a[1] / b[1], a[2] / b[2]];
+
+    let rms = annsmc_metric(d, Noise, "rms_error_after_1s")?;
+    let rms0 = annsmc_metric(tau0, Noise, "rms_error_after_1s")?;
+    let rms20 = annsmc_metric(tau20, Noise, "rms_error_after_1s")?;
+    let smc_noise_chat = smc(Noise, "chattering")?;
+    let chat = ratio(annsmc_metric(d, Noise, "chattering")?, smc_noise_chat);
+    let chat20 = ratio(annsmc_metric(tau20, Noise, "chattering")?, smc_noise_chat);
+    let settle = annsmc_metric(d, Step, "settling_time")?;
+    let settle0 = annsmc_metric(lambda0, Step, "settling_time")?;
+    let iae = annsmc_metric(d, Disturbance, "iae")?;
+    let iae0 = annsmc_metric(lambda0, Disturbance, "iae")?;
+    let step_chat = annsmc_metric(d, Step, "chattering")?;
+    let step_chat0 = annsmc_metric(lambda0, Step, "chattering")?;
+    let iae_old = annsmc_metric(older, Disturbance, "iae")?;
+    let chat_old = ratio(annsmc_metric(older, Noise, "chattering")?, smc_noise_chat);
+    let pct = |a: f64, b: f64| format!("{:+.1} %", 100.0 * (a / b - 1.0));
+    let x = |v: f64| format!("{v:.2}");
+    Ok(format!(
+        "| choice | against | effect (roll / pitch / yaw where three) |\n|---|---|---|\n\
+         | ṡ filter τ_s = 50 ms | τ_s = 0 (raw difference) | noise-case RMS error after 1 s {}× the default's |\n\
+         | τ_s = 50 ms | τ_s = 20 ms | noise-case chattering {} of SMC's against {} with 20 ms; RMS error after 1 s {} (50 ms against 20 ms) |\n\
+         | λ = 20 1/s | λ = 0 (`docs/MODEL.md`'s reading) | step settling {} s against {} s with λ = 0; disturbance IAE {}; step chattering {} |\n\
+         | λ = 20, γ = 50, W₀ = 1.3 | λ = 10, γ = 20, W₀ = 1 | disturbance IAE {}; noise-case chattering {} of SMC's against {} |\n",
+        per(ratio(rms0, rms), &x),
+        per(chat, &x),
+        per(chat20, &x),
+        (0..3).map(|k| pct(rms[k], rms20[k])).collect::<Vec<_>>().join(" / "),
+        per(settle, &|v| format!("{v:.2}")),
+        per(settle0, &|v| format!("{v:.2}")),
+        (0..3).map(|k| pct(iae[k], iae0[k])).collect::<Vec<_>>().join(" / "),
+        (0..3).map(|k| pct(step_chat[k], step_chat0[k])).collect::<Vec<_>>().join(" / "),
+        (0..3).map(|k| pct(iae[k], iae_old[k])).collect::<Vec<_>>().join(" / "),
+        per(chat, &x),
+        per(chat_old, &x),
     ))
 }
 
-/// Every generated block of README.md, freshly computed: (marker name, text).
-pub fn fresh_blocks() -> Result<Vec<(String, String)>, Error> {
-    let mut blocks = Vec::new();
+/// Every generated block, freshly computed: (marker name, text) for
+/// README.md and for BENCHMARKS.md's non-timing parts.
+pub struct Generated {
+    /// README.md's blocks.
+    pub readme: Vec<(String, String)>,
+    /// BENCHMARKS.md's blocks.
+    pub benchmarks: Vec<(String, String)>,
+}
+
+/// Runs everything the generated blocks cite (a few hundred 10 s closed loops).
+pub fn generate() -> Result<Generated, Error> {
+    let mut readme = Vec::new();
     for plant in PlantKind::ALL {
-        blocks.push((format!("results-{}", plant.name()), readme_table(plant)?));
+        readme.push((format!("results-{}", plant.name()), readme_table(plant)?));
     }
-    blocks.push(("socp".into(), socp_comparison()?));
-    blocks.push(("claims".into(), claims()?));
-    Ok(blocks)
+    let (socp, socp_yaw) = socp_comparison()?;
+    readme.push(("socp".into(), socp));
+    readme.push(("claims".into(), claims()?));
+    let benchmarks = vec![("bench-socp-yaw".into(), socp_yaw), ("bench-design".into(), design_measurements()?)];
+    Ok(Generated { readme, benchmarks })
 }
 
 /// `readme` with the text between each block's markers replaced by `blocks`;
@@ -395,7 +472,7 @@ pub fn apply_blocks(readme: &str, blocks: &[(String, String)]) -> Result<String,
 
 /// `readme` with every generated block replaced by a fresh run.
 pub fn update_readme(readme: &str) -> Result<String, String> {
-    apply_blocks(readme, &fresh_blocks().map_err(|e| e.to_string())?)
+    apply_blocks(readme, &generate().map_err(|e| e.to_string())?.readme)
 }
 
 #[cfg(test)]

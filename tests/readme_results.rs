@@ -7,14 +7,30 @@
 use qtra::core::plant::PlantKind;
 use std::sync::OnceLock;
 
-use qtra::results::{apply_blocks, equal_c_eta_chattering_ratios, fresh_blocks, markers};
+use qtra::results::{apply_blocks, equal_c_eta_chattering_ratios, generate, markers, Generated};
 
 const README: &str = include_str!("../README.md");
+const BENCHMARKS: &str = include_str!("../BENCHMARKS.md");
 
-/// README.md with its blocks regenerated, computed once for both tests.
+/// The generated blocks, computed once for every test here.
+fn fresh() -> &'static Generated {
+    static BLOCKS: OnceLock<Generated> = OnceLock::new();
+    BLOCKS.get_or_init(|| generate().unwrap())
+}
+
 fn update_readme(text: &str) -> Result<String, String> {
-    static BLOCKS: OnceLock<Vec<(String, String)>> = OnceLock::new();
-    apply_blocks(text, BLOCKS.get_or_init(|| fresh_blocks().unwrap()))
+    apply_blocks(text, &fresh().readme)
+}
+
+/// The lines where `committed` and `fresh` differ, for a failure message.
+fn diff(committed: &str, fresh: &str) -> String {
+    committed
+        .lines()
+        .zip(fresh.lines())
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| format!("  committed: {a}\n  fresh:     {b}"))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 #[test]
@@ -24,19 +40,23 @@ fn the_readme_results_tables_are_what_a_fresh_run_gives() {
         assert!(README.contains(&open) && README.contains(&close), "README.md lacks {open} … {close}");
     }
     let fresh = update_readme(README).unwrap();
-    if fresh != README {
-        let diff: Vec<String> = README
-            .lines()
-            .zip(fresh.lines())
-            .filter(|(a, b)| a != b)
-            .map(|(a, b)| format!("  committed: {a}\n  fresh:     {b}"))
-            .collect();
-        panic!(
-            "README.md's Results tables differ from a fresh run \
-             (cargo run --release --example metrics_table -- --update-readme):\n{}",
-            diff.join("\n")
-        );
-    }
+    assert!(
+        fresh == README,
+        "README.md's generated blocks differ from a fresh run \
+         (cargo run --release --example metrics_table -- --update-readme):\n{}",
+        diff(README, &fresh)
+    );
+}
+
+#[test]
+fn the_benchmarks_non_timing_figures_are_what_a_fresh_run_gives() {
+    let fresh = apply_blocks(BENCHMARKS, &fresh().benchmarks).unwrap();
+    assert!(
+        fresh == BENCHMARKS,
+        "BENCHMARKS.md's generated blocks differ from a fresh run \
+         (cargo run --release --example metrics_table -- --update-readme):\n{}",
+        diff(BENCHMARKS, &fresh)
+    );
 }
 
 #[test]

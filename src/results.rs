@@ -20,6 +20,38 @@ struct Row {
     rms_deg: f64,
     iae_deg_s: f64,
     tracking_pct: f64,
+    growth: f64,
+}
+
+/// The size of the initial-state perturbation [`rounding_growth`] follows, rad.
+pub const PERTURBATION: f64 = 1e-12;
+
+/// A closed loop amplifies rounding "beyond 1e-6 over 10 s" (issue 22) when a
+/// [`PERTURBATION`] of x_0 grows past this factor.
+pub const GROWTH_FLAG: f64 = 1e6;
+
+/// How much a closed loop amplifies a tiny difference: the largest
+/// max_t ‖x(t) − x'(t)‖∞ / 1e-12 over the four cases, where x' starts with
+/// φ_0 = 1e-12 rad instead of 0 (the same noise, gains and everything else).
+pub fn rounding_growth(gains: AnyGains, plant: PlantKind) -> Result<f64, Error> {
+    let params = Params::default();
+    let config = SimConfig::default();
+    let mut worst = 0.0_f64;
+    for case in ScenarioKind::ALL {
+        let mut trajectories = [Vec::new(), Vec::new()];
+        for (i, x) in trajectories.iter_mut().enumerate() {
+            let mut sc = Scenario::new(case);
+            sc.x0[0] = i as f64 * PERTURBATION;
+            let controller = gains.build(&params.inertia)?;
+            let mut sim = Simulation::new(controller, AnyPlant::new(plant, &params, &sc)?, sc, &params, config)?;
+            x.reserve(sim.steps());
+            sim.run(&mut |s: &Sample| x.push(s.x));
+        }
+        let [a, b] = &trajectories;
+        let gap = a.iter().zip(b).map(|(a, b)| (a - b).amax()).fold(0.0, f64::max);
+        worst = worst.max(gap / PERTURBATION);
+    }
+    Ok(worst)
 }
 
 /// The `docs/MODEL.md` §7 metrics of one 10 s run at 1 kHz.
@@ -49,6 +81,7 @@ fn row(kind: ControllerKind, plant: PlantKind) -> Result<Row, Error> {
         rms_deg: worst(metrics(kind, plant, ScenarioKind::Noise)?[2]).to_degrees(),
         iae_deg_s: metrics(kind, plant, ScenarioKind::Disturbance)?[3].iter().sum::<f64>().to_degrees(),
         tracking_pct: worst(metrics(kind, plant, ScenarioKind::Tracking)?[4]),
+        growth: rounding_growth(qtra_shipped::shipped_gains(kind), plant)?,
     })
 }
 
@@ -89,8 +122,15 @@ fn settling(v: [f64; 3]) -> (String, f64) {
 /// The Markdown table of `plant` (header, separator, one row per
 /// controller), each column's best value in bold.
 pub fn readme_table(plant: PlantKind) -> Result<String, Error> {
-    let rows: Vec<(ControllerKind, Row)> =
-        ControllerKind::ALL.iter().map(|&k| row(k, plant).map(|r| (k, r))).collect::<Result<_, _>>()?;
+    Ok(table_of(&rows(plant)?))
+}
+
+/// Every controller's row on `plant`.
+fn rows(plant: PlantKind) -> Result<Vec<(ControllerKind, Row)>, Error> {
+    ControllerKind::ALL.iter().map(|&k| row(k, plant).map(|r| (k, r))).collect()
+}
+
+fn table_of(rows: &[(ControllerKind, Row)]) -> String {
     let cells: Vec<[(String, f64); 5]> = rows
         .iter()
         .map(|(_, r)| {
@@ -105,8 +145,9 @@ pub fn readme_table(plant: PlantKind) -> Result<String, Error> {
         .collect();
     let mut out = String::from(
         "| controller | step: settling s (worst axis) | step: chattering (roll, N·m/s) | \
-         noise: RMS error after 1 s, ° (worst axis) | disturbance: IAE, °·s (sum) | tracking: max error % (worst axis) |\n\
-         |---|---|---|---|---|---|\n",
+         noise: RMS error after 1 s, ° (worst axis) | disturbance: IAE, °·s (sum) | tracking: max error % (worst axis) | \
+         rounding growth (worst case) |\n\
+         |---|---|---|---|---|---|---|\n",
     );
     for (i, (kind, _)) in rows.iter().enumerate() {
         out.push_str(&format!("| {} |", kind.name()));
@@ -119,9 +160,11 @@ pub fn readme_table(plant: PlantKind) -> Result<String, Error> {
                 out.push_str(&format!(" {text} |"));
             }
         }
-        out.push('\n');
+        let g = rows[i].1.growth;
+        let flag = if g > GROWTH_FLAG { " ⚠" } else { "" };
+        out.push_str(&format!(" {g:.1e}{flag} |\n"));
     }
-    Ok(out)
+    out
 }
 
 /// The marker pair around `plant`'s table in README.md.
@@ -202,8 +245,9 @@ fn defaults_annsmc_vs_dipid() -> Result<(usize, Vec<String>), Error> {
 }
 
 /// The block between `<!-- qtra:claims -->` and its end marker: the figures
-/// of README's "What this says about the paper's claims", each computed here.
-pub fn claims() -> Result<String, Error> {
+/// of README's "What this says about the paper's claims", each computed here
+/// (the Results tables' rows, `tables`, nominal then rigid body, are reused).
+fn claims(tables: &[Vec<(ControllerKind, Row)>; 2]) -> Result<String, Error> {
     let params = Params::default();
     let shipped = |k| run(qtra_shipped::shipped_gains(k), PlantKind::Nominal, ScenarioKind::Step, &params);
     let chat = |k| shipped(k).map(|m| metric(&m, "chattering")[0]);
@@ -228,8 +272,8 @@ pub fn claims() -> Result<String, Error> {
         ("tracking", "the lowest tracking error"),
     ] {
         let mut winner = (f64::INFINITY, ControllerKind::Annsmc);
-        for kind in ControllerKind::ALL {
-            let r = row(kind, PlantKind::Nominal)?;
+        for (kind, r) in &tables[0] {
+            let kind = *kind;
             let v = match col {
                 "settling" => settling(r.settling).1,
                 "rms" => r.rms_deg,
@@ -277,6 +321,17 @@ pub fn claims() -> Result<String, Error> {
         _ => unreachable!("the shipped cnnsmc set is a cnnsmc set"),
     };
 
+    let mut flagged = Vec::new();
+    for (plant, rows) in PlantKind::ALL.iter().zip(tables) {
+        let names: Vec<&str> = rows.iter().filter(|(_, r)| r.growth > GROWTH_FLAG).map(|(k, _)| k.name()).collect();
+        if !names.is_empty() {
+            flagged.push(format!("{} on the {} plant", names.join(", "), plant.name().replace('_', "-")));
+        }
+    }
+    let flagged = match flagged.len() {
+        0 => "No shipped closed loop amplifies a 1e-12 perturbation past 1e-6 in 10 s.".to_string(),
+        _ => format!("The shipped loops flagged ⚠ (rounding grows past 1e-6 in 10 s): {}.", flagged.join("; ")),
+    };
     let losses = match losses.len() {
         0 => "in every case and axis".to_string(),
         n => format!("in {} of {total} case-axis comparisons (not: {})", total - n, losses.join("; ")),
@@ -299,7 +354,8 @@ pub fn claims() -> Result<String, Error> {
          servos; {yaw_0:.1} % without the rotors' inertia), and the tuned cnnsmc\n  \
          (γ up to {gamma_max:.0}) limit-cycles at the torque limit through the rotor and servo\n  \
          lags: roll/pitch commands saturated in {:.0} % / {:.0} % of the step case's\n  \
-         samples, pitch {pitch_off:.2}° off its 1° step over the last second.\n",
+         samples, pitch {pitch_off:.2}° off its 1° step over the last second.\n\
+         - {flagged}\n",
         sse_d[0],
         sse_a[0],
         sig3(chat_a),
@@ -447,12 +503,13 @@ pub struct Generated {
 /// Runs everything the generated blocks cite (a few hundred 10 s closed loops).
 pub fn generate() -> Result<Generated, Error> {
     let mut readme = Vec::new();
-    for plant in PlantKind::ALL {
-        readme.push((format!("results-{}", plant.name()), readme_table(plant)?));
+    let tables = [rows(PlantKind::Nominal)?, rows(PlantKind::RigidBody)?];
+    for (plant, rows) in PlantKind::ALL.iter().zip(&tables) {
+        readme.push((format!("results-{}", plant.name()), table_of(rows)));
     }
     let (socp, socp_yaw) = socp_comparison()?;
     readme.push(("socp".into(), socp));
-    readme.push(("claims".into(), claims()?));
+    readme.push(("claims".into(), claims(&tables)?));
     let benchmarks = vec![("bench-socp-yaw".into(), socp_yaw), ("bench-design".into(), design_measurements()?)];
     Ok(Generated { readme, benchmarks })
 }

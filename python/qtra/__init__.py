@@ -75,6 +75,7 @@ __all__ = [
     "read_log",
     "simulate",
     "simulate_many",
+    "stability_conditions",
     "tune",
 ]
 
@@ -266,6 +267,19 @@ def gain_parameters(controller: str) -> list[dict[str, Any]]:
     return _qtra.gain_parameters(controller)
 
 
+
+
+def stability_conditions(
+    controller: str, gains: Gains | None = None, *, aircraft: Aircraft | None = None
+) -> list[dict[str, Any]]:
+    """The conditions under which ``controller``'s own stability analysis
+    holds, at ``gains`` (the shipped set when None; a dict overrides keys of
+    it) and for the disturbance bounds of the paper's cases on ``aircraft``
+    (docs/MODEL.md §5): one dict per condition and channel with ``name``
+    (e.g. ``"η > D"``), ``source``, ``channel``, ``lhs``, ``rhs`` and
+    ``holds``. :class:`TuningProblem` (and so :func:`tune`) keeps to them
+    unless ``constrained=False``."""
+    return _qtra.stability_conditions(controller, gains, aircraft=aircraft)
 
 
 def allocate(

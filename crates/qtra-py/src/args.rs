@@ -40,6 +40,14 @@ pub fn choice(arg: &str, obj: &Bound<'_, PyAny>, choices: &[&'static str]) -> Re
         .ok_or_else(|| Error::Arg(format!("unknown {arg} {}; expected one of: {list}", repr(obj))))
 }
 
+/// A Python bool (not an int or a truthy object: `constrained=0` is refused).
+pub fn boolean(arg: &str, obj: &Bound<'_, PyAny>) -> Result<bool, Error> {
+    match obj.cast::<pyo3::types::PyBool>() {
+        Ok(b) => Ok(b.is_true()),
+        Err(_) => Err(Error::Arg(format!("{arg} must be True or False, got {}", show(obj)))),
+    }
+}
+
 /// A real number (int, float or numpy scalar; not bool, not str).
 pub fn real(arg: &str, obj: &Bound<'_, PyAny>) -> Result<f64, Error> {
     let bad = || Error::Arg(format!("{arg} must be a real number, got {}", show(obj)));

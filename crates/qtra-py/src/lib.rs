@@ -66,6 +66,7 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(optim::minimize, m)?)?;
     m.add_class::<tune::TuneResult>()?;
     m.add_class::<problem::TuningProblem>()?;
+    m.add_function(wrap_pyfunction!(problem::stability_conditions, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::effectiveness, m)?)?;

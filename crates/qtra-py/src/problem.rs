@@ -11,10 +11,10 @@
 use numpy::ndarray::Array1;
 use numpy::PyArray;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyList, PyTuple};
 use rayon::prelude::*;
 
-use qtra_core::controller::{AnyGains, ControllerKind};
+use qtra_core::controller::{AnyGains, Assumptions, ControllerKind, ParamSet};
 use qtra_core::params::Params;
 use qtra_core::plant::PlantKind;
 use qtra_core::scenario::ScenarioKind;
@@ -108,12 +108,13 @@ fn dims(shape: &[usize]) -> String {
 #[pymethods]
 impl TuningProblem {
     #[new]
-    #[pyo3(signature = (controller, scenarios, *, plant = None, aircraft = None), text_signature = "(controller, scenarios, *, plant='nominal', aircraft=None)")]
+    #[pyo3(signature = (controller, scenarios, *, plant = None, aircraft = None, constrained = None), text_signature = "(controller, scenarios, *, plant='nominal', aircraft=None, constrained=True)")]
     fn new(
         controller: &Bound<'_, PyAny>,
         scenarios: &Bound<'_, PyAny>,
         plant: Option<&Bound<'_, PyAny>>,
         aircraft: Option<&Bound<'_, PyAny>>,
+        constrained: Option<&Bound<'_, PyAny>>,
     ) -> Result<Self, Error> {
         guard(|| {
             let kind = controller_kind(controller)?;
@@ -123,7 +124,14 @@ impl TuningProblem {
                 Some(p) => plant_kind(p)?,
             };
             let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
-            let cost = closed_loop_cost(kind, &scenario_kinds, plant, params)?;
+            let constrained = match constrained {
+                None => true,
+                Some(c) => args::boolean("constrained", c)?,
+            };
+            let mut cost = closed_loop_cost(kind, &scenario_kinds, plant, params)?;
+            if !constrained {
+                cost = cost.with_conditions(None);
+            }
             let names = cost.space().names();
             let x0 = cost.space().encode(&shipped(kind));
             Ok(TuningProblem { cost, kind, scenario_kinds, names, x0 })
@@ -173,6 +181,13 @@ impl TuningProblem {
     #[getter]
     fn plant(&self) -> &'static str {
         self.cost.plant().name()
+    }
+
+    /// Whether points outside the controller's stability conditions cost
+    /// the penalty instead of being flown (`docs/MODEL.md` §5).
+    #[getter]
+    fn constrained(&self) -> bool {
+        self.cost.conditions().is_some()
     }
 
     /// The cost of point `x` (NaN for gains the controller refuses or a run
@@ -241,6 +256,7 @@ impl TuningProblem {
         let kwargs = PyDict::new(py);
         kwargs.set_item("plant", self.cost.plant().name())?;
         kwargs.set_item("aircraft", crate::aircraft::Aircraft { params: *self.cost.params() })?;
+        kwargs.set_item("constrained", self.cost.conditions().is_some())?;
         Ok(((self.kind.name(), self.scenario_names()), kwargs))
     }
 
@@ -248,12 +264,50 @@ impl TuningProblem {
         let scenarios: Vec<String> = self.scenario_kinds.iter().map(|k| format!("{:?}", k.name())).collect();
         let comma = if scenarios.len() == 1 { "," } else { "" };
         format!(
-            "TuningProblem(controller={:?}, scenarios=({}{comma}), plant={:?}, dim={})",
+            "TuningProblem(controller={:?}, scenarios=({}{comma}), plant={:?}, constrained={}, dim={})",
             self.kind.name(),
             scenarios.join(", "),
             self.cost.plant().name(),
+            if self.cost.conditions().is_some() { "True" } else { "False" },
             self.dim_()
         )
         .replace('"', "'")
     }
+}
+
+/// The stability conditions of `controller`'s analysis at `gains` (the
+/// shipped set when None; a dict overrides keys of it, as in `simulate`),
+/// for the bounds of the paper's cases on `aircraft` (`docs/MODEL.md` §5):
+/// one dict per condition and channel.
+#[pyfunction]
+#[pyo3(signature = (controller, gains = None, *, aircraft = None))]
+pub fn stability_conditions<'py>(
+    py: Python<'py>,
+    controller: &Bound<'py, PyAny>,
+    gains: Option<&Bound<'py, PyAny>>,
+    aircraft: Option<&Bound<'py, PyAny>>,
+) -> Result<Bound<'py, PyList>, Error> {
+    guard(|| {
+        let kind = controller_kind(controller)?;
+        let g = match gains {
+            None => shipped(kind),
+            Some(d) => crate::sim::gains_for(kind, d)?,
+        };
+        let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
+        let assumptions = Assumptions::paper_cases(&params);
+        let mut all = Vec::new();
+        g.conditions(&assumptions, &mut |c| all.push(c));
+        let out = PyList::empty(py);
+        for c in all {
+            let d = PyDict::new(py);
+            d.set_item("name", c.name)?;
+            d.set_item("source", c.source)?;
+            d.set_item("channel", ["roll", "pitch", "yaw"][c.channel])?;
+            d.set_item("lhs", c.lhs)?;
+            d.set_item("rhs", c.rhs)?;
+            d.set_item("holds", c.holds())?;
+            out.append(d)?;
+        }
+        Ok(out)
+    })
 }

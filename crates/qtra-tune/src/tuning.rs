@@ -33,9 +33,22 @@
 //! slow step response, and a command pinned to its limit weighs as much as
 //! an ITAE of one step size·s². Gains the controller refuses and runs with
 //! a non-finite metric cost NaN, which the optimizers rank worst.
+//!
+//! ## Inside each law's stability conditions
+//!
+//! Every law declares the conditions of its own analysis
+//! ([`ParamSet::conditions`], `docs/MODEL.md` §5), and the cost keeps to them
+//! by default, for the bounds of the paper's cases
+//! ([`Assumptions::paper_cases`] of the aircraft): a point outside them is
+//! not flown and costs [`INFEASIBLE`]·(1 + its total violation) — above any
+//! feasible cost, and ordered by how far outside it is, so the search is drawn
+//! back to the feasible set (Deb's feasibility rules, as a penalty). A tuned
+//! controller is then the controller its name says: a cnnsmc whose network
+//! never outweighs its switching term, an smc whose η dominates the stated
+//! disturbance. [`ClosedLoopCost::with_conditions`]`(None)` tunes without them.
 
 use qtra_core::closed_loop::{SimConfig, Simulation};
-use qtra_core::controller::{AnyGains, ControllerKind, GainSet, Param, ParamSet, Scale, Search};
+use qtra_core::controller::{AnyGains, Assumptions, ControllerKind, GainSet, Param, ParamSet, Scale, Search};
 use qtra_core::metrics::{Metrics, MetricsAccumulator};
 use qtra_core::params::Params;
 use qtra_core::plant::{NominalPlant, Plant, PlantKind, RigidBodyPlant};
@@ -218,6 +231,11 @@ pub struct CostBreakdown {
     pub total: f64,
 }
 
+/// What a point outside its law's stability conditions costs, times one plus
+/// its total violation (module docs): far above any closed-loop cost (an
+/// ITAE of 10 s of a π-rad error is ≈ 3e4 step sizes at the paper's 1° steps).
+pub const INFEASIBLE: f64 = 1e6;
+
 /// The closed-loop cost of the module docs as a [`Problem`] over a
 /// [`GainSpace`]. Batches run in parallel on rayon (one simulation is
 /// milliseconds).
@@ -229,6 +247,7 @@ pub struct ClosedLoopCost<G = AnyGains> {
     config: SimConfig,
     weights: CostWeights,
     plant: PlantKind,
+    conditions: Option<Assumptions>,
 }
 
 impl<G: GainSet> ClosedLoopCost<G> {
@@ -245,6 +264,7 @@ impl<G: GainSet> ClosedLoopCost<G> {
             config: SimConfig::default(),
             weights: CostWeights::default(),
             plant: PlantKind::Nominal,
+            conditions: Some(Assumptions::paper_cases(&Params::default())),
         })
     }
 
@@ -272,7 +292,24 @@ impl<G: GainSet> ClosedLoopCost<G> {
         };
         self.config.validate(max_dt)?;
         self.params = params;
+        if self.conditions.is_some() {
+            // The torque-limited accelerations in D are the aircraft's own.
+            self.conditions = Some(Assumptions::paper_cases(&params));
+        }
         Ok(self)
+    }
+
+    /// Keeps the search inside each law's stability conditions under
+    /// `assumptions` (default: [`Assumptions::paper_cases`] of the aircraft),
+    /// or, with `None`, searches the whole box.
+    pub fn with_conditions(mut self, assumptions: Option<Assumptions>) -> Self {
+        self.conditions = assumptions;
+        self
+    }
+
+    /// The assumptions the conditions are checked under, if constrained.
+    pub fn conditions(&self) -> Option<&Assumptions> {
+        self.conditions.as_ref()
     }
 
     /// The aircraft every evaluation flies.
@@ -367,10 +404,14 @@ impl<G: GainSet> Problem for ClosedLoopCost<G> {
         self.space.bounds()
     }
     fn cost(&self, x: &[f64]) -> f64 {
-        match self.space.decode(x) {
-            Ok(g) => self.breakdown(&g).total,
-            Err(_) => f64::NAN,
+        let Ok(g) = self.space.decode(x) else { return f64::NAN };
+        if let Some(a) = &self.conditions {
+            let (feasible, violation) = g.conformance(a);
+            if !feasible {
+                return INFEASIBLE * (1.0 + violation);
+            }
         }
+        self.breakdown(&g).total
     }
 }
 

@@ -68,11 +68,18 @@
 //! (the [`Output::commit`] pattern); after a fault the difference restarts
 //! instead of spanning the gap.
 //!
+//! **Anti-windup** from the actuators' saturation feedback
+//! ([`Controller::set_saturation`]): the switching part of u is −μ_N·η·sgn(s),
+//! so on a channel whose torque fell short upward a larger μ_N raises u when
+//! s < 0 — there (and short downward with s > 0) a weight step that would
+//! raise Wᵀh is not taken: the adaptation does not learn a gain the actuators
+//! cannot deliver.
+//!
 //! All parameters, including the M-CBDCS-tuned centres, widths and initial
 //! weights (Section 3.2.1), live in one validated `Copy` struct
 //! [`AnnsmcGains`], so a tuner can write a particle straight into it.
 
-use super::{inputs_ok, sgn, Controller, Law, Output, ParamSet, Status, Surface};
+use super::{inputs_ok, sgn, Assumptions, Condition, Controller, Law, Output, ParamSet, Status, Surface};
 use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
@@ -114,6 +121,27 @@ crate::gains! {
         rho: Vec3, "1", UnitInterval, fixed;
     }
     check = weights_within_bound;
+    conditions = switching_can_dominate;
+}
+
+/// Eq (24)–(26): with |ℜ| ≤ D, V = ½s² gives V̇ ≤ −(μ_N·η − D)|s|, negative
+/// once μ_N·η > D. μ_N ≥ 0 holds by construction (W ∈ [0, W_max], h > 0);
+/// the adaptation can only reach a factor the bounds allow: μ_N ≤ μ_max and
+/// μ_N = Wᵀh ≤ H·W_max (h_j ≤ 1), so both must let μ_N·η exceed D.
+fn switching_can_dominate<const H: usize>(g: &AnnsmcGains<H>, a: &Assumptions, each: &mut dyn FnMut(Condition)) {
+    const SOURCE: &str = "the paper's eq (24)–(26)";
+    for k in 0..3 {
+        let d = a.disturbance[k];
+        each(Condition { name: "μ_max·η > D", source: SOURCE, channel: k, lhs: g.mu_max[k] * g.eta[k], rhs: d, strict: true });
+        each(Condition {
+            name: "H·W_max·η > D",
+            source: SOURCE,
+            channel: k,
+            lhs: H as f64 * g.w_max[k] * g.eta[k],
+            rhs: d,
+            strict: true,
+        });
+    }
 }
 
 /// Every initial weight in [0, W_max] of its channel (the projection's box).
@@ -213,6 +241,8 @@ pub struct Annsmc<const H: usize = 4> {
     /// One network per channel; its weights are the adaptive state.
     nets: [Rbf<H>; 3],
     memory: Memory,
+    /// The last [`Controller::set_saturation`]: (upper, lower) per channel.
+    saturation: ([bool; 3], [bool; 3]),
     out: Output,
 }
 
@@ -223,7 +253,14 @@ impl<const H: usize> Law for Annsmc<H> {
         gains.validate()?;
         inertia.validate()?;
         let nets = [gains.network(0), gains.network(1), gains.network(2)];
-        Ok(Annsmc { gains, model: NominalModel::new(*inertia), nets, memory: Memory::START, out: Output::START })
+        Ok(Annsmc {
+            gains,
+            model: NominalModel::new(*inertia),
+            nets,
+            memory: Memory::START,
+            saturation: ([false; 3], [false; 3]),
+            out: Output::START,
+        })
     }
     fn gains(&self) -> &AnnsmcGains<H> {
         &self.gains
@@ -285,6 +322,10 @@ impl<const H: usize> Controller for Annsmc<H> {
                 let w = net.weights[j];
                 weights[k][j] = (w + h * g.gamma[k] * (err * hid[j] - leak * w)).clamp(0.0, w_max);
             }
+            let into_limit = (self.saturation.0[k] && s < 0.0) || (self.saturation.1[k] && s > 0.0);
+            if into_limit && weights[k].iter().zip(&hid).map(|(w, h)| w * h).sum::<f64>() > raw {
+                weights[k] = net.weights;
+            }
         }
         next.s_prev = sf.s;
         next.switching_prev = switching;
@@ -307,7 +348,11 @@ impl<const H: usize> Controller for Annsmc<H> {
     fn reset(&mut self) {
         self.nets = [self.gains.network(0), self.gains.network(1), self.gains.network(2)];
         self.memory = Memory::START;
+        self.saturation = ([false; 3], [false; 3]);
         self.out = Output::START;
+    }
+    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
+        self.saturation = (upper, lower);
     }
     fn status(&self) -> Status {
         self.out.status

@@ -22,9 +22,13 @@
 //! baseline from drifting without bound (there is no leakage), so it is a
 //! working controller rather than a strawman. With W_max·H ≤ η the estimate
 //! can never outweigh the switching term. Weights are integrated by explicit
-//! Euler after u is formed and committed only when finite.
+//! Euler after u is formed and committed only when finite. Anti-windup from
+//! the actuators' saturation feedback ([`Controller::set_saturation`]): the
+//! step changes ℜ̂ by ≈ hγ·s·‖h‖², with the sign of s, and u by minus that, so
+//! on a channel whose torque fell short upward the weights do not move while
+//! s < 0 (that would raise u further), short downward not while s > 0.
 
-use super::{finite3, inputs_ok, sgn, Controller, Law, Output, ParamSet, Status, Surface};
+use super::{finite3, inputs_ok, sgn, Assumptions, Condition, Controller, Law, Output, ParamSet, Status, Surface};
 use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
@@ -54,6 +58,26 @@ crate::gains! {
         w_max: Vec3, "rad/s²", Positive, log(0.001, 10.0);
     }
     check = weights_within_bound;
+    conditions = switching_dominates;
+}
+
+/// The Lyapunov design of the module docs needs the switching gain to
+/// dominate what the network leaves, η > |δ|; the project's projection bounds
+/// the estimate by |ℜ̂| ≤ H·W_max (h_j ≤ 1), and H·W_max ≤ η is what makes
+/// "the estimate can never outweigh the switching term" true, so that the
+/// law stays a sliding-mode controller with a network, not a network-only
+/// controller.
+fn switching_dominates<const H: usize>(g: &CnnsmcGains<H>, _: &Assumptions, each: &mut dyn FnMut(Condition)) {
+    for k in 0..3 {
+        each(Condition {
+            name: "η ≥ H·W_max",
+            source: "the module's Lyapunov design, V = ½s² + W̃ᵀW̃/(2γ)",
+            channel: k,
+            lhs: g.eta[k],
+            rhs: H as f64 * g.w_max[k],
+            strict: false,
+        });
+    }
 }
 
 /// Every initial weight inside ±W_max of its channel (the projection's box).
@@ -112,6 +136,8 @@ pub struct Cnnsmc<const H: usize = 4> {
     model: NominalModel,
     /// One network per channel; its weights are the adaptive state.
     nets: [Rbf<H>; 3],
+    /// The last [`Controller::set_saturation`]: (upper, lower) per channel.
+    saturation: ([bool; 3], [bool; 3]),
     out: Output,
 }
 
@@ -122,7 +148,7 @@ impl<const H: usize> Law for Cnnsmc<H> {
         gains.validate()?;
         inertia.validate()?;
         let nets = [gains.network(0), gains.network(1), gains.network(2)];
-        Ok(Cnnsmc { gains, model: NominalModel::new(*inertia), nets, out: Output::START })
+        Ok(Cnnsmc { gains, model: NominalModel::new(*inertia), nets, saturation: ([false; 3], [false; 3]), out: Output::START })
     }
     fn gains(&self) -> &CnnsmcGains<H> {
         &self.gains
@@ -147,7 +173,9 @@ impl<const H: usize> Controller for Cnnsmc<H> {
             let net = &self.nets[k];
             let hid = net.hidden(&[sf.e[k], sf.e_dot[k]]);
             estimate[k] = net.output_of(&hid);
-            let step = g.gamma[k] * sf.s[k] * h;
+            let (upper, lower) = (self.saturation.0[k], self.saturation.1[k]);
+            let into_limit = (upper && sf.s[k] < 0.0) || (lower && sf.s[k] > 0.0);
+            let step = if into_limit { 0.0 } else { g.gamma[k] * sf.s[k] * h };
             for j in 0..H {
                 next[k][j] = (net.weights[j] + step * hid[j]).clamp(-g.w_max[k], g.w_max[k]);
             }
@@ -167,7 +195,11 @@ impl<const H: usize> Controller for Cnnsmc<H> {
     }
     fn reset(&mut self) {
         self.nets = [self.gains.network(0), self.gains.network(1), self.gains.network(2)];
+        self.saturation = ([false; 3], [false; 3]);
         self.out = Output::START;
+    }
+    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
+        self.saturation = (upper, lower);
     }
     fn status(&self) -> Status {
         self.out.status

@@ -15,7 +15,7 @@
 //! downward not let rise. Γ⁻¹ is diagonal up to I_xz, so the channel's sign
 //! is what counts.
 
-use super::{finite3, inputs_ok, Controller, Law, Output, ParamSet, Status};
+use super::{finite3, inputs_ok, Assumptions, Condition, Controller, Law, Output, ParamSet, Status};
 use crate::error::Error;
 use crate::model::{angles, rates, NominalModel};
 use crate::params::Inertia;
@@ -33,6 +33,22 @@ crate::gains! {
         kd: Vec3, "1/s", NonNegative, log(1.0, 1000.0);
         /// Anti-windup bound I_max > 0 on |∫e|.
         i_max: Vec3, "rad·s", Positive, fixed;
+    }
+    conditions = hurwitz;
+}
+
+/// With the inversion exact, each channel's error obeys
+/// e⃛ + k_d ë + k_p ė + k_i e = 0 (the PID on e, differentiated once): its
+/// characteristic polynomial λ³ + k_d λ² + k_p λ + k_i is Hurwitz iff every
+/// coefficient is > 0 and k_d·k_p > k_i (the Routh–Hurwitz criterion for a
+/// cubic). The continuous-time loop: the 1 ms sampling is assumed fast
+/// against its poles (with the search ranges' largest k_d = 1000 1/s it is
+/// not; the tuner's cost then sees the instability).
+fn hurwitz(g: &DipidGains, _: &Assumptions, each: &mut dyn FnMut(Condition)) {
+    const SOURCE: &str = "Routh–Hurwitz criterion, cubic λ³ + k_d λ² + k_p λ + k_i";
+    for k in 0..3 {
+        each(Condition { name: "k_i > 0", source: SOURCE, channel: k, lhs: g.ki[k], rhs: 0.0, strict: true });
+        each(Condition { name: "k_d·k_p > k_i", source: SOURCE, channel: k, lhs: g.kd[k] * g.kp[k], rhs: g.ki[k], strict: true });
     }
 }
 

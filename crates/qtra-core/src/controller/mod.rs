@@ -15,8 +15,10 @@
 //! because logging must never change the controller. A non-finite input or
 //! result is never committed: the previous output is held and `fault` set.
 
+mod conditions;
 mod registry;
 
+pub use conditions::{Assumptions, Condition};
 pub use registry::{Field, GainSet, Gains, KeyList, Law, Param, ParamSet, Rule, Scale, Search};
 
 /// The RBF hidden units of the built-in network laws (the paper's H = 4):
@@ -96,9 +98,13 @@ pub trait Controller {
     fn name(&self) -> &'static str;
     /// Anti-windup feedback, after each step (PX4's saturation status): per
     /// channel, the torque that reached the aircraft fell short of the
-    /// command upward (`upper`) or downward (`lower`), by the torque limit or
-    /// the allocation. Laws with an integrator stop integrating in the
-    /// direction that would push further into the limit. Default: ignored
+    /// command upward (`upper`) or downward (`lower`) — what a plant with
+    /// actuators reports when its allocation cannot deliver the command
+    /// ([`crate::closed_loop::saturation`]; the nominal plant reports nothing,
+    /// so its loop stays exactly `docs/MODEL.md` §4–§5, torque clamp
+    /// included). Laws with an integrating state stop integrating it in the
+    /// direction that would push further into the limit: dipid's I,
+    /// stsmc's v, cnnsmc's and annsmc's weights. Default: ignored
     /// (memoryless laws).
     fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
         let _ = (upper, lower);

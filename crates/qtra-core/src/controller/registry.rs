@@ -228,6 +228,25 @@ pub trait ParamSet {
         Ok(())
     }
 
+    /// The conditions of the law's own stability analysis at these gains,
+    /// under `assumptions` (`docs/MODEL.md` §5), each handed to `each`. A law
+    /// declares them beside its table (`conditions = …;` in
+    /// [`gains!`](crate::gains)); the default is none.
+    fn conditions(&self, assumptions: &super::Assumptions, each: &mut dyn FnMut(super::Condition)) {
+        let _ = (assumptions, each);
+    }
+
+    /// Whether every condition of [`ParamSet::conditions`] holds, and the sum
+    /// of their [`Condition::violation`](super::Condition::violation)s.
+    fn conformance(&self, assumptions: &super::Assumptions) -> (bool, f64) {
+        let (mut all, mut total) = (true, 0.0);
+        self.conditions(assumptions, &mut |c| {
+            all &= c.holds();
+            total += c.violation();
+        });
+        (all, total)
+    }
+
     /// The keys, for error messages.
     fn key_list(&self) -> KeyList {
         KeyList(self.params())
@@ -378,7 +397,9 @@ pub trait Law: Controller + Clone + Send + Sync + 'static {
 /// of the [`Field`] types, `Rule` a [`Rule`] variant and `search` one of
 /// `fixed`, `log(lo, hi)`, `lin(lo, hi)` or `lin(lo0, hi0; lo1, hi1)` (ranges
 /// cycled over the values). An optional `check = expr;` after the struct
-/// adds a cross-parameter rule (a function or closure `&Self -> Result`).
+/// adds a cross-parameter rule (a function or closure `&Self -> Result`);
+/// an optional `conditions = expr;` after that declares the law's stability
+/// conditions (`fn(&Self, &Assumptions, &mut dyn FnMut(Condition))`).
 #[macro_export]
 macro_rules! gains {
     (
@@ -390,6 +411,7 @@ macro_rules! gains {
             )*
         }
         $(check = $check:expr;)?
+        $(conditions = $conditions:expr;)?
     ) => {
         $(#[$meta])*
         #[derive(Debug, Clone, Copy, PartialEq)]
@@ -440,6 +462,15 @@ macro_rules! gains {
             $(
                 fn check(&self) -> Result<(), $crate::Error> {
                     ($check)(self)
+                }
+            )?
+            $(
+                fn conditions(
+                    &self,
+                    assumptions: &$crate::controller::Assumptions,
+                    each: &mut dyn FnMut($crate::controller::Condition),
+                ) {
+                    ($conditions)(self, assumptions, each)
                 }
             )?
         }
@@ -556,6 +587,15 @@ macro_rules! controllers {
             fn check(&self) -> Result<(), $crate::Error> {
                 match self {
                     $( AnyGains::$variant(g) => g.check(), )+
+                }
+            }
+            fn conditions(
+                &self,
+                assumptions: &$crate::controller::Assumptions,
+                each: &mut dyn FnMut($crate::controller::Condition),
+            ) {
+                match self {
+                    $( AnyGains::$variant(g) => g.conditions(assumptions, each), )+
                 }
             }
         }

@@ -7,7 +7,7 @@
 //! ℜ̂ = 0 in eq (19): the controller does not know the disturbance. The law
 //! is memoryless, so `update` only records the output for logging.
 
-use super::{inputs_ok, sgn3, Controller, Law, Output, ParamSet, Status, Surface};
+use super::{inputs_ok, sgn3, Assumptions, Condition, Controller, Law, Output, ParamSet, Status, Surface};
 use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
@@ -21,7 +21,20 @@ crate::gains! {
         /// Switching gain η ≥ 0, eq (20).
         eta: Vec3, "rad/s²", NonNegative, log(0.001, 20.0);
     }
+    conditions = reaching;
 }
+
+/// The reaching (sliding) condition: with |ℜ_k| ≤ D_k, eq (18) under this law
+/// gives s·ṡ ≤ −(η − D)|s|, which drives s to 0 in finite time iff η > D
+/// (Slotine & Li 1991, *Applied Nonlinear Control*, §7.1, eq 7.5).
+fn reaching(g: &SmcGains, a: &Assumptions, each: &mut dyn FnMut(Condition)) {
+    for k in 0..3 {
+        each(Condition { name: "η > D", source: SLOTINE_LI, channel: k, lhs: g.eta[k], rhs: a.disturbance[k], strict: true });
+    }
+}
+
+/// The reference for the first-order sliding conditions.
+pub(crate) const SLOTINE_LI: &str = "Slotine & Li 1991, Applied Nonlinear Control, §7.1–7.2";
 
 impl Default for SmcGains {
     /// Hand-picked: error time constant 0.2 s, η above the Case 3 disturbance

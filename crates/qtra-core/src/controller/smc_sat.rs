@@ -7,7 +7,7 @@
 //!
 //! ℜ̂ = 0 in eq (19), memoryless like [`Smc`](super::Smc).
 
-use super::{inputs_ok, Controller, Law, Output, ParamSet, SmcGains, Status, Surface};
+use super::{inputs_ok, Assumptions, Condition, Controller, Law, Output, ParamSet, SmcGains, Status, Surface};
 use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
@@ -22,6 +22,16 @@ crate::gains! {
         eta: Vec3, "rad/s²", NonNegative, log(0.01, 50.0);
         /// Boundary-layer width φ_b > 0 (units of s).
         phi: Vec3, "rad/s", Positive, log(1e-4, 1.0);
+    }
+    conditions = reaching;
+}
+
+/// Outside the boundary layer |s| > φ the law is plain SMC's, so the same
+/// η > D makes the layer attractive and invariant; inside it the error is
+/// bounded by |s| ≤ φ (Slotine & Li 1991, §7.2).
+fn reaching(g: &SmcSatGains, a: &Assumptions, each: &mut dyn FnMut(Condition)) {
+    for k in 0..3 {
+        each(Condition { name: "η > D", source: super::smc::SLOTINE_LI, channel: k, lhs: g.eta[k], rhs: a.disturbance[k], strict: true });
     }
 }
 

@@ -6,9 +6,13 @@
 //!
 //! The integral term v is advanced by explicit Euler after u is formed, so
 //! the output of step k uses v_k (the same zero-order-hold timing as the
-//! plant input).
+//! plant input); v starts at 0, and the logged integrator is the v_k used in
+//! u_k. Anti-windup from the actuators' saturation feedback
+//! ([`Controller::set_saturation`]): on a channel whose torque fell short
+//! upward v is not let rise (a larger v raises u), short downward not let
+//! fall.
 
-use super::{finite3, inputs_ok, sgn3, Controller, Law, Output, ParamSet, Status, Surface};
+use super::{finite3, inputs_ok, sgn3, Assumptions, Condition, Controller, Law, Output, ParamSet, Status, Surface};
 use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
@@ -24,6 +28,31 @@ crate::gains! {
         k1: Vec3, "rad^½/s^(3/2)", NonNegative, log(0.01, 50.0);
         /// Integral twisting gain k2 ≥ 0.
         k2: Vec3, "rad/s³", NonNegative, log(0.01, 50.0);
+    }
+    conditions = second_order_sliding;
+}
+
+/// With z = v + ℜ the loop is ṡ = −k1|s|^½ sgn(s) + z, ż = −k2 sgn(s) + ℜ̇:
+/// the super-twisting algorithm under a perturbation |ℜ̇| ≤ L, which reaches
+/// s = ṡ = 0 in finite time when k2 > L and k1² ≥ 4L(k2 + L)/(k2 − L) (Levant
+/// 1998, "Robust exact differentiation via sliding mode technique",
+/// Automatica 34(3); Moreno & Osorio 2012, IEEE TAC 57(4), prove it with a
+/// strict Lyapunov function for conditions of the same form). A step in ℜ
+/// (Case 3's Ψ at t_b) has no finite L: see [`Assumptions::paper_cases`].
+fn second_order_sliding(g: &StsmcGains, a: &Assumptions, each: &mut dyn FnMut(Condition)) {
+    const SOURCE: &str = "Levant 1998, Automatica 34(3); Moreno & Osorio 2012, IEEE TAC 57(4)";
+    for k in 0..3 {
+        let l = a.disturbance_rate[k];
+        each(Condition { name: "k2 > L", source: SOURCE, channel: k, lhs: g.k2[k], rhs: l, strict: true });
+        let needed = if g.k2[k] > l { 4.0 * l * (g.k2[k] + l) / (g.k2[k] - l) } else { f64::INFINITY };
+        each(Condition {
+            name: "k1² ≥ 4L(k2 + L)/(k2 − L)",
+            source: SOURCE,
+            channel: k,
+            lhs: g.k1[k] * g.k1[k],
+            rhs: needed,
+            strict: false,
+        });
     }
 }
 
@@ -42,6 +71,8 @@ pub struct Stsmc {
     model: NominalModel,
     /// The integral term v, rad/s².
     v: Vec3,
+    /// The last [`Controller::set_saturation`]: (upper, lower) per channel.
+    saturation: ([bool; 3], [bool; 3]),
     out: Output,
 }
 
@@ -51,7 +82,13 @@ impl Law for Stsmc {
     fn new(gains: StsmcGains, inertia: &Inertia) -> Result<Self, Error> {
         gains.validate()?;
         inertia.validate()?;
-        Ok(Stsmc { gains, model: NominalModel::new(*inertia), v: Vec3::zeros(), out: Output::START })
+        Ok(Stsmc {
+            gains,
+            model: NominalModel::new(*inertia),
+            v: Vec3::zeros(),
+            saturation: ([false; 3], [false; 3]),
+            out: Output::START,
+        })
     }
     fn gains(&self) -> &StsmcGains {
         &self.gains
@@ -66,7 +103,16 @@ impl Controller for Stsmc {
         let sign = sgn3(&sf.s);
         let root = sf.s.map(|s| libm::sqrt(s.abs()));
         let u = self.model.tensor() * (sf.v_eq - g.k1.component_mul(&root).component_mul(&sign) + self.v);
-        let v_next = self.v - g.k2.component_mul(&sign) * h;
+        let (upper, lower) = self.saturation;
+        let dv = Vec3::from_fn(|k, _| {
+            let dv = -g.k2[k] * sign[k] * h;
+            if (upper[k] && dv > 0.0) || (lower[k] && dv < 0.0) {
+                0.0
+            } else {
+                dv
+            }
+        });
+        let v_next = self.v + dv;
         let status = Status { sliding: sf.s, integrator: self.v, ..Status::EMPTY };
         let (u, committed) = self.out.commit(inputs_ok(y, r, h) && finite3(&v_next), u, status);
         if committed {
@@ -76,10 +122,14 @@ impl Controller for Stsmc {
     }
     fn reset(&mut self) {
         self.v = Vec3::zeros();
+        self.saturation = ([false; 3], [false; 3]);
         self.out = Output::START;
     }
     fn status(&self) -> Status {
         self.out.status
+    }
+    fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
+        self.saturation = (upper, lower);
     }
     fn name(&self) -> &'static str {
         Self::NAME

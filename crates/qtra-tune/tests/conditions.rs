@@ -1,0 +1,57 @@
+//! The closed-loop cost keeps the search inside each law's stability
+//! conditions (`docs/MODEL.md` §5) unless told not to.
+
+use qtra_core::closed_loop::SimConfig;
+use qtra_core::controller::{AnyGains, Assumptions, ControllerKind, ParamSet};
+use qtra_core::params::Params;
+use qtra_core::scenario::ScenarioKind;
+use qtra_tune::tuning::{tune_with, ClosedLoopCost, GainSpace, INFEASIBLE};
+use qtra_tune::{Budget, McbdcsSettings, Method, Problem};
+
+fn short(kind: ControllerKind) -> ClosedLoopCost {
+    let cfg = SimConfig { duration: 2.0, ..Default::default() };
+    ClosedLoopCost::new(GainSpace::new(kind).unwrap(), &[ScenarioKind::Step]).unwrap().with_config(cfg).unwrap()
+}
+
+#[test]
+fn a_point_outside_the_conditions_costs_the_penalty_and_is_not_flown() {
+    let cost = short(ControllerKind::Cnnsmc);
+    let a = Assumptions::paper_cases(&Params::default());
+    assert_eq!(cost.conditions(), Some(&a));
+    // The shipped cnnsmc: its network outweighs η by 100–7000× (issue 22).
+    let shipped = qtra_tune::shipped_gains(ControllerKind::Cnnsmc);
+    let (feasible, violation) = shipped.conformance(&a);
+    assert!(!feasible && violation > 2.9, "{violation}");
+    let x = cost.space().encode(&shipped);
+    assert_eq!(cost.cost(&x), INFEASIBLE * (1.0 + violation));
+    // Unconstrained it is flown, and scores an ordinary cost.
+    let free = short(ControllerKind::Cnnsmc).with_conditions(None);
+    let j = free.cost(&x);
+    assert!(j.is_finite() && j < 10.0, "{j}");
+    assert_eq!(j, free.breakdown(&shipped).total);
+}
+
+#[test]
+fn a_point_inside_costs_exactly_its_closed_loop_cost() {
+    let cost = short(ControllerKind::Dipid);
+    let g = qtra_tune::shipped_gains(ControllerKind::Dipid);
+    assert!(g.conformance(cost.conditions().unwrap()).0);
+    let x = cost.space().encode(&g);
+    assert_eq!(cost.cost(&x), cost.breakdown(&g).total);
+}
+
+#[test]
+fn a_constrained_tuning_returns_gains_inside_the_conditions() {
+    // smc: the box reaches η = 0.001, far below Case 3's D ≈ 1 rad/s².
+    let cost = short(ControllerKind::Smc);
+    let method = Method::Mcbdcs(McbdcsSettings { particles: 12, communities: 3, ..Default::default() });
+    let t = tune_with(&cost, method, Budget::evaluations(240), 3, Some(1), vec![]).unwrap();
+    let a = cost.conditions().unwrap();
+    assert!(t.gains.conformance(a).0, "{:?}", t.gains);
+    let AnyGains::Smc(g) = t.gains else { unreachable!() };
+    assert!((0..3).all(|k| g.eta[k] > a.disturbance[k]));
+    // The penalty ranks by violation: a smaller violation costs less.
+    let x_far = cost.space().encode(&AnyGains::Smc(qtra_core::controller::SmcGains { eta: a.disturbance * 0.1, ..g }));
+    let x_near = cost.space().encode(&AnyGains::Smc(qtra_core::controller::SmcGains { eta: a.disturbance * 0.9, ..g }));
+    assert!(INFEASIBLE < cost.cost(&x_near) && cost.cost(&x_near) < cost.cost(&x_far));
+}

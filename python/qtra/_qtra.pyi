@@ -35,6 +35,7 @@ __all__ = [
     "read_log",
     "simulate",
     "simulate_many",
+    "stability_conditions",
     "tune",
 ]
 

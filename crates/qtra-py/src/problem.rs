@@ -27,14 +27,33 @@ use crate::sim::{controller_kind, gains_dict, plant_kind, shipped};
 
 /// The one closed-loop cost of `qtra.tune` and `qtra.TuningProblem`: the
 /// controller's declared search space over its core defaults, `scenarios`,
-/// 10 s at 1 kHz, noise seed 0, on `plant` of the aircraft `params`.
+/// 10 s at 1 kHz, noise seed 0, on each of `plants` of the aircraft `params`.
 pub fn closed_loop_cost(
     kind: ControllerKind,
     scenarios: &[ScenarioKind],
-    plant: PlantKind,
+    plants: &[PlantKind],
     params: Params,
 ) -> Result<ClosedLoopCost<AnyGains>, Error> {
-    Ok(ClosedLoopCost::new(GainSpace::new(kind)?, scenarios)?.with_plant(plant)?.with_params(params)?)
+    Ok(ClosedLoopCost::new(GainSpace::new(kind)?, scenarios)?.with_plants(plants)?.with_params(params)?)
+}
+
+/// `plant=` of a tuning objective: a plant name, or names joined by `+`
+/// (`"nominal+rigid_body"`: the cost averaged over both).
+fn plants_arg(obj: &Bound<'_, PyAny>) -> Result<Vec<PlantKind>, Error> {
+    let Ok(text) = obj.extract::<String>() else { return Ok(vec![plant_kind(obj)?]) };
+    let mut plants = Vec::new();
+    for part in text.split('+') {
+        let p = PlantKind::from_name(part).ok_or_else(|| {
+            Error::Arg(format!(
+                "unknown plant {text:?}; expected one of: nominal, rigid_body, or names joined by '+' (nominal+rigid_body)"
+            ))
+        })?;
+        if plants.contains(&p) {
+            return Err(Error::Arg(format!("plant {text:?} names {} twice", p.name())));
+        }
+        plants.push(p);
+    }
+    Ok(plants)
 }
 
 /// The closed-loop cost of a controller's gains over scenarios, as a
@@ -119,16 +138,16 @@ impl TuningProblem {
         guard(|| {
             let kind = controller_kind(controller)?;
             let scenario_kinds = crate::tune::scenarios(scenarios)?;
-            let plant = match plant {
-                None => PlantKind::Nominal,
-                Some(p) => plant_kind(p)?,
+            let plants = match plant {
+                None => vec![PlantKind::Nominal],
+                Some(p) => plants_arg(p)?,
             };
             let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
             let constrained = match constrained {
                 None => true,
                 Some(c) => args::boolean("constrained", c)?,
             };
-            let mut cost = closed_loop_cost(kind, &scenario_kinds, plant, params)?;
+            let mut cost = closed_loop_cost(kind, &scenario_kinds, &plants, params)?;
             if !constrained {
                 cost = cost.with_conditions(None);
             }
@@ -179,8 +198,8 @@ impl TuningProblem {
 
     /// Plant name.
     #[getter]
-    fn plant(&self) -> &'static str {
-        self.cost.plant().name()
+    fn plant(&self) -> String {
+        plant_name(self.cost.plants())
     }
 
     /// Whether points outside the controller's stability conditions cost
@@ -254,7 +273,7 @@ impl TuningProblem {
     /// Pickles as its constructor's arguments (the cost is rebuilt, the same bits).
     fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<(NewArgs, Bound<'py, PyDict>)> {
         let kwargs = PyDict::new(py);
-        kwargs.set_item("plant", self.cost.plant().name())?;
+        kwargs.set_item("plant", plant_name(self.cost.plants()))?;
         kwargs.set_item("aircraft", crate::aircraft::Aircraft { params: *self.cost.params() })?;
         kwargs.set_item("constrained", self.cost.conditions().is_some())?;
         Ok(((self.kind.name(), self.scenario_names()), kwargs))
@@ -267,7 +286,7 @@ impl TuningProblem {
             "TuningProblem(controller={:?}, scenarios=({}{comma}), plant={:?}, constrained={}, dim={})",
             self.kind.name(),
             scenarios.join(", "),
-            self.cost.plant().name(),
+            plant_name(self.cost.plants()),
             if self.cost.conditions().is_some() { "True" } else { "False" },
             self.dim_()
         )
@@ -310,4 +329,10 @@ pub fn stability_conditions<'py>(
         }
         Ok(out)
     })
+}
+
+/// `plant` as given: one name, or `"nominal+rigid_body"` for an average over
+/// several.
+fn plant_name(plants: &[PlantKind]) -> String {
+    plants.iter().map(|p| p.name()).collect::<Vec<_>>().join("+")
 }

@@ -126,8 +126,12 @@ pub fn tune<'py>(
                 let cost = match problem {
                     Some(p) => &p.cost,
                     None => {
-                        own =
-                            crate::problem::closed_loop_cost(kind, &scenarios, PlantKind::Nominal, Params::default())?;
+                        own = crate::problem::closed_loop_cost(
+                            kind,
+                            &scenarios,
+                            &[PlantKind::Nominal],
+                            Params::default(),
+                        )?;
                         &own
                     }
                 };

@@ -231,6 +231,18 @@ pub struct CostBreakdown {
     pub total: f64,
 }
 
+/// The largest step every plant of `plants` takes ([`Plant::max_dt`]).
+fn max_dt(plants: &[PlantKind], params: &Params, probe: &Scenario) -> Result<f64, Error> {
+    let mut dt = f64::INFINITY;
+    for plant in plants {
+        dt = dt.min(match plant {
+            PlantKind::Nominal => NominalPlant::new(params, probe)?.max_dt(),
+            PlantKind::RigidBody => RigidBodyPlant::new(params, probe)?.max_dt(),
+        });
+    }
+    Ok(dt)
+}
+
 /// What a point outside its law's stability conditions costs, times one plus
 /// its total violation (module docs): far above any closed-loop cost (an
 /// ITAE of 10 s of a π-rad error is ≈ 3e4 step sizes at the paper's 1° steps).
@@ -246,7 +258,8 @@ pub struct ClosedLoopCost<G = AnyGains> {
     params: Params,
     config: SimConfig,
     weights: CostWeights,
-    plant: PlantKind,
+    /// Every evaluation flies each scenario on each of these (non-empty).
+    plants: Vec<PlantKind>,
     conditions: Option<Assumptions>,
 }
 
@@ -263,21 +276,26 @@ impl<G: GainSet> ClosedLoopCost<G> {
             params: Params::default(),
             config: SimConfig::default(),
             weights: CostWeights::default(),
-            plant: PlantKind::Nominal,
+            plants: vec![PlantKind::Nominal],
             conditions: Some(Assumptions::paper_cases(&Params::default())),
         })
     }
 
     /// Flies every evaluation on `plant` (default [`PlantKind::Nominal`]);
     /// the run's step is checked against the plant's limit.
-    pub fn with_plant(mut self, plant: PlantKind) -> Result<Self, Error> {
-        let probe = &self.scenarios[0];
-        let max_dt = match plant {
-            PlantKind::Nominal => NominalPlant::new(&self.params, probe)?.max_dt(),
-            PlantKind::RigidBody => RigidBodyPlant::new(&self.params, probe)?.max_dt(),
-        };
-        self.config.validate(max_dt)?;
-        self.plant = plant;
+    pub fn with_plant(self, plant: PlantKind) -> Result<Self, Error> {
+        self.with_plants(&[plant])
+    }
+
+    /// Flies every scenario on each of `plants` and averages over all the
+    /// runs: gains tuned so that they hold on the nominal model and on the
+    /// rigid body at once (the shipped gains, `crates/qtra-shipped`).
+    pub fn with_plants(mut self, plants: &[PlantKind]) -> Result<Self, Error> {
+        if plants.is_empty() {
+            return Err(Error::OutOfRange { arg: "plants", rule: "at least one", value: 0 });
+        }
+        self.config.validate(max_dt(plants, &self.params, &self.scenarios[0])?)?;
+        self.plants = plants.to_vec();
         Ok(self)
     }
 
@@ -285,12 +303,7 @@ impl<G: GainSet> ClosedLoopCost<G> {
     /// its controller built on that aircraft's inertia.
     pub fn with_params(mut self, params: Params) -> Result<Self, Error> {
         params.validate()?;
-        let probe = &self.scenarios[0];
-        let max_dt = match self.plant {
-            PlantKind::Nominal => NominalPlant::new(&params, probe)?.max_dt(),
-            PlantKind::RigidBody => RigidBodyPlant::new(&params, probe)?.max_dt(),
-        };
-        self.config.validate(max_dt)?;
+        self.config.validate(max_dt(&self.plants, &params, &self.scenarios[0])?)?;
         self.params = params;
         if self.conditions.is_some() {
             // The torque-limited accelerations in D are the aircraft's own.
@@ -317,9 +330,9 @@ impl<G: GainSet> ClosedLoopCost<G> {
         &self.params
     }
 
-    /// The plant every evaluation flies.
-    pub fn plant(&self) -> PlantKind {
-        self.plant
+    /// The plants every evaluation flies, in order.
+    pub fn plants(&self) -> &[PlantKind] {
+        &self.plants
     }
 
     /// The scenarios, in order.
@@ -329,11 +342,7 @@ impl<G: GainSet> ClosedLoopCost<G> {
 
     /// Sets the run's step, duration and noise seed.
     pub fn with_config(mut self, config: SimConfig) -> Result<Self, Error> {
-        let max_dt = match self.plant {
-            PlantKind::Nominal => f64::INFINITY,
-            PlantKind::RigidBody => RigidBodyPlant::new(&self.params, &self.scenarios[0])?.max_dt(),
-        };
-        config.validate(max_dt)?;
+        config.validate(max_dt(&self.plants, &self.params, &self.scenarios[0])?)?;
         self.config = config;
         Ok(self)
     }
@@ -351,15 +360,19 @@ impl<G: GainSet> ClosedLoopCost<G> {
         &self.space
     }
 
-    /// The metrics of `gains` on each scenario.
+    /// The metrics of `gains` on each plant and scenario, plant by plant
+    /// (the scenarios in order within each).
     pub fn metrics(&self, gains: &G) -> Result<Vec<Metrics>, Error> {
-        self.scenarios
-            .iter()
-            .map(|sc| match self.plant {
-                PlantKind::Nominal => self.run(gains, NominalPlant::new(&self.params, sc)?, sc),
-                PlantKind::RigidBody => self.run(gains, RigidBodyPlant::new(&self.params, sc)?, sc),
-            })
-            .collect()
+        let mut all = Vec::with_capacity(self.plants.len() * self.scenarios.len());
+        for plant in &self.plants {
+            for sc in &self.scenarios {
+                all.push(match plant {
+                    PlantKind::Nominal => self.run(gains, NominalPlant::new(&self.params, sc)?, sc)?,
+                    PlantKind::RigidBody => self.run(gains, RigidBodyPlant::new(&self.params, sc)?, sc)?,
+                });
+            }
+        }
+        Ok(all)
     }
 
     /// One scenario's run, monomorphised per plant so that the nominal cost
@@ -377,7 +390,7 @@ impl<G: GainSet> ClosedLoopCost<G> {
         let nan = CostBreakdown { itae: f64::NAN, chattering: f64::NAN, saturation: f64::NAN, total: f64::NAN };
         let Ok(all) = self.metrics(gains) else { return nan };
         let (mut itae, mut chat, mut sat) = (0.0, 0.0, 0.0);
-        for (m, sc) in all.iter().zip(&self.scenarios) {
+        for (m, sc) in all.iter().zip(self.scenarios.iter().cycle()) {
             let a = sc.reference.step_size();
             let (i, c, s) = (m.get("itae"), m.get("chattering"), m.get("saturation_fraction"));
             let (Some(i), Some(c), Some(s)) = (i, c, s) else { return nan };
@@ -589,6 +602,24 @@ mod tests {
     }
 
     #[test]
+    fn a_cost_over_both_plants_is_the_mean_of_the_two() {
+        let cfg = SimConfig { duration: 1.0, ..SimConfig::default() };
+        let on = |plants: &[PlantKind]| {
+            let s = GainSpace::new(ControllerKind::SmcSat).unwrap();
+            let c = ClosedLoopCost::new(s, &[ScenarioKind::Step, ScenarioKind::Tracking]).unwrap();
+            let c = c.with_config(cfg).unwrap().with_plants(plants).unwrap();
+            c.breakdown(&AnyGains::default_for(ControllerKind::SmcSat)).total
+        };
+        let (n, r) = (on(&[PlantKind::Nominal]), on(&[PlantKind::RigidBody]));
+        let both = on(&[PlantKind::Nominal, PlantKind::RigidBody]);
+        assert!(n != r);
+        assert!((both - 0.5 * (n + r)).abs() <= 1e-12 * both, "{both} vs {n}, {r}");
+        let s = GainSpace::new(ControllerKind::SmcSat).unwrap();
+        let err = ClosedLoopCost::new(s, &[ScenarioKind::Step]).unwrap().with_plants(&[]).unwrap_err();
+        assert_eq!(err.arg(), "plants");
+    }
+
+    #[test]
     fn the_rigid_body_cost_flies_its_own_plant_and_nominal_stays_the_default() {
         let cfg = SimConfig { duration: 1.0, ..SimConfig::default() };
         let cost = |plant: Option<PlantKind>| {
@@ -600,7 +631,7 @@ mod tests {
             };
             let c = c.with_config(cfg).unwrap();
             let x = c.space().encode(&AnyGains::default_for(ControllerKind::SmcSat));
-            (c.plant(), c.cost(&x))
+            (c.plants()[0], c.cost(&x))
         };
         let (default_plant, default) = cost(None);
         let (_, nominal) = cost(Some(PlantKind::Nominal));

@@ -47,6 +47,7 @@ from qtra._qtra import (
     TuningProblem,
     __version__,
 )
+from qtra.distributed import Executor
 
 __all__ = [
     "ALLOCATORS",
@@ -215,6 +216,9 @@ def simulate_many(
     allocator: Literal["fast", "socp"] | None = None,
     aircraft: Aircraft | None = None,
     model: Aircraft | None = None,
+    executor: Executor | None = None,
+    chunk_size: int | None = None,
+    progress: bool = False,
 ) -> BatchResult:
     """Run many closed loops in parallel inside Rust (rayon, GIL released).
 
@@ -233,10 +237,36 @@ def simulate_many(
         ``[0, duration)`` (a QtraError otherwise: an empty window would score
         every run 0). The same inputs give the same results for any
         ``threads``. Every array is read-only.
+
+    Past one machine (:mod:`qtra.distributed`, docs/distributed.md):
+
+    Args:
+        executor: ``None`` (here, on ``threads`` rayon threads), ``"ray"``
+            (the connected Ray cluster; ``ray.init()`` if none), a
+            :class:`qtra.distributed.RayExecutor` (Ray with task options) or
+            any ``concurrent.futures.Executor``. The runs go out in chunks,
+            each one call of this same engine on its slice of ``seeds`` and
+            ``inertia_scale``; ``threads`` is then each task's thread count
+            (``None``: the CPUs Ray gave the task, 1 in a
+            ``concurrent.futures`` worker). The result is the same, bit for
+            bit, for every executor, worker count and chunk size.
+        chunk_size: runs per task (``None``:
+            :data:`qtra.distributed.DEFAULT_CHUNK_RUNS` = 256).
+        progress: a progress line on stderr (runs done, runs/s, ETA), updated
+            as chunks finish; with ``executor=None`` the runs are then made
+            chunk by chunk here.
     """
-    return _qtra.simulate_many(
-        controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator,
-        aircraft, model,
+    if executor is None and chunk_size is None and progress is False:
+        return _qtra.simulate_many(
+            controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator,
+            aircraft, model,
+        )
+    from qtra import distributed
+
+    return distributed.simulate_many(
+        controller, scenario, plant=plant, dt=dt, duration=duration, seeds=seeds, inertia_scale=inertia_scale,
+        gains=gains, threads=threads, after=after, allocator=allocator, aircraft=aircraft, model=model,
+        executor=executor, chunk_size=chunk_size, progress=progress,
     )
 
 
@@ -342,6 +372,8 @@ def tune(
     threads: int | None = None,
     fitness: str = "closed_loop",
     progress: bool = False,
+    executor: Executor | None = None,
+    chunk_size: int | None = None,
 ) -> TuneResult:
     """Tune a controller's gains with M-CBDCS (docs/MODEL.md §8).
 
@@ -358,9 +390,24 @@ def tune(
             penalties, every controller) or ``"eq28"`` (the supervised
             fitness of eq (28) on ANNSMC's networks; annsmc only).
         progress: show a progress line on stderr.
+        executor: where the closed-loop costs are computed (``fitness=
+            "closed_loop"``): ``None`` (here), ``"ray"``, a
+            :class:`qtra.distributed.RayExecutor` or a
+            ``concurrent.futures.Executor``. The M-CBDCS loop stays in this
+            process; each community's batch of an iteration (one
+            ``bulk_cost``) goes out as tasks of ``chunk_size`` points, the
+            communities' batches in flight at once, and ``threads`` is each
+            task's thread count. The result equals the local one, bit for bit
+            (``==``).
+        chunk_size: points per task (``None``:
+            :data:`qtra.distributed.DEFAULT_CHUNK_POINTS` = 16, a default
+            community in one task).
 
     Returns:
         A :class:`TuneResult` with ``.gains`` (for ``simulate(gains=...)``),
         ``.best_fitness`` and ``.history`` (best fitness per iteration).
     """
-    return _qtra.tune(controller, scenarios, particles, communities, iterations, seed, threads, fitness, progress)
+    return _qtra.tune(
+        controller, scenarios, particles, communities, iterations, seed, threads, fitness, progress, executor,
+        chunk_size,
+    )

@@ -17,6 +17,7 @@ use qtra_sim::{run_batch, BatchError, RunSpec, RunSummary};
 
 use crate::args;
 use crate::error::{guard, Error};
+use crate::pickle;
 use crate::sim::{allocator_kind, config, controller_kind, gains_for, plant_kind, read_only, rows, scenario_kind};
 
 /// Most runs in one call (the results alone are then ~0.5 GB).
@@ -47,7 +48,7 @@ fn seeds(obj: &Bound<'_, PyAny>) -> Result<Vec<u64>, Error> {
 /// Runs `controller` on `scenario` once per (seed, inertia scale) pair; see
 /// `qtra.simulate_many`.
 #[pyfunction]
-#[pyo3(signature = (controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator=None, aircraft=None, model=None))]
+#[pyo3(signature = (controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator=None, aircraft=None, model=None, dry_run=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_many<'py>(
     py: Python<'py>,
@@ -64,6 +65,7 @@ pub fn simulate_many<'py>(
     allocator: Option<&Bound<'py, PyAny>>,
     aircraft: Option<&Bound<'py, PyAny>>,
     model: Option<&Bound<'py, PyAny>>,
+    dry_run: bool,
 ) -> Result<BatchResult, Error> {
     guard(|| {
         let kind = controller_kind(controller)?;
@@ -109,6 +111,11 @@ pub fn simulate_many<'py>(
             return Err(Error::Arg(format!("after must be < duration ({}), got {after}", cfg.duration)));
         }
 
+        // `dry_run`: every argument checked as above, no run made — what the
+        // distributed front (python/qtra/distributed.py) calls before it
+        // dispatches a single chunk, so bad input fails once, here, naming
+        // the argument by its index in the whole campaign.
+        let m = if dry_run { 0 } else { m };
         let pick = |v: &[f64], i: usize| if v.len() == 1 { v[0] } else { v[i] };
         let spec = |i: usize| RunSpec {
             scenario: Scenario { plant_inertia_scale: base.plant_inertia_scale * pick(&scales, i), ..base },
@@ -186,8 +193,81 @@ pub struct BatchResult {
     plant: &'static str,
 }
 
+impl BatchResult {
+    /// The fields, by name: what pickling sends and `__eq__` compares.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("metrics", &self.metrics)?;
+        d.set_item("max_error_after", &self.max_error_after)?;
+        d.set_item("seeds", &self.seeds)?;
+        d.set_item("inertia_scale", &self.inertia_scale)?;
+        d.set_item("after", self.after)?;
+        d.set_item("controller", self.controller)?;
+        d.set_item("scenario", self.scenario)?;
+        d.set_item("plant", self.plant)?;
+        Ok(d)
+    }
+}
+
 #[pymethods]
 impl BatchResult {
+    /// The result a pickled state describes (see `crate::pickle`); also how
+    /// `qtra.distributed` joins its chunks' results in run order. Every
+    /// per-run array must have the same number of rows M.
+    #[staticmethod]
+    fn _from_state(state: &Bound<'_, PyDict>) -> Result<BatchResult, Error> {
+        guard(|| {
+            let py = state.py();
+            let r = BatchResult {
+                metrics: pickle::array_dict(state, "metrics", "a dict of (M, 3) float64 arrays")?,
+                max_error_after: pickle::array(state, "max_error_after", "an (M, 3) float64 array")?,
+                seeds: pickle::array(state, "seeds", "an (M,) uint64 array")?,
+                inertia_scale: pickle::array(state, "inertia_scale", "an (M,) float64 array")?,
+                after: pickle::take(state, "after", "a float")?,
+                controller: pickle::name(state, "controller", &crate::sim::controller_names())?,
+                scenario: pickle::name(state, "scenario", &crate::sim::scenario_names())?,
+                plant: pickle::name(state, "plant", &crate::sim::plant_names())?,
+            };
+            let m = r.__len__(py);
+            let rows = |a: &Bound<'_, PyAny>| {
+                a.cast::<numpy::PyUntypedArray>().ok().map(|a| numpy::PyUntypedArrayMethods::shape(a).to_vec())
+            };
+            let mut shapes = vec![("['max_error_after']".to_string(), rows(r.max_error_after.bind(py).as_any()))];
+            shapes.push(("['inertia_scale']".to_string(), rows(r.inertia_scale.bind(py).as_any())));
+            for (k, v) in r.metrics.bind(py).iter() {
+                shapes.push((format!("['metrics'][{}]", args::repr(&k)), rows(&v)));
+            }
+            for (what, shape) in shapes {
+                let ok = match shape.as_deref() {
+                    Some([n]) => what == "['inertia_scale']" && *n == m,
+                    Some([n, 3]) => what != "['inertia_scale']" && *n == m,
+                    _ => false,
+                };
+                if !ok {
+                    return Err(Error::Arg(format!(
+                        "state{what} must have {m} rows (one per seed) and the shape of its field, got shape {shape:?}"
+                    )));
+                }
+            }
+            Ok(r)
+        })
+    }
+
+    /// Pickles as `(BatchResult._from_state, (fields,))`; the arrays travel as
+    /// numpy arrays (out-of-band under protocol 5, as Ray sends them).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        Ok((slf.get_type().getattr("_from_state")?, (slf.get().state(slf.py())?,)))
+    }
+
+    /// The same record: every field equal, arrays bit for bit (`crate::pickle::same`).
+    fn __eq__<'py>(&self, py: Python<'py>, other: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
+        let states = match other.cast::<BatchResult>() {
+            Ok(o) => Some((self.state(py)?, o.get().state(py)?)),
+            Err(_) => None,
+        };
+        pickle::eq_answer(py, states)
+    }
+
     /// Number of runs M.
     fn __len__(&self, py: Python<'_>) -> usize {
         numpy::PyUntypedArrayMethods::len(self.seeds.bind(py))

@@ -28,8 +28,10 @@ mod batch;
 mod error;
 mod faults;
 mod optim;
+mod pickle;
 mod problem;
 mod pyctl;
+mod remote;
 mod sim;
 mod tune;
 

@@ -186,17 +186,22 @@ impl TuningProblem {
 
     /// The costs of the rows of `X` (n, d), in parallel on a rayon pool of
     /// `threads` threads (None: every core), GIL released; row i's cost is
-    /// the same bits as `self(X[i])`.
-    #[pyo3(signature = (X, *, threads = None))]
+    /// the same bits as `self(X[i])`. With `executor` (not None) the rows go
+    /// out in chunks of `chunk_size` through `qtra.distributed` (each chunk
+    /// this same method on a worker, `threads` there), the same bits again.
+    #[pyo3(signature = (X, *, threads = None, executor = None, chunk_size = None))]
     #[allow(non_snake_case)]
     fn evaluate<'py>(
-        &self,
+        slf: &Bound<'py, Self>,
         py: Python<'py>,
         X: &Bound<'py, PyAny>,
         threads: Option<&Bound<'py, PyAny>>,
+        executor: Option<&Bound<'py, PyAny>>,
+        chunk_size: Option<&Bound<'py, PyAny>>,
     ) -> Result<Bound<'py, PyArray<f64, numpy::Ix1>>, Error> {
+        let this = slf.get();
         guard(|| {
-            let d = self.dim_();
+            let d = this.dim_();
             let threads = match threads {
                 None => None,
                 Some(t) => args::threads(t)?,
@@ -213,14 +218,32 @@ impl TuningProblem {
                 }
             };
             for (r, row) in values.chunks(d.max(1)).enumerate().take(n) {
-                self.check_point(row, |i| format!("X[{r}, {i}]"))?;
+                this.check_point(row, |i| format!("X[{r}, {i}]"))?;
+            }
+            if let Some(executor) = executor.filter(|e| !e.is_none()) {
+                // Checked here, whole: a bad row fails once, before any chunk leaves.
+                let x = PyArray::from_owned_array(
+                    py,
+                    numpy::ndarray::Array2::from_shape_vec((n, d), values)
+                        .map_err(|e| Error::Internal(e.to_string()))?,
+                );
+                let chunk = chunk_size.cloned().unwrap_or_else(|| py.None().into_bound(py));
+                let evaluate = py
+                    .import("qtra.distributed")?
+                    .getattr("_points_evaluator")?
+                    .call1((slf, executor, chunk, threads))?;
+                let costs: Vec<f64> = evaluate.call1((x,))?.extract()?;
+                return Ok(PyArray::from_owned_array(py, Array1::from_vec(costs)));
+            }
+            if chunk_size.is_some_and(|c| !c.is_none()) {
+                return Err(Error::Arg("chunk_size applies with an executor; executor is None".into()));
             }
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(args::pool_size(threads))
                 .build()
                 .map_err(|e| Error::Internal(format!("thread pool: {e}")))?;
             let costs: Vec<f64> = py.detach(|| {
-                pool.install(|| (0..n).into_par_iter().map(|r| self.cost.cost(&values[r * d..(r + 1) * d])).collect())
+                pool.install(|| (0..n).into_par_iter().map(|r| this.cost.cost(&values[r * d..(r + 1) * d])).collect())
             });
             Ok(PyArray::from_owned_array(py, Array1::from_vec(costs)))
         })

@@ -18,6 +18,7 @@ use qtra_core::scenario::{Scenario, ScenarioKind};
 
 use crate::args;
 use crate::error::{guard, Error};
+use crate::pickle;
 
 /// The longest recorded run, in samples: a recorded sample costs about 300
 /// bytes, so this caps one `simulate` at ~3 GB instead of letting a long
@@ -648,10 +649,109 @@ impl SimResult {
             seed: job.config.seed,
         })
     }
+
+    /// The fields, by name: what pickling sends and `__eq__` compares.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("t", &self.t)?;
+        d.set_item("state", &self.state)?;
+        d.set_item("measured", &self.measured)?;
+        d.set_item("reference", &self.reference)?;
+        d.set_item("control", &self.control)?;
+        d.set_item("sliding", &self.sliding)?;
+        d.set_item("sliding_rate", &self.sliding_rate)?;
+        d.set_item("mu", &self.mu)?;
+        d.set_item("integrator", &self.integrator)?;
+        d.set_item("fault", &self.fault)?;
+        d.set_item("saturated", &self.saturated)?;
+        d.set_item("rotor_speed", &self.rotor_speed)?;
+        d.set_item("tilt", &self.tilt)?;
+        d.set_item("rotor_speed_cmd", &self.rotor_speed_cmd)?;
+        d.set_item("tilt_cmd", &self.tilt_cmd)?;
+        d.set_item("undelivered", &self.undelivered)?;
+        d.set_item("allocation_status", &self.allocation_status)?;
+        d.set_item("metrics", &self.metrics)?;
+        d.set_item("gains", &self.gains)?;
+        d.set_item("controller", self.controller)?;
+        d.set_item("scenario", self.scenario)?;
+        d.set_item("plant", self.plant)?;
+        d.set_item("dt", self.dt)?;
+        d.set_item("duration", self.duration)?;
+        d.set_item("seed", self.seed)?;
+        Ok(d)
+    }
 }
 
 #[pymethods]
 impl SimResult {
+    /// The result a pickled state describes (see `crate::pickle`). Every
+    /// per-sample array must have the N rows of `t`.
+    #[staticmethod]
+    fn _from_state(state: &Bound<'_, PyDict>) -> Result<SimResult, Error> {
+        guard(|| {
+            let py = state.py();
+            let mut controllers = controller_names();
+            controllers.push(crate::pyctl::NAME);
+            let r = SimResult {
+                t: pickle::array(state, "t", "an (N,) float64 array")?,
+                state: pickle::array(state, "state", "an (N, 6) float64 array")?,
+                measured: pickle::array(state, "measured", "an (N, 6) float64 array")?,
+                reference: pickle::array(state, "reference", "an (N, 6) float64 array")?,
+                control: pickle::array(state, "control", "an (N, 3) float64 array")?,
+                sliding: pickle::array(state, "sliding", "an (N, 3) float64 array")?,
+                sliding_rate: pickle::array(state, "sliding_rate", "an (N, 3) float64 array")?,
+                mu: pickle::array(state, "mu", "an (N, 3) float64 array")?,
+                integrator: pickle::array(state, "integrator", "an (N, 3) float64 array")?,
+                fault: pickle::array(state, "fault", "an (N,) bool array")?,
+                saturated: pickle::array(state, "saturated", "an (N, 3) bool array")?,
+                rotor_speed: pickle::opt_array(state, "rotor_speed", "an (N, 4) float64 array or None")?,
+                tilt: pickle::opt_array(state, "tilt", "an (N, 4) float64 array or None")?,
+                rotor_speed_cmd: pickle::opt_array(state, "rotor_speed_cmd", "an (N, 4) float64 array or None")?,
+                tilt_cmd: pickle::opt_array(state, "tilt_cmd", "an (N, 4) float64 array or None")?,
+                undelivered: pickle::opt_array(state, "undelivered", "an (N, 4) float64 array or None")?,
+                allocation_status: pickle::opt_array(state, "allocation_status", "an (N,) uint8 array or None")?,
+                metrics: pickle::array_dict(state, "metrics", "a dict of (3,) float64 arrays")?,
+                gains: pickle::array_dict(state, "gains", "a dict of float64 arrays")?,
+                controller: pickle::name(state, "controller", &controllers)?,
+                scenario: pickle::name(state, "scenario", &scenario_names())?,
+                plant: pickle::name(state, "plant", &plant_names())?,
+                dt: pickle::take(state, "dt", "a float")?,
+                duration: pickle::take(state, "duration", "a float")?,
+                seed: pickle::take(state, "seed", "an int in [0, 2**64)")?,
+            };
+            let n = r.__len__(py);
+            let d = r.state(py).map_err(Error::Py)?;
+            for (k, v) in d.iter() {
+                if let Ok(a) = v.cast::<numpy::PyUntypedArray>() {
+                    let rows = numpy::PyUntypedArrayMethods::shape(a).first().copied();
+                    if rows != Some(n) {
+                        return Err(Error::Arg(format!(
+                            "state[{}] must have N = {n} rows (the length of state['t']), got shape {:?}",
+                            args::repr(&k),
+                            numpy::PyUntypedArrayMethods::shape(a)
+                        )));
+                    }
+                }
+            }
+            Ok(r)
+        })
+    }
+
+    /// Pickles as `(SimResult._from_state, (fields,))`; the arrays travel as
+    /// numpy arrays (out-of-band under protocol 5, as Ray sends them).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        Ok((slf.get_type().getattr("_from_state")?, (slf.get().state(slf.py())?,)))
+    }
+
+    /// The same record: every field equal, arrays bit for bit (`crate::pickle::same`).
+    fn __eq__<'py>(&self, py: Python<'py>, other: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
+        let states = match other.cast::<SimResult>() {
+            Ok(o) => Some((self.state(py)?, o.get().state(py)?)),
+            Err(_) => None,
+        };
+        crate::pickle::eq_answer(py, states)
+    }
+
     /// Number of samples N.
     fn __len__(&self, py: Python<'_>) -> usize {
         numpy::PyUntypedArrayMethods::len(self.t.bind(py))

@@ -12,7 +12,7 @@
 
 use numpy::PyArray;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyString};
+use pyo3::types::{PyBool, PyDict, PyString, PyTuple};
 
 use qtra_core::controller::AnyGains;
 use qtra_core::params::Params;
@@ -24,7 +24,9 @@ use crate::args;
 use crate::error::{guard, Error};
 use crate::optim::count;
 use crate::problem::TuningProblem;
+use crate::remote::{Failure, RemoteCost, StopOnError};
 use crate::sim::{controller_kind, gains_dict, scenario_names, shipped};
+use qtra_tune::tuning::ClosedLoopCost;
 
 /// `scenarios`: a non-empty sequence of scenario names (a bare str is refused).
 pub(crate) fn scenarios(obj: &Bound<'_, PyAny>) -> Result<Vec<ScenarioKind>, Error> {
@@ -50,7 +52,10 @@ pub(crate) fn scenarios(obj: &Bound<'_, PyAny>) -> Result<Vec<ScenarioKind>, Err
 }
 
 /// Tunes a controller; the arguments are those of `qtra.tune` (`docs/API.md`).
+/// With `executor` (not None) the closed-loop batches are evaluated through
+/// `qtra.distributed` (`crate::remote`); the search itself stays here.
 #[pyfunction]
+#[pyo3(signature = (controller, scenarios, particles, communities, iterations, seed, threads, fitness, progress, executor=None, chunk_size=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn tune<'py>(
     py: Python<'py>,
@@ -63,6 +68,8 @@ pub fn tune<'py>(
     threads: &Bound<'py, PyAny>,
     fitness: &Bound<'py, PyAny>,
     progress: &Bound<'py, PyAny>,
+    executor: Option<&Bound<'py, PyAny>>,
+    chunk_size: Option<&Bound<'py, PyAny>>,
 ) -> Result<TuneResult, Error> {
     guard(|| {
         // A TuningProblem brings its own controller, scenarios and plant; a
@@ -100,7 +107,9 @@ pub fn tune<'py>(
         }
         let iterations = count("iterations", iterations, 1_000_000)? as usize;
         let seed = args::seed("seed", seed)?;
-        let threads = Some(args::pool_size(args::threads(threads)?));
+        let task_threads = args::threads(threads)?;
+        let threads = Some(args::pool_size(task_threads));
+        let executor = executor.filter(|e| !e.is_none());
         let fitness = args::choice("fitness", fitness, &["closed_loop", "eq28"])?;
         if !progress.is_instance_of::<PyBool>() {
             return Err(Error::Arg(format!("progress must be True or False, got {}", args::show(progress))));
@@ -131,10 +140,55 @@ pub fn tune<'py>(
                         &own
                     }
                 };
-                let t = py.detach(|| qtra_tune::tuning::tune_with(cost, method, budget, seed, threads, observers()))?;
-                (t.gains, t.cost.total, t.default_cost.total, t.run)
+                match executor {
+                    None => {
+                        let t = py.detach(|| {
+                            qtra_tune::tuning::tune_with(cost, method, budget, seed, threads, observers())
+                        })?;
+                        (t.gains, t.cost.total, t.default_cost.total, t.run)
+                    }
+                    Some(executor) => {
+                        // The workers get the problem itself (it pickles as its
+                        // constructor's arguments) and rebuild the same cost.
+                        let problem_obj = match problem {
+                            Some(_) => controller.clone(),
+                            None => {
+                                let names: Vec<&str> = scenarios.iter().map(|k| k.name()).collect();
+                                py.get_type::<TuningProblem>().call1((kind.name(), PyTuple::new(py, names)?))?
+                            }
+                        };
+                        let chunk = chunk_size.cloned().unwrap_or_else(|| py.None().into_bound(py));
+                        let evaluate = py.import("qtra.distributed")?.getattr("_points_evaluator")?.call1((
+                            problem_obj,
+                            executor,
+                            chunk,
+                            task_threads,
+                        ))?;
+                        let failure = Failure::default();
+                        let remote = RemoteCost { cost, evaluate: evaluate.unbind(), failure: failure.clone() };
+                        // Every community's batch in flight at once: the pool's
+                        // threads only submit and wait, the executor computes.
+                        let in_flight = Some(communities.max(1));
+                        let t = py.detach(|| {
+                            let mut obs = observers();
+                            obs.push(Box::new(StopOnError(failure.clone())));
+                            tune_remote(cost, &remote, method, budget, seed, in_flight, obs)
+                        });
+                        if let Some(e) = failure.lock().ok().and_then(|mut f| f.take()) {
+                            return Err(Error::Py(e));
+                        }
+                        t?
+                    }
+                }
             }
             _ => {
+                if let Some(executor) = executor {
+                    return Err(Error::Arg(format!(
+                        "executor applies to fitness 'closed_loop' (eq (28) is a cheap supervised fit, \
+                         run locally), got executor={} with fitness 'eq28'",
+                        args::show(executor)
+                    )));
+                }
                 if problem.is_some() {
                     return Err(Error::Arg(
                         "fitness 'eq28' fits ANNSMC's RBF networks to eq (28), not a TuningProblem's cost: \
@@ -157,6 +211,28 @@ pub fn tune<'py>(
         let gains = gains_dict(py, &gains).map_err(|e| Error::Internal(e.to_string()))?.unbind();
         Ok(TuneResult::new(py, gains, best, default, run, kind.name(), fitness))
     })
+}
+
+/// `qtra_tune::tuning::tune_with` over a [`RemoteCost`]: the search's
+/// batches go to the executor; the two breakdowns (the best gains and the
+/// starting ones) are single points, evaluated here.
+fn tune_remote(
+    cost: &ClosedLoopCost<AnyGains>,
+    remote: &RemoteCost<'_>,
+    method: Method,
+    budget: Budget,
+    seed: u64,
+    threads: Option<usize>,
+    observers: Vec<Box<dyn Observer + '_>>,
+) -> Result<(AnyGains, f64, f64, OptResult), Error> {
+    let run = qtra_tune::minimize_observed(remote, method, budget, seed, threads, observers)?;
+    if run.x.is_empty() {
+        return Err(qtra_core::Error::invalid("cost", "finite for at least one evaluated point", run.fun).into());
+    }
+    let gains = cost.space().decode(&run.x)?;
+    let best = cost.breakdown(&gains).total;
+    let default = cost.breakdown(cost.space().base()).total;
+    Ok((gains, best, default, run))
 }
 
 /// The outcome of `qtra.tune`.
@@ -221,8 +297,66 @@ impl TuneResult {
     }
 }
 
+impl TuneResult {
+    /// The fields, by name: what pickling sends and `__eq__` compares.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("gains", &self.gains)?;
+        d.set_item("best_fitness", self.best_fitness)?;
+        d.set_item("default_fitness", self.default_fitness)?;
+        d.set_item("x", &self.x)?;
+        d.set_item("history", &self.history)?;
+        d.set_item("evaluations", self.evaluations)?;
+        d.set_item("iterations", self.iterations)?;
+        d.set_item("controller", self.controller)?;
+        d.set_item("fitness", self.fitness)?;
+        d.set_item("elapsed", self.elapsed)?;
+        Ok(d)
+    }
+}
+
 #[pymethods]
 impl TuneResult {
+    /// The result a pickled state describes (see `crate::pickle`).
+    #[staticmethod]
+    fn _from_state(state: &Bound<'_, PyDict>) -> Result<TuneResult, Error> {
+        guard(|| {
+            Ok(TuneResult {
+                gains: crate::pickle::array_dict(state, "gains", "a dict of float64 arrays")?,
+                best_fitness: crate::pickle::take(state, "best_fitness", "a float")?,
+                default_fitness: crate::pickle::take(state, "default_fitness", "a float")?,
+                x: crate::pickle::take(state, "x", "a (d,) float64 array")?,
+                history: crate::pickle::take(state, "history", "an (iterations,) float64 array")?,
+                evaluations: crate::pickle::take(state, "evaluations", "an int >= 0")?,
+                iterations: crate::pickle::take(state, "iterations", "an int >= 0")?,
+                controller: crate::pickle::name(state, "controller", &crate::sim::controller_names())?,
+                fitness: crate::pickle::name(state, "fitness", &["closed_loop", "eq28"])?,
+                elapsed: crate::pickle::take(state, "elapsed", "a float")?,
+            })
+        })
+    }
+
+    /// Pickles as `(TuneResult._from_state, (fields,))`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        Ok((slf.get_type().getattr("_from_state")?, (slf.get().state(slf.py())?,)))
+    }
+
+    /// The same answer: every field but `elapsed` (a measurement of the run,
+    /// not its answer) equal, arrays bit for bit (`crate::pickle::same`); so
+    /// `tune(..., executor="ray") == tune(...)` for the same seed.
+    fn __eq__<'py>(&self, py: Python<'py>, other: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
+        let answer = |r: &TuneResult| -> PyResult<Bound<'py, PyDict>> {
+            let d = r.state(py)?;
+            d.del_item("elapsed")?;
+            Ok(d)
+        };
+        let states = match other.cast::<TuneResult>() {
+            Ok(o) => Some((answer(self)?, answer(o.get())?)),
+            Err(_) => None,
+        };
+        crate::pickle::eq_answer(py, states)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "TuneResult(controller={:?}, fitness={:?}, best_fitness={:e}, default_fitness={:e}, evaluations={})",

@@ -114,37 +114,36 @@ def _chunk_size(value: object, default: int) -> int:
     return int(value)
 
 
-def _task_threads(threads: int | None, in_ray: bool) -> int | None:
+def _task_threads(threads: int | None, where: str) -> int | None:
     """The rayon threads of one task: ``threads`` if given, else the CPUs Ray
-    assigned the task (rayon ignores the ``OMP_NUM_THREADS`` Ray sets), else 1."""
+    assigned the task (rayon ignores the ``OMP_NUM_THREADS`` Ray sets), 1 in
+    a ``concurrent.futures`` worker, every core in this process (``None``)."""
     if threads is not None:
         return threads
-    if in_ray:
+    if where == "ray":
         cpus = _ray().get_runtime_context().get_assigned_resources().get("CPU", 1.0)
         return max(1, int(cpus))
-    return 1
+    return 1 if where == "pool" else None
 
 
-def _batch_task(shared: dict[str, Any], seeds: Any, scales: Any, threads: int | None, in_ray: bool) -> BatchResult:
+def _batch_task(shared: dict[str, Any], seeds: Any, scales: Any, threads: int | None, where: str) -> BatchResult:
     """One chunk of ``simulate_many``: the engine on its slice (runs in the worker)."""
     return _qtra.simulate_many(
         shared["controller"], shared["scenario"], shared["plant"], shared["dt"], shared["duration"], seeds, scales,
-        shared["gains"], _task_threads(threads, in_ray), shared["after"], shared["allocator"], shared["aircraft"],
+        shared["gains"], _task_threads(threads, where), shared["after"], shared["allocator"], shared["aircraft"],
         shared["model"],
     )
 
 
 def _points_task(
-    problem: TuningProblem, x: npt.NDArray[np.float64], threads: int | None, in_ray: bool
+    problem: TuningProblem, x: npt.NDArray[np.float64], threads: int | None, where: str
 ) -> npt.NDArray[np.float64]:
     """One chunk of ``TuningProblem.evaluate``: its block of points (runs in the worker)."""
-    return problem.evaluate(x, threads=_task_threads(threads, in_ray))
+    return problem.evaluate(x, threads=_task_threads(threads, where))
 
 
 class _Backend:
     """Submit chunks and take back their answers in order, as they finish."""
-
-    in_ray = False
 
     def share(self, obj: Any) -> Any:
         """``obj`` as every task's argument (Ray: put once in the object store)."""
@@ -158,7 +157,8 @@ class _Backend:
         threads: int | None,
         done: Callable[[int], None] | None = None,
     ) -> list[Any]:
-        """``[fn(shared, *part, threads, in_ray) for part in parts]``, in order;
+        """``[fn(shared, *part, threads, where) for part in parts]``, in order
+        (``where``: "here", "pool" or "ray", for the task's thread count);
         ``done(i)`` after each chunk finishes; the first failure is raised."""
         raise NotImplementedError
 
@@ -176,7 +176,7 @@ class _Inline(_Backend):
     ) -> list[Any]:
         out = []
         for i, part in enumerate(parts):
-            out.append(fn(shared, *part, threads, False))
+            out.append(fn(shared, *part, threads, "here"))
             if done:
                 done(i)
         return out
@@ -196,7 +196,7 @@ class _Futures(_Backend):
         threads: int | None,
         done: Callable[[int], None] | None = None,
     ) -> list[Any]:
-        index = {self.executor.submit(fn, shared, *part, threads, False): i for i, part in enumerate(parts)}
+        index = {self.executor.submit(fn, shared, *part, threads, "pool"): i for i, part in enumerate(parts)}
         out: list[Any] = [None] * len(parts)
         pending = set(index)
         try:
@@ -214,8 +214,6 @@ class _Futures(_Backend):
 
 class _Ray(_Backend):
     """A Ray cluster: one task per chunk, retried by Ray if its worker dies."""
-
-    in_ray = True
 
     def __init__(self, options: RayExecutor) -> None:
         ray = _ray()
@@ -250,7 +248,7 @@ class _Ray(_Backend):
     ) -> list[Any]:
         ray = self.ray
         remote = self._remote(fn)
-        refs = [remote.remote(shared, *part, threads, True) for part in parts]
+        refs = [remote.remote(shared, *part, threads, "ray") for part in parts]
         index = {r: i for i, r in enumerate(refs)}
         out: list[Any] = [None] * len(parts)
         pending = list(refs)
@@ -374,10 +372,10 @@ def simulate_many(
             bar.update(bounds[i][1] - bounds[i][0])
 
     chunks: list[BatchResult] = backend.run(_batch_task, shared, parts, threads, done)
-    return join(chunks)
+    return _join(chunks)
 
 
-def join(chunks: Sequence[BatchResult]) -> BatchResult:
+def _join(chunks: Sequence[BatchResult]) -> BatchResult:
     """The chunks' results as one ``BatchResult``, runs in the chunks' order.
 
     The arrays are concatenated (one copy, here); controller, scenario, plant

@@ -148,9 +148,11 @@ def test_evaluate_on_ray_equals_the_local_costs(cluster):
 
 def test_a_ray_task_runs_on_the_cpus_it_was_given(cluster):
     threads = ray.remote(distributed._task_threads)
-    assert ray.get(threads.options(num_cpus=2).remote(None, True)) == 2
-    assert ray.get(threads.options(num_cpus=1).remote(None, True)) == 1
-    assert ray.get(threads.options(num_cpus=1).remote(3, True)) == 3
+    assert ray.get(threads.options(num_cpus=2).remote(None, "ray")) == 2
+    assert ray.get(threads.options(num_cpus=1).remote(None, "ray")) == 1
+    assert ray.get(threads.options(num_cpus=1).remote(3, "ray")) == 3
+    # Elsewhere: 1 in a pool worker, every core in this process.
+    assert distributed._task_threads(None, "pool") == 1 and distributed._task_threads(None, "here") is None
 
 
 # -- faults -----------------------------------------------------------------------

@@ -30,6 +30,7 @@ EXAMPLE_OUTPUTS = {
     "tune_annsmc.py": ["tune_annsmc.png"],
     "tune_with_cma.py": [],
     "own_controller.py": ["own_controller.png"],
+    "ray_campaign.py": [],
 }
 
 

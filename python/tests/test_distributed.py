@@ -176,6 +176,13 @@ def test_a_deterministic_failure_is_raised_once_as_itself(cluster, tmp_path):
     assert log.read_text().count("\n") == 1  # one attempt, not 1 + max_retries
 
 
+def test_a_failing_batch_stops_tune_and_raises_its_error():
+    pool = cf.ThreadPoolExecutor(1)
+    pool.shutdown()  # every submit now raises RuntimeError
+    with pytest.raises(RuntimeError, match="after shutdown"):
+        qtra.tune("smc_sat", particles=6, communities=2, iterations=200, executor=pool)
+
+
 def test_bad_input_fails_before_any_chunk_leaves_naming_its_campaign_index(cluster):
     with pytest.raises(qtra.QtraError, match=r"seeds\[5\] must be an integer"):
         qtra.simulate_many("smc_sat", "step", seeds=[0, 1, 2, 3, 4, -1], executor="ray", chunk_size=2, **RUNS)

@@ -13,7 +13,7 @@
 //! submit a batch and to collect its costs; the waiting in between releases it.
 //!
 //! `bulk_cost` cannot return an error, so the first exception the callable
-//! raises (a chunk that failed after its retries, a Ctrl-C) is kept, every
+//! raises (a chunk that failed after its retries, an engine error) is kept, every
 //! later batch is skipped (its costs NaN, never used), an observer stops the
 //! run at the next iteration boundary, and `tune` raises that exception.
 

@@ -167,8 +167,9 @@ pub fn tune<'py>(
                         let failure = Failure::default();
                         let remote = RemoteCost { cost, evaluate: evaluate.unbind(), failure: failure.clone() };
                         // Every community's batch in flight at once: the pool's
-                        // threads only submit and wait, the executor computes.
-                        let in_flight = Some(communities.max(1));
+                        // threads only submit and wait, the executor computes
+                        // (capped: beyond 256 the batches queue, same result).
+                        let in_flight = Some(communities.clamp(1, 256));
                         let t = py.detach(|| {
                             let mut obs = observers();
                             obs.push(Box::new(StopOnError(failure.clone())));

@@ -202,6 +202,13 @@ def test_bad_executor_chunk_size_and_progress_are_refused():
         campaign(progress="yes")
     with pytest.raises(qtra.QtraError, match="executor applies to fitness 'closed_loop'"):
         qtra.tune("annsmc", fitness="eq28", iterations=1, executor=cf.ThreadPoolExecutor(1))
+    with pytest.raises(qtra.QtraError, match="chunk_size applies with an executor"):
+        qtra.tune("smc_sat", iterations=1, chunk_size=4)
+    problem = qtra.TuningProblem("smc_sat", ("step",))
+    with pytest.raises(qtra.QtraError, match="chunk_size applies with an executor"):
+        problem.evaluate(problem.x0[None, :], chunk_size=4)
+    with pytest.raises(qtra.QtraError, match="chunk_size must be None or an int >= 1"):
+        problem.evaluate(problem.x0[None, :], chunk_size=0, executor=cf.ThreadPoolExecutor(1))
     with pytest.raises(qtra.QtraError, match="num_cpus must be a number > 0"):
         distributed.RayExecutor(num_cpus=0)
 

@@ -110,6 +110,9 @@ pub fn tune<'py>(
         let task_threads = args::threads(threads)?;
         let threads = Some(args::pool_size(task_threads));
         let executor = executor.filter(|e| !e.is_none());
+        if executor.is_none() && chunk_size.is_some_and(|c| !c.is_none()) {
+            return Err(Error::Arg("chunk_size applies with an executor; executor is None".into()));
+        }
         let fitness = args::choice("fitness", fitness, &["closed_loop", "eq28"])?;
         if !progress.is_instance_of::<PyBool>() {
             return Err(Error::Arg(format!("progress must be True or False, got {}", args::show(progress))));

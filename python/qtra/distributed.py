@@ -57,9 +57,10 @@ from qtra._qtra import BatchResult, QtraError, TuningProblem
 __all__ = ["DEFAULT_CHUNK_POINTS", "DEFAULT_CHUNK_RUNS", "Executor", "RayExecutor"]
 
 #: Runs per task of ``simulate_many``: 256 runs of the paper's 10 s at 1 kHz
-#: are about a second of one core (docs/distributed.md), three orders of
-#: magnitude above Ray's per-task overhead, and still leave 40 tasks to
-#: balance over the workers in a 10 000-run study.
+#: are about 1.5 s of one core (5.83 ms a run, docs/monte_carlo.md), three
+#: orders of magnitude above a Ray task's cost (1.4 ms measured here, 2.3 ms
+#: of a large cluster's scheduling, docs/distributed.md), and still leave 40
+#: tasks to balance over the workers in a 10 000-run study.
 DEFAULT_CHUNK_RUNS = 256
 
 #: Points per task of ``TuningProblem.evaluate`` and of ``tune``'s batches:

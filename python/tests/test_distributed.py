@@ -84,6 +84,19 @@ def test_batch_and_tune_results_and_aircraft_pickle(local):
     assert pickle.loads(pickle.dumps(a)) == a
 
 
+def test_result_arrays_travel_out_of_band_as_ray_sends_them(local):
+    # Protocol 5 with a buffer callback is how Ray serialises: every array is
+    # a buffer handed over as it is (zero-copy in the object store), and the
+    # pickle stream keeps only the small rest.
+    buffers = []
+    data = pickle.dumps(local, protocol=5, buffer_callback=buffers.append)
+    arrays = 2 + 1 + len(local.metrics)  # seeds, inertia_scale, max_error_after, metrics
+    assert len(buffers) == arrays
+    assert sum(b.raw().nbytes for b in buffers) == M * (8 + 8 + 24 * (1 + len(local.metrics)))
+    assert len(data) < 2000
+    assert pickle.loads(data, buffers=buffers) == local
+
+
 def test_a_corrupt_state_is_refused_naming_the_field(local):
     state = local.__reduce__()[1][0]
     with pytest.raises(qtra.QtraError, match=r"state\['seeds'\] must be an \(M,\) uint64 array"):

@@ -58,7 +58,7 @@ __all__ = ["DEFAULT_CHUNK_POINTS", "DEFAULT_CHUNK_RUNS", "Executor", "RayExecuto
 
 #: Runs per task of ``simulate_many``: 256 runs of the paper's 10 s at 1 kHz
 #: are about 1.5 s of one core (5.83 ms a run, docs/monte_carlo.md), three
-#: orders of magnitude above a Ray task's cost (1.4 ms measured here, 2.3 ms
+#: orders of magnitude above a Ray task's cost (1.6-1.8 ms measured here, 2.3 ms
 #: of a large cluster's scheduling, docs/distributed.md), and still leave 40
 #: tasks to balance over the workers in a 10 000-run study.
 DEFAULT_CHUNK_RUNS = 256

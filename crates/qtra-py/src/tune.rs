@@ -152,7 +152,11 @@ pub fn tune<'py>(
                         let t = py.detach(|| {
                             qtra_tune::tuning::tune_with(cost, method, budget, seed, threads, observers())
                         })?;
-                        (t.gains, t.cost.total, t.default_cost.total, t.run)
+                        // What was minimised (a point outside the law's
+                        // stability conditions costs the penalty), so that
+                        // best_fitness == problem(x).
+                        let default = qtra_tune::Problem::cost(cost, &cost.space().encode(cost.space().base()));
+                        (t.gains, t.run.fun, default, t.run)
                     }
                     Some(executor) => {
                         // The workers get the problem itself (it pickles as its
@@ -222,8 +226,8 @@ pub fn tune<'py>(
 }
 
 /// `qtra_tune::tuning::tune_with` over a [`RemoteCost`]: the search's
-/// batches go to the executor; the two breakdowns (the best gains and the
-/// starting ones) are single points, evaluated here.
+/// batches go to the executor; the starting gains' cost is a single point,
+/// evaluated here.
 fn tune_remote(
     cost: &ClosedLoopCost<AnyGains>,
     remote: &RemoteCost<'_>,
@@ -238,8 +242,8 @@ fn tune_remote(
         return Err(qtra_core::Error::invalid("cost", "finite for at least one evaluated point", run.fun).into());
     }
     let gains = cost.space().decode(&run.x)?;
-    let best = cost.breakdown(&gains).total;
-    let default = cost.breakdown(cost.space().base()).total;
+    let best = run.fun;
+    let default = qtra_tune::Problem::cost(cost, &cost.space().encode(cost.space().base()));
     Ok((gains, best, default, run))
 }
 

@@ -84,7 +84,11 @@ fn rk4_nominal(c: &mut Criterion) {
     let mut plant = NominalPlant::new(&params, &scenario).unwrap();
     plant.reset(&State::from([0.01, 0.1, -0.02, 0.05, 0.03, -0.1]));
     let u = Vec3::new(1.0, -0.5, 0.2);
-    c.bench_function("rk4_step/nominal", |b| b.iter(|| plant.step(black_box(0.3), &u, 1e-3)));
+    // ℜ at the stage times as the loop computes it, inside the timed step.
+    let d = &scenario.disturbance;
+    c.bench_function("rk4_step/nominal", |b| {
+        b.iter(|| plant.step(black_box(0.3), &u, 1e-3, &d.stages(300, 0.3, 1e-3)))
+    });
 }
 
 fn rk4_rigid_body(c: &mut Criterion) {
@@ -108,7 +112,7 @@ fn rk4_rigid_body(c: &mut Criterion) {
         rotor_inertia: params.rotor_inertia,
         disturbance: |t| scenario.disturbance_at(t),
     };
-    plant.step(0.0, &u, 1e-3);
+    plant.step(0.0, &u, 1e-3, &scenario.disturbance.stages(0, 0.0, 1e-3));
     let x = *plant.state();
     // Commands = the actuators' present values (a step near trim).
     let (speeds, tilts) = (plant.rotor_speeds(), plant.tilts());
@@ -116,7 +120,10 @@ fn rk4_rigid_body(c: &mut Criterion) {
     c.bench_function("rk4_step/rigid_body", |b| {
         b.iter(|| rk4_step(&dynamics, black_box(0.3), black_box(&x), &cmd, 1e-3))
     });
-    c.bench_function("plant_step/rigid_body (allocation + RK4)", |b| b.iter(|| plant.step(black_box(0.3), &u, 1e-3)));
+    let d = &scenario.disturbance;
+    c.bench_function("plant_step/rigid_body (allocation + RK4)", |b| {
+        b.iter(|| plant.step(black_box(0.3), &u, 1e-3, &d.stages(300, 0.3, 1e-3)))
+    });
 }
 
 /// The real-time allocator of the rigid-body plant alone, on a hover wrench

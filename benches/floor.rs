@@ -41,10 +41,11 @@ fn floor_updates(c: &mut AnyController, inputs: &[(State, RefSample)]) {
 }
 
 #[inline(never)]
-fn floor_rk4(p: &mut NominalPlant, n: usize) {
+fn floor_rk4(p: &mut NominalPlant, scenario: &Scenario, n: usize) {
     let u = Vec3::new(1.0, -0.5, 0.2);
     for k in 0..n {
-        p.step(k as f64 * 1e-3, black_box(&u), 1e-3);
+        let t = k as f64 * 1e-3;
+        p.step(t, black_box(&u), 1e-3, &scenario.disturbance.stages(k, t, 1e-3));
     }
     black_box(p.attitude());
 }
@@ -114,7 +115,7 @@ fn main() {
 
     let mut p = NominalPlant::new(&params, &scenario).unwrap();
     let t0 = Instant::now();
-    floor_rk4(&mut p, n);
+    floor_rk4(&mut p, &scenario, n);
     let rk4_ns = t0.elapsed().as_nanos() as f64 / n as f64;
 
     println!(

@@ -137,7 +137,7 @@ fn time_update(kind: ControllerKind, scenario: &Scenario, n: usize, buf: &mut Ve
         let raw = controller.update(black_box(&y), black_box(&r), h);
         let t1 = Instant::now();
         let u = black_box(raw).zip_map(&params.u_max, |v, m| v.clamp(-m, m));
-        plant.step(t, &u, h);
+        plant.step(t, &u, h, &scenario.disturbance.stages(k, t, h));
         if k >= warm {
             buf.push((t1 - t0).as_nanos() as u64);
         }
@@ -188,7 +188,7 @@ fn main() {
         &format!("latency_{policy}.json"),
         &json!({
             "bench": "latency",
-            "scenario": scenario.kind.name(),
+            "scenario": scenario.name,
             "sched_policy": policy,
             "steps_per_series": n,
             "timer_overhead_median_ns": overhead,

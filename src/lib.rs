@@ -9,7 +9,9 @@
 //! - [`tune`]: M-CBDCS and PSO on rayon, controller tuning;
 //! - [`alloc`]: constrained control allocation on clarabel;
 //! - [`mcap`]: telemetry that opens in Foxglove;
-//! - [`results`]: the README's Results tables, generated.
+//! - [`results`]: the README's Results tables, generated;
+//! - [`monte_carlo`]: the Monte-Carlo study of `docs/monte_carlo.md`, its
+//!   tables generated.
 #![warn(missing_docs)]
 
 pub use qtra_alloc as alloc;
@@ -19,4 +21,5 @@ pub use qtra_shipped as shipped;
 pub use qtra_sim as sim;
 pub use qtra_tune as tune;
 
+pub mod monte_carlo;
 pub mod results;

@@ -2,9 +2,7 @@
 //! on both plants. The full 1 000-run study is
 //! `cargo run --release --example monte_carlo` (`docs/monte_carlo.md`).
 
-#[path = "../examples/monte_carlo/study.rs"]
-#[allow(dead_code)]
-mod study;
+use qtra::monte_carlo as study;
 
 use qtra::core::controller::ControllerKind;
 use qtra::core::plant::PlantKind;
@@ -16,7 +14,9 @@ fn the_draws_stay_inside_the_study_ranges() {
     for seed in 0..200 {
         let s = study::scenario(seed);
         assert!((0.8..=1.2).contains(&s.plant_inertia_scale), "{}", s.plant_inertia_scale);
-        let d = s.disturbance.unwrap();
+        let Some(qtra::core::scenario::DisturbancePart::Paper(d)) = s.disturbance.parts().next() else {
+            panic!("the study flies Ψ: {:?}", s.disturbance)
+        };
         assert!((4.0..=7.0).contains(&d.t_b));
         assert!(s.validate().is_ok());
     }

@@ -5,8 +5,13 @@
 //!
 //! ```text
 //! cargo run --release --example monte_carlo -- [RUNS=1000] [OUT_DIR=docs] [GAINS=shipped|default]
+//! cargo run --release --example monte_carlo -- --update-docs
 //! python3 scripts/monte_carlo_plot.py docs/monte_carlo_runs.csv docs/monte_carlo.png
 //! ```
+//!
+//! `--update-docs` rewrites the generated tables of `docs/monte_carlo.md`
+//! and `README.md` (between their `<!-- qtra:monte-carlo… -->` markers) from
+//! a fresh study, as `tests/monte_carlo_docs.rs` checks them.
 //!
 //! Writes `OUT_DIR/monte_carlo_runs.csv` (shipped gains) or
 //! `OUT_DIR/monte_carlo_runs_default.csv` (one row per run) and prints the
@@ -15,9 +20,25 @@
 use std::io::Write;
 use std::time::Instant;
 
-mod study;
+use qtra::monte_carlo as study;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    if std::env::args().nth(1).as_deref() == Some("--update-docs") {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let (doc_path, readme_path) = (root.join("docs/monte_carlo.md"), root.join("README.md"));
+        let (doc, readme) = (std::fs::read_to_string(&doc_path)?, std::fs::read_to_string(&readme_path)?);
+        let start = Instant::now();
+        let (doc, readme) = study::update_docs(&doc, &readme, study::PUBLISHED_RUNS)?;
+        std::fs::write(&doc_path, doc)?;
+        std::fs::write(&readme_path, readme)?;
+        eprintln!(
+            "wrote {} and {} in {:.1} s",
+            doc_path.display(),
+            readme_path.display(),
+            start.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
     let mut args = std::env::args().skip(1);
     let runs: u64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(1000);
     let out = std::path::PathBuf::from(args.next().unwrap_or_else(|| "docs".into()));
@@ -70,22 +91,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         threads,
         1e3 * wall * threads as f64 / results.len() as f64
     );
-    println!("| plant | controller | success (|e| < 0.5° for t ≥ 3 s) | worst-channel error after 3 s: median / p95 / max (°) | mean IAE (sum of channels) |");
-    println!("|---|---|---|---|---|");
-    for c in study::summarise(&results) {
-        println!(
-            "| {} | {} | {}/{} ({:.1} %) | {:.3} / {:.3} / {:.3} | {:.4} |",
-            c.plant.name(),
-            c.controller.name(),
-            c.successes,
-            c.runs,
-            100.0 * c.successes as f64 / c.runs as f64,
-            c.error_deg[0],
-            c.error_deg[1],
-            c.error_deg[2],
-            c.mean_iae
-        );
-    }
+    print!("{}", study::doc_table(&study::summarise(&results)));
     eprintln!("wrote {}", path.display());
     Ok(())
 }

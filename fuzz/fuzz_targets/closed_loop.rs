@@ -6,9 +6,7 @@
 use libfuzzer_sys::fuzz_target;
 use qtra_core::closed_loop::{Sample, SimConfig};
 use qtra_core::prelude::*;
-use qtra_core::scenario::{
-    Disturbance, Reference, RotorFault, RotorFaultKind, SensorFault, SensorFaultKind, SensorNoise,
-};
+use qtra_core::scenario::{Psi, Reference, RotorFault, RotorFaultKind, SensorFault, SensorFaultKind, SensorNoise};
 
 #[path = "common.rs"]
 mod common;
@@ -26,7 +24,7 @@ fuzz_target!(|data: &[u8]| {
         s.noise = Some(SensorNoise { sigma: v[9], clip: v[9] * 3.0 });
     }
     if sel & 32 != 0 {
-        s.disturbance = Some(Disturbance { a: Vec3::repeat(v[10]), omega: v[11], b: Vec3::repeat(v[10]), t_b: v[11] });
+        s.disturbance = Psi { a: Vec3::repeat(v[10]), omega: v[11], b: Vec3::repeat(v[10]), t_b: v[11] }.into();
     }
     let f = common::byte(data, &mut at);
     if f & 1 != 0 {

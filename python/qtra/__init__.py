@@ -28,7 +28,7 @@ from typing import Any, Literal, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from qtra import _qtra
+from qtra import _qtra, disturbance, draw, reference
 from qtra._qtra import (
     ALLOC_STATUS,
     ALLOCATORS,
@@ -47,6 +47,7 @@ from qtra._qtra import (
     TuningProblem,
     __version__,
 )
+from qtra.scenario import Disturbance, Draw, Reference, Scenario, ScenarioSampler
 
 __all__ = [
     "ALLOCATORS",
@@ -61,18 +62,26 @@ __all__ = [
     "BatchResult",
     "Controller",
     "ControllerFn",
+    "Disturbance",
+    "Draw",
     "MinimizeResult",
     "QtraError",
+    "Reference",
+    "Scenario",
+    "ScenarioSampler",
     "SimResult",
     "TuneResult",
     "TuningProblem",
     "__version__",
     "allocate",
     "default_gains",
+    "disturbance",
+    "draw",
     "effectiveness",
     "gain_parameters",
     "minimize",
     "read_log",
+    "reference",
     "simulate",
     "simulate_many",
     "tune",
@@ -106,13 +115,24 @@ class Controller(Protocol):
 ControllerFn = Callable[[float, npt.NDArray[np.float64], npt.NDArray[np.float64]], npt.ArrayLike]
 
 
+def _duration(duration: float | None, scenario: object) -> float:
+    """``duration``, or the scenario's when None (a name: 10 s)."""
+    if duration is not None:
+        return duration
+    if isinstance(scenario, Scenario):
+        return scenario.duration
+    if isinstance(scenario, ScenarioSampler):
+        return scenario.template.duration
+    return 10.0
+
+
 def simulate(
     controller: str | Controller | ControllerFn,
-    scenario: str,
+    scenario: str | Scenario,
     *,
     plant: str = "nominal",
     dt: float = 1e-3,
-    duration: float = 10.0,
+    duration: float | None = None,
     seed: int = 0,
     gains: Gains | None = None,
     log: str | os.PathLike[str] | None = None,
@@ -137,7 +157,10 @@ def simulate(
             finite numbers raises :class:`QtraError` naming the step. A Rust
             controller compiled in (docs/ADDING_A_CONTROLLER.md) is the fast
             path: a Python call costs about a microsecond per step.
-        scenario: a name from :data:`SCENARIOS` (the paper's four cases, docs/MODEL.md §6).
+        scenario: a name from :data:`SCENARIOS` (the paper's four cases,
+            docs/MODEL.md §6), or your own :class:`Scenario` (reference,
+            disturbance, noise, inertia mismatch; its callables and samples
+            are evaluated on this run's grid before the run).
         plant: ``"nominal"`` (docs/MODEL.md §2) or ``"rigid_body"`` (§3) where available
             (see :data:`PLANTS`).
         allocator: how the rigid body turns the torque command into rotor
@@ -151,7 +174,8 @@ def simulate(
             the controller's nominal model; ``None``: the same as
             ``aircraft``), for model-mismatch studies.
         dt: step h in seconds (default 1 ms, 1 kHz).
-        duration: simulated time in seconds; N = round(duration/dt) samples.
+        duration: simulated time in seconds; N = round(duration/dt) samples
+            (None: the scenario's ``duration``, 10 s for a name).
         seed: seed of every random source (the sensor noise).
         gains: overrides of the controller's shipped parameters, key -> values
             (see :func:`default_gains` for the keys); unknown keys and wrong
@@ -196,17 +220,18 @@ def simulate(
         read-only (``.copy()`` one to change it).
     """
     return _qtra.simulate(
-        controller, scenario, plant, dt, duration, seed, gains, log, faults, log_encoding, allocator, aircraft, model
+        controller, scenario, plant, dt, _duration(duration, scenario), seed, gains, log, faults, log_encoding,
+        allocator, aircraft, model,
     )
 
 
 def simulate_many(
     controller: str,
-    scenario: str,
+    scenario: str | Scenario | ScenarioSampler,
     *,
     plant: str = "nominal",
     dt: float = 1e-3,
-    duration: float = 10.0,
+    duration: float | None = None,
     seeds: int | Sequence[int] | npt.ArrayLike = 0,
     inertia_scale: float | Sequence[float] | npt.ArrayLike | None = None,
     gains: Gains | None = None,
@@ -222,6 +247,10 @@ def simulate_many(
     diagonal by ``inertia_scale[i]`` (on top of the scenario's own scale; the
     controller keeps the nominal model). Either may be a single value, which
     is then shared by every run. Only metrics are kept, no trajectories.
+    ``scenario`` is a name, a :class:`Scenario`, or a :class:`ScenarioSampler`:
+    then run i flies ``scenario.sample(seeds[i])`` (every draw is checked
+    before the first run). ``duration=None`` is the scenario's (the
+    sampler template's; 10 s for a name).
     ``allocator``, ``aircraft`` and ``model`` are as in :func:`simulate`
     (the inertia scale multiplies the flown aircraft's, never the model's).
 
@@ -235,8 +264,8 @@ def simulate_many(
         ``threads``. Every array is read-only.
     """
     return _qtra.simulate_many(
-        controller, scenario, plant, dt, duration, seeds, inertia_scale, gains, threads, after, allocator,
-        aircraft, model,
+        controller, scenario, plant, dt, _duration(duration, scenario), seeds, inertia_scale, gains, threads, after,
+        allocator, aircraft, model,
     )
 
 

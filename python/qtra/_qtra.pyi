@@ -26,7 +26,12 @@ __all__ = [
     "TuneResult",
     "TuningProblem",
     "__version__",
+    "_check_shape",
     "_guarded_panic",
+    "_hermite",
+    "_paper_spec",
+    "_sample_scenario",
+    "_spline",
     "allocate",
     "default_gains",
     "effectiveness",
@@ -130,7 +135,7 @@ class BatchResult:
 
 def simulate(
     controller: str | object,
-    scenario: str,
+    scenario: str | object,
     plant: str,
     dt: float,
     duration: float,
@@ -145,7 +150,7 @@ def simulate(
 ) -> SimResult: ...
 def simulate_many(
     controller: str,
-    scenario: str,
+    scenario: str | object,
     plant: str,
     dt: float,
     duration: float,
@@ -326,7 +331,12 @@ class TuningProblem:
     """The closed-loop cost of qtra.tune as a box-bounded function of a point."""
 
     def __new__(
-        cls, controller: str, scenarios: Sequence[str], *, plant: str = "nominal", aircraft: Aircraft | None = None
+        cls,
+        controller: str,
+        scenarios: Sequence[str | object],
+        *,
+        plant: str = "nominal",
+        aircraft: Aircraft | None = None,
     ) -> TuningProblem: ...
     @property
     def dim(self) -> int: ...
@@ -345,8 +355,19 @@ class TuningProblem:
     def __call__(self, x: npt.ArrayLike) -> float: ...
     def evaluate(self, X: npt.ArrayLike, *, threads: int | None = None) -> npt.NDArray[np.float64]: ...
     def gains(self, x: npt.ArrayLike) -> dict[str, npt.NDArray[np.float64]]: ...
-    def __getnewargs_ex__(self) -> tuple[tuple[str, list[str]], dict[str, str]]: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[str, list[object]], dict[str, object]]: ...
 
 def _guarded_panic() -> NoReturn:
     """Panics inside the binding's guard: the test suite's check that a bug
     reaches Python as ``RuntimeError``. Never returns."""
+
+# qtra.Scenario's native half (python/qtra/scenario.py is the typed front).
+def _check_shape(what: str, spec: Any) -> None: ...
+def _sample_scenario(spec: Any, seed: int) -> dict[str, Any]: ...
+def _paper_spec(name: str) -> dict[str, Any]: ...
+def _spline(
+    arg: str, t: npt.ArrayLike, y: npt.ArrayLike, at: npt.ArrayLike
+) -> tuple[list[list[float]], list[list[float]], list[list[float]]]: ...
+def _hermite(
+    arg: str, t: npt.ArrayLike, y: npt.ArrayLike, yd: npt.ArrayLike, ydd: npt.ArrayLike, at: npt.ArrayLike
+) -> tuple[list[list[float]], list[list[float]], list[list[float]]]: ...

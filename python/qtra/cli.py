@@ -35,6 +35,7 @@ import argparse
 import csv
 import inspect
 import json
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -188,6 +189,18 @@ def _channels(v: npt.NDArray[np.float64]) -> str:
     return "  ".join(f"{x:10.4g}" for x in v)
 
 
+def _scenario(text: str) -> str | qtra.Scenario:
+    """SCENARIO: a name, or a JSON file of ``qtra.Scenario.to_dict()``."""
+    if not text.endswith(".json"):
+        return text
+    path = Path(text)
+    try:
+        data = json.loads(path.read_text())  # an OSError is a file the system refused (exit 1)
+    except ValueError as e:
+        raise _bad(f"SCENARIO {text!r}: not JSON ({e})") from e
+    return qtra.Scenario.from_dict(data)
+
+
 def simulate(args: argparse.Namespace) -> int:
     """``qtra simulate``: one run, its metrics, optionally a log and a figure."""
     gains = _read_gains(args.gains, args.controller) if args.gains else None
@@ -200,7 +213,7 @@ def simulate(args: argparse.Namespace) -> int:
         kwargs["allocator"] = args.allocator
     res = qtra.simulate(
         args.controller,
-        args.scenario,
+        _scenario(args.scenario),
         plant=args.plant,
         dt=args.dt,
         duration=args.duration,
@@ -275,9 +288,89 @@ def tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def study_sampler() -> qtra.ScenarioSampler:
+    """The Monte-Carlo study of docs/monte_carlo.md as a sampler: Case 1's step
+    with Case 2's noise and Case 3's Ψ, run i drawing from seed i the inertia
+    scale U[0.8, 1.2], a and b per channel × U[0.5, 1.5], ω × U[0.5, 2] and
+    t_b U[4, 7] s, in this order (``qtra::monte_carlo::sampler`` in Rust)."""
+    template = qtra.Scenario.paper("step").replace(
+        disturbance=qtra.disturbance.paper(), noise=0.01 / 3, name="monte_carlo"
+    )
+    return qtra.ScenarioSampler(
+        template,
+        {
+            "inertia_scale": qtra.draw.uniform(0.8, 1.2),
+            "disturbance.a": qtra.draw.uniform(0.5, 1.5, relative=True),
+            "disturbance.b": qtra.draw.uniform(0.5, 1.5, relative=True),
+            "disturbance.omega": qtra.draw.uniform(0.5, 2.0, relative=True),
+            "disturbance.t_b": qtra.draw.uniform(4.0, 7.0),
+        },
+    )
+
+
+def _half_up(x: float) -> int:
+    """round(x) half away from zero (Rust's f64::round) for x >= 0."""
+    n = math.floor(x)
+    return int(n + 1 if x - n >= 0.5 else n)
+
+
+def _quantile(values: list[float], q: float) -> float:
+    """The q-quantile as the Rust study takes it: sorted (NaN last), the element at round((n − 1)q)."""
+    v = sorted(values, key=lambda x: (math.isnan(x), x))
+    return v[_half_up((len(v) - 1) * q)] if v else math.nan
+
+
+def study_table(runs: int, threads: int | None = None, progress: report.Progress | None = None) -> str:
+    """The shipped-gains table of docs/monte_carlo.md for ``runs`` runs per
+    controller and plant, through ``qtra.simulate_many`` and the study's
+    sampler: the same text, digit for digit, as the Rust study
+    (``cargo run --release --example monte_carlo``)."""
+    sampler = study_sampler()
+    bound = math.radians(0.5)
+    lines = [
+        "| plant | controller | success (|e| < 0.5° for t ≥ 3 s) "
+        "| worst-channel error after 3 s: median / p95 / max (°) | mean IAE (sum of channels) |",
+        "|---|---|---|---|---|",
+    ]
+    for plant in qtra.PLANTS:
+        for c in qtra.CONTROLLERS:
+            b = qtra.simulate_many(
+                c, sampler, plant=plant, seeds=range(runs), duration=10.0, after=3.0, threads=threads
+            )
+            worst, ok, iae = [], 0, 0.0
+            for e, i in zip(b.max_error_after.tolist(), b.metrics["iae"].tolist(), strict=True):
+                m = 0.0
+                for x in e:
+                    m = math.nan if math.isnan(x) or math.isnan(m) else max(m, x)
+                worst.append(math.degrees(m))
+                ok += all(x < bound for x in e)
+                iae += (i[0] + i[1]) + i[2]
+            q = [_quantile(worst, p) for p in (0.5, 0.95, 1.0)]
+            lines.append(
+                f"| {plant} | {c} | {ok}/{runs} ({100 * ok / runs:.1f} %) | "
+                f"{q[0]:.3f} / {q[1]:.3f} / {q[2]:.3f} | {iae / runs:.4f} |"
+            )
+            if progress:
+                progress.update(f"{plant} {c}")
+    return "\n".join(lines) + "\n"
+
+
 def montecarlo(args: argparse.Namespace) -> int:
     """``qtra montecarlo``: runs with a perturbed inertia and their own noise
-    seeds; the success rate, and every run to CSV."""
+    seeds; the success rate, and every run to CSV. ``--study``: the study of
+    docs/monte_carlo.md through the package."""
+    if args.study:
+        runs = 1000 if args.runs is None else args.runs
+        if runs < 1:
+            raise _bad(f"--runs must be >= 1, got {runs}")
+        cells = len(qtra.PLANTS) * len(qtra.CONTROLLERS)
+        bar = report.Progress(cells, "montecarlo --study") if not args.quiet else None
+        print(study_table(runs, args.threads, bar), end="")
+        return 0
+    if args.controller is None or args.scenario is None:
+        raise _bad("CONTROLLER and SCENARIO are needed (or --study, the study of docs/monte_carlo.md)")
+    if args.runs is None:
+        args.runs = 500
     if args.runs < 1:
         raise _bad(f"--runs must be >= 1, got {args.runs}")
     if not 0.0 <= args.spread < 1.0:
@@ -365,13 +458,19 @@ def _parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="one closed-loop run: metrics, and a log or a figure on request")
     sim.add_argument("controller", metavar="CONTROLLER", help=f"one of: {', '.join(qtra.CONTROLLERS)}")
-    sim.add_argument("scenario", metavar="SCENARIO", help=f"one of: {', '.join(qtra.SCENARIOS)}")
+    sim.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        help=f"one of: {', '.join(qtra.SCENARIOS)}; or a .json file of qtra.Scenario.to_dict()",
+    )
     sim.add_argument("--plant", default="nominal", help=f"one of: {', '.join(qtra.PLANTS)} (default: nominal)")
     sim.add_argument(
         "--allocator", default=None, help="the rigid body's allocator: fast or socp (default: simulate's)"
     )
     sim.add_argument("--gains", type=Path, metavar="FILE", help="gains JSON (qtra tune --out, or {key: values})")
-    sim.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
+    sim.add_argument(
+        "--duration", type=float, default=None, help="simulated seconds (default: the scenario's, 10 for a name)"
+    )
     sim.add_argument("--dt", type=float, default=1e-3, help="step, s (default 0.001)")
     sim.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     sim.add_argument("--log", type=Path, metavar="FILE", help="write the run as MCAP (open in Foxglove)")
@@ -395,9 +494,15 @@ def _parser() -> argparse.ArgumentParser:
     tun.add_argument("--quiet", action="store_true", help="no progress line")
 
     mc = sub.add_parser("montecarlo", help="many runs with perturbed inertia and noise seeds: the success rate")
-    mc.add_argument("controller", metavar="CONTROLLER", help=f"one of: {', '.join(qtra.CONTROLLERS)}")
-    mc.add_argument("scenario", metavar="SCENARIO", help=f"one of: {', '.join(qtra.SCENARIOS)}")
-    mc.add_argument("--runs", type=int, default=500, help="number of runs (default 500)")
+    mc.add_argument("controller", metavar="CONTROLLER", nargs="?", help=f"one of: {', '.join(qtra.CONTROLLERS)}")
+    mc.add_argument("scenario", metavar="SCENARIO", nargs="?", help=f"one of: {', '.join(qtra.SCENARIOS)}")
+    mc.add_argument(
+        "--study",
+        action="store_true",
+        help="the study of docs/monte_carlo.md (every controller and plant, shipped gains, "
+        "qtra.ScenarioSampler): prints its table",
+    )
+    mc.add_argument("--runs", type=int, default=None, help="number of runs (default 500; --study: 1000 per cell)")
     mc.add_argument("--plant", default="nominal", help=f"one of: {', '.join(qtra.PLANTS)} (default: nominal)")
     mc.add_argument("--after", type=float, default=3.0, help="success window starts here, s (default 3)")
     mc.add_argument("--tolerance", type=float, default=0.5, help="success: within this many degrees (default 0.5)")

@@ -130,3 +130,64 @@ def closed_loop(controller, scenario: str, dt: float, duration: float, noise: np
         k4 = deriv(t + dt, x + dt * k3, u)
         x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return states, controls
+
+
+# --- Your own aircraft, reference and disturbance (docs/MODEL.md §4, §6) ---
+
+
+def tensor(ixx: float, iyy: float, izz: float, ixz: float, scale: float = 1.0) -> np.ndarray:
+    """An aircraft-convention inertia tensor, its diagonal scaled."""
+    return np.array([[ixx * scale, 0.0, -ixz], [0.0, iyy * scale, 0.0], [-ixz, 0.0, izz * scale]])
+
+
+def chirp(amplitude, f0: float, f1: float, sweep: float, offset, t: float):
+    """docs/MODEL.md §6 chirp: r = offset + A sin φ, φ = 2π(f0 t + (f1 − f0) t²/(2T)), f1 after T."""
+    amplitude, offset = np.asarray(amplitude, float), np.asarray(offset, float)
+    k = (f1 - f0) / sweep
+    if t <= sweep:
+        phi, dphi, ddphi = 2 * np.pi * (f0 * t + k * t * t / 2), 2 * np.pi * (f0 + k * t), 2 * np.pi * k
+    else:
+        phi = 2 * np.pi * (f0 * sweep + k * sweep * sweep / 2 + f1 * (t - sweep))
+        dphi, ddphi = 2 * np.pi * f1, 0.0
+    return (
+        offset + amplitude * np.sin(phi),
+        amplitude * np.cos(phi) * dphi,
+        amplitude * (np.cos(phi) * ddphi - np.sin(phi) * dphi**2),
+    )
+
+
+def gust(start: float, duration: float, amplitude, t: float) -> np.ndarray:
+    """docs/MODEL.md §6 1 − cos gust."""
+    if start <= t <= start + duration:
+        return np.asarray(amplitude, float) * 0.5 * (1 - np.cos(2 * np.pi * (t - start) / duration))
+    return np.zeros(3)
+
+
+def closed_loop_world(controller, inertia: np.ndarray, u_max, reference, disturbance, dt: float, duration: float):
+    """docs/MODEL.md §4 with any aircraft (the plant's tensor ``inertia``,
+    torque limits ``u_max``), ``reference(t) -> (r, ṙ, r̈)`` and
+    ``disturbance(t) -> ℜ``; ``controller(t, y, R)`` with R the (3, 3)
+    rows-per-channel array [r, ṙ, r̈] a Python controller receives. Returns
+    the states (N, 6) and the torques (N, 3)."""
+    gamma = np.linalg.inv(inertia)
+    u_max = np.asarray(u_max, float)
+    n = round(duration / dt)
+    x = np.zeros(6)
+    states, controls = np.empty((n, 6)), np.empty((n, 3))
+
+    def deriv(t, x, u):
+        w = x[1::2]
+        acc = -gamma @ np.cross(w, inertia @ w) + gamma @ u + disturbance(t)
+        return np.array([x[1], acc[0], x[3], acc[1], x[5], acc[2]])
+
+    for k in range(n):
+        t = k * dt
+        r, rd, rdd = reference(t)
+        u = np.clip(np.asarray(controller(t, x.copy(), np.stack([r, rd, rdd], axis=1)), float), -u_max, u_max)
+        states[k], controls[k] = x, u
+        k1 = deriv(t, x, u)
+        k2 = deriv(t + dt / 2, x + dt / 2 * k1, u)
+        k3 = deriv(t + dt / 2, x + dt / 2 * k2, u)
+        k4 = deriv(t + dt, x + dt * k3, u)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return states, controls

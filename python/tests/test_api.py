@@ -34,7 +34,8 @@ def test_simulate_signature_is_the_api_one():
     for name, default in additions:
         assert params[name].kind is inspect.Parameter.KEYWORD_ONLY and params[name].default == default
     assert params["controller"].kind is inspect.Parameter.POSITIONAL_OR_KEYWORD
-    for name, default in [("plant", "nominal"), ("dt", 1e-3), ("duration", 10.0), ("seed", 0),
+    # duration None: the scenario's (10 s for a name; a qtra.Scenario has its own).
+    for name, default in [("plant", "nominal"), ("dt", 1e-3), ("duration", None), ("seed", 0),
                           ("gains", None), ("log", None)]:
         assert params[name].kind is inspect.Parameter.KEYWORD_ONLY
         assert params[name].default == default

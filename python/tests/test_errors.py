@@ -60,11 +60,18 @@ def test_a_bad_dt_is_refused_showing_the_value(value):
     names_the_value(msg, value)
 
 
-@pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf, 1e-9, 1e12, "10", None, False])
+@pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf, 1e-9, 1e12, "10", False])
 def test_a_bad_duration_is_refused_showing_the_value(value):
     msg = fails(duration=value)
     assert msg.startswith("duration must be")
     names_the_value(msg, value)
+
+
+def test_duration_none_is_the_scenario_s():
+    # A name flies 10 s; a qtra.Scenario its own duration.
+    assert len(qtra.simulate("smc", "step", duration=None).t) == 10_000
+    s = qtra.Scenario(qtra.reference.step(0.01), duration=0.25)
+    assert len(qtra.simulate("smc", s).t) == 250
 
 
 def test_duration_beyond_the_recorded_sample_cap_is_refused_before_allocating():

@@ -30,6 +30,8 @@ EXAMPLE_OUTPUTS = {
     "tune_annsmc.py": ["tune_annsmc.png"],
     "tune_with_cma.py": [],
     "own_controller.py": ["own_controller.png"],
+    "own_aircraft_gust.py": ["own_aircraft_gust.png"],
+    "chirp_from_samples.py": ["chirp_from_samples.png"],
 }
 
 

@@ -476,7 +476,7 @@ fn fly<P: Plant>(mut plant: P, steps: usize) -> (Vec<State>, Vec<AllocStatus>) {
     for k in 0..steps {
         let x = plant.attitude();
         let u = Vec3::from_fn(|c, _| 4.0 * (target[c] - x[2 * c]) - 1.5 * x[2 * c + 1]);
-        plant.step(k as f64 * 1e-3, &u, 1e-3);
+        plant.step(k as f64 * 1e-3, &u, 1e-3, &qtra_core::scenario::CALM);
         states.push(plant.attitude());
         statuses.push(plant.actuators().unwrap().status);
     }

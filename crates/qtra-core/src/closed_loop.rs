@@ -1,10 +1,11 @@
 //! The closed-loop step of `docs/MODEL.md` §4, in exactly this order:
 //!
 //! 1. measurement y_k = x_k + n_k (then any injected sensor fault);
-//! 2. reference r_k, ṙ_k, r̈_k = ref(t_k), analytic;
+//! 2. reference r_k, ṙ_k, r̈_k = ref(t_k), analytic (a table: its k-th row);
 //! 3. u_k = clamp(controller(y_k, r_k, ṙ_k, r̈_k, h), −u_max, u_max);
 //! 4. record t_k, x_k, y_k, (r_k, ṙ_k), u_k, s_k;
-//! 5. x_{k+1} = RK4(x_k, u_k, t_k, h).
+//! 5. x_{k+1} = RK4(x_k, u_k, t_k, h), ℜ at t_k, t_k + h/2, t_k + h
+//!    (a table: its k-th row) handed to the plant.
 //!
 //! t_k = k·h for k = 0 … N−1, N = round(duration/h). Every sample goes to a
 //! caller-provided [`Sink`]: nothing is stored or allocated here.
@@ -135,11 +136,12 @@ impl<A: Sink, B: Sink> Sink for (A, B) {
     }
 }
 
-/// A controller flying a plant through a scenario, one step at a time.
-pub struct Simulation<C: Controller, P: Plant> {
+/// A controller flying a plant through a scenario, one step at a time; `'a`
+/// is the scenario's borrow of any user tables.
+pub struct Simulation<'a, C: Controller, P: Plant> {
     controller: C,
     plant: P,
-    scenario: Scenario,
+    scenario: Scenario<'a>,
     config: SimConfig,
     u_max: Vec3,
     noise: Rng,
@@ -147,19 +149,21 @@ pub struct Simulation<C: Controller, P: Plant> {
     k: usize,
 }
 
-impl<C: Controller, P: Plant> Simulation<C, P> {
+impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
     /// Checks everything once, so the loop itself never fails; a sensor or
-    /// rotor fault must start in `[0, duration)`.
+    /// rotor fault must start in `[0, duration)`, and a table must hold one
+    /// row per step of this run's dt.
     pub fn new(
         controller: C,
         mut plant: P,
-        scenario: Scenario,
+        scenario: Scenario<'a>,
         params: &Params,
         config: SimConfig,
     ) -> Result<Self, Error> {
         params.validate()?;
         scenario.validate()?;
         config.validate(plant.max_dt())?;
+        scenario.validate_for(&config)?;
         // A fault that starts outside the run would be flown as no fault.
         let in_run = |start: f64| start >= 0.0 && start < config.duration;
         if let Some(f) = scenario.sensor_fault.filter(|f| !in_run(f.start)) {
@@ -206,6 +210,11 @@ impl<C: Controller, P: Plant> Simulation<C, P> {
         &self.config
     }
 
+    /// The scenario flown.
+    pub fn scenario(&self) -> &Scenario<'a> {
+        &self.scenario
+    }
+
     /// One loop step; `None` once all N samples are out.
     #[inline]
     pub fn step(&mut self) -> Option<Sample> {
@@ -224,7 +233,7 @@ impl<C: Controller, P: Plant> Simulation<C, P> {
             fault.apply(t, &mut y);
         }
         // 2. reference
-        let reference = self.scenario.reference.sample(t);
+        let reference = self.scenario.reference.sample_at(self.k, t);
         // 3. control, clamped to the torque limits
         let raw = self.controller.update(&y, &reference, h);
         // A controller never returns a non-finite torque (it holds its last
@@ -236,7 +245,8 @@ impl<C: Controller, P: Plant> Simulation<C, P> {
         let mut sample =
             Sample { k: self.k, t, x, y, reference, u, status: self.controller.status(), saturated, actuators: None };
         // 5. integrate
-        self.plant.step(t, &u, h);
+        let disturbance = self.scenario.disturbance.stages(self.k, t, h);
+        self.plant.step(t, &u, h, &disturbance);
         sample.actuators = self.plant.actuators();
         let (upper, lower) = saturation(sample.actuators.as_ref());
         self.controller.set_saturation(upper, lower);

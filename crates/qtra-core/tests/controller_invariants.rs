@@ -4,7 +4,7 @@ use proptest::prelude::*;
 use qtra_core::controller::sgn;
 use qtra_core::prelude::*;
 use qtra_core::runner::run;
-use qtra_core::scenario::{Disturbance, RefSample};
+use qtra_core::scenario::{Psi, RefSample};
 
 fn step_run(kind_gains: AnyGains, scenario: &Scenario, duration: f64) -> qtra_core::runner::Trajectory {
     let params = Params::default();
@@ -40,7 +40,7 @@ fn smc_sat_outside_boundary_layer_satisfies_reaching_condition() {
 #[test]
 fn dipid_reaches_zero_steady_state_error_under_constant_disturbance() {
     let mut scenario = Scenario::new(ScenarioKind::Step);
-    scenario.disturbance = Some(Disturbance { a: Vec3::zeros(), omega: 0.0, b: Vec3::new(0.3, -0.3, 0.2), t_b: 0.0 });
+    scenario.disturbance = Psi { a: Vec3::zeros(), omega: 0.0, b: Vec3::new(0.3, -0.3, 0.2), t_b: 0.0 }.into();
     let traj = step_run(AnyGains::default_for(ControllerKind::Dipid), &scenario, 10.0);
     let sse = traj.metrics.unwrap().get("steady_state_error").unwrap();
     assert!(sse.iter().all(|e| *e < 1e-6), "steady-state error {sse:?}");

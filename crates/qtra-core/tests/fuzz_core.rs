@@ -14,9 +14,7 @@ use proptest::test_runner::Config;
 
 use qtra_core::allocation::{FastAllocator, Wrench};
 use qtra_core::prelude::*;
-use qtra_core::scenario::{
-    Disturbance, Reference, RotorFault, RotorFaultKind, SensorFault, SensorFaultKind, SensorNoise,
-};
+use qtra_core::scenario::{Psi, Reference, RotorFault, RotorFaultKind, SensorFault, SensorFaultKind, SensorNoise};
 
 /// Any f64, weighted towards the values that break arithmetic.
 fn wild() -> impl Strategy<Value = f64> {
@@ -145,7 +143,7 @@ proptest! {
             // values (an inertia of 1e-300) the state may well overflow.
             let h = plant.max_dt();
             for k in 0..20 {
-                plant.step(k as f64 * h, &Vec3::from(u), h);
+                plant.step(k as f64 * h, &Vec3::from(u), h, &qtra_core::scenario::CALM);
             }
         }
     }
@@ -170,7 +168,8 @@ proptest! {
         s.x0 = State::from(x0);
         s.reference = Reference::Step { target: Vec3::from(target) };
         s.noise = noise.map(|(sigma, clip)| SensorNoise { sigma, clip });
-        s.disturbance = dist.map(|(a, omega, t_b)| Disturbance { a: Vec3::repeat(a), omega, b: Vec3::repeat(a), t_b });
+        s.disturbance =
+            dist.map(|(a, omega, t_b)| Psi { a: Vec3::repeat(a), omega, b: Vec3::repeat(a), t_b }.into()).unwrap_or_default();
         s.sensor_fault = sensor.map(|(c, start, end)| SensorFault {
             kind: if c >= 6 && c % 2 == 0 { SensorFaultKind::Dropout } else { SensorFaultKind::Nan { component: c } },
             start,

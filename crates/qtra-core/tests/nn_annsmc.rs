@@ -7,7 +7,7 @@
 use proptest::prelude::*;
 use qtra_core::prelude::*;
 use qtra_core::runner::run_metrics;
-use qtra_core::scenario::{Disturbance, SensorNoise};
+use qtra_core::scenario::{Psi, SensorNoise};
 
 fn params() -> Params {
     Params::default()
@@ -117,7 +117,7 @@ fn mu_settles_at_the_margin_on_the_undisturbed_step() {
 /// residual ℜ̃ (checked to estimate d within 5 % + 0.01) and μ_N.
 fn learn_constant_disturbance(g: AnnsmcGains, d: Vec3) -> Vec3 {
     let scenario = Scenario {
-        disturbance: Some(Disturbance { a: Vec3::zeros(), omega: 0.0, b: d, t_b: 0.0 }),
+        disturbance: Psi { a: Vec3::zeros(), omega: 0.0, b: d, t_b: 0.0 }.into(),
         ..Scenario::new(ScenarioKind::Step)
     };
     let config = SimConfig { duration: 4.0, ..Default::default() };
@@ -181,8 +181,8 @@ fn filtered_sliding_rate_is_needed_under_sensor_noise() {
 /// increase. δ = 0.02 rad/s² covers the zero-order hold: within one step ė
 /// and ω move, so ṡ differs from its value at t_k by about c·h·|ë|.
 /// Returns the fraction of steps at which the gain dominated.
-fn check_lyapunov(g: AnnsmcGains, dist: Disturbance) -> Result<f64, TestCaseError> {
-    let scenario = Scenario { disturbance: Some(dist), ..Scenario::new(ScenarioKind::Step) };
+fn check_lyapunov(g: AnnsmcGains, dist: Psi) -> Result<f64, TestCaseError> {
+    let scenario = Scenario { disturbance: dist.into(), ..Scenario::new(ScenarioKind::Step) };
     let config = SimConfig { duration: 5.0, ..Default::default() };
     let h = config.dt;
     let mut prev: Option<(Vec3, Vec3, Vec3)> = None; // s, mu, |ℜ| at k−1
@@ -248,10 +248,10 @@ proptest! {
             rho: Vec3::repeat(rho),
             ..Default::default()
         };
-        let d = Disturbance::CASE3;
+        let d = Psi::CASE3;
         let scenario = Scenario {
             noise: Some(SensorNoise::CASE2),
-            disturbance: Some(Disturbance { a: d.a * scale, b: d.b * scale, ..d }),
+            disturbance: Psi { a: d.a * scale, b: d.b * scale, ..d }.into(),
             ..Scenario::new(ScenarioKind::Disturbance)
         };
         let config = SimConfig { duration: 6.0, seed, ..Default::default() };
@@ -284,7 +284,7 @@ proptest! {
         lambda in prop::sample::select(vec![0.0, 20.0]),
     ) {
         let g = AnnsmcGains { lambda: Vec3::repeat(lambda), ..Default::default() };
-        let dist = Disturbance { a: Vec3::new(amp, 0.8 * amp, 0.5 * amp), omega, b: Vec3::new(bias, -bias, 0.5 * bias), t_b: 0.0 };
+        let dist = Psi { a: Vec3::new(amp, 0.8 * amp, 0.5 * amp), omega, b: Vec3::new(bias, -bias, 0.5 * bias), t_b: 0.0 };
         let dominated = check_lyapunov(g, dist)?;
         prop_assert!(omega > 3.2 || dominated > 0.99, "switching gain dominated only {dominated} of the steps");
     }

@@ -4,7 +4,7 @@
 use proptest::prelude::*;
 use qtra_core::prelude::*;
 use qtra_core::runner::run_metrics;
-use qtra_core::scenario::{Disturbance, SensorNoise};
+use qtra_core::scenario::{Psi, SensorNoise};
 
 fn params() -> Params {
     Params::default()
@@ -26,10 +26,10 @@ proptest! {
     ) {
         let p = params();
         let g = CnnsmcGains::<4> { gamma: Vec3::repeat(gamma), w_max: Vec3::repeat(w_max), widths: [[width; 4]; 3], ..Default::default() };
-        let d = Disturbance::CASE3;
+        let d = Psi::CASE3;
         let scenario = Scenario {
             noise: Some(SensorNoise::CASE2),
-            disturbance: Some(Disturbance { a: d.a * scale, b: d.b * scale, ..d }),
+            disturbance: Psi { a: d.a * scale, b: d.b * scale, ..d }.into(),
             ..Scenario::new(ScenarioKind::Disturbance)
         };
         let plant = NominalPlant::new(&p, &scenario).unwrap();
@@ -76,7 +76,7 @@ fn estimate_moves_toward_a_constant_matched_disturbance() {
     let p = params();
     let d = Vec3::new(0.3, -0.3, 0.2);
     let scenario = Scenario {
-        disturbance: Some(Disturbance { a: Vec3::zeros(), omega: 0.0, b: d, t_b: 0.0 }),
+        disturbance: Psi { a: Vec3::zeros(), omega: 0.0, b: d, t_b: 0.0 }.into(),
         ..Scenario::new(ScenarioKind::Step)
     };
     // Start on the reference so that only the disturbance drives s.

@@ -6,9 +6,7 @@
 use qtra_core::allocation::{check_failed, check_wrench, Effectiveness, FastAllocator, Limits, Wrench};
 use qtra_core::prelude::*;
 use qtra_core::rbf::Rbf;
-use qtra_core::scenario::{
-    Disturbance, Reference, RotorFault, RotorFaultKind, SensorFault, SensorFaultKind, SensorNoise,
-};
+use qtra_core::scenario::{Psi, Reference, RotorFault, RotorFaultKind, SensorFault, SensorFaultKind, SensorNoise};
 
 const NAN: f64 = f64::NAN;
 const INF: f64 = f64::INFINITY;
@@ -143,12 +141,12 @@ fn bad_scenario_states_setpoints_and_faults_are_refused_naming_the_field() {
             "noise.clip must be finite and >= 0, got NaN",
         ),
         (
-            |s| s.disturbance = Some(Disturbance { a: Vec3::new(NAN, 0.0, 0.0), ..Disturbance::CASE3 }),
+            |s| s.disturbance = Psi { a: Vec3::new(NAN, 0.0, 0.0), ..Psi::CASE3 }.into(),
             "disturbance.a",
             "disturbance.a[0] must be finite, got NaN",
         ),
         (
-            |s| s.disturbance = Some(Disturbance { t_b: INF, ..Disturbance::CASE3 }),
+            |s| s.disturbance = Psi { t_b: INF, ..Psi::CASE3 }.into(),
             "disturbance.t_b",
             "disturbance.t_b must be finite, got inf",
         ),

@@ -85,7 +85,7 @@ fn hundred_step_dropout_on_the_rigid_body_holds_then_zeroes_and_recovers() {
     sensor_fault_on_rigid_body(SensorFault { kind: SensorFaultKind::Dropout, start: 2.0, end: 2.1 });
 }
 
-fn rotor_fault(kind: RotorFaultKind, rotor: usize) -> Scenario {
+fn rotor_fault(kind: RotorFaultKind, rotor: usize) -> Scenario<'static> {
     let mut scenario = Scenario::new(ScenarioKind::Step);
     scenario.rotor_fault = Some(RotorFault { kind, rotor, start: 2.0 });
     scenario
@@ -166,7 +166,7 @@ fn reset_after_a_rotor_fault_flies_healthy_again() {
     let scenario = rotor_fault(RotorFaultKind::Failed, 0);
     let mut plant = RigidBodyPlant::new(&params, &scenario).unwrap();
     for k in 0..3000 {
-        plant.step(k as f64 * 1e-3, &Vec3::zeros(), 1e-3);
+        plant.step(k as f64 * 1e-3, &Vec3::zeros(), 1e-3, &qtra_core::scenario::CALM);
     }
     assert_eq!(plant.failed(), Some(0));
     plant.reset(&State::zeros());

@@ -20,13 +20,13 @@ use qtra_mcap::{
 
 const CHILD_ENV: &str = "QTRA_REL_CHILD_LOG";
 
-fn setup(duration: f64) -> (Params, Scenario, SimConfig) {
+fn setup(duration: f64) -> (Params, Scenario<'static>, SimConfig) {
     let mut scenario = Scenario::new(ScenarioKind::Disturbance);
     scenario.noise = Scenario::new(ScenarioKind::Noise).noise;
     (Params::default(), scenario, SimConfig { duration, seed: 21, ..SimConfig::default() })
 }
 
-fn simulation(duration: f64) -> Simulation<AnyController, AnyPlant> {
+fn simulation(duration: f64) -> Simulation<'static, AnyController, AnyPlant> {
     let (params, scenario, config) = setup(duration);
     let c = AnyGains::default_for(ControllerKind::Annsmc).build(&params.inertia).unwrap();
     let p = AnyPlant::new(PlantKind::RigidBody, &params, &scenario).unwrap();

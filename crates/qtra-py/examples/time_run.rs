@@ -36,8 +36,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     times.sort_by(f64::total_cmp);
     println!(
-        "rust runner::run {controller}/{:?} 10 s @ 1 kHz: best {:.3} ms, median {:.3} ms over {reps} (checksum {checksum:.6e})",
-        scenario.kind,
+        "rust runner::run {controller}/{} 10 s @ 1 kHz: best {:.3} ms, median {:.3} ms over {reps} (checksum {checksum:.6e})",
+        scenario.name,
         times[0] * 1e3,
         times[reps / 2] * 1e3
     );

@@ -12,12 +12,43 @@ use pyo3::types::{PyDict, PyString};
 use qtra_core::metrics::{COUNT, NAMES};
 use qtra_core::params::Params;
 use qtra_core::plant::{AnyPlant, Plant};
-use qtra_core::scenario::Scenario;
-use qtra_sim::{run_batch, BatchError, RunSpec, RunSummary};
+use qtra_core::scenario::{Scenario, ScenarioKind};
+use qtra_sim::{run_batch, BatchError, OwnedScenario, RunSpec, RunSummary, ScenarioSampler};
 
 use crate::args;
 use crate::error::{guard, Error};
-use crate::sim::{allocator_kind, config, controller_kind, gains_for, plant_kind, read_only, rows, scenario_kind};
+use crate::sim::{allocator_kind, config, controller_kind, gains_for, plant_kind, read_only, rows};
+
+/// What the runs of a batch fly: one scenario, or one drawn per run.
+enum World {
+    /// The same scenario every run (a name or a `qtra.Scenario`).
+    Fixed(OwnedScenario),
+    /// `qtra.ScenarioSampler`: run i flies its draw for `seeds[i]`; the name.
+    Sampled(ScenarioSampler, String),
+}
+
+impl World {
+    fn of(obj: &Bound<'_, PyAny>, dt: f64, duration: f64) -> Result<World, Error> {
+        let class = obj
+            .py()
+            .import("qtra")
+            .and_then(|m| m.getattr("ScenarioSampler"))
+            .map_err(|e| Error::Internal(e.to_string()))?;
+        if obj.is_instance(&class).map_err(|e| Error::Internal(e.to_string()))? {
+            let spec = obj.call_method0("_spec")?;
+            let (sampler, name) = crate::scenario::sampler_spec(&spec)?;
+            return Ok(World::Sampled(sampler, name));
+        }
+        Ok(World::Fixed(crate::scenario::scenario_arg(obj, "scenario", dt, duration)?))
+    }
+
+    fn name(&self) -> &str {
+        match self {
+            World::Fixed(s) => s.name(),
+            World::Sampled(_, name) => name,
+        }
+    }
+}
 
 /// Most runs in one call (the results alone are then ~0.5 GB).
 pub const MAX_RUNS: usize = 1_000_000;
@@ -67,7 +98,6 @@ pub fn simulate_many<'py>(
 ) -> Result<BatchResult, Error> {
     guard(|| {
         let kind = controller_kind(controller)?;
-        let scenario_kind = scenario_kind(scenario)?;
         let plant = plant_kind(plant)?;
         let allocator = allocator_kind(allocator, plant)?;
         let zero = 0u64.into_pyobject(py).map_err(|e| Error::Internal(e.to_string()))?;
@@ -102,20 +132,50 @@ pub fn simulate_many<'py>(
         let gains = gains_for(kind, gains)?;
         let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
         let model = crate::aircraft::aircraft_arg("model", model, params)?.inertia;
-        let base = Scenario::new(scenario_kind);
-        cfg.validate(AnyPlant::new(plant, &params, &base)?.max_dt())?;
+        // The grid first, against this plant's dt limit (the aircraft's):
+        // a qtra.Scenario's callables are evaluated on it.
+        cfg.validate(AnyPlant::new(plant, &params, &Scenario::new(ScenarioKind::Step))?.max_dt())?;
+        let world = World::of(scenario, cfg.dt, cfg.duration)?;
+        let fixed = match &world {
+            World::Fixed(s) => Some(s.get()),
+            World::Sampled(..) => None,
+        };
+        let template = match (&world, &fixed) {
+            (_, Some(s)) => *s,
+            (World::Sampled(sampler, name), None) => Scenario { name, ..*sampler.template() },
+            _ => return Err(Error::Internal("scenario".into())),
+        };
+        cfg.validate(AnyPlant::new(plant, &params, &template)?.max_dt())?;
+        let seed_of = |i: usize| if seeds.len() == 1 { seeds[0] } else { seeds[i] };
+        if let World::Sampled(sampler, _) = &world {
+            // Every run's draw is checked here, so that the batch never meets
+            // a refused one (a draw costs microseconds).
+            for i in 0..m {
+                sampler
+                    .sample(seed_of(i))
+                    .map_err(|e| Error::Arg(format!("scenario: the draw of seed {}: {e}", seed_of(i))))?;
+            }
+        }
+        let scenario_of = |i: usize| -> Scenario<'_> {
+            match &world {
+                World::Sampled(sampler, name) => {
+                    Scenario { name, ..sampler.sample(seed_of(i)).unwrap_or(*sampler.template()) }
+                }
+                World::Fixed(_) => template,
+            }
+        };
         if after >= cfg.duration {
             // An empty window would score every run a perfect 0.
             return Err(Error::Arg(format!("after must be < duration ({}), got {after}", cfg.duration)));
         }
 
         let pick = |v: &[f64], i: usize| if v.len() == 1 { v[0] } else { v[i] };
-        let spec = |i: usize| RunSpec {
-            scenario: Scenario { plant_inertia_scale: base.plant_inertia_scale * pick(&scales, i), ..base },
-            config: qtra_core::closed_loop::SimConfig {
-                seed: if seeds.len() == 1 { seeds[0] } else { seeds[i] },
-                ..cfg
-            },
+        let spec = |i: usize| {
+            let base = scenario_of(i);
+            RunSpec {
+                scenario: Scenario { plant_inertia_scale: base.plant_inertia_scale * pick(&scales, i), ..base },
+                config: qtra_core::closed_loop::SimConfig { seed: seed_of(i), ..cfg },
+            }
         };
         let results: Vec<RunSummary> = py
             .detach(|| {
@@ -150,7 +210,7 @@ pub fn simulate_many<'py>(
             inertia_scale: read_only(PyArray::from_owned_array(py, Array1::from_vec(scales_full)))?.unbind(),
             after,
             controller: kind.name(),
-            scenario: scenario_kind.name(),
+            scenario: world.name().to_string(),
             plant: plant.name(),
         })
     })
@@ -178,9 +238,9 @@ pub struct BatchResult {
     /// Controller name.
     #[pyo3(get)]
     controller: &'static str,
-    /// Scenario name.
+    /// Scenario name (a paper case's, a qtra.Scenario's or a sampler template's).
     #[pyo3(get)]
-    scenario: &'static str,
+    scenario: String,
     /// Plant name.
     #[pyo3(get)]
     plant: &'static str,

@@ -30,6 +30,7 @@ mod faults;
 mod optim;
 mod problem;
 mod pyctl;
+mod scenario;
 mod sim;
 mod tune;
 
@@ -70,5 +71,10 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(alloc::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(alloc::effectiveness, m)?)?;
     m.add_function(wrap_pyfunction!(error::guarded_panic, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::check_shape, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::sample_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::spline, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::hermite, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::paper_spec, m)?)?;
     Ok(())
 }

@@ -17,7 +17,8 @@ use rayon::prelude::*;
 use qtra_core::controller::{AnyGains, ControllerKind};
 use qtra_core::params::Params;
 use qtra_core::plant::PlantKind;
-use qtra_core::scenario::ScenarioKind;
+use qtra_core::scenario::{Scenario, ScenarioKind};
+use qtra_sim::OwnedScenario;
 use qtra_tune::tuning::{ClosedLoopCost, GainSpace};
 use qtra_tune::Problem;
 
@@ -43,15 +44,18 @@ pub fn closed_loop_cost(
 pub struct TuningProblem {
     pub(crate) cost: ClosedLoopCost<AnyGains>,
     pub(crate) kind: ControllerKind,
-    pub(crate) scenario_kinds: Vec<ScenarioKind>,
+    /// The scenarios as given (names or `qtra.Scenario`s), for pickling.
+    scenario_args: Vec<Py<PyAny>>,
+    /// Their names, in order.
+    scenario_names: Vec<String>,
     names: Vec<String>,
     x0: Vec<f64>,
 }
 
 impl TuningProblem {
     /// The scenarios' names, in order.
-    pub(crate) fn scenario_names(&self) -> Vec<&'static str> {
-        self.scenario_kinds.iter().map(|k| k.name()).collect()
+    pub(crate) fn scenario_names(&self) -> Vec<String> {
+        self.scenario_names.clone()
     }
 
     fn dim_(&self) -> usize {
@@ -95,7 +99,44 @@ impl TuningProblem {
 }
 
 /// `TuningProblem(controller, scenarios)`'s positional arguments.
-type NewArgs = (&'static str, Vec<&'static str>);
+type NewArgs = (&'static str, Vec<Py<PyAny>>);
+
+/// `scenarios`: names or `qtra.Scenario`s of built-in shapes (a non-empty
+/// sequence; a bare str is refused), flown for the cost's 10 s at 1 kHz.
+fn scenario_list(obj: &Bound<'_, PyAny>) -> Result<(Vec<Py<PyAny>>, Vec<OwnedScenario>), Error> {
+    if obj.is_instance_of::<pyo3::types::PyString>() {
+        return Err(Error::Arg(format!(
+            "scenarios must be a sequence of names or qtra.Scenario objects, e.g. ({},), got the str {}",
+            args::repr(obj),
+            args::repr(obj)
+        )));
+    }
+    let bad = || {
+        Error::Arg(format!("scenarios must be a sequence of names or qtra.Scenario objects, got {}", args::show(obj)))
+    };
+    let (mut given, mut owned) = (Vec::new(), Vec::new());
+    for (i, item) in obj.try_iter().map_err(|_| bad())?.enumerate() {
+        let item = item.map_err(|_| bad())?;
+        // Refused before a callable would be evaluated on a grid.
+        let builtin = match item.getattr("_builtin") {
+            Ok(f) => f.call0()?.is_truthy()?,
+            Err(_) => true,
+        };
+        let s = if builtin { Some(crate::scenario::scenario_arg(&item, "scenario", 1e-3, 10.0)?) } else { None };
+        let Some(s) = s.filter(|s| !s.has_tables()) else {
+            return Err(Error::Arg(format!(
+                "scenarios[{i}]: a TuningProblem flies scenarios of built-in shapes; a callable or samples \
+                 reference or disturbance is not supported here (use simulate or simulate_many)"
+            )));
+        };
+        given.push(item.unbind());
+        owned.push(s);
+    }
+    if owned.is_empty() {
+        return Err(Error::Arg("scenarios must name at least one scenario, got an empty sequence".into()));
+    }
+    Ok((given, owned))
+}
 
 /// A numpy shape as Python prints it: `(3,)`, `(2, 6)`, `()`.
 fn dims(shape: &[usize]) -> String {
@@ -117,16 +158,18 @@ impl TuningProblem {
     ) -> Result<Self, Error> {
         guard(|| {
             let kind = controller_kind(controller)?;
-            let scenario_kinds = crate::tune::scenarios(scenarios)?;
+            let (scenario_args, owned) = scenario_list(scenarios)?;
+            let scenario_names: Vec<String> = owned.iter().map(|s| s.name().to_string()).collect();
             let plant = match plant {
                 None => PlantKind::Nominal,
                 Some(p) => plant_kind(p)?,
             };
             let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
-            let cost = closed_loop_cost(kind, &scenario_kinds, plant, params)?;
+            let base: Vec<Scenario<'static>> = owned.iter().map(|s| *s.base()).collect();
+            let cost = closed_loop_cost(kind, &[ScenarioKind::Step], plant, params)?.with_scenarios(base)?;
             let names = cost.space().names();
             let x0 = cost.space().encode(&shipped(kind));
-            Ok(TuningProblem { cost, kind, scenario_kinds, names, x0 })
+            Ok(TuningProblem { cost, kind, scenario_args, scenario_names, names, x0 })
         })
     }
 
@@ -166,7 +209,7 @@ impl TuningProblem {
     /// Scenario names, in order.
     #[getter]
     fn scenarios<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        PyTuple::new(py, self.scenario_kinds.iter().map(|k| k.name()))
+        PyTuple::new(py, self.scenario_names.iter())
     }
 
     /// Plant name.
@@ -241,11 +284,12 @@ impl TuningProblem {
         let kwargs = PyDict::new(py);
         kwargs.set_item("plant", self.cost.plant().name())?;
         kwargs.set_item("aircraft", crate::aircraft::Aircraft { params: *self.cost.params() })?;
-        Ok(((self.kind.name(), self.scenario_names()), kwargs))
+        let given = self.scenario_args.iter().map(|o| o.clone_ref(py)).collect();
+        Ok(((self.kind.name(), given), kwargs))
     }
 
     fn __repr__(&self) -> String {
-        let scenarios: Vec<String> = self.scenario_kinds.iter().map(|k| format!("{:?}", k.name())).collect();
+        let scenarios: Vec<String> = self.scenario_names.iter().map(|k| format!("{k:?}")).collect();
         let comma = if scenarios.len() == 1 { "," } else { "" };
         format!(
             "TuningProblem(controller={:?}, scenarios=({}{comma}), plant={:?}, dim={})",

@@ -15,6 +15,7 @@ use qtra_core::params::{Inertia, Params};
 use qtra_core::plant::{AnyPlant, Plant, PlantKind};
 use qtra_core::runner::{run, Trajectory};
 use qtra_core::scenario::{Scenario, ScenarioKind};
+use qtra_sim::OwnedScenario;
 
 use crate::args;
 use crate::error::{guard, Error};
@@ -56,13 +57,6 @@ pub fn controller_kind(obj: &Bound<'_, PyAny>) -> Result<ControllerKind, Error> 
     let names = controller_names();
     let name = args::choice("controller", obj, &names)?;
     Ok(ControllerKind::from_name(name).expect("name taken from ControllerKind::ALL"))
-}
-
-/// The scenario of a Python name.
-pub fn scenario_kind(obj: &Bound<'_, PyAny>) -> Result<ScenarioKind, Error> {
-    let names = scenario_names();
-    let name = args::choice("scenario", obj, &names)?;
-    Ok(ScenarioKind::from_name(name).expect("name taken from ScenarioKind::ALL"))
 }
 
 /// The plant of a Python name.
@@ -193,8 +187,8 @@ pub struct Job {
     pub controller: &'static str,
     /// A built-in controller's parameters; `None` for a Python controller.
     pub gains: Option<AnyGains>,
-    /// The case.
-    pub scenario: Scenario,
+    /// The case, owning any tables.
+    pub scenario: OwnedScenario,
     /// The aircraft flown (the plant).
     pub params: Params,
     /// The inertia the controller believes (`model=`; the aircraft's by default).
@@ -262,8 +256,8 @@ fn write_log(
     Ok(())
 }
 
-fn job_scenario_name(job: &Job) -> &'static str {
-    job.scenario.kind.name()
+fn job_scenario_name(job: &Job) -> &str {
+    job.scenario.name()
 }
 
 /// Reads a log written by `simulate(..., log=path)` back into a
@@ -276,7 +270,15 @@ pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimRes
             py.detach(|| qtra_mcap::read_run(&p)).map_err(|e| Error::log("path", &args::show(path), e))?;
         let bad =
             |what: &str, v: &str| Error::Arg(format!("path {}: unknown {what} {v:?} in the log", args::show(path)));
-        let scenario_kind = ScenarioKind::from_name(&info.scenario).ok_or_else(|| bad("scenario", &info.scenario))?;
+        // A paper case's name, or a qtra.Scenario's (only the name is kept).
+        let scenario = match Scenario::by_name(&info.scenario) {
+            Some(s) => OwnedScenario::from(s),
+            None => {
+                let mut o = OwnedScenario::from(Scenario::new(ScenarioKind::Step));
+                o.set_name(info.scenario.clone());
+                o
+            }
+        };
         let plant = PlantKind::from_name(&info.plant).ok_or_else(|| bad("plant", &info.plant))?;
         let (controller, gains) = if info.controller == crate::pyctl::NAME {
             (crate::pyctl::NAME, None)
@@ -292,14 +294,14 @@ pub fn read_log<'py>(py: Python<'py>, path: &Bound<'py, PyAny>) -> Result<SimRes
         let job = Job {
             controller,
             gains,
-            scenario: Scenario::new(scenario_kind),
+            scenario,
             params: Params::default(),
             model: Params::default().inertia,
             config: info.config(),
             plant,
             allocator: None,
         };
-        SimResult::new(py, traj, &job, scenario_kind)
+        SimResult::new(py, traj, &job)
     })
 }
 
@@ -352,10 +354,17 @@ pub fn simulate<'py>(
     guard(|| {
         let encoding = log_encoding_arg(log_encoding)?;
         let law = controller_arg(controller)?;
-        let scenario_kind = scenario_kind(scenario)?;
         let plant = plant_kind(plant)?;
         let allocator = allocator_kind(allocator, plant)?;
         let config = config(dt, duration, seed)?;
+        let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
+        // The grid first, against this plant's dt limit (which depends on
+        // the aircraft only): a qtra.Scenario's callables are evaluated on it.
+        config.validate(AnyPlant::new(plant, &params, &Scenario::new(ScenarioKind::Step))?.max_dt())?;
+        if (config.duration / config.dt).round() > MAX_RECORDED_SAMPLES {
+            return Err(too_long(&config));
+        }
+        let scenario = crate::scenario::scenario_arg(scenario, "scenario", config.dt, config.duration)?;
         let (name, gains) = match &law {
             ControllerArg::Builtin(kind) => (kind.name(), Some(gains_for(*kind, gains)?)),
             ControllerArg::Python(..) if !gains.is_none() => {
@@ -366,25 +375,15 @@ pub fn simulate<'py>(
             }
             ControllerArg::Python(..) => (crate::pyctl::NAME, None),
         };
-        let scenario = Scenario::new(scenario_kind);
-        let params = crate::aircraft::aircraft_arg("aircraft", aircraft, Params::default())?;
         let model = crate::aircraft::aircraft_arg("model", model, params)?.inertia;
         let mut job = Job { controller: name, gains, scenario, params, model, config, plant, allocator };
         if let Some(f) = faults {
-            crate::faults::apply(f, job.config.dt, job.config.duration, &mut job.scenario)?;
+            crate::faults::apply(f, job.config.dt, job.config.duration, job.scenario.base_mut())?;
         }
         // dt and duration by the core's rules, against this plant's dt
         // limit; then the binding's cap on recorded samples, before anything
         // is allocated.
-        job.config.validate(AnyPlant::new(plant, &job.params, &job.scenario)?.max_dt())?;
-        let n = (job.config.duration / job.config.dt).round();
-        if n > MAX_RECORDED_SAMPLES {
-            return Err(Error::Arg(format!(
-                "duration/dt must be <= 1e7 recorded samples, got duration={} dt={} ({n:.0} samples); \
-                 use simulate_many for metrics-only long runs",
-                job.config.duration, job.config.dt
-            )));
-        }
+        job.config.validate(AnyPlant::new(plant, &job.params, &job.scenario.get())?.max_dt())?;
         let log_file = log_file(log)?;
         let traj = match law {
             ControllerArg::Builtin(_) => py.detach(|| run_job(&job))?,
@@ -393,16 +392,27 @@ pub fn simulate<'py>(
         if let Some(file) = log_file {
             write_log(py, file, &traj, &job, log, encoding)?;
         }
-        SimResult::new(py, traj, &job, scenario_kind)
+        SimResult::new(py, traj, &job)
     })
+}
+
+/// The refusal of a run longer than [`MAX_RECORDED_SAMPLES`].
+fn too_long(config: &SimConfig) -> Error {
+    let n = (config.duration / config.dt).round();
+    Error::Arg(format!(
+        "duration/dt must be <= 1e7 recorded samples, got duration={} dt={} ({n:.0} samples); \
+         use simulate_many for metrics-only long runs",
+        config.duration, config.dt
+    ))
 }
 
 /// The run of a built-in controller, GIL released.
 fn run_job(job: &Job) -> Result<Trajectory, qtra_core::Error> {
     let gains = job.gains.ok_or(qtra_core::Error::UnknownName { arg: "controller", expected: "a built-in" })?;
     let controller = gains.build(&job.model)?;
-    let plant = qtra_alloc::plant(job.plant, job.allocator, &job.params, &job.scenario)?;
-    run(controller, plant, &job.scenario, &job.params, job.config)
+    let scenario = job.scenario.get();
+    let plant = qtra_alloc::plant(job.plant, job.allocator, &job.params, &scenario)?;
+    run(controller, plant, &scenario, &job.params, job.config)
 }
 
 /// The run of a Python controller, GIL held; stops at the first step whose
@@ -414,10 +424,11 @@ fn run_python<'py>(
     job: &Job,
 ) -> Result<Trajectory, Error> {
     let controller = crate::pyctl::PyController::new(py, update, reset)?;
-    let plant = qtra_alloc::plant(job.plant, job.allocator, &job.params, &job.scenario)?;
-    let mut sim = Simulation::new(controller, plant, job.scenario, &job.params, job.config)?;
+    let scenario = job.scenario.get();
+    let plant = qtra_alloc::plant(job.plant, job.allocator, &job.params, &scenario)?;
+    let mut sim = Simulation::new(controller, plant, scenario, &job.params, job.config)?;
     let n = sim.steps();
-    let mut sink = (Trajectory::with_capacity(n), MetricsAccumulator::new(&job.scenario, job.config.dt, n));
+    let mut sink = (Trajectory::with_capacity(n), MetricsAccumulator::new(&scenario, job.config.dt, n));
     while let Some(sample) = sim.step() {
         if let Some(e) = sim.controller().take_error() {
             return Err(e);
@@ -583,9 +594,9 @@ pub struct SimResult {
     /// Controller name.
     #[pyo3(get)]
     controller: &'static str,
-    /// Scenario name.
+    /// Scenario name (a paper case's or a qtra.Scenario's `name`).
     #[pyo3(get)]
-    scenario: &'static str,
+    scenario: String,
     /// Plant name.
     #[pyo3(get)]
     plant: &'static str,
@@ -601,7 +612,7 @@ pub struct SimResult {
 }
 
 impl SimResult {
-    fn new(py: Python<'_>, traj: Trajectory, job: &Job, scenario: ScenarioKind) -> Result<SimResult, Error> {
+    fn new(py: Python<'_>, traj: Trajectory, job: &Job) -> Result<SimResult, Error> {
         let internal = |e: PyErr| Error::Internal(e.to_string());
         let has_actuators = !traj.allocation_status.is_empty();
         let quad = |v: Vec<f64>| -> Result<Option<Py<PyArray<f64, numpy::Ix2>>>, Error> {
@@ -641,7 +652,7 @@ impl SimResult {
                 None => PyDict::new(py).unbind(),
             },
             controller: job.controller,
-            scenario: scenario.name(),
+            scenario: job.scenario.name().to_string(),
             plant: job.plant.name(),
             dt: job.config.dt,
             duration: job.config.duration,

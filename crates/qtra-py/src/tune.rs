@@ -77,7 +77,8 @@ pub fn tune<'py>(
                         args::show(scenarios)
                     )));
                 }
-                (p.kind, p.scenario_kinds.clone())
+                // The problem's cost flies its scenarios; eq28 is refused below.
+                (p.kind, Vec::new())
             }
             None => {
                 if !controller.is_instance_of::<PyString>() {

@@ -11,6 +11,10 @@
 //!   core's [`MetricsAccumulator`] and a [`MaxErrorAfter`] sink, no arrays
 //!   recorded; results in run order, identical for any number of threads.
 //! - [`MaxErrorAfter`]: max |angle − r| per channel over t ≥ `after`.
+//! - [`sampler`]: scenarios drawn per run ([`ScenarioSampler`]), what the
+//!   Monte-Carlo study flies.
+//! - [`owned`]: a scenario that owns its user tables ([`OwnedScenario`]).
+//! - [`spline`]: user samples onto the loop's grid.
 //!
 //! ```
 //! use qtra_core::controller::{AnyGains, ControllerKind};
@@ -35,6 +39,13 @@
 //! # Ok::<(), qtra_sim::BatchError>(())
 //! ```
 #![warn(missing_docs)]
+
+pub mod owned;
+pub mod sampler;
+pub mod spline;
+
+pub use owned::OwnedScenario;
+pub use sampler::{Dist, Draw, ScenarioSampler, Target};
 
 use qtra_core::closed_loop::{Sample, SimConfig, Simulation, Sink};
 use qtra_core::controller::Controller;
@@ -81,11 +92,11 @@ impl Sink for MaxErrorAfter {
     }
 }
 
-/// One run of a batch.
+/// One run of a batch; `'a` is its scenario's borrow of any user tables.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RunSpec {
+pub struct RunSpec<'a> {
     /// Its case: reference, inertia scaling, disturbance, noise, faults.
-    pub scenario: Scenario,
+    pub scenario: Scenario<'a>,
     /// Step, duration and noise seed.
     pub config: SimConfig,
 }
@@ -163,7 +174,7 @@ pub fn run_one<C: Controller, P: Plant>(
 /// return instead of using rayon's global pool: a global pool started
 /// before `os.fork()` would exist in the child only as a stale handle whose
 /// worker threads were not copied, and its first job would hang.
-pub fn run_batch<C, K, P, S, F>(
+pub fn run_batch<'a, C, K, P, S, F>(
     controller: K,
     params: &Params,
     runs: usize,
@@ -176,8 +187,8 @@ where
     C: Controller,
     K: Fn() -> Result<C, qtra_core::Error> + Sync,
     P: Plant,
-    S: Fn(usize) -> RunSpec + Sync,
-    F: Fn(&Params, &Scenario) -> Result<P, qtra_core::Error> + Sync,
+    S: Fn(usize) -> RunSpec<'a> + Sync,
+    F: Fn(&Params, &Scenario<'a>) -> Result<P, qtra_core::Error> + Sync,
 {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(pool_size(threads))
@@ -197,7 +208,7 @@ mod tests {
     use qtra_core::plant::{AnyPlant, PlantKind};
     use qtra_core::scenario::ScenarioKind;
 
-    fn spec(i: usize) -> RunSpec {
+    fn spec(i: usize) -> RunSpec<'static> {
         RunSpec {
             scenario: Scenario {
                 plant_inertia_scale: 0.8 + 0.1 * (i % 5) as f64,

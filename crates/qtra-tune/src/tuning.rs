@@ -25,7 +25,9 @@
 //! J = (1/S) Σ_scenarios Σ_channels [ ITAE_ch/|A_ch|  +  w_c · chattering_ch/u_max,ch  +  w_s · saturation_ch ]
 //! ```
 //!
-//! with A the channel's step size (the A term of the tracking signal), the
+//! with A the channel's step size (the A term of the tracking signal; a
+//! scenario of your own without a step on a channel: the largest |r| of the
+//! run there, 1 rad if r ≡ 0), the
 //! chattering index of `docs/MODEL.md` §7 (N·m/s) over the channel's torque limit,
 //! and the share of steps in which the command saturated. Defaults
 //! w_c = 1e-3 s and w_s = 1 ([`CostWeights`]): ITAE leads, a sgn-law SMC's
@@ -224,7 +226,7 @@ pub struct CostBreakdown {
 #[derive(Debug, Clone)]
 pub struct ClosedLoopCost<G = AnyGains> {
     space: GainSpace<G>,
-    scenarios: Vec<Scenario>,
+    scenarios: Vec<Scenario<'static>>,
     params: Params,
     config: SimConfig,
     weights: CostWeights,
@@ -286,8 +288,22 @@ impl<G: GainSet> ClosedLoopCost<G> {
     }
 
     /// The scenarios, in order.
-    pub fn scenarios(&self) -> &[Scenario] {
+    pub fn scenarios(&self) -> &[Scenario<'static>] {
         &self.scenarios
+    }
+
+    /// Flies `scenarios` (at least one, built-in shapes: `'static`) instead
+    /// of the paper cases it was made with.
+    pub fn with_scenarios(mut self, scenarios: Vec<Scenario<'static>>) -> Result<Self, Error> {
+        if scenarios.is_empty() {
+            return Err(Error::OutOfRange { arg: "scenarios", rule: "at least one", value: 0 });
+        }
+        for s in &scenarios {
+            s.validate()?;
+            s.validate_for(&self.config)?;
+        }
+        self.scenarios = scenarios;
+        Ok(self)
     }
 
     /// Sets the run's step, duration and noise seed.
@@ -341,7 +357,7 @@ impl<G: GainSet> ClosedLoopCost<G> {
         let Ok(all) = self.metrics(gains) else { return nan };
         let (mut itae, mut chat, mut sat) = (0.0, 0.0, 0.0);
         for (m, sc) in all.iter().zip(&self.scenarios) {
-            let a = sc.reference.step_size();
+            let a = itae_scale(sc, &self.config);
             let (i, c, s) = (m.get("itae"), m.get("chattering"), m.get("saturation_fraction"));
             let (Some(i), Some(c), Some(s)) = (i, c, s) else { return nan };
             for ch in 0..3 {
@@ -360,6 +376,28 @@ impl<G: GainSet> ClosedLoopCost<G> {
         let total = b.itae + b.chattering + b.saturation;
         CostBreakdown { total: if total.is_finite() { total } else { f64::NAN }, ..b }
     }
+}
+
+/// What a scenario's ITAE is divided by, per channel: the reference's step
+/// size |A| (every paper case), or, on a channel without a step (a sine, a
+/// chirp around 0), the largest |r| over the run's control steps, or 1 rad
+/// for a channel whose reference is 0 throughout.
+fn itae_scale(sc: &Scenario, config: &SimConfig) -> qtra_core::Vec3 {
+    let mut a = sc.reference.step_size();
+    if a.iter().all(|v| *v != 0.0) {
+        return a;
+    }
+    let mut peak = qtra_core::Vec3::zeros();
+    for k in 0..config.steps() {
+        let r = sc.reference.sample_at(k, k as f64 * config.dt).r;
+        peak = peak.zip_map(&r, |p, v| p.max(v.abs()));
+    }
+    for ch in 0..3 {
+        if a[ch] == 0.0 {
+            a[ch] = if peak[ch] > 0.0 { peak[ch] } else { 1.0 };
+        }
+    }
+    a
 }
 
 impl<G: GainSet> Problem for ClosedLoopCost<G> {

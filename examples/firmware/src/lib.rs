@@ -33,12 +33,12 @@ pub fn annsmc_gains() -> Result<AnnsmcGains, Error> {
 }
 
 /// The nominal parameters, the step case and its configuration.
-pub fn case() -> (Params, Scenario, SimConfig) {
+pub fn case() -> (Params, Scenario<'static>, SimConfig) {
     (Params::default(), Scenario::new(ScenarioKind::Step), SimConfig::default())
 }
 
 /// annsmc (shipped gains) against the nominal plant on [`case`].
-pub fn annsmc_run() -> Result<Simulation<Annsmc, NominalPlant>, Error> {
+pub fn annsmc_run() -> Result<Simulation<'static, Annsmc, NominalPlant>, Error> {
     let (params, scenario, config) = case();
     let controller = Annsmc::new(annsmc_gains()?, &params.inertia)?;
     let plant = NominalPlant::new(&params, &scenario)?;
@@ -46,7 +46,7 @@ pub fn annsmc_run() -> Result<Simulation<Annsmc, NominalPlant>, Error> {
 }
 
 /// smc_sat (default gains) against the nominal plant on [`case`] (cost only).
-pub fn smc_sat_run() -> Result<Simulation<SmcSat, NominalPlant>, Error> {
+pub fn smc_sat_run() -> Result<Simulation<'static, SmcSat, NominalPlant>, Error> {
     let (params, scenario, config) = case();
     let controller = SmcSat::new(SmcSatGains::default(), &params.inertia)?;
     let plant = NominalPlant::new(&params, &scenario)?;

@@ -18,7 +18,7 @@ pub use rigid_body::{RigidBodyDynamics, RigidBodyPlant, RigidBodyState};
 use crate::allocation::{AllocStatus, Allocator, FastAllocator, ROTORS};
 use crate::error::Error;
 use crate::params::Params;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, Stages};
 use crate::{State, Vec3};
 
 /// What a plant with actuators reports for one step: the actuator states at
@@ -47,8 +47,11 @@ pub struct Actuators {
 pub trait Plant {
     /// True `[φ, φ̇, θ, θ̇, ψ, ψ̇]` (rad, rad/s; Euler rates).
     fn attitude(&self) -> State;
-    /// Advances from `t` by `h` with torque command `u` (N·m) held.
-    fn step(&mut self, t: f64, u: &Vec3, h: f64);
+    /// Advances from `t` by `h` with torque command `u` (N·m) held and the
+    /// external disturbance ℜ (rad/s²) at the RK4 stage times t, t + h/2,
+    /// t + h (`docs/MODEL.md` §4; [`crate::scenario::Disturbance::stages`]
+    /// gives a scenario's).
+    fn step(&mut self, t: f64, u: &Vec3, h: f64, disturbance: &Stages);
     /// Restarts from attitude state `x0`.
     fn reset(&mut self, x0: &State);
     /// The largest step (s) with which RK4 and the discrete controllers stay
@@ -88,6 +91,23 @@ impl PlantKind {
     }
 }
 
+/// ℜ(s) for the dynamics of one RK4 step from `t` of length `h`: the stage
+/// of `stages` nearest `s` (the integrator asks at t, t + h/2 twice, t + h;
+/// nearest, not equal, so no float comparison decides).
+#[inline]
+pub(crate) fn stage_picker(t: f64, h: f64, stages: &Stages) -> impl Fn(f64) -> Vec3 + '_ {
+    let (first, second) = (t + 0.25 * h, t + 0.75 * h);
+    move |s| {
+        if s < first {
+            stages[0]
+        } else if s < second {
+            stages[1]
+        } else {
+            stages[2]
+        }
+    }
+}
+
 /// Either plant, picked at run time; dispatch is a `match`, no allocation.
 /// `A` is the rigid body's allocator (the fast allocator by default).
 #[derive(Debug, Clone)]
@@ -101,7 +121,7 @@ pub enum AnyPlant<A: Allocator = FastAllocator> {
 
 impl AnyPlant {
     /// The plant `kind` of the aircraft `params` in `scenario` (inertia
-    /// scaling, disturbance, initial state); the rigid body flies the fast
+    /// scaling, initial state, rotor fault); the rigid body flies the fast
     /// allocator.
     pub fn new(kind: PlantKind, params: &Params, scenario: &Scenario) -> Result<Self, Error> {
         Ok(match kind {
@@ -136,8 +156,8 @@ impl<A: Allocator> Plant for AnyPlant<A> {
         dispatch!(self, p => p.attitude())
     }
     #[inline]
-    fn step(&mut self, t: f64, u: &Vec3, h: f64) {
-        dispatch!(self, p => p.step(t, u, h))
+    fn step(&mut self, t: f64, u: &Vec3, h: f64, disturbance: &Stages) {
+        dispatch!(self, p => p.step(t, u, h, disturbance))
     }
     fn reset(&mut self, x0: &State) {
         dispatch!(self, p => p.reset(x0))

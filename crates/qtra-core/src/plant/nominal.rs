@@ -5,23 +5,24 @@ use crate::error::Error;
 use crate::integrate::rk4_step;
 use crate::model::{AttitudeDynamics, NominalModel};
 use crate::params::Params;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, Stages};
 
-use super::Plant;
+use super::{stage_picker, Plant};
 use crate::{State, Vec3};
 
 /// The nominal model of eq (12) as the truth: angles and rates integrated by
-/// RK4, driven by u and the scenario's ℜ(t).
+/// RK4, driven by u and ℜ at the stage times (the scenario's, passed in by
+/// the loop).
 #[derive(Debug, Clone)]
 pub struct NominalPlant {
     model: NominalModel,
-    scenario: Scenario,
     x: State,
 }
 
 impl NominalPlant {
     /// The plant a scenario describes: the aircraft of `params` with the
-    /// scenario's inertia scaling, disturbance and initial state.
+    /// scenario's inertia scaling and initial state (its disturbance comes
+    /// with each [`Plant::step`]).
     pub fn new(params: &Params, scenario: &Scenario) -> Result<Self, Error> {
         params.validate()?;
         scenario.validate()?;
@@ -35,7 +36,7 @@ impl NominalPlant {
         }
         let inertia = params.inertia.scaled_diagonal(scenario.plant_inertia_scale);
         inertia.validate()?;
-        Ok(NominalPlant { model: NominalModel::new(inertia), scenario: *scenario, x: scenario.x0 })
+        Ok(NominalPlant { model: NominalModel::new(inertia), x: scenario.x0 })
     }
 
     /// The plant's own model (with any mismatch applied).
@@ -51,9 +52,8 @@ impl Plant for NominalPlant {
     }
 
     #[inline]
-    fn step(&mut self, t: f64, u: &Vec3, h: f64) {
-        let scenario = &self.scenario;
-        let dynamics = AttitudeDynamics { model: &self.model, disturbance: |t| scenario.disturbance_at(t) };
+    fn step(&mut self, t: f64, u: &Vec3, h: f64, disturbance: &Stages) {
+        let dynamics = AttitudeDynamics { model: &self.model, disturbance: stage_picker(t, h, disturbance) };
         self.x = rk4_step(&dynamics, t, &self.x, u, h);
     }
 

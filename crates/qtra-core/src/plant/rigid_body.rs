@@ -17,8 +17,9 @@
 //!
 //! B is the effectiveness of [`crate::allocation`] (rotor geometry, eq (3)
 //! with one tilt per rotor, reaction torque k_Q ω² about each tilted axis).
-//! d(t) is the scenario's disturbance (rad/s²) and I the scenario's scaled
-//! inertia, as for the nominal plant.
+//! d(t) is the external disturbance (rad/s², the scenario's, passed in with
+//! each step at the RK4 stage times) and I the scenario's scaled inertia, as
+//! for the nominal plant.
 //!
 //! Each step holds the controller's torque u and turns it into actuator
 //! commands through the plant's [`Allocator`] — the fast allocator (the
@@ -62,10 +63,10 @@ use crate::error::Error;
 use crate::integrate::{rk4_step, Dynamics};
 use crate::model::{interleave, NominalModel};
 use crate::params::Params;
-use crate::scenario::{RotorFault, RotorFaultKind, Scenario};
+use crate::scenario::{RotorFault, RotorFaultKind, Scenario, Stages};
 use crate::{State, Vec3};
 
-use super::{Actuators, Plant};
+use super::{stage_picker, Actuators, Plant};
 
 /// The 14-state [φ, θ, ψ, p, q, r, ω_1..ω_4, γ_1..γ_4].
 pub type RigidBodyState = SVector<f64, 14>;
@@ -216,7 +217,8 @@ pub struct RigidBodyPlant<A: Allocator = FastAllocator> {
     model: NominalModel,
     eff: Effectiveness,
     allocator: A,
-    scenario: Scenario,
+    /// The scenario's scheduled rotor fault.
+    rotor_fault: Option<RotorFault>,
     failed: Option<usize>,
     x: RigidBodyState,
     cmd: Commands,
@@ -260,7 +262,7 @@ impl<A: Allocator> RigidBodyPlant<A> {
             model: NominalModel::new(inertia),
             eff: *allocator.effectiveness(),
             allocator,
-            scenario: *scenario,
+            rotor_fault: scenario.rotor_fault,
             failed: None,
             x: RigidBodyState::zeros(),
             cmd: Commands::zeros(),
@@ -317,7 +319,7 @@ impl<A: Allocator> RigidBodyPlant<A> {
 
     /// The wrench [Fz, Mx, My, Mz] the actuators produce now.
     pub fn wrench(&self) -> Wrench {
-        self.eff.wrench(&self.dynamics().thrust_components(&self.x))
+        self.eff.wrench(&self.dynamics(0.0, 0.0, &[Vec3::zeros(); 3]).thrust_components(&self.x))
     }
 
     /// The collective thrust that holds altitude at the current attitude, N.
@@ -328,7 +330,7 @@ impl<A: Allocator> RigidBodyPlant<A> {
 
     /// The scheduled rotor fault, if it strikes at `t`.
     fn strike(&mut self, t: f64) {
-        let Some(RotorFault { kind, rotor, start }) = self.scenario.rotor_fault else { return };
+        let Some(RotorFault { kind, rotor, start }) = self.rotor_fault else { return };
         if self.rotor_fault_on || t < start {
             return;
         }
@@ -342,8 +344,8 @@ impl<A: Allocator> RigidBodyPlant<A> {
         }
     }
 
-    fn dynamics(&self) -> RigidBodyDynamics<'_, impl Fn(f64) -> Vec3 + '_> {
-        let scenario = &self.scenario;
+    /// The dynamics over one step from `t` of length `h` under ℜ `stages`.
+    fn dynamics<'s>(&'s self, t: f64, h: f64, stages: &'s Stages) -> RigidBodyDynamics<'s, impl Fn(f64) -> Vec3 + 's> {
         RigidBodyDynamics {
             model: &self.model,
             eff: &self.eff,
@@ -353,7 +355,7 @@ impl<A: Allocator> RigidBodyPlant<A> {
             tilt_rate_max: self.params.tilt_rate_max,
             failed: self.failed,
             rotor_inertia: self.params.rotor_inertia,
-            disturbance: move |t| scenario.disturbance_at(t),
+            disturbance: stage_picker(t, h, stages),
         }
     }
 
@@ -389,7 +391,7 @@ impl<A: Allocator> Plant for RigidBodyPlant<A> {
     }
 
     #[inline]
-    fn step(&mut self, t: f64, u: &Vec3, h: f64) {
+    fn step(&mut self, t: f64, u: &Vec3, h: f64, disturbance: &Stages) {
         self.strike(t);
         self.last = self.allocate(u).or(self.last);
         if let Some((i, speed, tilt)) = self.stuck {
@@ -397,7 +399,7 @@ impl<A: Allocator> Plant for RigidBodyPlant<A> {
             self.cmd[i] = speed;
             self.cmd[ROTORS + i] = tilt;
         }
-        let x = rk4_step(&self.dynamics(), t, &self.x, &self.cmd, h);
+        let x = rk4_step(&self.dynamics(t, h, disturbance), t, &self.x, &self.cmd, h);
         self.x = x;
     }
 
@@ -406,7 +408,7 @@ impl<A: Allocator> Plant for RigidBodyPlant<A> {
     fn reset(&mut self, x0: &State) {
         if self.rotor_fault_on {
             // Undo the scheduled fault: the run starts healthy again.
-            if let Some(RotorFault { kind: RotorFaultKind::Failed, .. }) = self.scenario.rotor_fault {
+            if let Some(RotorFault { kind: RotorFaultKind::Failed, .. }) = self.rotor_fault {
                 let _ = self.fail_rotor(None);
             }
             self.rotor_fault_on = false;
@@ -446,7 +448,7 @@ impl<A: Allocator> Plant for RigidBodyPlant<A> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::ScenarioKind;
+    use crate::scenario::{ScenarioKind, CALM};
     use proptest::prelude::*;
 
     fn plant() -> RigidBodyPlant {
@@ -457,7 +459,7 @@ mod tests {
     fn at_rest_with_zero_torque_it_stays_at_rest() {
         let mut p = plant();
         for k in 0..2000 {
-            p.step(k as f64 * 1e-3, &Vec3::zeros(), 1e-3);
+            p.step(k as f64 * 1e-3, &Vec3::zeros(), 1e-3, &CALM);
         }
         assert!(p.attitude().amax() < 1e-12, "{:?}", p.attitude());
     }
@@ -475,7 +477,7 @@ mod tests {
         let mut p = plant();
         let u = Vec3::new(2.0, 0.0, 0.0);
         for k in 0..200 {
-            p.step(k as f64 * 1e-3, &u, 1e-3);
+            p.step(k as f64 * 1e-3, &u, 1e-3, &CALM);
         }
         // After 10 motor time constants the produced torque equals the command.
         let w = p.wrench();
@@ -488,7 +490,7 @@ mod tests {
         let mut p = plant();
         p.fail_rotor(Some(0)).unwrap();
         for k in 0..500 {
-            p.step(k as f64 * 1e-3, &Vec3::new(-0.5, -0.5, 0.0), 1e-3);
+            p.step(k as f64 * 1e-3, &Vec3::new(-0.5, -0.5, 0.0), 1e-3, &CALM);
         }
         let w = p.wrench();
         // Deliverable (Mx + My ≤ −0.32 N·m): hover and the torque are met.
@@ -511,8 +513,8 @@ mod tests {
         // And it then flies as the plant built with its own allocator does.
         let (mut a, mut b) = (p, plant());
         for k in 0..300 {
-            a.step(k as f64 * 1e-3, &Vec3::new(0.5, -0.3, 0.2), 1e-3);
-            b.step(k as f64 * 1e-3, &Vec3::new(0.5, -0.3, 0.2), 1e-3);
+            a.step(k as f64 * 1e-3, &Vec3::new(0.5, -0.3, 0.2), 1e-3, &CALM);
+            b.step(k as f64 * 1e-3, &Vec3::new(0.5, -0.3, 0.2), 1e-3, &CALM);
         }
         assert_eq!(a.state(), b.state());
     }

@@ -1,6 +1,7 @@
-//! The Monte-Carlo robustness study of issue 9, shared by the example
-//! (`cargo run --release --example monte_carlo`, the full 1 000 runs) and the
-//! CI test (`tests/reliability_monte_carlo.rs`, 20 runs).
+//! The Monte-Carlo robustness study of issue 9 (`docs/monte_carlo.md`),
+//! shared by the example (`cargo run --release --example monte_carlo`), the
+//! tests (`tests/reliability_monte_carlo.rs`, `tests/monte_carlo_docs.rs`)
+//! and, through the same sampler, `qtra montecarlo --study` in Python.
 //!
 //! Run `i` of a study flies the step to (3°, 1°, 2°) of Case 1 through the
 //! world of Cases 2 and 3 with everything drawn from seed `i`:
@@ -20,14 +21,13 @@
 //! Runs are independent and seeded, so the result is the same for any
 //! number of threads.
 
-use qtra::core::closed_loop::SimConfig;
-use qtra::core::controller::{AnyGains, ControllerKind};
-use qtra::core::params::Params;
-use qtra::core::plant::{AnyPlant, PlantKind};
-use qtra::core::rng::Rng;
-use qtra::core::scenario::{Disturbance, Scenario, ScenarioKind, SensorNoise};
-use qtra::core::Vec3;
-use qtra::sim::{run_batch, BatchError, RunSpec};
+use qtra_core::closed_loop::SimConfig;
+use qtra_core::controller::{AnyGains, ControllerKind};
+use qtra_core::params::Params;
+use qtra_core::plant::{AnyPlant, PlantKind};
+use qtra_core::scenario::{Psi, Scenario, ScenarioKind, SensorNoise};
+use qtra_sim::sampler::{Dist, Draw, ScenarioSampler, Target};
+use qtra_sim::{run_batch, BatchError, RunSpec};
 
 /// Start of the success window, s.
 pub const AFTER: f64 = 3.0;
@@ -65,23 +65,32 @@ impl Run {
     }
 }
 
+/// The study's worlds as a scenario sampler (`qtra_sim::sampler`): the
+/// template is Case 1's step with Case 2's noise and Case 3's Ψ, and run
+/// `seed` draws, in this order from its own stream (so that the draws do not
+/// depend on the noise stream), the inertia scale, the three a and the three
+/// b factors, the ω factor and t_b. `qtra.ScenarioSampler` builds the same
+/// sampler from Python (`qtra montecarlo --study`).
+pub fn sampler() -> ScenarioSampler {
+    let mut template = Scenario::new(ScenarioKind::Step);
+    template.noise = Some(SensorNoise::CASE2);
+    template.disturbance = Psi::CASE3.into();
+    let draw =
+        |target: Target, lo: f64, hi: f64, relative: bool| Draw { target, dist: Dist::Uniform { lo, hi }, relative };
+    let psi = |f: &str| Target::Disturbance(0, f.into());
+    let draws = vec![
+        draw(Target::InertiaScale, 0.8, 1.2, false),
+        draw(psi("a"), 0.5, 1.5, true),
+        draw(psi("b"), 0.5, 1.5, true),
+        draw(psi("omega"), 0.5, 2.0, true),
+        draw(psi("t_b"), 4.0, 7.0, false),
+    ];
+    ScenarioSampler::new(template, draws).expect("the study's draws fit its template")
+}
+
 /// The scenario of run `seed`.
-pub fn scenario(seed: u64) -> Scenario {
-    // Its own stream, so that the draws do not depend on the noise stream.
-    let mut rng = Rng::stream(seed, 0x4d43);
-    let mut s = Scenario::new(ScenarioKind::Step);
-    s.noise = Some(SensorNoise::CASE2);
-    s.plant_inertia_scale = rng.range(0.8, 1.2);
-    let d = Disturbance::CASE3;
-    let a = Vec3::new(rng.range(0.5, 1.5), rng.range(0.5, 1.5), rng.range(0.5, 1.5));
-    let b = Vec3::new(rng.range(0.5, 1.5), rng.range(0.5, 1.5), rng.range(0.5, 1.5));
-    s.disturbance = Some(Disturbance {
-        a: d.a.component_mul(&a),
-        omega: d.omega * rng.range(0.5, 2.0),
-        b: d.b.component_mul(&b),
-        t_b: rng.range(4.0, 7.0),
-    });
-    s
+pub fn scenario(seed: u64) -> Scenario<'static> {
+    sampler().sample(seed).expect("the study's ranges give valid scenarios")
 }
 
 /// Which parameters the controllers fly.
@@ -110,15 +119,16 @@ impl GainChoice {
 
     fn of(self, controller: ControllerKind) -> AnyGains {
         match self {
-            GainChoice::Shipped => qtra::tune::shipped_gains(controller),
+            GainChoice::Shipped => qtra_tune::shipped_gains(controller),
             GainChoice::CoreDefault => AnyGains::default_for(controller),
         }
     }
 }
 
 /// The configuration of run `seed`.
-fn spec(seed: u64) -> RunSpec {
-    RunSpec { scenario: scenario(seed), config: SimConfig { dt: 1e-3, duration: DURATION, seed } }
+fn spec(sampler: &ScenarioSampler, seed: u64) -> RunSpec<'static> {
+    let scenario = sampler.sample(seed).expect("the study's ranges give valid scenarios");
+    RunSpec { scenario, config: SimConfig { dt: 1e-3, duration: DURATION, seed } }
 }
 
 /// `runs` runs (seeds 0..runs) of `controller` with `gains` on `plant`,
@@ -131,7 +141,8 @@ pub fn runs_of(
     threads: Option<usize>,
 ) -> Result<Vec<Run>, BatchError> {
     let params = Params::default();
-    let spec = |i: usize| spec(i as u64);
+    let sampler = sampler();
+    let spec = |i: usize| spec(&sampler, i as u64);
     let gains = gains.of(controller);
     let summaries = run_batch(
         || gains.build(&params.inertia),
@@ -218,4 +229,91 @@ pub fn summarise(runs: &[Run]) -> Vec<Cell> {
         }
     }
     cells
+}
+
+/// The Markdown table of `cells` (one gain set), as `docs/monte_carlo.md`
+/// shows it.
+pub fn doc_table(cells: &[Cell]) -> String {
+    let mut out = String::from(
+        "| plant | controller | success (|e| < 0.5° for t ≥ 3 s) | worst-channel error after 3 s: median / p95 / max (°) | mean IAE (sum of channels) |\n|---|---|---|---|---|\n",
+    );
+    for c in cells {
+        out.push_str(&format!(
+            "| {} | {} | {}/{} ({:.1} %) | {:.3} / {:.3} / {:.3} | {:.4} |\n",
+            c.plant.name(),
+            c.controller.name(),
+            c.successes,
+            c.runs,
+            100.0 * c.successes as f64 / c.runs as f64,
+            c.error_deg[0],
+            c.error_deg[1],
+            c.error_deg[2],
+            c.mean_iae
+        ));
+    }
+    out
+}
+
+/// A success share as the README writes it: one decimal, none when whole.
+fn percent(successes: usize, runs: usize) -> String {
+    let p = format!("{:.1}", 100.0 * successes as f64 / runs as f64);
+    format!("{} %", p.strip_suffix(".0").unwrap_or(&p))
+}
+
+/// The README's summary of `cells` (one gain set): per controller, both plants.
+pub fn readme_table(cells: &[Cell]) -> String {
+    let mut out = String::from(
+        "| controller | nominal: success | nominal: worst error after 3 s, median / p95 (°) | rigid body: success | rigid body: median / p95 (°) |\n|---|---|---|---|---|\n",
+    );
+    for c in ControllerKind::ALL {
+        let cell = |p: PlantKind| cells.iter().find(|x| x.plant == p && x.controller == c);
+        let (Some(n), Some(r)) = (cell(PlantKind::Nominal), cell(PlantKind::RigidBody)) else { continue };
+        out.push_str(&format!(
+            "| {} | {} | {:.3} / {:.3} | {} | {:.3} / {:.3} |\n",
+            c.name(),
+            percent(n.successes, n.runs),
+            n.error_deg[0],
+            n.error_deg[1],
+            percent(r.successes, r.runs),
+            r.error_deg[0],
+            r.error_deg[1]
+        ));
+    }
+    out
+}
+
+/// The marker pair around a generated table (`name`: `monte-carlo-shipped`…).
+pub fn markers(name: &str) -> (String, String) {
+    (format!("<!-- qtra:{name} -->"), format!("<!-- /qtra:{name} -->"))
+}
+
+/// `text` with the text between `name`'s markers replaced by `table`; an
+/// error names a missing marker.
+pub fn replace_between(text: &str, name: &str, table: &str) -> Result<String, String> {
+    let (open, close) = markers(name);
+    let start = text.find(&open).ok_or_else(|| format!("no {open}"))? + open.len();
+    let end = text[start..].find(&close).ok_or_else(|| format!("no {close}"))? + start;
+    let mut out = text.to_string();
+    out.replace_range(start..end, &format!("\n{table}"));
+    Ok(out)
+}
+
+/// Runs per cell of the published study.
+pub const PUBLISHED_RUNS: u64 = 1000;
+/// Runs per cell of the small table that both Rust and Python regenerate in CI.
+pub const CI_RUNS: u64 = 10;
+
+/// `docs/monte_carlo.md` and `README.md` with every generated table of the
+/// study fresh: the full study (`runs` per cell, both gain sets) and the
+/// CI-size table (shipped gains, [`CI_RUNS`]).
+pub fn update_docs(doc: &str, readme: &str, runs: u64) -> Result<(String, String), String> {
+    let err = |e: BatchError| e.to_string();
+    let shipped = summarise(&study(runs, GainChoice::Shipped).map_err(err)?);
+    let default = summarise(&study(runs, GainChoice::CoreDefault).map_err(err)?);
+    let small = summarise(&study(CI_RUNS, GainChoice::Shipped).map_err(err)?);
+    let doc = replace_between(doc, "monte-carlo-shipped", &doc_table(&shipped))?;
+    let doc = replace_between(&doc, "monte-carlo-default", &doc_table(&default))?;
+    let doc = replace_between(&doc, "monte-carlo-ci", &doc_table(&small))?;
+    let readme = replace_between(readme, "monte-carlo", &readme_table(&shipped))?;
+    Ok((doc, readme))
 }

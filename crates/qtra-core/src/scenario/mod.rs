@@ -1,10 +1,25 @@
-//! The paper's four cases as data (`docs/MODEL.md` §6).
+//! Scenarios as data (`docs/MODEL.md` §6).
 //!
-//! A [`Scenario`] is a reference signal plus what the world adds: sensor
-//! noise, an external disturbance Ψ(t) and a perturbed plant inertia. The four
-//! named cases are constructors; any combination can be built by hand.
-//! Angles are given in degrees only here, at the edge, and stored in radians.
+//! A [`Scenario`] is a reference signal ([`Reference`]) plus what the world
+//! adds: sensor noise, an external disturbance ℜ(t) ([`Disturbance`], a sum
+//! of built-in parts such as the paper's Ψ(t), gusts and turbulence) and a
+//! perturbed plant inertia. The paper's four cases are [`Scenario::new`];
+//! any combination can be built by hand. User data (a reference at every
+//! control step, a disturbance at every RK4 stage time) is borrowed from the
+//! caller through the scenario's lifetime `'a`, so that nothing here
+//! allocates. Angles are given in degrees only in the paper's cases, at the
+//! edge, and stored in radians.
 
+mod disturbance;
+mod reference;
+
+pub use disturbance::{
+    turbulence_correlation, Disturbance, DisturbancePart, DisturbanceTable, Psi, Stages, Turbulence, CALM, MAX_PARTS,
+    TURBULENCE_COMPONENTS, TURBULENCE_STREAM,
+};
+pub use reference::{Field, RefSample, RefTable, Reference, MULTISINE_MAX};
+
+use crate::closed_loop::SimConfig;
 use crate::error::{finite_all, non_negative, positive, Error};
 use crate::rng::Rng;
 use crate::{State, Vec3};
@@ -43,85 +58,6 @@ impl ScenarioKind {
     }
 }
 
-/// r, ṙ, r̈ at one instant, per channel (rad, rad/s, rad/s²).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RefSample {
-    /// r.
-    pub r: Vec3,
-    /// ṙ.
-    pub rd: Vec3,
-    /// r̈.
-    pub rdd: Vec3,
-}
-
-/// The attitude reference, analytic in t so that ṙ and r̈ are exact.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Reference {
-    /// A step to `target` (rad) at t = 0, ṙ = r̈ = 0.
-    Step {
-        /// The held attitude, rad.
-        target: Vec3,
-    },
-    /// r(t) = A(1 − e^{−t/τ}) + B sin(ω1 t) + C sin(ω2 t), per channel (Case 4).
-    Hybrid {
-        /// A, rad.
-        a: Vec3,
-        /// B, rad.
-        b: Vec3,
-        /// C, rad.
-        c: Vec3,
-        /// ω1, rad/s.
-        w1: f64,
-        /// ω2, rad/s.
-        w2: f64,
-        /// τ, s.
-        tau: f64,
-    },
-}
-
-impl Reference {
-    /// r, ṙ, r̈ at `t`.
-    #[inline]
-    pub fn sample(&self, t: f64) -> RefSample {
-        match *self {
-            Reference::Step { target } => RefSample { r: target, rd: Vec3::zeros(), rdd: Vec3::zeros() },
-            Reference::Hybrid { a, b, c, w1, w2, tau } => {
-                let ex = libm::exp(-t / tau);
-                let (s1, c1) = libm::sincos(w1 * t);
-                let (s2, c2) = libm::sincos(w2 * t);
-                RefSample {
-                    r: a * (1.0 - ex) + b * s1 + c * s2,
-                    rd: a * (ex / tau) + b * (w1 * c1) + c * (w2 * c2),
-                    rdd: a * (-ex / (tau * tau)) - b * (w1 * w1 * s1) - c * (w2 * w2 * s2),
-                }
-            }
-        }
-    }
-
-    /// The size of the step the response is judged against (rise, settling,
-    /// overshoot): the target of a step, the A term of the hybrid signal.
-    pub fn step_size(&self) -> Vec3 {
-        match *self {
-            Reference::Step { target } => target,
-            Reference::Hybrid { a, .. } => a,
-        }
-    }
-
-    fn validate(&self) -> Result<(), Error> {
-        match self {
-            Reference::Step { target } => finite_all("reference.target", target.as_slice()),
-            Reference::Hybrid { a, b, c, w1, w2, tau } => {
-                finite_all("reference.a", a.as_slice())?;
-                finite_all("reference.b", b.as_slice())?;
-                finite_all("reference.c", c.as_slice())?;
-                non_negative("reference.w1", *w1)?;
-                non_negative("reference.w2", *w2)?;
-                positive("reference.tau", *tau)
-            }
-        }
-    }
-}
-
 /// White Gaussian sensor noise on all six measured components, clipped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorNoise {
@@ -139,36 +75,6 @@ impl SensorNoise {
     #[inline]
     pub fn draw(&self, rng: &mut Rng) -> State {
         State::from_fn(|_, _| (self.sigma * rng.normal()).clamp(-self.clip, self.clip))
-    }
-}
-
-/// External disturbance Ψ(t) = a·sin(ω t) + b·1(t ≥ t_b), rad/s² (Case 3).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Disturbance {
-    /// Sine amplitude per channel, rad/s².
-    pub a: Vec3,
-    /// Sine frequency, rad/s.
-    pub omega: f64,
-    /// Step amplitude per channel, rad/s².
-    pub b: Vec3,
-    /// Step time, s.
-    pub t_b: f64,
-}
-
-impl Disturbance {
-    /// Case 3: a = (0.5, 0.5, 0.3), ω = π, b = (0.3, 0.3, 0.2) from 5 s.
-    pub const CASE3: Disturbance = Disturbance {
-        a: Vec3::new(0.5, 0.5, 0.3),
-        omega: core::f64::consts::PI,
-        b: Vec3::new(0.3, 0.3, 0.2),
-        t_b: 5.0,
-    };
-
-    /// Ψ(t).
-    #[inline]
-    pub fn at(&self, t: f64) -> Vec3 {
-        let step = if t >= self.t_b { self.b } else { Vec3::zeros() };
-        self.a * libm::sin(self.omega * t) + step
     }
 }
 
@@ -233,15 +139,15 @@ pub struct RotorFault {
 
 /// One simulated situation: reference, noise, disturbance, plant mismatch.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Scenario {
-    /// Which named case this was built as (reports and logs use its name).
-    pub kind: ScenarioKind,
+pub struct Scenario<'a> {
+    /// Its name in reports and logs (a paper case's: [`ScenarioKind::name`]).
+    pub name: &'a str,
     /// The attitude reference.
-    pub reference: Reference,
+    pub reference: Reference<'a>,
     /// Sensor noise, if any.
     pub noise: Option<SensorNoise>,
-    /// External disturbance Ψ(t), if any.
-    pub disturbance: Option<Disturbance>,
+    /// External disturbance ℜ(t) ([`Disturbance::NONE`]: none).
+    pub disturbance: Disturbance<'a>,
     /// The plant's inertia diagonal is this multiple of nominal (the
     /// controller keeps the nominal tensor). 1.0 = no mismatch.
     pub plant_inertia_scale: f64,
@@ -258,14 +164,14 @@ fn deg(r: f64, p: f64, y: f64) -> Vec3 {
     Vec3::new(r, p, y) * (core::f64::consts::PI / 180.0)
 }
 
-impl Scenario {
+impl Scenario<'static> {
     /// The named case.
-    pub fn new(kind: ScenarioKind) -> Scenario {
+    pub fn new(kind: ScenarioKind) -> Scenario<'static> {
         let step = Scenario {
-            kind,
+            name: kind.name(),
             reference: Reference::Step { target: deg(3.0, 1.0, 2.0) },
             noise: None,
-            disturbance: None,
+            disturbance: Disturbance::NONE,
             plant_inertia_scale: 1.0,
             x0: State::zeros(),
             sensor_fault: None,
@@ -274,9 +180,7 @@ impl Scenario {
         match kind {
             ScenarioKind::Step => step,
             ScenarioKind::Noise => Scenario { noise: Some(SensorNoise::CASE2), ..step },
-            ScenarioKind::Disturbance => {
-                Scenario { disturbance: Some(Disturbance::CASE3), plant_inertia_scale: 1.1, ..step }
-            }
+            ScenarioKind::Disturbance => Scenario { disturbance: Psi::CASE3.into(), plant_inertia_scale: 1.1, ..step },
             ScenarioKind::Tracking => Scenario {
                 reference: Reference::Hybrid {
                     a: deg(3.0, 1.0, 2.0),
@@ -292,18 +196,42 @@ impl Scenario {
     }
 
     /// The case of a name (`"step"`, `"noise"`, `"disturbance"`, `"tracking"`).
-    pub fn by_name(name: &str) -> Option<Scenario> {
+    pub fn by_name(name: &str) -> Option<Scenario<'static>> {
         ScenarioKind::from_name(name).map(Scenario::new)
     }
+}
 
+impl<'a> Scenario<'a> {
     /// ℜ(t) as the plant sees it from outside (modelling error comes from the
     /// inertia mismatch, inside the plant).
     #[inline]
     pub fn disturbance_at(&self, t: f64) -> Vec3 {
-        match &self.disturbance {
-            Some(d) => d.at(t),
-            None => Vec3::zeros(),
+        self.disturbance.at(t)
+    }
+
+    /// The tables fit a run of `config`: the step they were made for is the
+    /// run's dt and they hold one entry per control step.
+    pub fn validate_for(&self, config: &SimConfig) -> Result<(), Error> {
+        let n = config.steps();
+        if let Reference::Table(t) = &self.reference {
+            if t.dt != config.dt {
+                return Err(Error::invalid("reference.dt", "the run's dt (the table's grid)", t.dt));
+            }
+            if t.samples.len() != n {
+                return Err(Error::Shape { arg: "reference", expected: n, got: t.samples.len() });
+            }
         }
+        for p in self.disturbance.parts() {
+            if let DisturbancePart::Table(t) = p {
+                if t.dt != config.dt {
+                    return Err(Error::invalid("disturbance.dt", "the run's dt (the table's grid)", t.dt));
+                }
+                if t.stages.len() != n {
+                    return Err(Error::Shape { arg: "disturbance", expected: n, got: t.stages.len() });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Every field finite and in range.
@@ -313,12 +241,7 @@ impl Scenario {
             non_negative("noise.sigma", n.sigma)?;
             non_negative("noise.clip", n.clip)?;
         }
-        if let Some(d) = &self.disturbance {
-            finite_all("disturbance.a", d.a.as_slice())?;
-            finite_all("disturbance.b", d.b.as_slice())?;
-            non_negative("disturbance.omega", d.omega)?;
-            crate::error::finite("disturbance.t_b", d.t_b)?;
-        }
+        self.disturbance.validate()?;
         positive("plant_inertia_scale", self.plant_inertia_scale)?;
         if let Some(f) = &self.sensor_fault {
             if let SensorFaultKind::Nan { component } = f.kind {

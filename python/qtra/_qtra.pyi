@@ -26,7 +26,12 @@ __all__ = [
     "TuneResult",
     "TuningProblem",
     "__version__",
+    "_check_shape",
     "_guarded_panic",
+    "_hermite",
+    "_paper_spec",
+    "_sample_scenario",
+    "_spline",
     "allocate",
     "default_gains",
     "effectiveness",
@@ -139,7 +144,7 @@ class BatchResult:
 
 def simulate(
     controller: str | object,
-    scenario: str,
+    scenario: str | object,
     plant: str,
     dt: float,
     duration: float,
@@ -154,7 +159,7 @@ def simulate(
 ) -> SimResult: ...
 def simulate_many(
     controller: str,
-    scenario: str,
+    scenario: str | object,
     plant: str,
     dt: float,
     duration: float,
@@ -347,7 +352,7 @@ class TuningProblem:
     def __new__(
         cls,
         controller: str,
-        scenarios: Sequence[str],
+        scenarios: Sequence[str | object],
         *,
         plant: str = "nominal",
         aircraft: Aircraft | None = None,
@@ -379,8 +384,19 @@ class TuningProblem:
         chunk_size: int | None = None,
     ) -> npt.NDArray[np.float64]: ...
     def gains(self, x: npt.ArrayLike) -> dict[str, npt.NDArray[np.float64]]: ...
-    def __getnewargs_ex__(self) -> tuple[tuple[str, list[str]], dict[str, object]]: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[str, list[object]], dict[str, object]]: ...
 
 def _guarded_panic() -> NoReturn:
     """Panics inside the binding's guard: the test suite's check that a bug
     reaches Python as ``RuntimeError``. Never returns."""
+
+# qtra.Scenario's native half (python/qtra/scenario.py is the typed front).
+def _check_shape(what: str, spec: Any) -> None: ...
+def _sample_scenario(spec: Any, seed: int) -> dict[str, Any]: ...
+def _paper_spec(name: str) -> dict[str, Any]: ...
+def _spline(
+    arg: str, t: npt.ArrayLike, y: npt.ArrayLike, at: npt.ArrayLike
+) -> tuple[list[list[float]], list[list[float]], list[list[float]]]: ...
+def _hermite(
+    arg: str, t: npt.ArrayLike, y: npt.ArrayLike, yd: npt.ArrayLike, ydd: npt.ArrayLike, at: npt.ArrayLike
+) -> tuple[list[list[float]], list[list[float]], list[list[float]]]: ...

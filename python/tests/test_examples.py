@@ -31,6 +31,8 @@ EXAMPLE_OUTPUTS = {
     "tune_with_cma.py": [],
     "own_controller.py": ["own_controller.png"],
     "ray_campaign.py": [],
+    "own_aircraft_gust.py": ["own_aircraft_gust.png"],
+    "chirp_from_samples.py": ["chirp_from_samples.png"],
 }
 
 

@@ -5,7 +5,7 @@
 //! controller is the controller its name says.
 
 use crate::params::Params;
-use crate::scenario::Disturbance;
+use crate::scenario::Psi;
 use crate::Vec3;
 
 /// What an analysis assumes of the plant, per channel (roll, pitch, yaw).
@@ -28,7 +28,7 @@ impl Assumptions {
     /// re-converge — its analysis holds between the step and after it, not
     /// across it.
     pub fn paper_cases(params: &Params) -> Assumptions {
-        let psi = Disturbance::CASE3;
+        let psi = Psi::CASE3;
         let i = params.inertia;
         let accel = Vec3::new(params.u_max[0] / i.ixx, params.u_max[1] / i.iyy, params.u_max[2] / i.izz);
         let mismatch = 1.0 - 1.0 / 1.1;

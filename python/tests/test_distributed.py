@@ -149,6 +149,14 @@ def test_tune_on_ray_equals_the_local_run(cluster):
     assert qtra.tune(problem, executor="ray", chunk_size=2, **kw) == qtra.tune(problem, **kw)
 
 
+def test_tune_by_name_rebuilds_the_cost_of_the_scenarios_given():
+    kw = dict(particles=6, communities=2, iterations=2, seed=3)
+    with cf.ThreadPoolExecutor(2) as pool:
+        there = qtra.tune("smc_sat", ("noise", "step"), executor=pool, chunk_size=4, **kw)
+    assert there == qtra.tune("smc_sat", ("noise", "step"), **kw)
+    assert there != qtra.tune("smc_sat", ("step",), **kw)  # the scenarios matter: the test can fail
+
+
 def test_evaluate_on_ray_equals_the_local_costs(cluster):
     problem = qtra.TuningProblem("smc_sat", ("step",))
     lo, hi = problem.bounds

@@ -72,6 +72,8 @@ pub fn tune<'py>(
     chunk_size: Option<&Bound<'py, PyAny>>,
 ) -> Result<TuneResult, Error> {
     guard(|| {
+        // As given: the workers of an executor rebuild the cost from it.
+        let scenarios_arg = scenarios;
         // A TuningProblem brings its own controller, scenarios and plant; a
         // name flies the nominal plant on `scenarios` (default: step).
         let problem = controller.cast::<TuningProblem>().ok().map(|p| p.get());
@@ -163,10 +165,12 @@ pub fn tune<'py>(
                         // constructor's arguments) and rebuild the same cost.
                         let problem_obj = match problem {
                             Some(_) => controller.clone(),
-                            None => {
-                                let names: Vec<&str> = scenarios.iter().map(|k| k.name()).collect();
-                                py.get_type::<TuningProblem>().call1((kind.name(), PyTuple::new(py, names)?))?
-                            }
+                            // `TuningProblem(controller, scenarios)`, the cost a
+                            // name gets, from the scenarios as the caller gave them.
+                            None if scenarios_arg.is_none() => py
+                                .get_type::<TuningProblem>()
+                                .call1((kind.name(), PyTuple::new(py, [ScenarioKind::Step.name()])?))?,
+                            None => py.get_type::<TuningProblem>().call1((kind.name(), scenarios_arg))?,
                         };
                         let chunk = chunk_size.cloned().unwrap_or_else(|| py.None().into_bound(py));
                         let evaluate = py.import("qtra.distributed")?.getattr("_points_evaluator")?.call1((

@@ -32,6 +32,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod cmaes;
 pub mod functions;
 pub mod mcbdcs;
 pub mod problem;
@@ -41,6 +42,7 @@ pub mod supervised;
 pub mod swarm;
 pub mod tuning;
 
+pub use cmaes::{Cmaes, CmaesSettings, Restarts};
 pub use mcbdcs::{Mcbdcs, McbdcsSettings};
 pub use problem::{Bounds, FnProblem, Problem};
 pub use pso::{Pso, PsoSettings};
@@ -48,7 +50,7 @@ pub use pso::{Pso, PsoSettings};
 pub use qtra_shipped as shipped;
 pub use qtra_shipped::shipped_gains;
 pub use solver::{Budget, Executor, Observer, OptResult, Progress, ProgressLine, Record, Solver, State, Termination};
-pub use swarm::Motion;
+pub use swarm::{Boundary, Motion};
 
 use qtra_core::Error;
 
@@ -59,6 +61,8 @@ pub enum Method {
     Mcbdcs(McbdcsSettings),
     /// Global-best PSO.
     Pso(PsoSettings),
+    /// CMA-ES with restarts (IPOP by default).
+    Cmaes(CmaesSettings),
 }
 
 impl Default for Method {
@@ -74,7 +78,10 @@ impl Method {
         match name {
             "mcbdcs" => Ok(Method::Mcbdcs(McbdcsSettings::default())),
             "pso" => Ok(Method::Pso(PsoSettings::default())),
-            _ => Err(Error::UnknownName { arg: "method", expected: "mcbdcs, pso" }),
+            "pso-absorb" => Ok(Method::Pso(PsoSettings { boundary: Boundary::Absorb, ..PsoSettings::default() })),
+            "cmaes" | "ipop-cmaes" => Ok(Method::Cmaes(CmaesSettings::default())),
+            "bipop-cmaes" => Ok(Method::Cmaes(CmaesSettings { restarts: Restarts::Bipop, ..CmaesSettings::default() })),
+            _ => Err(Error::UnknownName { arg: "method", expected: "mcbdcs, pso, pso-absorb, cmaes, bipop-cmaes" }),
         }
     }
 
@@ -82,7 +89,10 @@ impl Method {
     pub fn name(&self) -> &'static str {
         match self {
             Method::Mcbdcs(_) => "mcbdcs",
+            Method::Pso(s) if s.boundary == Boundary::Absorb => "pso-absorb",
             Method::Pso(_) => "pso",
+            Method::Cmaes(s) if s.restarts == Restarts::Bipop => "bipop-cmaes",
+            Method::Cmaes(_) => "cmaes",
         }
     }
 
@@ -91,6 +101,8 @@ impl Method {
         match self {
             Method::Mcbdcs(s) => s.particles,
             Method::Pso(s) => s.particles,
+            // λ of the first run (later runs may differ); 0: the default for the dimension.
+            Method::Cmaes(s) => s.population.unwrap_or(0),
         }
     }
 }
@@ -127,5 +139,8 @@ pub fn minimize_observed<'a, P: Problem + ?Sized>(
             go(Executor::new(problem, Mcbdcs::new(s)).budget(budget).seed(seed).threads(threads), observers)
         }
         Method::Pso(s) => go(Executor::new(problem, Pso::new(s)).budget(budget).seed(seed).threads(threads), observers),
+        Method::Cmaes(s) => {
+            go(Executor::new(problem, Cmaes::new(s)).budget(budget).seed(seed).threads(threads), observers)
+        }
     }
 }

@@ -82,9 +82,10 @@ use qtra_core::rng::Rng;
 use qtra_core::Error;
 use rayon::prelude::*;
 
+use crate::cmaes::{CmaesSettings, Run};
 use crate::problem::{better, Bounds, Problem};
 use crate::solver::{Solver, State};
-use crate::swarm::{Motion, Swarm};
+use crate::swarm::{Boundary, Motion, Swarm};
 
 /// Settings of [`Mcbdcs`], with the defaults of the module docs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -118,6 +119,13 @@ pub struct McbdcsSettings {
     /// Abandoned communities are re-seeded (`false`: they only change
     /// class; default `true`).
     pub reseed: bool,
+    /// Share of the evaluations spent so far that the elite local search
+    /// always gets, in [0, 1) (default 0.3; 0: the swarm alone, the
+    /// M-CBDCS of before issue 16).
+    pub local_search: f64,
+    /// Share it may take while the swarm's last window did not better the
+    /// global best, in [local_search, 1) (default 0.9).
+    pub local_search_max: f64,
 }
 
 impl Default for McbdcsSettings {
@@ -135,6 +143,8 @@ impl Default for McbdcsSettings {
             vmax_fraction: 0.5,
             elite: true,
             reseed: true,
+            local_search: 0.3,
+            local_search_max: 0.9,
         }
     }
 }
@@ -168,6 +178,14 @@ impl McbdcsSettings {
         qtra_core::error::finite("w_end", self.w_end)?;
         qtra_core::error::non_negative("c1", self.c1)?;
         qtra_core::error::non_negative("c2", self.c2)?;
+        let ls = self.local_search;
+        if !(ls.is_finite() && (0.0..1.0).contains(&ls)) {
+            return Err(Error::invalid("local_search", "in [0, 1)", ls));
+        }
+        let lm = self.local_search_max;
+        if !(lm.is_finite() && lm >= ls && lm < 1.0) {
+            return Err(Error::invalid("local_search_max", "in [local_search, 1)", lm));
+        }
         qtra_core::error::positive("vmax_fraction", self.vmax_fraction)
     }
 
@@ -224,7 +242,8 @@ impl Community {
             if self.fresh {
                 self.fresh = false;
             } else {
-                let m = Motion { w: wt, c1: s.c1, c2: s.c2, vmax_fraction: s.vmax_fraction };
+                let m =
+                    Motion { w: wt, c1: s.c1, c2: s.c2, vmax_fraction: s.vmax_fraction, boundary: Boundary::Absorb };
                 let l = self.swarm.best_x().to_vec();
                 let g = match &self.elite {
                     Some((x, f)) if s.elite && better(*f, self.swarm.best_f()) => x.clone(),
@@ -265,12 +284,29 @@ pub struct Mcbdcs {
     settings: McbdcsSettings,
     communities: Vec<Community>,
     coordinator: Rng,
+    /// The elite local search: its CMA-ES run, its stream, what it spent,
+    /// and how many runs it finished (run r has λ = 2^r λ_def, IPOP's rule).
+    ls: Option<Run>,
+    ls_rng: Rng,
+    ls_spent: usize,
+    ls_runs: u32,
+    /// The last swarm window did not better the global best.
+    swarm_stalled: bool,
 }
 
 impl Mcbdcs {
     /// An M-CBDCS with `settings` (checked in [`Solver::init`]).
     pub fn new(settings: McbdcsSettings) -> Self {
-        Mcbdcs { settings, communities: Vec::new(), coordinator: Rng::new(0) }
+        Mcbdcs {
+            settings,
+            communities: Vec::new(),
+            coordinator: Rng::new(0),
+            ls: None,
+            ls_rng: Rng::new(0),
+            ls_spent: 0,
+            ls_runs: 0,
+            swarm_stalled: false,
+        }
     }
 
     /// The class of each community (after `init`).
@@ -386,6 +422,69 @@ impl Mcbdcs {
     }
 }
 
+impl Mcbdcs {
+    /// The local search runs while it is behind its share of the
+    /// evaluations spent: `local_search`, or `local_search_max` after a swarm
+    /// window that did not better the global best.
+    fn local_search_due(&self, state: &State) -> bool {
+        let s = &self.settings;
+        let share = if self.swarm_stalled { s.local_search_max } else { s.local_search };
+        // No elite yet (nothing finite seen): nothing to search around.
+        s.local_search > 0.0 && !state.best_x.is_empty() && (self.ls_spent as f64) < share * state.evaluations as f64
+    }
+
+    /// Step 5's third drive, elite → MC: up to K generations of a CMA-ES
+    /// local search around the elite (each generation one iteration and one
+    /// `bulk_cost`), its best handed to the best MC as a personal best.
+    fn local_search<P: Problem + ?Sized>(&mut self, problem: &P, state: &mut State) {
+        let bounds = problem.bounds();
+        let n = bounds.dim();
+        if self.ls.is_none() {
+            // Centred on the elite (unit-cube coordinates), CMA-ES's own σ₀ = 0.3 and λ doubled per run.
+            let (lo, hi) = (bounds.lo(), bounds.hi());
+            let mean = nalgebra::DVector::from_iterator(
+                n,
+                (0..n).map(|i| if hi[i] > lo[i] { (state.best_x[i] - lo[i]) / (hi[i] - lo[i]) } else { 0.5 }),
+            );
+            let lambda = CmaesSettings::default_population(n) << self.ls_runs.min(20);
+            self.ls = Some(Run::new(n, lambda, mean, CmaesSettings::default().sigma0, 0));
+        }
+        let run = self.ls.as_mut().expect("started above");
+        let k = self.settings.sync_interval.min(state.remaining_iterations()).max(1);
+        let mut ended = false;
+        for _ in 0..k {
+            if state.remaining_evaluations() == 0 {
+                break;
+            }
+            let spent = run.generation(problem, &mut self.ls_rng, state);
+            self.ls_spent += spent;
+            state.end_iteration(spent, state.best_f);
+            if spent < run.lambda() || run.end(&CmaesSettings::default()).is_some() {
+                ended = true;
+                break;
+            }
+        }
+        // Hand the result to the best MC: it replaces that community's worst personal best.
+        if let Some((x, f)) = run.best.clone() {
+            if let Some(c) = self
+                .communities
+                .iter_mut()
+                .filter(|c| c.class == Class::Model)
+                .min_by(|a, b| rank(a).total_cmp(&rank(b)))
+            {
+                if better(f, c.swarm.best_f()) {
+                    c.swarm.inject(&x, f);
+                }
+            }
+        }
+        if ended {
+            self.ls_runs += 1;
+            self.ls = None;
+        }
+        self.share_exemplars();
+    }
+}
+
 fn rank(c: &Community) -> f64 {
     crate::problem::rank_key(c.swarm.best_f())
 }
@@ -407,6 +506,11 @@ impl Solver for Mcbdcs {
         let q = s.communities;
         let seed = state.seed();
         self.coordinator = Rng::stream(seed, q as u64);
+        self.ls_rng = Rng::stream(seed, q as u64 + 1);
+        self.ls = None;
+        self.ls_spent = 0;
+        self.ls_runs = 0;
+        self.swarm_stalled = false;
         // Step 2: int(n/q) each, the remainder to distinct random communities.
         let mut sizes = vec![s.particles / q; q];
         let mut order: Vec<usize> = (0..q).collect();
@@ -446,6 +550,10 @@ impl Solver for Mcbdcs {
     }
 
     fn next_iter<P: Problem + ?Sized>(&mut self, problem: &P, state: &mut State) {
+        if self.local_search_due(state) {
+            self.local_search(problem, state);
+            return;
+        }
         let n = self.settings.particles;
         let remaining = state.remaining_evaluations();
         // The window: K iterations, fewer if the budget ends inside it.
@@ -453,6 +561,7 @@ impl Solver for Mcbdcs {
         let windows = self.window(problem, k, remaining, state);
         // Step 6 and the history: the running best over all communities.
         let mut best = state.best_f;
+        let before = state.best_f;
         for j in 0..k {
             let evals: usize = windows.iter().map(|w| w.evals[j]).sum();
             for w in &windows {
@@ -470,6 +579,7 @@ impl Solver for Mcbdcs {
             }
         }
         debug_assert!(state.best_f.to_bits() == best.to_bits() || !best.is_finite());
+        self.swarm_stalled = !better(state.best_f, before);
         // Step 5's MC → CC drive for the next window.
         self.share_exemplars();
     }

@@ -1,6 +1,23 @@
 //! The baseline: a single-swarm, global-best particle swarm (Kennedy &
-//! Eberhart 1995) with the constriction-equivalent constants of Clerc &
-//! Kennedy (2002): w = 0.729, c1 = c2 = 1.494, 40 particles.
+//! Eberhart 1995) as the literature standardised it, the one a control
+//! engineer would pick:
+//!
+//! - w = 0.729, c1 = c2 = 1.494: the inertia-weight equivalents of Clerc &
+//!   Kennedy's constriction χ = 0.7298 with φ = 4.1 (IEEE TEC 2002; χ·2.05 =
+//!   1.496), the constants of Eberhart & Shi (CEC 2000) and of most
+//!   packages; 40 particles;
+//! - v_max = the box width (`vmax_fraction` 1): Eberhart & Shi (2000) found
+//!   constriction best with V_max = X_max;
+//! - boundaries: "let particles fly" (Bratton & Kennedy, IEEE SIS 2007,
+//!   "Defining a standard for particle swarm optimization"): a particle
+//!   outside the box moves on unhindered but is not evaluated, so it spends
+//!   no evaluation and cannot become a personal best;
+//! - initial positions uniform in the box, velocities (u − x)/2 with u
+//!   another uniform point (SPSO 2007/2011).
+//!
+//! `boundary: Absorb` (clamp onto the bound, zero the velocity component)
+//! is the project's earlier baseline, kept for comparison; measured worse
+//! (`qtra-tune compare`, docs/optimizers.md).
 //!
 //! Every particle is attracted to its personal best and to the best personal
 //! best of the whole swarm (the update of [`crate::swarm`]), updated
@@ -16,7 +33,7 @@ use qtra_core::Error;
 
 use crate::problem::Problem;
 use crate::solver::{Solver, State};
-use crate::swarm::{Motion, Swarm};
+use crate::swarm::{Boundary, Motion, Swarm};
 
 /// Settings of [`Pso`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,14 +46,16 @@ pub struct PsoSettings {
     pub c1: f64,
     /// Social coefficient c2 (default 1.494).
     pub c2: f64,
-    /// v_max as a fraction of the box width (default 1: only the box itself
-    /// limits steps, the usual choice with constriction constants).
+    /// v_max as a fraction of the box width (default 1: V_max = X_max,
+    /// Eberhart & Shi 2000).
     pub vmax_fraction: f64,
+    /// Boundary handling (default [`Boundary::Fly`], Bratton & Kennedy 2007).
+    pub boundary: Boundary,
 }
 
 impl Default for PsoSettings {
     fn default() -> Self {
-        PsoSettings { particles: 40, w: 0.729, c1: 1.494, c2: 1.494, vmax_fraction: 1.0 }
+        PsoSettings { particles: 40, w: 0.729, c1: 1.494, c2: 1.494, vmax_fraction: 1.0, boundary: Boundary::Fly }
     }
 }
 
@@ -59,12 +78,13 @@ pub struct Pso {
     settings: PsoSettings,
     swarm: Option<Swarm>,
     rng: Rng,
+    batch: Vec<Vec<f64>>,
 }
 
 impl Pso {
     /// A PSO with `settings` (checked in [`Solver::init`]).
     pub fn new(settings: PsoSettings) -> Self {
-        Pso { settings, swarm: None, rng: Rng::new(0) }
+        Pso { settings, swarm: None, rng: Rng::new(0), batch: Vec::new() }
     }
 }
 
@@ -92,13 +112,16 @@ impl Solver for Pso {
 
     fn next_iter<P: Problem + ?Sized>(&mut self, problem: &P, state: &mut State) {
         let s = &self.settings;
-        let m = Motion { w: s.w, c1: s.c1, c2: s.c2, vmax_fraction: s.vmax_fraction };
+        let m = Motion { w: s.w, c1: s.c1, c2: s.c2, vmax_fraction: s.vmax_fraction, boundary: s.boundary };
         let swarm = self.swarm.as_mut().expect("init ran");
         let g = swarm.best_x().to_vec();
         for i in 0..swarm.len() {
             swarm.move_particle(i, &m, problem.bounds(), &mut self.rng, |d, _| g[d]);
         }
-        let n = swarm.evaluate(problem, state.remaining_evaluations());
+        let n = match s.boundary {
+            Boundary::Absorb => swarm.evaluate(problem, state.remaining_evaluations()),
+            Boundary::Fly => swarm.evaluate_feasible(problem, state.remaining_evaluations(), &mut self.batch),
+        };
         state.offer(swarm.best_x(), swarm.best_f());
         state.end_iteration(n, state.best_f);
     }

@@ -6,8 +6,14 @@
 //! ```text
 //! v_d ← w·v_d + c1·r1·(p_d − x_d) + c2·r2·(g_d − x_d),   r1, r2 ~ U[0, 1)
 //! v_d ← clamp(v_d, −v_max,d, v_max,d),   v_max,d = vmax_fraction·(hi_d − lo_d)
-//! x_d ← x_d + v_d;  outside [lo_d, hi_d]: x_d clamped to the bound, v_d ← 0
+//! x_d ← x_d + v_d;  outside [lo_d, hi_d]: x_d clamped to the bound, v_d ← 0   (Boundary::Absorb)
+//! x_d ← x_d + v_d;  left outside, not evaluated until it flies back     (Boundary::Fly)
 //! ```
+//!
+//! `Fly` is Bratton & Kennedy's "let particles fly" (IEEE SIS 2007,
+//! "Defining a standard for particle swarm optimization", §III.E): an
+//! infeasible particle costs no evaluation and cannot update its personal
+//! best, so the swarm's attractors stay feasible and pull it back.
 //!
 //! p is the particle's personal best, g its social attractor (the swarm best
 //! for PSO, the community best or an MC exemplar for M-CBDCS). Initial
@@ -17,7 +23,16 @@
 
 use qtra_core::rng::Rng;
 
-use crate::problem::{better, Bounds, Problem};
+use crate::problem::{better, rank_key, Bounds, Problem};
+
+/// What happens to a particle that leaves the box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Boundary {
+    /// Clamped onto the bound with its velocity component zeroed.
+    Absorb,
+    /// Left to fly; not evaluated while outside (Bratton & Kennedy 2007).
+    Fly,
+}
 
 /// The parameters of the particle update.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +45,8 @@ pub struct Motion {
     pub c2: f64,
     /// v_max as a fraction of the box width.
     pub vmax_fraction: f64,
+    /// Boundary handling.
+    pub boundary: Boundary,
 }
 
 /// A set of particles with personal bests and their best.
@@ -93,6 +110,52 @@ impl Swarm {
         count
     }
 
+    /// Evaluates, with one `bulk_cost`, the particles inside `bounds` (the
+    /// first `max` of them in index order) and updates the bests; the others
+    /// keep their personal bests. Returns the number evaluated.
+    pub fn evaluate_feasible<P: Problem + ?Sized>(
+        &mut self,
+        problem: &P,
+        max: usize,
+        batch: &mut Vec<Vec<f64>>,
+    ) -> usize {
+        let bounds = problem.bounds();
+        let idx: Vec<usize> = (0..self.len()).filter(|&i| bounds.contains(&self.x[i])).take(max).collect();
+        batch.resize_with(idx.len(), Vec::new);
+        for (b, &i) in batch.iter_mut().zip(&idx) {
+            b.clear();
+            b.extend_from_slice(&self.x[i]);
+        }
+        problem.bulk_cost(&batch[..], &mut self.cost[..idx.len()]);
+        for (j, &i) in idx.iter().enumerate() {
+            let f = self.cost[j];
+            if better(f, self.pf[i]) {
+                self.pf[i] = f;
+                self.p[i].copy_from_slice(&self.x[i]);
+            }
+        }
+        for i in 0..self.len() {
+            if better(self.pf[i], self.best_f()) {
+                self.best = Some(i);
+            }
+        }
+        idx.len()
+    }
+
+    /// Makes `(x, f)` the personal best of the particle with the worst one
+    /// (a point found elsewhere, by the local search of M-CBDCS).
+    pub fn inject(&mut self, x: &[f64], f: f64) {
+        let worst = (0..self.len()).max_by(|&a, &b| rank_key(self.pf[a]).total_cmp(&rank_key(self.pf[b]))).unwrap_or(0);
+        self.p[worst].copy_from_slice(x);
+        self.pf[worst] = f;
+        self.best = None;
+        for i in 0..self.len() {
+            if better(self.pf[i], self.best_f()) {
+                self.best = Some(i);
+            }
+        }
+    }
+
     /// Moves particle `i` once. `social(d, rng)` gives the social attractor's
     /// coordinate d (it may draw from `rng`, e.g. to pick an exemplar).
     pub fn move_particle(
@@ -112,7 +175,10 @@ impl Swarm {
             let vmax = m.vmax_fraction * (hi[d] - lo[d]);
             let v = (m.w * self.v[i][d] + m.c1 * r1 * (self.p[i][d] - x) + m.c2 * r2 * (g - x)).clamp(-vmax, vmax);
             let nx = x + v;
-            if nx < lo[d] {
+            if m.boundary == Boundary::Fly {
+                self.x[i][d] = nx;
+                self.v[i][d] = v;
+            } else if nx < lo[d] {
                 self.x[i][d] = lo[d];
                 self.v[i][d] = 0.0;
             } else if nx > hi[d] {

@@ -11,6 +11,7 @@ use qtra_tune::{
     minimize, Bounds, Budget, Executor, FnProblem, Mcbdcs, McbdcsSettings, Method, Observer, OptResult, Problem,
     Progress, Pso, PsoSettings, Solver, State, Termination,
 };
+use qtra_tune::{Boundary, CmaesSettings, Restarts};
 
 fn bits(r: &OptResult) -> (Vec<u64>, u64, Vec<u64>, usize) {
     (
@@ -25,12 +26,18 @@ fn on_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
     rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
 }
 
-fn methods() -> [Method; 3] {
+fn methods() -> [Method; 8] {
     [
         Method::Mcbdcs(McbdcsSettings::default()),
         // Uneven communities: 40 = 6·6 + 4 dealt at random.
         Method::Mcbdcs(McbdcsSettings { communities: 6, sync_interval: 3, ..McbdcsSettings::default() }),
+        // The swarm alone (the M-CBDCS of before the local search).
+        Method::Mcbdcs(McbdcsSettings { local_search: 0.0, local_search_max: 0.0, ..McbdcsSettings::default() }),
         Method::Pso(PsoSettings::default()),
+        Method::Pso(PsoSettings { boundary: Boundary::Absorb, ..PsoSettings::default() }),
+        Method::Cmaes(CmaesSettings::default()),
+        Method::Cmaes(CmaesSettings { restarts: Restarts::Bipop, ..CmaesSettings::default() }),
+        Method::Cmaes(CmaesSettings { restarts: Restarts::None, population: Some(6), ..CmaesSettings::default() }),
     ]
 }
 
@@ -95,13 +102,27 @@ fn iteration_budget_and_history_agree() {
         // An iteration budget alone (the Python `tune(iterations=…)` form).
         let alone = Budget { iterations: 23, ..Budget::evaluations(usize::MAX) };
         let r = minimize(&p, method, alone, 3, None).unwrap();
-        assert_eq!((r.iterations, r.evaluations), (23, 23 * 40), "{}", method.name());
+        assert_eq!(r.iterations, 23, "{}", method.name());
+        // A swarm iteration moves all 40 particles; M-CBDCS's local-search
+        // iterations are CMA-ES generations of λ = 8 (4-D) or more.
+        let per_iteration_40 = match method {
+            Method::Mcbdcs(s) => s.local_search == 0.0,
+            Method::Pso(s) => s.boundary == Boundary::Absorb,
+            _ => false,
+        };
+        if per_iteration_40 {
+            assert_eq!(r.evaluations, 23 * 40, "{}", method.name());
+        }
         let budget = Budget { iterations: 23, ..Budget::evaluations(1_000_000) };
         let r = minimize(&p, method, budget, 3, None).unwrap();
         assert_eq!(r.iterations, 23, "{}", method.name());
         assert_eq!(r.history.len(), 23);
         assert_eq!(r.termination, Termination::Iterations);
-        assert_eq!(r.evaluations, 23 * 40);
+        assert_eq!(r.evaluations, r.history.last().unwrap().evaluations);
+        assert!(r.history.windows(2).all(|w| w[1].evaluations >= w[0].evaluations));
+        if per_iteration_40 {
+            assert_eq!(r.evaluations, 23 * 40);
+        }
         // The history is the running best: never increasing, ending at the result.
         assert!(r.history.windows(2).all(|w| w[1].best <= w[0].best));
         assert_eq!(r.history.last().unwrap().best, r.fun);
@@ -235,7 +256,8 @@ impl Observer for StopAfter {
 fn observers_see_progress_and_can_stop_the_run() {
     let p = TestFunction::Rastrigin.problem(5).unwrap();
     let mut rec = Recorder::default();
-    let r = Executor::new(&p, Pso::default()).budget(Budget::evaluations(4000)).observe(&mut rec).run().unwrap();
+    let absorb = PsoSettings { boundary: Boundary::Absorb, ..PsoSettings::default() };
+    let r = Executor::new(&p, Pso::new(absorb)).budget(Budget::evaluations(4000)).observe(&mut rec).run().unwrap();
     assert_eq!(rec.seen.len(), 100, "iteration 0 and 99 more");
     assert!(rec.seen.windows(2).all(|w| w[1].evaluations > w[0].evaluations && w[1].best <= w[0].best));
     assert_eq!(rec.seen.last().unwrap().best, r.fun);
@@ -258,7 +280,10 @@ fn results_stay_inside_the_box() {
     for method in methods() {
         let r = minimize(&p, method, Budget::evaluations(2000), 1, None).unwrap();
         assert!(b.contains(&r.x));
-        assert!((r.x[0] - 1.0).abs() < 1e-9 && (r.x[1] - 2.0).abs() < 1e-9, "{:?}", r.x);
+        // Let-fly PSO evaluates feasible particles only, so it closes in on a
+        // corner from inside; the others evaluate points on the bound itself.
+        let tol = if method == Method::Pso(PsoSettings::default()) { 1e-4 } else { 1e-9 };
+        assert!((r.x[0] - 1.0).abs() < tol && (r.x[1] - 2.0).abs() < tol, "{}: {:?}", method.name(), r.x);
     }
     assert!(p.bounds().contains(&[0.0, 2.5]));
 }
@@ -273,13 +298,16 @@ fn one_community_with_the_baseline_constants_is_the_pso_baseline_bit_for_bit() {
         w_start: 0.729,
         w_end: 0.729,
         vmax_fraction: 1.0,
+        local_search: 0.0,
+        local_search_max: 0.0,
         ..McbdcsSettings::default()
     };
+    let absorb = PsoSettings { boundary: Boundary::Absorb, ..PsoSettings::default() };
     for f in [TestFunction::Rastrigin, TestFunction::Rosenbrock] {
         let p = f.problem(10).unwrap();
         for seed in 0..3 {
             let a = minimize(&p, Method::Mcbdcs(s), Budget::evaluations(4000), seed, None).unwrap();
-            let b = minimize(&p, Method::Pso(PsoSettings::default()), Budget::evaluations(4000), seed, None).unwrap();
+            let b = minimize(&p, Method::Pso(absorb), Budget::evaluations(4000), seed, None).unwrap();
             assert_eq!(bits(&a), bits(&b), "{} seed {seed}", f.name());
         }
     }

@@ -4,14 +4,15 @@
 //! qtra-tune tune    [--out crates/qtra-shipped/tuned.json] [--evals 2400] [--seed 0] [--threads N]
 //!                   [--controllers annsmc,cnnsmc,dipid,smc,smc_sat,stsmc] [--method mcbdcs]
 //! qtra-tune compare [--seeds 11] [--first-seed 0] [--evals 20000] [--dims 10,30]
-//!                   [--functions a,b] [--set key=value,...] [--verbose]
+//!                   [--functions a,b] [--set key=value,...] [--methods mcbdcs,pso,cmaes,bipop-cmaes]
+//!                   [--suite plain|shifted] [--verbose]
 //! qtra-tune speed   [--evals 400] [--repeats 3] [--controller smc_sat]
 //! qtra-tune eq28    [--evals 2400] [--seed 0]
 //! ```
 //!
 //! `tune` writes the shipped parameter sets with a progress line per
-//! controller on stderr; `compare` prints the M-CBDCS vs PSO table at equal
-//! budgets; `speed` measures closed-loop evaluations per second on 1 and 2
+//! controller on stderr; `compare` prints the table of medians of M-CBDCS, the standard PSO
+//! and restart CMA-ES at equal budgets; `speed` measures closed-loop evaluations per second on 1 and 2
 //! threads and the parallel efficiency; `eq28` fits ANNSMC's networks to
 //! eq (28) on samples from closed-loop runs of the shipped ANNSMC and
 //! reports the fitness and the closed-loop cost before and after.
@@ -30,7 +31,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use clap::{Args, Parser, Subcommand};
 use qtra_core::controller::{AnyGains, ControllerKind, ParamSet};
 use qtra_core::scenario::ScenarioKind;
-use qtra_tune::functions::TestFunction;
+use qtra_tune::functions::{ShiftedRotated, TestFunction};
 use qtra_tune::shipped::{Entry, TunedFile};
 use qtra_tune::{minimize, supervised, tuning, Budget, McbdcsSettings, Method, Observer, Problem, ProgressLine};
 
@@ -48,7 +49,7 @@ struct Cli {
 enum Command {
     /// Tune every controller and write the shipped parameter sets.
     Tune(TuneArgs),
-    /// The M-CBDCS vs PSO table on the test functions at equal budgets.
+    /// Medians of M-CBDCS, PSO and CMA-ES on the test functions at equal budgets.
     Compare(CompareArgs),
     /// Closed-loop evaluations per second on 1 and 2 threads.
     Speed(SpeedArgs),
@@ -98,6 +99,12 @@ struct CompareArgs {
     /// M-CBDCS settings to override, as key=value, comma-separated.
     #[arg(long, value_delimiter = ',', value_parser = setting)]
     set: Vec<(String, f64)>,
+    /// Methods, comma-separated (mcbdcs, pso, cmaes, bipop-cmaes).
+    #[arg(long, value_delimiter = ',', value_parser = method_name, default_value = "mcbdcs,pso,cmaes,bipop-cmaes")]
+    methods: Vec<String>,
+    /// plain: the functions as they are; shifted: CEC-style shifted and rotated instances.
+    #[arg(long, value_parser = ["plain", "shifted"], default_value = "plain")]
+    suite: String,
     /// Print every seed's result on stderr.
     #[arg(long)]
     verbose: bool,
@@ -139,12 +146,16 @@ fn method(name: &str) -> std::result::Result<Method, String> {
     Method::from_name(name).map_err(|e| e.to_string())
 }
 
+fn method_name(name: &str) -> std::result::Result<String, String> {
+    method(name).map(|_| name.to_string())
+}
+
 fn test_function(name: &str) -> std::result::Result<TestFunction, String> {
     TestFunction::from_name(name).map_err(|e| e.to_string())
 }
 
 /// The McbdcsSettings fields `--set` may override.
-const SETTINGS: [&str; 12] = [
+const SETTINGS: [&str; 14] = [
     "particles",
     "communities",
     "sync_interval",
@@ -157,6 +168,8 @@ const SETTINGS: [&str; 12] = [
     "vmax_fraction",
     "elite",
     "reseed",
+    "local_search",
+    "local_search_max",
 ];
 
 fn setting(kv: &str) -> std::result::Result<(String, f64), String> {
@@ -182,6 +195,8 @@ fn apply(settings: &mut McbdcsSettings, key: &str, x: f64) {
         "vmax_fraction" => settings.vmax_fraction = x,
         "elite" => settings.elite = x != 0.0,
         "reseed" => settings.reseed = x != 0.0,
+        "local_search" => settings.local_search = x,
+        "local_search_max" => settings.local_search_max = x,
         _ => unreachable!("`setting` admits only the SETTINGS keys"),
     }
 }
@@ -197,36 +212,67 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn compare(a: &CompareArgs) -> Result<()> {
+    use rayon::prelude::*;
     let (seeds, first, evals) = (a.seeds, a.first_seed, a.evals);
     let mut settings = McbdcsSettings::default();
     for (k, x) in &a.set {
         apply(&mut settings, k, *x);
     }
-    println!("| function | dim | M-CBDCS median | PSO median | M-CBDCS best | PSO best | M-CBDCS ≤ PSO |");
-    println!("|---|---|---|---|---|---|---|");
+    let methods: Vec<(String, Method)> = a
+        .methods
+        .iter()
+        .map(|m| (m.clone(), if m == "mcbdcs" { Method::Mcbdcs(settings) } else { method(m).expect("parsed") }))
+        .collect();
+    let shifted = a.suite == "shifted";
+    let header: Vec<String> = methods.iter().map(|(n, _)| format!("{n} median")).collect();
+    println!("| function | dim | {} | M-CBDCS ≤ best other |", header.join(" | "));
+    println!("|---|---|{}---|", "---|".repeat(methods.len()));
     for &dim in &a.dims {
         for f in TestFunction::ALL.into_iter().filter(|f| a.functions.is_empty() || a.functions.contains(f)) {
-            let p = f.problem(dim)?;
-            let mut m = Vec::new();
-            let mut s = Vec::new();
-            for seed in first..first + seeds {
-                m.push(minimize(&p, Method::Mcbdcs(settings), Budget::evaluations(evals), seed, None)?.fun);
-                s.push(minimize(&p, Method::from_name("pso")?, Budget::evaluations(evals), seed, None)?.fun);
+            let mut medians = Vec::new();
+            for (name, m) in &methods {
+                // Seeds in parallel, each run on the calling worker: a run's result depends
+                // only on its seed, so the table is the same for any number of threads.
+                let runs: Vec<std::result::Result<f64, qtra_core::Error>> = (first..first + seeds)
+                    .into_par_iter()
+                    .map(|seed| {
+                        let b = Budget::evaluations(evals);
+                        if shifted {
+                            // The instance's own seed, apart from the optimizer's.
+                            let p = ShiftedRotated::new(f, dim, 1000 + seed)?;
+                            minimize(&p, *m, b, seed, None).map(|r| r.fun)
+                        } else {
+                            minimize(&f.problem(dim)?, *m, b, seed, None).map(|r| r.fun)
+                        }
+                    })
+                    .collect();
+                let mut v = runs.into_iter().collect::<std::result::Result<Vec<f64>, _>>()?;
+                if a.verbose {
+                    eprintln!("{} {dim} {name} {:?}", f.name(), v);
+                }
+                medians.push(median(&mut v));
             }
-            let (mm, sm) = (median(&mut m), median(&mut s));
-            if a.verbose {
-                eprintln!("{} mcbdcs {:?}\n{} pso {:?}", f.name(), m, f.name(), s);
-            }
-            println!(
-                "| {} | {dim} | {mm:.3e} | {sm:.3e} | {:.3e} | {:.3e} | {} |",
-                f.name(),
-                m[0],
-                s[0],
-                if mm <= sm { "yes" } else { "no" }
-            );
+            let ours = methods.iter().position(|(n, _)| n == "mcbdcs").map(|i| medians[i]);
+            let best_other = methods
+                .iter()
+                .zip(&medians)
+                .filter(|((n, _), _)| n != "mcbdcs")
+                .map(|(_, m)| *m)
+                .fold(f64::INFINITY, f64::min);
+            let verdict = match ours {
+                Some(o) if o <= best_other || (o <= 1e-8 && best_other <= 1e-8) => "yes",
+                Some(_) => "no",
+                None => "-",
+            };
+            let cells: Vec<String> = medians.iter().map(|m| format!("{m:.3e}")).collect();
+            println!("| {} | {dim} | {} | {verdict} |", f.name(), cells.join(" | "));
         }
     }
-    println!("\n{seeds} seeds ({first}..{}), {evals} evaluations each, 40 particles; M-CBDCS defaults, PSO w=0.729, c1=c2=1.494.", first + seeds);
+    println!(
+        "\n{} suite, {seeds} seeds ({first}..{}), {evals} evaluations each; ties: both ≤ 1e-8.",
+        if shifted { "shifted-rotated (instance seed 1000 + seed)" } else { "plain" },
+        first + seeds
+    );
     Ok(())
 }
 
@@ -250,7 +296,7 @@ fn tune_cmd(a: &TuneArgs, args: &[String]) -> Result<()> {
         particles: method.particles(),
         communities: match method {
             Method::Mcbdcs(s) => s.communities,
-            Method::Pso(_) => 1,
+            Method::Pso(_) | Method::Cmaes(_) => 1,
         },
         scenarios: ALL_SCENARIOS.iter().map(|s| s.name().to_string()).collect(),
         cost: "J = (1/S) sum_scenarios sum_channels [ITAE/|A| + 1e-3 chattering/u_max + saturation share], nominal plant, 10 s at 1 kHz, noise seed 0 (qtra_tune::tuning)".into(),

@@ -1,0 +1,612 @@
+//! CMA-ES with IPOP and BIPOP restarts: the baseline a control engineer
+//! would reach for when tuning gains (issue 16).
+//!
+//! The algorithm is Hansen's "The CMA Evolution Strategy: A Tutorial"
+//! (arXiv:1604.00772, 2016), Table 1 and Fig. 6 — (μ/μ_w, λ)-CMA-ES with
+//! positive recombination weights, cumulative step-size adaptation and the
+//! rank-one plus rank-μ covariance update — with its default constants:
+//!
+//! ```text
+//! λ = 4 + ⌊3 ln n⌋,  μ = ⌊λ/2⌋,  w_i ∝ ln((λ+1)/2) − ln i  (i ≤ μ, Σw = 1),  μ_eff = 1/Σw²
+//! c_σ = (μ_eff + 2)/(n + μ_eff + 5),  d_σ = 1 + 2 max(0, √((μ_eff−1)/(n+1)) − 1) + c_σ
+//! c_c = (4 + μ_eff/n)/(n + 4 + 2μ_eff/n),  c_1 = 2/((n+1.3)² + μ_eff)
+//! c_μ = min(1 − c_1, 2(μ_eff − 2 + 1/μ_eff)/((n+2)² + μ_eff))
+//! h_σ = [‖p_σ‖/√(1 − (1−c_σ)^{2(g+1)}) < (1.4 + 2/(n+1)) E‖N(0,I)‖]
+//! ```
+//!
+//! B and D (C = B D² Bᵀ) are refreshed from C every
+//! max(1, ⌊1/(10 n (c_1 + c_μ))⌋) generations (the tutorial's lazy update).
+//!
+//! **Coordinates and bounds.** The search runs in the unit cube
+//! u = (x − lo)/(hi − lo), so that one σ fits every parameter whatever its
+//! unit; each run starts from a mean drawn uniformly in the box with
+//! σ₀ = 0.3 (the tutorial's advice for an optimum expected in [a, b]ⁿ:
+//! x₀ uniform in [a, b]ⁿ, σ₀ = 0.3(b − a), Appendix A). A sample outside the
+//! box is *repaired* by projection onto it — the repaired point is what is
+//! evaluated and what may become the best — and *ranked* with the penalty
+//! `spread · ‖u − repair(u)‖² / σ²`, where `spread` is the range of the
+//! generation's finite costs: a sample one σ outside ranks about as badly as
+//! the worst of its generation, whatever the scale of the cost (repair and
+//! penalise, the tutorial's §B.3 remedy; the unrepaired sample drives the
+//! update, so the distribution learns to stay inside). A non-finite cost
+//! ranks last.
+//!
+//! **Termination of one run** (the criteria of Hansen 2009 and of pycma,
+//! whichever fires first): TolFun — the range of the best costs of the last
+//! 10 + ⌈30n/λ⌉ generations and of the current generation's costs below
+//! 10⁻¹²; TolX — σ·max(|p_c|, √diag C) < 10⁻¹²·σ₀; NoEffectAxis — adding
+//! 0.1σ along a principal axis leaves the mean unchanged; NoEffectCoord —
+//! adding 0.2σ√C_ii leaves coordinate i unchanged; ConditionCov —
+//! cond(C) > 10¹⁴; TolUpSigma — σ·max D > 10²⁰·σ₀; Stagnation — after
+//! 120 + 30n/λ generations the median of the last 20 generations' best and
+//! median costs no better than the median of the 20 generations 30 % of the
+//! run ago; MaxIter — 100 + 50(n+3)²/√λ generations.
+//!
+//! **Restarts.**
+//! - `Ipop` (Auger & Hansen, CEC 2005, "A restart CMA evolution strategy
+//!   with increasing population size"): every restart doubles λ and starts
+//!   from a new uniform mean with σ₀.
+//! - `Bipop` (Hansen, GECCO 2009 BBOB workshop, "Benchmarking a
+//!   BI-population CMA-ES on the BBOB-2009 function testbed"): the first run
+//!   (default λ) opens the *large* regime; then each restart goes to the
+//!   regime that has spent fewer evaluations so far. A large run uses
+//!   λ = 2^i λ_def (i-th large restart) and σ₀; a small run uses
+//!   λ_s = ⌊λ_def · max(1, λ_l/(2λ_def))^{U²}⌋ (λ_l the last large λ) and
+//!   σ₀·10^{−2U}, U ~ U[0, 1], and may spend at most half the evaluations of
+//!   the last large run.
+//! - `None`: one run; when it terminates, the solver keeps restarting with the
+//!   same λ (so the budget is always spent, as every solver here does).
+//!
+//! **Budget, parallelism, determinism.** One iteration is one generation;
+//! its λ candidates are evaluated with one [`Problem::bulk_cost`] call, the
+//! last generation only as many as the budget has left (that generation does
+//! no update). Every random draw comes from `Rng::stream(seed, 0)` on the
+//! executor's thread, so the result is the same bit for bit on any number of
+//! threads.
+
+use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use qtra_core::rng::Rng;
+use qtra_core::Error;
+
+use crate::problem::{rank_key, Problem};
+use crate::solver::{Solver, State};
+
+/// The restart strategy of [`Cmaes`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Restarts {
+    /// Restart with the same population.
+    None,
+    /// Double the population at every restart (Auger & Hansen 2005).
+    Ipop,
+    /// Interleave large-population and small-population runs (Hansen 2009).
+    Bipop,
+}
+
+/// Settings of [`Cmaes`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CmaesSettings {
+    /// λ of the first run; `None`: 4 + ⌊3 ln n⌋.
+    pub population: Option<usize>,
+    /// σ₀ as a fraction of the box width (default 0.3).
+    pub sigma0: f64,
+    /// Restart strategy (default IPOP).
+    pub restarts: Restarts,
+    /// TolFun (default 1e-12).
+    pub tol_fun: f64,
+    /// TolX relative to σ₀ (default 1e-12).
+    pub tol_x: f64,
+}
+
+impl Default for CmaesSettings {
+    fn default() -> Self {
+        CmaesSettings { population: None, sigma0: 0.3, restarts: Restarts::Ipop, tol_fun: 1e-12, tol_x: 1e-12 }
+    }
+}
+
+impl CmaesSettings {
+    /// population ≥ 2 when set, sigma0 > 0 and finite, tolerances ≥ 0.
+    pub fn validate(&self) -> Result<(), Error> {
+        if let Some(p) = self.population {
+            if p < 2 {
+                return Err(Error::OutOfRange { arg: "population", rule: ">= 2", value: p as i64 });
+            }
+        }
+        qtra_core::error::positive("sigma0", self.sigma0)?;
+        qtra_core::error::non_negative("tol_fun", self.tol_fun)?;
+        qtra_core::error::non_negative("tol_x", self.tol_x)
+    }
+
+    /// The default λ in `dim` dimensions: 4 + ⌊3 ln n⌋.
+    pub fn default_population(dim: usize) -> usize {
+        4 + (3.0 * (dim as f64).ln()).floor() as usize
+    }
+}
+
+/// Why a run ended (kept for tests and diagnostics).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunEnd {
+    /// Still running (or cut by the budget).
+    Running,
+    /// TolFun / EqualFunValues.
+    TolFun,
+    /// TolX.
+    TolX,
+    /// NoEffectAxis.
+    NoEffectAxis,
+    /// NoEffectCoord.
+    NoEffectCoord,
+    /// ConditionCov.
+    ConditionCov,
+    /// TolUpSigma.
+    TolUpSigma,
+    /// Stagnation.
+    Stagnation,
+    /// MaxIter.
+    MaxIter,
+    /// The BIPOP small-regime evaluation cap.
+    Budget,
+}
+
+/// One finished or running CMA-ES run, as recorded by [`Cmaes::runs`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunRecord {
+    /// Population λ.
+    pub population: usize,
+    /// Initial step size (unit-cube coordinates).
+    pub sigma0: f64,
+    /// BIPOP regime: `true` for large (IPOP and single runs: always `true`).
+    pub large: bool,
+    /// Evaluations spent by the run.
+    pub evaluations: usize,
+    /// Generations done.
+    pub generations: usize,
+    /// Why it ended.
+    pub end: RunEnd,
+}
+
+/// The state of one CMA-ES run, in unit-cube coordinates.
+#[derive(Debug, Clone)]
+pub(crate) struct Run {
+    n: usize,
+    lambda: usize,
+    mu: usize,
+    weights: Vec<f64>,
+    mueff: f64,
+    cs: f64,
+    ds: f64,
+    cc: f64,
+    c1: f64,
+    cmu: f64,
+    chin: f64,
+    eigen_every: usize,
+    sigma0: f64,
+    max_evals: usize,
+    mean: DVector<f64>,
+    sigma: f64,
+    c: DMatrix<f64>,
+    b: DMatrix<f64>,
+    d: DVector<f64>,
+    ps: DVector<f64>,
+    pc: DVector<f64>,
+    g: usize,
+    last_eigen: usize,
+    pub(crate) evals: usize,
+    /// The run's best evaluated point (problem coordinates) and cost.
+    pub(crate) best: Option<(Vec<f64>, f64)>,
+    best_hist: Vec<f64>,
+    median_hist: Vec<f64>,
+    // Per-generation work space.
+    z: Vec<DVector<f64>>,
+    y: Vec<DVector<f64>>,
+    u: Vec<DVector<f64>>,
+    xs: Vec<Vec<f64>>,
+    f: Vec<f64>,
+    pen: Vec<f64>,
+    order: Vec<usize>,
+}
+
+impl Run {
+    pub(crate) fn new(n: usize, lambda: usize, mean: DVector<f64>, sigma0: f64, max_evals: usize) -> Run {
+        let mu = lambda / 2;
+        let raw: Vec<f64> = (1..=mu).map(|i| ((lambda as f64 + 1.0) / 2.0).ln() - (i as f64).ln()).collect();
+        let s: f64 = raw.iter().sum();
+        let weights: Vec<f64> = raw.iter().map(|w| w / s).collect();
+        let mueff = 1.0 / weights.iter().map(|w| w * w).sum::<f64>();
+        let nf = n as f64;
+        let cs = (mueff + 2.0) / (nf + mueff + 5.0);
+        let ds = 1.0 + 2.0 * (((mueff - 1.0) / (nf + 1.0)).sqrt() - 1.0).max(0.0) + cs;
+        let cc = (4.0 + mueff / nf) / (nf + 4.0 + 2.0 * mueff / nf);
+        let c1 = 2.0 / ((nf + 1.3).powi(2) + mueff);
+        let cmu = (1.0 - c1).min(2.0 * (mueff - 2.0 + 1.0 / mueff) / ((nf + 2.0).powi(2) + mueff));
+        let chin = nf.sqrt() * (1.0 - 1.0 / (4.0 * nf) + 1.0 / (21.0 * nf * nf));
+        let eigen_every = ((1.0 / (10.0 * nf * (c1 + cmu))).floor() as usize).max(1);
+        Run {
+            n,
+            lambda,
+            mu,
+            weights,
+            mueff,
+            cs,
+            ds,
+            cc,
+            c1,
+            cmu,
+            chin,
+            eigen_every,
+            sigma0,
+            max_evals,
+            mean,
+            sigma: sigma0,
+            c: DMatrix::identity(n, n),
+            b: DMatrix::identity(n, n),
+            d: DVector::from_element(n, 1.0),
+            ps: DVector::zeros(n),
+            pc: DVector::zeros(n),
+            g: 0,
+            last_eigen: 0,
+            evals: 0,
+            best: None,
+            best_hist: Vec::new(),
+            median_hist: Vec::new(),
+            z: vec![DVector::zeros(n); lambda],
+            y: vec![DVector::zeros(n); lambda],
+            u: vec![DVector::zeros(n); lambda],
+            xs: vec![vec![0.0; n]; lambda],
+            f: vec![0.0; lambda],
+            pen: vec![0.0; lambda],
+            order: (0..lambda).collect(),
+        }
+    }
+
+    /// Samples, evaluates (one `bulk_cost`), offers, and — when the whole
+    /// generation was evaluated — updates. Returns the evaluations spent.
+    pub(crate) fn generation<P: Problem + ?Sized>(&mut self, problem: &P, rng: &mut Rng, state: &mut State) -> usize {
+        let (lo, hi) = (problem.bounds().lo(), problem.bounds().hi());
+        let n = self.n;
+        for k in 0..self.lambda {
+            for i in 0..n {
+                self.z[k][i] = rng.normal();
+            }
+            // y = B D z
+            let dz = self.z[k].component_mul(&self.d);
+            self.y[k].gemv(1.0, &self.b, &dz, 0.0);
+            let mut d2 = 0.0;
+            for i in 0..n {
+                let u = self.mean[i] + self.sigma * self.y[k][i];
+                self.u[k][i] = u;
+                let r = u.clamp(0.0, 1.0);
+                d2 += (u - r) * (u - r);
+                // The repaired point, in problem coordinates (and inside the box for sure).
+                self.xs[k][i] = (lo[i] + r * (hi[i] - lo[i])).clamp(lo[i], hi[i]);
+            }
+            self.pen[k] = d2;
+        }
+        let count = self.lambda.min(state.remaining_evaluations());
+        problem.bulk_cost(&self.xs[..count], &mut self.f[..count]);
+        for k in 0..count {
+            state.offer(&self.xs[k], self.f[k]);
+            if crate::problem::better(self.f[k], self.best.as_ref().map_or(f64::INFINITY, |b| b.1)) {
+                self.best = Some((self.xs[k].clone(), self.f[k]));
+            }
+        }
+        self.evals += count;
+        if count < self.lambda {
+            return count;
+        }
+        // Ranking with the repair penalty.
+        let finite: Vec<f64> = self.f.iter().copied().filter(|v| v.is_finite()).collect();
+        let spread = if finite.is_empty() {
+            0.0
+        } else {
+            finite.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - finite.iter().copied().fold(f64::INFINITY, f64::min)
+        };
+        let s2 = self.sigma * self.sigma;
+        let key: Vec<f64> = (0..self.lambda)
+            .map(|k| {
+                let f = rank_key(self.f[k]);
+                if spread > 0.0 {
+                    f + spread * self.pen[k] / s2
+                } else {
+                    // Equal costs: only the distance outside tells them apart.
+                    f + self.pen[k]
+                }
+            })
+            .collect();
+        for (k, o) in self.order.iter_mut().enumerate() {
+            *o = k;
+        }
+        self.order.sort_by(|&a, &b| key[a].total_cmp(&key[b]).then(a.cmp(&b)));
+
+        // Recombination.
+        let old = self.mean.clone();
+        let mut yw = DVector::zeros(n);
+        for (j, &k) in self.order.iter().take(self.mu).enumerate() {
+            yw.axpy(self.weights[j], &self.y[k], 1.0);
+        }
+        self.mean = &old + self.sigma * &yw;
+
+        // Step-size path: C^{-1/2} y_w = B D^{-1} Bᵀ y_w.
+        let bty = self.b.tr_mul(&yw);
+        let dinv = bty.component_div(&self.d);
+        let cinv_y = &self.b * dinv;
+        self.ps = (1.0 - self.cs) * &self.ps + (self.cs * (2.0 - self.cs) * self.mueff).sqrt() * cinv_y;
+        let psn = self.ps.norm();
+        let gens = (self.g + 1) as f64;
+        let hsig = psn / (1.0 - (1.0 - self.cs).powf(2.0 * gens)).sqrt() / self.chin < 1.4 + 2.0 / (n as f64 + 1.0);
+        let h = if hsig { 1.0 } else { 0.0 };
+        self.pc = (1.0 - self.cc) * &self.pc + h * (self.cc * (2.0 - self.cc) * self.mueff).sqrt() * &yw;
+
+        // Covariance: rank-one and rank-μ.
+        let dh = (1.0 - h) * self.cc * (2.0 - self.cc);
+        self.c *= 1.0 - self.c1 - self.cmu + self.c1 * dh;
+        self.c.ger(self.c1, &self.pc, &self.pc, 1.0);
+        for (j, &k) in self.order.iter().take(self.mu).enumerate() {
+            let yk = self.y[k].clone();
+            self.c.ger(self.cmu * self.weights[j], &yk, &yk, 1.0);
+        }
+        // Step size (the exponent capped at 1, as pycma does, against a blow-up
+        // on the first generations of a run started far from anything).
+        self.sigma *= ((self.cs / self.ds) * (psn / self.chin - 1.0)).min(1.0).exp();
+
+        self.g += 1;
+        if self.g - self.last_eigen >= self.eigen_every {
+            self.refresh_eigen();
+        }
+        // Histories for TolFun and Stagnation.
+        let mut sorted: Vec<f64> = self.f.iter().map(|v| rank_key(*v)).collect();
+        sorted.sort_by(f64::total_cmp);
+        self.best_hist.push(sorted[0]);
+        self.median_hist.push(sorted[sorted.len() / 2]);
+        count
+    }
+
+    /// λ.
+    pub(crate) fn lambda(&self) -> usize {
+        self.lambda
+    }
+
+    fn refresh_eigen(&mut self) {
+        self.last_eigen = self.g;
+        // Enforce symmetry (the updates keep it up to rounding).
+        let c = (&self.c + self.c.transpose()) * 0.5;
+        self.c = c;
+        let e = SymmetricEigen::new(self.c.clone());
+        let mut ok = true;
+        for v in e.eigenvalues.iter() {
+            if !(v.is_finite() && *v > 0.0) {
+                ok = false;
+            }
+        }
+        if ok {
+            self.b = e.eigenvectors;
+            self.d = e.eigenvalues.map(f64::sqrt);
+        } else {
+            // A degenerate C ends the run through ConditionCov.
+            self.d = DVector::from_element(self.n, 0.0);
+        }
+    }
+
+    /// The first termination criterion that holds, if any.
+    pub(crate) fn end(&self, s: &CmaesSettings) -> Option<RunEnd> {
+        let n = self.n;
+        if self.max_evals > 0 && self.evals >= self.max_evals {
+            return Some(RunEnd::Budget);
+        }
+        let dmax = self.d.max();
+        let dmin = self.d.min();
+        if !(dmin > 0.0) || (dmax / dmin).powi(2) > 1e14 {
+            return Some(RunEnd::ConditionCov);
+        }
+        let hist = 10 + (30.0 * n as f64 / self.lambda as f64).ceil() as usize;
+        if self.best_hist.len() >= hist {
+            let recent = &self.best_hist[self.best_hist.len() - hist..];
+            let mut hi = recent.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let mut lo = recent.iter().copied().fold(f64::INFINITY, f64::min);
+            for v in &self.f {
+                let v = rank_key(*v);
+                hi = hi.max(v);
+                lo = lo.min(v);
+            }
+            if hi.is_finite() && hi - lo < s.tol_fun {
+                return Some(RunEnd::TolFun);
+            }
+        }
+        let tolx = s.tol_x * self.sigma0;
+        if (0..n).all(|i| self.sigma * self.pc[i].abs().max(self.c[(i, i)].sqrt()) < tolx) {
+            return Some(RunEnd::TolX);
+        }
+        if self.sigma * dmax > 1e20 * self.sigma0 {
+            return Some(RunEnd::TolUpSigma);
+        }
+        let axis = self.g % n;
+        if (0..n).all(|i| self.mean[i] == self.mean[i] + 0.1 * self.sigma * self.d[axis] * self.b[(i, axis)]) {
+            return Some(RunEnd::NoEffectAxis);
+        }
+        if (0..n).any(|i| self.mean[i] == self.mean[i] + 0.2 * self.sigma * self.c[(i, i)].sqrt()) {
+            return Some(RunEnd::NoEffectCoord);
+        }
+        let g = self.best_hist.len();
+        let stag = 120 + (30.0 * n as f64 / self.lambda as f64) as usize;
+        if g > stag && g >= 40 {
+            let back = (g as f64 * 0.3) as usize;
+            if back >= 20 && g - back >= 20 {
+                let med = |v: &[f64]| {
+                    let mut w = v.to_vec();
+                    w.sort_by(f64::total_cmp);
+                    w[w.len() / 2]
+                };
+                let (old_b, new_b) = (med(&self.best_hist[g - back - 20..g - back]), med(&self.best_hist[g - 20..]));
+                let (old_m, new_m) =
+                    (med(&self.median_hist[g - back - 20..g - back]), med(&self.median_hist[g - 20..]));
+                if new_b >= old_b && new_m >= old_m {
+                    return Some(RunEnd::Stagnation);
+                }
+            }
+        }
+        let maxiter = 100.0 + 50.0 * ((n + 3) as f64).powi(2) / (self.lambda as f64).sqrt();
+        if self.g as f64 >= maxiter {
+            return Some(RunEnd::MaxIter);
+        }
+        None
+    }
+}
+
+/// CMA-ES with restarts.
+#[derive(Debug, Clone)]
+pub struct Cmaes {
+    settings: CmaesSettings,
+    rng: Rng,
+    run: Option<Run>,
+    runs: Vec<RunRecord>,
+    lambda_def: usize,
+    large_restarts: u32,
+    last_large_lambda: usize,
+    last_large_evals: usize,
+    large_evals: usize,
+    small_evals: usize,
+    current_large: bool,
+}
+
+impl Cmaes {
+    /// A CMA-ES with `settings` (checked in [`Solver::init`]).
+    pub fn new(settings: CmaesSettings) -> Self {
+        Cmaes {
+            settings,
+            rng: Rng::new(0),
+            run: None,
+            runs: Vec::new(),
+            lambda_def: 0,
+            large_restarts: 0,
+            last_large_lambda: 0,
+            last_large_evals: 0,
+            large_evals: 0,
+            small_evals: 0,
+            current_large: true,
+        }
+    }
+
+    /// Every run so far, the current one last.
+    pub fn runs(&self) -> &[RunRecord] {
+        &self.runs
+    }
+
+    fn start_run<P: Problem + ?Sized>(&mut self, problem: &P) {
+        let n = problem.bounds().dim();
+        let s = self.settings;
+        let first = self.runs.is_empty();
+        let (lambda, sigma0, large, cap) = match s.restarts {
+            _ if first => (self.lambda_def, s.sigma0, true, 0),
+            Restarts::None => (self.lambda_def, s.sigma0, true, 0),
+            Restarts::Ipop => {
+                self.large_restarts += 1;
+                (self.lambda_def << self.large_restarts.min(40), s.sigma0, true, 0)
+            }
+            Restarts::Bipop => {
+                if self.small_evals < self.large_evals {
+                    let u = self.rng.uniform();
+                    let ratio = (self.last_large_lambda as f64 / (2.0 * self.lambda_def as f64)).max(1.0);
+                    let lambda = ((self.lambda_def as f64) * ratio.powf(u * u)).floor() as usize;
+                    let sigma = s.sigma0 * 10f64.powf(-2.0 * self.rng.uniform());
+                    (lambda.max(2), sigma, false, (self.last_large_evals / 2).max(1))
+                } else {
+                    self.large_restarts += 1;
+                    (self.lambda_def << self.large_restarts.min(40), s.sigma0, true, 0)
+                }
+            }
+        };
+        let mean = DVector::from_iterator(n, (0..n).map(|_| self.rng.uniform()));
+        self.run = Some(Run::new(n, lambda, mean, sigma0, cap));
+        self.current_large = large;
+        self.runs.push(RunRecord {
+            population: lambda,
+            sigma0,
+            large,
+            evaluations: 0,
+            generations: 0,
+            end: RunEnd::Running,
+        });
+    }
+
+    fn finish_run(&mut self, end: RunEnd) {
+        let run = self.run.take().expect("a run");
+        if let Some(r) = self.runs.last_mut() {
+            r.end = end;
+        }
+        if self.current_large {
+            self.large_evals += run.evals;
+            self.last_large_evals = run.evals;
+            self.last_large_lambda = run.lambda;
+        } else {
+            self.small_evals += run.evals;
+        }
+    }
+}
+
+impl Default for Cmaes {
+    fn default() -> Self {
+        Cmaes::new(CmaesSettings::default())
+    }
+}
+
+impl Solver for Cmaes {
+    fn name(&self) -> &'static str {
+        match self.settings.restarts {
+            Restarts::Bipop => "bipop-cmaes",
+            _ => "cmaes",
+        }
+    }
+
+    fn init<P: Problem + ?Sized>(&mut self, problem: &P, state: &mut State) -> Result<(), Error> {
+        self.settings.validate()?;
+        let n = problem.bounds().dim();
+        self.rng = Rng::stream(state.seed(), 0);
+        self.runs.clear();
+        self.large_restarts = 0;
+        self.large_evals = 0;
+        self.small_evals = 0;
+        self.lambda_def = self.settings.population.unwrap_or_else(|| CmaesSettings::default_population(n));
+        self.last_large_lambda = self.lambda_def;
+        self.start_run(problem);
+        // Iteration 0 is the first generation.
+        self.next_iter(problem, state);
+        Ok(())
+    }
+
+    fn next_iter<P: Problem + ?Sized>(&mut self, problem: &P, state: &mut State) {
+        if self.run.is_none() {
+            self.start_run(problem);
+        }
+        let run = self.run.as_mut().expect("a run");
+        let spent = run.generation(problem, &mut self.rng, state);
+        let (evals, gens) = (run.evals, run.g);
+        let end = if spent == run.lambda { run.end(&self.settings) } else { None };
+        if let Some(r) = self.runs.last_mut() {
+            r.evaluations = evals;
+            r.generations = gens;
+        }
+        state.end_iteration(spent, state.best_f);
+        if let Some(e) = end {
+            self.finish_run(e);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_constants_are_the_tutorials() {
+        // n = 10: λ = 10, μ = 5 (Hansen's Table 1).
+        assert_eq!(CmaesSettings::default_population(10), 10);
+        assert_eq!(CmaesSettings::default_population(2), 6);
+        let r = Run::new(10, 10, DVector::zeros(10), 0.3, 0);
+        assert_eq!(r.mu, 5);
+        assert!((r.weights.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        assert!(r.weights.windows(2).all(|w| w[0] > w[1]));
+        // μ_eff for λ = 10 is 3.1672 (pycma prints mu_eff 3.2 for 10-D).
+        assert!((r.mueff - 3.167_299).abs() < 1e-5, "{}", r.mueff);
+        assert!(r.cmu + r.c1 < 1.0);
+    }
+}

@@ -1,0 +1,160 @@
+//! CMA-ES's promises: the restart rules of IPOP (Auger & Hansen 2005) and
+//! BIPOP (Hansen 2009), the box, and the convergence rate on the sphere.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use qtra_tune::cmaes::{RunEnd, RunRecord};
+use qtra_tune::functions::{ShiftedRotated, TestFunction};
+use qtra_tune::{minimize, Bounds, Budget, Cmaes, CmaesSettings, FnProblem, Method, Problem, Restarts, Solver, State};
+
+/// Runs `solver` by hand (the executor would consume it) and returns its runs.
+fn runs_of<P: Problem>(p: &P, settings: CmaesSettings, evals: usize, seed: u64) -> (Vec<RunRecord>, State) {
+    let mut solver = Cmaes::new(settings);
+    let mut state = State::new(Budget::evaluations(evals), seed);
+    solver.init(p, &mut state).unwrap();
+    while state.remaining_evaluations() > 0 {
+        solver.next_iter(p, &mut state);
+    }
+    (solver.runs().to_vec(), state)
+}
+
+#[test]
+fn ipop_doubles_the_population_at_every_restart_and_spends_the_budget_exactly() {
+    let p = ShiftedRotated::new(TestFunction::Rastrigin, 5, 1).unwrap();
+    let (runs, state) = runs_of(&p, CmaesSettings::default(), 20_000, 3);
+    assert!(runs.len() >= 4, "{runs:?}");
+    let def = CmaesSettings::default_population(5);
+    for (i, r) in runs.iter().enumerate() {
+        assert_eq!(r.population, def << i, "run {i}");
+        assert_eq!(r.sigma0, 0.3);
+        assert!(r.large);
+        // Every run but the last ended by a criterion, the last by the budget.
+        if i + 1 < runs.len() {
+            assert_ne!(r.end, RunEnd::Running, "run {i}");
+            assert_eq!(r.evaluations, r.generations * r.population);
+        }
+    }
+    assert_eq!(runs.iter().map(|r| r.evaluations).sum::<usize>(), 20_000);
+    assert_eq!(state.evaluations, 20_000);
+}
+
+#[test]
+fn bipop_splits_the_budget_between_its_regimes() {
+    let p = ShiftedRotated::new(TestFunction::Rastrigin, 5, 2).unwrap();
+    let s = CmaesSettings { restarts: Restarts::Bipop, ..CmaesSettings::default() };
+    let (runs, _) = runs_of(&p, s, 40_000, 5);
+    let def = CmaesSettings::default_population(5);
+    assert!(runs[0].large && runs[0].population == def && runs[0].sigma0 == 0.3);
+    let (mut large, mut small) = (0usize, 0usize);
+    let (mut last_large_evals, mut last_large_lambda, mut large_runs) = (0usize, def, 0u32);
+    let mut seen_small = false;
+    for (i, r) in runs.iter().enumerate() {
+        if i > 0 {
+            // Each restart goes to the regime that has spent less so far.
+            assert_eq!(!r.large, small < large, "run {i}: small {small} large {large}");
+        }
+        if r.large {
+            assert_eq!(r.population, def << large_runs, "run {i}");
+            assert_eq!(r.sigma0, 0.3);
+            large_runs += 1;
+        } else {
+            seen_small = true;
+            assert!(r.population >= def && r.population <= (last_large_lambda / 2).max(def), "run {i}: {r:?}");
+            assert!(r.sigma0 <= 0.3 && r.sigma0 >= 0.3e-2, "run {i}: {r:?}");
+            // At most half the evaluations of the last large run.
+            assert!(r.evaluations <= last_large_evals / 2 + r.population, "run {i}: {r:?}");
+        }
+        if i + 1 < runs.len() {
+            if r.large {
+                large += r.evaluations;
+                last_large_evals = r.evaluations;
+                last_large_lambda = r.population;
+            } else {
+                small += r.evaluations;
+            }
+        }
+    }
+    assert!(seen_small && large_runs >= 2, "{runs:?}");
+}
+
+#[test]
+fn every_evaluated_point_is_inside_the_box() {
+    // The optimum far outside the box: most samples leave it and are repaired.
+    let b = Bounds::new(vec![-1.0, 0.0, 2.0], vec![1.0, 0.5, 3.0]).unwrap();
+    let outside = AtomicUsize::new(0);
+    let p = FnProblem::new(b.clone(), |x: &[f64]| {
+        if !b.contains(x) {
+            outside.fetch_add(1, Ordering::Relaxed);
+        }
+        (x[0] - 10.0).powi(2) + (x[1] + 10.0).powi(2) + (x[2] - 2.5).powi(2)
+    });
+    for restarts in [Restarts::Ipop, Restarts::Bipop] {
+        let r = minimize(
+            &p,
+            Method::Cmaes(CmaesSettings { restarts, ..Default::default() }),
+            Budget::evaluations(3000),
+            0,
+            None,
+        )
+        .unwrap();
+        assert_eq!(outside.load(Ordering::Relaxed), 0);
+        assert_eq!(r.x[0], 1.0);
+        assert_eq!(r.x[1], 0.0);
+        assert!((r.x[2] - 2.5).abs() < 1e-6, "{:?}", r.x);
+    }
+}
+
+#[test]
+fn converges_on_the_sphere_at_the_published_rate() {
+    // Hansen's tutorial (Fig. 3 and §4): on the sphere, CMA-ES with default λ
+    // converges linearly, σ and f shrinking geometrically. pycma 4.6.0
+    // (x₀ uniform, σ₀ = 0.3·width, bounds [−5, 5]¹⁰, seeds 0–10) needs a
+    // median of 1 890 evaluations to f < 1e-10 in 10-D (measured 2026-12-17;
+    // ours then: 1 790). Ours must stay within 15 % of it; the Python suite
+    // checks the same against pycma live.
+    let p = FnProblem::new(Bounds::uniform(10, -5.0, 5.0).unwrap(), |x: &[f64]| x.iter().map(|v| v * v).sum());
+    let mut needed: Vec<usize> = (0..11)
+        .map(|seed| {
+            let r = minimize(
+                &p,
+                Method::Cmaes(CmaesSettings::default()),
+                Budget { target: Some(1e-10), ..Budget::evaluations(20_000) },
+                seed,
+                None,
+            )
+            .unwrap();
+            assert!(r.fun <= 1e-10);
+            r.evaluations
+        })
+        .collect();
+    needed.sort();
+    let median = needed[needed.len() / 2] as f64;
+    assert!((median / 1890.0 - 1.0).abs() < 0.15, "median {median} evaluations: {needed:?}");
+}
+
+#[test]
+fn settings_are_checked_by_name() {
+    let p = TestFunction::Sphere.problem(3).unwrap();
+    let e = minimize(
+        &p,
+        Method::Cmaes(CmaesSettings { population: Some(1), ..Default::default() }),
+        Budget::default(),
+        0,
+        None,
+    )
+    .unwrap_err();
+    assert_eq!(e.arg(), "population");
+    let e =
+        minimize(&p, Method::Cmaes(CmaesSettings { sigma0: 0.0, ..Default::default() }), Budget::default(), 0, None)
+            .unwrap_err();
+    assert_eq!(e.arg(), "sigma0");
+    let e = minimize(
+        &p,
+        Method::Cmaes(CmaesSettings { tol_fun: f64::NAN, ..Default::default() }),
+        Budget::default(),
+        0,
+        None,
+    )
+    .unwrap_err();
+    assert_eq!(e.arg(), "tol_fun");
+}

@@ -40,6 +40,7 @@ from qtra._qtra import (
     Aircraft,
     AllocResult,
     BatchResult,
+    BenchmarkFunction,
     MinimizeResult,
     QtraError,
     SimResult,
@@ -61,6 +62,7 @@ __all__ = [
     "BatchResult",
     "Controller",
     "ControllerFn",
+    "BenchmarkFunction",
     "MinimizeResult",
     "QtraError",
     "SimResult",
@@ -301,26 +303,30 @@ def effectiveness(aircraft: Aircraft | None = None) -> dict[str, object]:
 
 
 def minimize(
-    function: str | Callable[[np.ndarray], float],
+    function: str | BenchmarkFunction | Callable[[np.ndarray], float],
     dim: int,
     *,
-    bounds: tuple[float, float] | tuple[npt.ArrayLike, npt.ArrayLike] = (-5.12, 5.12),
+    bounds: tuple[float, float] | tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
     evaluations: int = 20000,
     method: str = "mcbdcs",
     seed: int = 0,
     threads: int | None = None,
 ) -> MinimizeResult:
-    """Minimise a function on a box with M-CBDCS (docs/MODEL.md §8) or the
-    single-swarm global-best PSO baseline.
+    """Minimise a function on a box with M-CBDCS (docs/MODEL.md §8), the
+    standard global-best PSO or restart CMA-ES (docs/optimizers.md).
 
     Args:
         function: a built-in test function ("sphere", "rosenbrock",
-            "rastrigin", "ackley", "griewank"), evaluated in Rust, or a Python
+            "rastrigin", "ackley", "griewank") or a :class:`BenchmarkFunction`
+            (plain or shifted and rotated), evaluated in Rust, or a Python
             callable taking a (dim,) array and returning a float.
-        dim: the dimension.
-        bounds: (lo, hi), each a number or a length-dim sequence.
+        dim: the dimension (a BenchmarkFunction's own).
+        bounds: (lo, hi), each a number or a length-dim sequence; None:
+            (-5.12, 5.12) for a name or a callable, the function's own box for
+            a BenchmarkFunction (which refuses any other).
         evaluations: the evaluation budget.
-        method: "mcbdcs" or "pso".
+        method: "mcbdcs", "pso" (the standard global-best PSO), "cmaes"
+            (IPOP-CMA-ES) or "bipop-cmaes".
         seed: the same seed gives the same result for any ``threads``.
         threads: worker threads; None uses all cores.
 
@@ -351,7 +357,9 @@ def tune(
         scenarios: the scenarios the fitness flies (names from :data:`SCENARIOS`);
             None is ``("step",)`` for a name and must stay None for a problem.
         particles, communities: the swarm (n particles in q communities).
-        iterations: the iteration budget.
+        iterations: the budget, in swarm iterations: ``particles * iterations``
+            cost evaluations (M-CBDCS's local-search iterations are CMA-ES
+            generations of their own size, so ``.iterations`` may differ).
         seed: the same seed gives the same result for any ``threads``.
         threads: worker threads; None uses all cores.
         fitness: ``"closed_loop"`` (ITAE with chattering and saturation

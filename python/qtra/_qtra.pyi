@@ -252,6 +252,23 @@ class Aircraft:
     def g(self) -> float: ...
 
 @final
+class BenchmarkFunction:
+    """A test function, plain or CEC-style shifted and rotated from a seed."""
+
+    def __new__(cls, name: str, dim: int, *, seed: int | None = None) -> BenchmarkFunction: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def dim(self) -> int: ...
+    @property
+    def seed(self) -> int | None: ...
+    @property
+    def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    @property
+    def optimum(self) -> npt.NDArray[np.float64]: ...
+    def __call__(self, x: npt.ArrayLike) -> float: ...
+
+@final
 class MinimizeResult:
     """The outcome of a minimisation."""
 
@@ -275,9 +292,9 @@ class MinimizeResult:
     def elapsed(self) -> float: ...
 
 def minimize(
-    function: str | Callable[[npt.NDArray[np.float64]], float],
+    function: str | BenchmarkFunction | Callable[[npt.NDArray[np.float64]], float],
     dim: int,
-    bounds: tuple[float, float] | tuple[npt.ArrayLike, npt.ArrayLike],
+    bounds: tuple[float, float] | tuple[npt.ArrayLike, npt.ArrayLike] | None,
     evaluations: int,
     method: str,
     seed: int,
@@ -296,6 +313,8 @@ class TuneResult:
     def default_fitness(self) -> float: ...
     @property
     def history(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def history_evaluations(self) -> npt.NDArray[np.uint64]: ...
     @property
     def x(self) -> npt.NDArray[np.float64]: ...  # the best point of the search space
     @property

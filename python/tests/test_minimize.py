@@ -7,7 +7,10 @@ import qtra
 FUNCTIONS = ("sphere", "rosenbrock", "rastrigin", "ackley", "griewank")
 
 
-@pytest.mark.parametrize("method", ["mcbdcs", "pso"])
+METHODS = ("mcbdcs", "pso", "cmaes", "bipop-cmaes")
+
+
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("name", FUNCTIONS)
 def test_builtin_functions_improve_and_report_their_budget(name, method):
     r = qtra.minimize(name, 5, evaluations=4000, method=method, seed=1)
@@ -29,6 +32,81 @@ def test_same_seed_same_result_for_any_threads():
     np.testing.assert_array_equal(a.x, b.x)
     d = qtra.minimize("rastrigin", 10, evaluations=5000, seed=8)
     assert d.fun != a.fun
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_every_method_gives_the_same_result_on_1_and_2_threads(method):
+    # A Python callable, so that candidates go through the pool's workers.
+    f = qtra.BenchmarkFunction("ackley", 6, seed=4)
+    a = qtra.minimize(lambda x: f(x), 6, bounds=f.bounds, evaluations=1500, method=method, seed=3, threads=1)
+    b = qtra.minimize(lambda x: f(x), 6, bounds=f.bounds, evaluations=1500, method=method, seed=3, threads=2)
+    assert a.fun == b.fun and a.evaluations == b.evaluations == 1500
+    np.testing.assert_array_equal(a.history, b.history)
+    # The native path agrees with the callable bit for bit.
+    c = qtra.minimize(f, 6, evaluations=1500, method=method, seed=3)
+    assert c.fun == a.fun
+
+
+@pytest.mark.parametrize("name", FUNCTIONS)
+def test_benchmark_functions_plain_and_shifted_rotated(name):
+    plain = qtra.BenchmarkFunction(name, 7)
+    assert plain.seed is None and plain.dim == 7 and plain.name == name
+    assert plain(plain.optimum) == pytest.approx(0.0, abs=1e-12)
+    g = qtra.BenchmarkFunction(name, 7, seed=11)
+    lo, hi = g.bounds
+    np.testing.assert_array_equal(lo, plain.bounds[0])
+    assert np.all(g.optimum > lo) and np.all(g.optimum < hi)
+    assert g(g.optimum) == pytest.approx(0.0, abs=1e-12)
+    assert g(plain.optimum) > 1e-3  # the optimum moved off the plain one
+    assert not np.allclose(g.optimum, qtra.BenchmarkFunction(name, 7, seed=12).optimum)
+    assert repr(g) == f'BenchmarkFunction("{name}", 7, seed=11)'
+    # The plain one on its own box is the named function on that box.
+    a = qtra.minimize(plain, 7, evaluations=800, seed=1)
+    b = qtra.minimize(name, 7, bounds=(lo[0], hi[0]), evaluations=800, seed=1)
+    assert a.fun == b.fun
+
+
+def test_benchmark_function_misuse_is_refused_by_name():
+    with pytest.raises(qtra.QtraError, match="unknown name 'himmelblau'; expected one of: sphere"):
+        qtra.BenchmarkFunction("himmelblau", 2)
+    with pytest.raises(qtra.QtraError, match="dim must be an integer"):
+        qtra.BenchmarkFunction("sphere", 0)
+    with pytest.raises(qtra.QtraError, match="seed must be an integer"):
+        qtra.BenchmarkFunction("sphere", 2, seed=-1)
+    f = qtra.BenchmarkFunction("sphere", 3, seed=0)
+    with pytest.raises(qtra.QtraError, match="x must have dim=3 values, got 2"):
+        f([1.0, 2.0])
+    with pytest.raises(qtra.QtraError, match="bounds must be None for a BenchmarkFunction"):
+        qtra.minimize(f, 3, bounds=(-1, 1), evaluations=100)
+    with pytest.raises(qtra.QtraError, match="dim must be the BenchmarkFunction's dimension 3, got 4"):
+        qtra.minimize(f, 4, evaluations=100)
+
+
+def test_cmaes_converges_on_the_sphere_as_fast_as_pycma():
+    """The step-size and covariance adaptation of Hansen's CMA-ES: on the
+    10-D sphere from a uniform point with sigma0 = 0.3 of the box, the median
+    number of evaluations to f < 1e-10 over 11 seeds is pycma's within 15 %."""
+    cma = pytest.importorskip("cma")
+    lo, hi = -5.0, 5.0
+
+    def sphere(x):
+        return float(np.sum(np.asarray(x) ** 2))
+
+    theirs = []
+    for seed in range(11):
+        x0 = np.random.default_rng(seed).uniform(lo, hi, 10)
+        opts = {"bounds": [lo, hi], "seed": seed + 1, "ftarget": 1e-10, "verbose": -9, "maxfevals": 20000}
+        es = cma.CMAEvolutionStrategy(x0, 0.3 * (hi - lo), opts)
+        es.optimize(sphere)
+        assert es.result.fbest < 1e-10
+        theirs.append(es.result.evaluations)
+    ours = []
+    for seed in range(11):
+        r = qtra.minimize("sphere", 10, bounds=(lo, hi), evaluations=20000, method="cmaes", seed=seed)
+        h, e = r.history, r.history_evaluations
+        ours.append(int(e[np.argmax(h < 1e-10)]))
+        assert h[-1] < 1e-10
+    assert np.median(ours) == pytest.approx(np.median(theirs), rel=0.15), (ours, theirs)
 
 
 def test_a_python_callable_agrees_with_the_builtin_of_the_same_function():

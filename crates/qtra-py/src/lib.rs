@@ -63,6 +63,7 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<aircraft::Aircraft>()?;
     m.add_class::<alloc::AllocResult>()?;
     m.add_class::<optim::MinimizeResult>()?;
+    m.add_class::<optim::BenchmarkFunction>()?;
     m.add_function(wrap_pyfunction!(optim::minimize, m)?)?;
     m.add_class::<tune::TuneResult>()?;
     m.add_class::<problem::TuningProblem>()?;

@@ -1,5 +1,7 @@
-//! `minimize`: M-CBDCS or the global-best PSO baseline (`qtra_tune`, `docs/MODEL.md`
-//! §8) on a built-in test function or a Python callable, GIL released.
+//! `minimize`: M-CBDCS, the standard global-best PSO or restart CMA-ES
+//! (`qtra_tune`, `docs/MODEL.md` §8) on a built-in test function, a
+//! `BenchmarkFunction` (plain or CEC-style shifted and rotated) or a Python
+//! callable, GIL released.
 //!
 //! A Python callable is evaluated by re-attaching to the interpreter for each
 //! call (from whichever rayon worker runs it); results land at their own
@@ -14,7 +16,7 @@ use numpy::PyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyFloat, PyInt, PyString};
 
-use qtra_tune::functions::TestFunction;
+use qtra_tune::functions::{ShiftedRotated, TestFunction};
 use qtra_tune::{minimize_observed, Bounds, Budget, FnProblem, Method, Observer, OptResult, Progress};
 
 use crate::args;
@@ -102,15 +104,41 @@ pub fn minimize<'py>(
     let mut failure: Option<PyErr> = None;
     let result = guard(|| {
         let dim = count("dim", dim, MAX_DIM as u64)? as usize;
-        let bounds = self::bounds(bounds, dim)?;
+        let bench = function.cast::<BenchmarkFunction>().ok().map(|b| b.get().clone());
+        let bounds = match (&bench, bounds.is_none()) {
+            (Some(b), true) => b.bounds().clone(),
+            (Some(_), false) => {
+                return Err(Error::Arg(format!(
+                    "bounds must be None for a BenchmarkFunction (it carries its own box), got {}",
+                    args::show(bounds)
+                )))
+            }
+            (None, true) => Bounds::uniform(dim, -5.12, 5.12)?,
+            (None, false) => self::bounds(bounds, dim)?,
+        };
+        if let Some(b) = &bench {
+            if b.dim() != dim {
+                return Err(Error::Arg(format!(
+                    "dim must be the BenchmarkFunction's dimension {}, got {dim}",
+                    b.dim()
+                )));
+            }
+        }
         let budget = Budget::evaluations(count("evaluations", evaluations, MAX_EVALUATIONS)? as usize);
-        let method_name = args::choice("method", method, &["mcbdcs", "pso"])?;
+        let method_name = args::choice("method", method, &METHODS)?;
         let method = Method::from_name(method_name)?;
         let seed = args::seed("seed", seed)?;
         // A dedicated pool per call, never rayon's global one: fork-safe.
         let threads = Some(args::pool_size(args::threads(threads)?));
 
-        let r: OptResult = if let Ok(name) = function.cast::<PyString>() {
+        let r: OptResult = if let Some(b) = bench {
+            match b.0 {
+                Bench::Plain(p) => py.detach(|| minimize_observed(&p, method, budget, seed, threads, Vec::new()))?,
+                Bench::Shifted(p, _) => {
+                    py.detach(|| minimize_observed(&p, method, budget, seed, threads, Vec::new()))?
+                }
+            }
+        } else if let Ok(name) = function.cast::<PyString>() {
             let name = name.to_cow().map_err(|_| Error::Arg("function name must be valid text".into()))?;
             let f = TestFunction::from_name(&name).map_err(|_| {
                 Error::Arg(format!(
@@ -176,6 +204,120 @@ pub fn minimize<'py>(
     Ok(result?)
 }
 
+/// A (n,) float array handed to Python.
+type Vector<'py> = Bound<'py, PyArray<f64, numpy::Ix1>>;
+
+/// The methods `minimize` accepts.
+pub const METHODS: [&str; 4] = ["mcbdcs", "pso", "cmaes", "bipop-cmaes"];
+
+#[derive(Clone)]
+enum Bench {
+    Plain(qtra_tune::functions::FunctionProblem),
+    Shifted(ShiftedRotated, u64),
+}
+
+/// A test function as an object: plain on its usual box, or CEC-style
+/// shifted and rotated from a seed (`qtra_tune::functions`).
+#[pyclass(frozen, module = "qtra", name = "BenchmarkFunction")]
+#[derive(Clone)]
+pub struct BenchmarkFunction(Bench);
+
+impl BenchmarkFunction {
+    fn bounds(&self) -> &Bounds {
+        match &self.0 {
+            Bench::Plain(p) => &p.bounds,
+            Bench::Shifted(p, _) => &p.bounds,
+        }
+    }
+    fn dim(&self) -> usize {
+        self.bounds().dim()
+    }
+    fn function(&self) -> TestFunction {
+        match &self.0 {
+            Bench::Plain(p) => p.function,
+            Bench::Shifted(p, _) => p.function,
+        }
+    }
+}
+
+#[pymethods]
+impl BenchmarkFunction {
+    #[new]
+    #[pyo3(signature = (name, dim, *, seed=None))]
+    fn py_new(name: &Bound<'_, PyAny>, dim: &Bound<'_, PyAny>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        Ok(guard(|| {
+            let name = args::choice("name", name, &["sphere", "rosenbrock", "rastrigin", "ackley", "griewank"])?;
+            let f = TestFunction::from_name(name)?;
+            let dim = count("dim", dim, MAX_DIM as u64)? as usize;
+            Ok(BenchmarkFunction(match seed.filter(|s| !s.is_none()) {
+                None => Bench::Plain(f.problem(dim)?),
+                Some(seed) => {
+                    let s = args::seed("seed", seed)?;
+                    Bench::Shifted(ShiftedRotated::new(f, dim, s)?, s)
+                }
+            }))
+        })?)
+    }
+
+    /// The base function's name.
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.function().name()
+    }
+
+    /// The dimension.
+    #[getter(dim)]
+    fn dim_py(&self) -> usize {
+        self.dim()
+    }
+
+    /// The shift-and-rotation seed, None for the plain function.
+    #[getter]
+    fn seed(&self) -> Option<u64> {
+        match &self.0 {
+            Bench::Plain(_) => None,
+            Bench::Shifted(_, s) => Some(*s),
+        }
+    }
+
+    /// (lo, hi), each (dim,): the function's usual box.
+    #[getter(bounds)]
+    fn bounds_py<'py>(&self, py: Python<'py>) -> (Vector<'py>, Vector<'py>) {
+        let b = self.bounds();
+        (PyArray::from_slice(py, b.lo()), PyArray::from_slice(py, b.hi()))
+    }
+
+    /// The minimiser (the minimum is 0 there).
+    #[getter]
+    fn optimum<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray<f64, numpy::Ix1>> {
+        match &self.0 {
+            Bench::Plain(p) => PyArray::from_vec(py, p.function.optimum(p.bounds.dim())),
+            Bench::Shifted(p, _) => PyArray::from_slice(py, p.optimum()),
+        }
+    }
+
+    /// f(x) for a (dim,) point (any point, inside the box or not).
+    fn __call__(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+        Ok(guard(|| {
+            let (v, _) = args::vector("x", x)?;
+            if v.len() != self.dim() {
+                return Err(Error::Arg(format!("x must have dim={} values, got {}", self.dim(), v.len())));
+            }
+            Ok(match &self.0 {
+                Bench::Plain(p) => p.function.eval(&v),
+                Bench::Shifted(p, _) => p.eval(&v),
+            })
+        })?)
+    }
+
+    fn __repr__(&self) -> String {
+        match &self.0 {
+            Bench::Plain(_) => format!("BenchmarkFunction({:?}, {})", self.name(), self.dim()),
+            Bench::Shifted(_, s) => format!("BenchmarkFunction({:?}, {}, seed={s})", self.name(), self.dim()),
+        }
+    }
+}
+
 /// The outcome of `qtra.minimize`.
 #[pyclass(frozen, module = "qtra", name = "MinimizeResult")]
 pub struct MinimizeResult {
@@ -200,7 +342,7 @@ pub struct MinimizeResult {
     /// Why the run ended: "iterations", "evaluations", "stagnation", "target", "stopped".
     #[pyo3(get)]
     termination: &'static str,
-    /// "mcbdcs" or "pso".
+    /// "mcbdcs", "pso", "cmaes" or "bipop-cmaes".
     #[pyo3(get)]
     method: &'static str,
     /// Wall time, s.

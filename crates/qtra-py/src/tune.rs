@@ -109,9 +109,11 @@ pub fn tune<'py>(
         let settings = McbdcsSettings { particles, communities, ..McbdcsSettings::default() };
         settings.validate()?;
         let method = Method::Mcbdcs(settings);
-        // The evaluation cap only sizes the progress bar: the initial population
-        // plus one move of every particle per iteration.
-        let budget = Budget { iterations, evaluations: particles.saturating_mul(iterations + 1), ..Budget::default() };
+        // `iterations` swarm iterations' worth of evaluations (the initial
+        // population is iteration 0): M-CBDCS's local-search iterations are
+        // CMA-ES generations of their own size, so the budget is counted in
+        // evaluations, the same number as when every iteration moved the swarm.
+        let budget = Budget::evaluations(particles.saturating_mul(iterations));
         let observers = || -> Vec<Box<dyn Observer>> {
             if progress {
                 vec![Box::new(ProgressLine::new(format!("tune {}", kind.name())))]
@@ -179,6 +181,9 @@ pub struct TuneResult {
     /// Best fitness after each iteration.
     #[pyo3(get)]
     history: Py<PyArray<f64, numpy::Ix1>>,
+    /// Evaluations spent at each history point.
+    #[pyo3(get)]
+    history_evaluations: Py<PyArray<u64, numpy::Ix1>>,
     /// Fitness evaluations spent.
     #[pyo3(get)]
     evaluations: usize,
@@ -212,6 +217,8 @@ impl TuneResult {
             default_fitness: default,
             history: PyArray::from_vec(py, run.history.iter().map(|h| h.best).collect()).unbind(),
             x: PyArray::from_vec(py, run.x.clone()).unbind(),
+            history_evaluations: PyArray::from_vec(py, run.history.iter().map(|h| h.evaluations as u64).collect())
+                .unbind(),
             evaluations: run.evaluations,
             iterations: run.iterations,
             controller,

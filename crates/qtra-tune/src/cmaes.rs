@@ -395,7 +395,8 @@ impl Run {
         }
         let dmax = self.d.max();
         let dmin = self.d.min();
-        if !(dmin > 0.0) || (dmax / dmin).powi(2) > 1e14 {
+        // A NaN or non-positive axis, or an axis ratio past 1e7, ends the run.
+        if dmin.is_nan() || dmin <= 0.0 || (dmax / dmin).powi(2) > 1e14 {
             return Some(RunEnd::ConditionCov);
         }
         let hist = 10 + (30.0 * n as f64 / self.lambda as f64).ceil() as usize;

@@ -42,6 +42,17 @@
 //!   abandoned: it becomes a CC re-seeded uniformly in the box (fresh
 //!   particles, velocities, memories; its old best survives in the global
 //!   record).
+//!   Drive elite → MC (issue 16; the local search of DMS-L-PSO, Liang &
+//!   Suganthan 2006): a CMA-ES run ([`crate::cmaes`], Hansen's defaults)
+//!   centred on the global best with σ₀ = 0.3 of the box and λ = 4 + ⌊3 ln n⌋
+//!   doubled for every new run (IPOP's rule), on the coordinator's side of
+//!   the synchronisation, on its own stream `Rng::stream(seed, q + 1)`; each
+//!   of its generations is one iteration and one `bulk_cost`, at most K per
+//!   turn. Its best replaces the worst personal best of the best MC, so the
+//!   MC elite and the CC exemplars carry it. It takes its turn while it has
+//!   spent less than `local_search` (default 0.3) of the evaluations spent so
+//!   far, or less than `local_search_max` (0.9) after a swarm window that did
+//!   not better the global best; `local_search = 0` is the swarm alone.
 //! - **Asynchronous parallel evolution.** Between synchronisations each
 //!   community evolves `sync_interval` iterations (K, default 5) as its own
 //!   rayon task, seeing no other community: communities communicate only at
@@ -59,7 +70,12 @@
 //!   evaluations (exact: the last synchronisation window is shortened and
 //!   its evaluations dealt out to the communities in proportion to their
 //!   sizes), stagnation (checked at synchronisations), target.
-//! - **Defaults, and how they were chosen.** Measured with
+//! - **The local search's defaults** were chosen on the CEC-style shifted
+//!   and rotated functions only (`qtra-tune compare --suite shifted`, 10-D,
+//!   20 000 evaluations, seed sets 0–20 and 100–120; docs/optimizers.md
+//!   gives the variants tried and the tables on the plain functions).
+//! - **Defaults of the swarm, and how they were chosen** (before the local
+//!   search; measured with it off). Measured with
 //!   `qtra-tune compare` (20 000 evaluations, 10-D, medians over seed sets
 //!   0–30, 100–130, 200–230) against the PSO baseline: the common
 //!   decreasing inertia 0.9 → 0.4 and a constant 0.729 both lost to PSO on

@@ -16,8 +16,8 @@
 //!   another uniform point (SPSO 2007/2011).
 //!
 //! `boundary: Absorb` (clamp onto the bound, zero the velocity component)
-//! is the project's earlier baseline, kept for comparison; measured worse
-//! (`qtra-tune compare`, docs/optimizers.md).
+//! is the project's earlier baseline, kept for comparison (`pso-absorb`;
+//! docs/optimizers.md has both: neither wins on every function).
 //!
 //! Every particle is attracted to its personal best and to the best personal
 //! best of the whole swarm (the update of [`crate::swarm`]), updated

@@ -20,6 +20,7 @@ __all__ = [
     "Aircraft",
     "AllocResult",
     "BatchResult",
+    "BenchmarkFunction",
     "MinimizeResult",
     "QtraError",
     "SimResult",

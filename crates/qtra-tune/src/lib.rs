@@ -9,8 +9,11 @@
 //!   progress and a history;
 //! - [`mcbdcs`]: M-CBDCS, the multi-community bidirectional-drive swarm, each
 //!   community a rayon task between synchronisations;
-//! - [`pso`]: the single-swarm global-best PSO baseline;
-//! - [`functions`]: sphere, Rosenbrock, Rastrigin, Ackley, Griewank;
+//! - [`pso`]: the standard single-swarm global-best PSO baseline;
+//! - [`cmaes`]: CMA-ES with IPOP and BIPOP restarts, the baseline a control
+//!   engineer would pick (`docs/optimizers.md`);
+//! - [`functions`]: sphere, Rosenbrock, Rastrigin, Ackley, Griewank, plain
+//!   and CEC-style shifted and rotated;
 //! - [`tuning`]: every controller's gains as a parameter vector by key, the
 //!   closed-loop cost, [`tuning::tune`];
 //! - [`supervised`]: the eq (28) fitness of ANNSMC's networks on samples
@@ -73,7 +76,8 @@ impl Default for Method {
 }
 
 impl Method {
-    /// `"mcbdcs"` or `"pso"` with default settings.
+    /// `"mcbdcs"`, `"pso"`, `"pso-absorb"` (the clamping PSO of before),
+    /// `"cmaes"` (= `"ipop-cmaes"`) or `"bipop-cmaes"`, with default settings.
     pub fn from_name(name: &str) -> Result<Self, Error> {
         match name {
             "mcbdcs" => Ok(Method::Mcbdcs(McbdcsSettings::default())),

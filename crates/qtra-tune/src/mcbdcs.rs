@@ -50,7 +50,7 @@
 //!   of its generations is one iteration and one `bulk_cost`, at most K per
 //!   turn. Its best replaces the worst personal best of the best MC, so the
 //!   MC elite and the CC exemplars carry it. It takes its turn while it has
-//!   spent less than `local_search` (default 0.3) of the evaluations spent so
+//!   spent less than `local_search` (default 0.5) of the evaluations spent so
 //!   far, or less than `local_search_max` (0.9) after a swarm window that did
 //!   not better the global best; `local_search = 0` is the swarm alone.
 //! - **Asynchronous parallel evolution.** Between synchronisations each
@@ -71,9 +71,10 @@
 //!   its evaluations dealt out to the communities in proportion to their
 //!   sizes), stagnation (checked at synchronisations), target.
 //! - **The local search's defaults** were chosen on the CEC-style shifted
-//!   and rotated functions only (`qtra-tune compare --suite shifted`, 10-D,
-//!   20 000 evaluations, seed sets 0–20 and 100–120; docs/optimizers.md
-//!   gives the variants tried and the tables on the plain functions).
+//!   and rotated functions only (`qtra-tune compare --suite shifted`,
+//!   20 000 evaluations, 10-D on seed sets 0–20 and 100–120, 30-D on 0–20;
+//!   docs/optimizers.md gives the variants tried and the tables on the
+//!   plain functions).
 //! - **Defaults of the swarm, and how they were chosen** (before the local
 //!   search; measured with it off). Measured with
 //!   `qtra-tune compare` (20 000 evaluations, 10-D, medians over seed sets
@@ -136,7 +137,7 @@ pub struct McbdcsSettings {
     /// class; default `true`).
     pub reseed: bool,
     /// Share of the evaluations spent so far that the elite local search
-    /// always gets, in [0, 1) (default 0.3; 0: the swarm alone, the
+    /// always gets, in [0, 1) (default 0.5; 0: the swarm alone, the
     /// M-CBDCS of before issue 16).
     pub local_search: f64,
     /// Share it may take while the swarm's last window did not better the
@@ -159,7 +160,7 @@ impl Default for McbdcsSettings {
             vmax_fraction: 0.5,
             elite: true,
             reseed: true,
-            local_search: 0.3,
+            local_search: 0.5,
             local_search_max: 0.9,
         }
     }

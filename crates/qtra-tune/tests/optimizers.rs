@@ -312,3 +312,23 @@ fn one_community_with_the_baseline_constants_is_the_pso_baseline_bit_for_bit() {
         }
     }
 }
+
+#[test]
+fn no_method_evaluates_a_point_outside_the_box() {
+    // The optimum outside the box pulls every method against its walls:
+    // PSO's particles fly out (and are not evaluated), CMA-ES's samples are
+    // repaired, M-CBDCS's particles are clamped and its local search repairs.
+    let b = Bounds::new(vec![-1.0, 0.0, 2.0, -3.0], vec![1.0, 0.5, 3.0, 3.0]).unwrap();
+    let outside = std::sync::atomic::AtomicUsize::new(0);
+    let p = FnProblem::new(b.clone(), |x: &[f64]| {
+        if !b.contains(x) {
+            outside.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+        (x[0] - 10.0).powi(2) + (x[1] + 10.0).powi(2) + (x[2] - 2.5).powi(2) + TestFunction::Rastrigin.eval(&x[3..])
+    });
+    for method in methods() {
+        let r = minimize(&p, method, Budget::evaluations(2000), 4, None).unwrap();
+        assert_eq!(outside.load(std::sync::atomic::Ordering::Relaxed), 0, "{}", method.name());
+        assert_eq!(r.evaluations, 2000, "{}", method.name());
+    }
+}

@@ -50,6 +50,8 @@ fn an_unknown_name_is_refused_listing_the_names_it_takes() {
     refused(&["compare", "--functions", "sphere,nope"], &["'nope'", "--functions", "rastrigin"]);
     refused(&["compare", "--set", "bogus=1"], &["bogus", "--set", "particles"]);
     refused(&["compare", "--set", "particles=many"], &["particles", "many"]);
+    refused(&["compare", "--methods", "mcbdcs,ga"], &["'ga'", "--methods", "cmaes"]);
+    refused(&["compare", "--suite", "cec"], &["'cec'", "--suite", "shifted"]);
 }
 
 #[test]
@@ -93,10 +95,15 @@ fn well_formed_flags_still_run_the_command() {
         "sphere",
         "--set",
         "particles=20,elite=0",
+        "--suite",
+        "shifted",
     ]);
     let stdout = String::from_utf8(out.stdout).unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with("| sphere | 2 |")).collect();
     assert_eq!(rows.len(), 1, "{stdout}");
     assert!(stdout.contains("2 seeds (3..5), 200 evaluations each"), "{stdout}");
+    assert!(stdout.contains("shifted-rotated"), "{stdout}");
+    // One column per default method, then the verdict.
+    assert_eq!(rows[0].matches('|').count(), 2 + 4 + 2, "{stdout}");
 }

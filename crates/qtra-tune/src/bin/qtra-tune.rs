@@ -103,7 +103,7 @@ struct CompareArgs {
     #[arg(long, value_delimiter = ',', value_parser = method_name, default_value = "mcbdcs,pso,cmaes,bipop-cmaes")]
     methods: Vec<String>,
     /// plain: the functions as they are; shifted: CEC-style shifted and rotated instances.
-    #[arg(long, value_parser = ["plain", "shifted"], default_value = "plain")]
+    #[arg(long, value_parser = suite, default_value = "plain")]
     suite: String,
     /// Print every seed's result on stderr.
     #[arg(long)]
@@ -144,6 +144,13 @@ fn controller(name: &str) -> std::result::Result<ControllerKind, String> {
 
 fn method(name: &str) -> std::result::Result<Method, String> {
     Method::from_name(name).map_err(|e| e.to_string())
+}
+
+fn suite(name: &str) -> std::result::Result<String, String> {
+    match name {
+        "plain" | "shifted" => Ok(name.to_string()),
+        _ => Err("expected one of: plain, shifted".into()),
+    }
 }
 
 fn method_name(name: &str) -> std::result::Result<String, String> {

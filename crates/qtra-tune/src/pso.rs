@@ -35,6 +35,10 @@ use crate::problem::Problem;
 use crate::solver::{Solver, State};
 use crate::swarm::{Boundary, Motion, Swarm};
 
+/// Let-fly iterations with no particle inside the box before the swarm is
+/// put back at its personal bests.
+pub const IDLE_LIMIT: usize = 50;
+
 /// Settings of [`Pso`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PsoSettings {
@@ -79,12 +83,14 @@ pub struct Pso {
     swarm: Option<Swarm>,
     rng: Rng,
     batch: Vec<Vec<f64>>,
+    /// Consecutive let-fly iterations with every particle outside the box.
+    idle: usize,
 }
 
 impl Pso {
     /// A PSO with `settings` (checked in [`Solver::init`]).
     pub fn new(settings: PsoSettings) -> Self {
-        Pso { settings, swarm: None, rng: Rng::new(0), batch: Vec::new() }
+        Pso { settings, swarm: None, rng: Rng::new(0), batch: Vec::new(), idle: 0 }
     }
 }
 
@@ -122,6 +128,19 @@ impl Solver for Pso {
             Boundary::Absorb => swarm.evaluate(problem, state.remaining_evaluations()),
             Boundary::Fly => swarm.evaluate_feasible(problem, state.remaining_evaluations(), &mut self.batch),
         };
+        // Constriction brings flown-out particles back, but a run must end
+        // even where it does not (an attractor on a zero-width side, say):
+        // after IDLE_LIMIT iterations with the whole swarm outside, every
+        // particle restarts at rest from its personal best (inside the box).
+        self.idle = if n == 0 { self.idle + 1 } else { 0 };
+        if self.idle >= IDLE_LIMIT {
+            self.idle = 0;
+            for i in 0..swarm.len() {
+                let p = swarm.p[i].clone();
+                swarm.x[i].copy_from_slice(&p);
+                swarm.v[i].iter_mut().for_each(|v| *v = 0.0);
+            }
+        }
         state.offer(swarm.best_x(), swarm.best_f());
         state.end_iteration(n, state.best_f);
     }

@@ -5,10 +5,11 @@ their markers, and the tuning convergence plot.
 
 bench: medians over seeds 0..N-1 (default 21) at 20 000 evaluations of
 M-CBDCS, the standard PSO, IPOP- and BIPOP-CMA-ES (``qtra.minimize``) and
-pycma with IPOP restarts (the external reference), on the five test
-functions in 10-D and 30-D: the plain functions (the test set) and their
-CEC-style shifted and rotated instances (``BenchmarkFunction(name, dim,
-seed=1000 + s)``; the set M-CBDCS's defaults were chosen on).
+pycma with IPOP restarts (the external reference; plain functions only, it
+is the slow column), on the five test functions in 10-D and 30-D: the plain
+functions (the test set) and their CEC-style shifted and rotated instances
+(``BenchmarkFunction(name, dim, seed=1000 + s)``; the set M-CBDCS's defaults
+were chosen on).
 
 tuning: on ``TuningProblem(c, ["step", "disturbance"])`` for smc_sat and
 annsmc at 1 200 evaluations, ``qtra.tune`` (M-CBDCS, 40 particles x 30
@@ -83,6 +84,8 @@ def median(v: list[float]) -> float:
 
 
 def fmt(v: float) -> str:
+    if v != v:
+        return "—"
     return f"{v:.3g}" if v != 0 else "0"
 
 
@@ -108,7 +111,8 @@ def bench(seeds: int, dims: list[int], evals: int) -> str:
                         v.append(qtra.minimize(f, dim, evaluations=evals, method=m, seed=s).fun)
                     med[m] = median(v)
                 pv = []
-                for s in range(seeds):
+                # pycma is the slow column (Python per generation): on the test set only.
+                for s in range(seeds if suite == "plain" else 0):
                     f = qtra.BenchmarkFunction(name, dim, seed=None if suite == "plain" else 1000 + s)
                     lo, hi = f.bounds
 
@@ -116,7 +120,7 @@ def bench(seeds: int, dims: list[int], evals: int) -> str:
                         return np.array([f(x) for x in X])
 
                     pv.append(pycma_ipop(batch, lo, hi, evals, s)[0])
-                med["pycma"] = median(pv)
+                med["pycma"] = median(pv) if pv else float("nan")
                 ours, other = med["mcbdcs"], min(med["pso"], med["cmaes"], med["bipop-cmaes"])
                 ok = "yes" if ours <= other or (ours <= 1e-8 and other <= 1e-8) else "**no**"
                 cells = " | ".join(fmt(med[k]) for k in [*METHODS, "pycma"])

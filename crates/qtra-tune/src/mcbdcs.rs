@@ -78,7 +78,9 @@
 //! - **Defaults of the swarm, and how they were chosen** (before the local
 //!   search; measured with it off). Measured with
 //!   `qtra-tune compare` (20 000 evaluations, 10-D, medians over seed sets
-//!   0–30, 100–130, 200–230) against the PSO baseline: the common
+//!   0–30, 100–130, 200–230) against the PSO baseline of then (the
+//!   clamping PSO, now `pso-absorb`) on the plain functions — chosen on the
+//!   functions it is compared on, the practice issue 16 ended: the common
 //!   decreasing inertia 0.9 → 0.4 and a constant 0.729 both lost to PSO on
 //!   Rosenbrock and Ackley; following the MC elite instead of the community
 //!   best won on Ackley by orders of magnitude; the rising 0.4 → 0.7 was the

@@ -33,7 +33,7 @@ def test_every_controller_has_named_coordinates_a_box_and_its_shipped_gains_as_x
 
 def test_the_repr_and_the_attributes_say_what_the_problem_is():
     p = qtra.TuningProblem("smc_sat", ("step", "noise"), plant="rigid_body")
-    assert repr(p) == "TuningProblem(controller='smc_sat', scenarios=('step', 'noise'), plant='rigid_body', dim=9)"
+    assert repr(p) == "TuningProblem(controller='smc_sat', scenarios=('step', 'noise'), plant='rigid_body', constrained=True, dim=9)"
     assert (p.controller, p.scenarios, p.plant) == ("smc_sat", ("step", "noise"), "rigid_body")
     assert qtra.TuningProblem("smc", ["step"]).plant == "nominal"
     assert p.names[:3] == ["c[0]", "c[1]", "c[2]"]
@@ -55,7 +55,9 @@ def test_evaluate_is_bit_identical_to_one_call_per_row_on_any_threads():
 
 
 def test_evaluate_releases_the_gil():
-    p = qtra.TuningProblem("smc_sat", ["step", "noise", "disturbance", "tracking"])
+    # Unconstrained: every point is flown (outside the stability conditions a
+    # point costs the penalty without a run, too fast to time).
+    p = qtra.TuningProblem("smc_sat", ["step", "noise", "disturbance", "tracking"], constrained=False)
     X = inside(p, 8)
     done = threading.Event()
     ticks = 0
@@ -87,8 +89,8 @@ def test_tune_runs_mcbdcs_on_exactly_this_cost():
 
 
 def test_the_rigid_body_cost_flies_the_rigid_body():
-    nominal = qtra.TuningProblem("smc_sat", ["step"])
-    rigid = qtra.TuningProblem("smc_sat", ["step"], plant="rigid_body")
+    nominal = qtra.TuningProblem("smc_sat", ["step"], constrained=False)
+    rigid = qtra.TuningProblem("smc_sat", ["step"], plant="rigid_body", constrained=False)
     a, b = nominal(nominal.x0), rigid(rigid.x0)
     assert np.isfinite(a) and np.isfinite(b) and a != b
 

@@ -260,11 +260,13 @@ def test_the_cli_flies_a_scenario_from_json_and_says_what_is_wrong_in_one_line(t
 
 
 def test_a_tuning_problem_takes_scenarios_and_a_paper_one_costs_what_its_name_does():
-    by_name = qtra.TuningProblem("smc_sat", ["step", "tracking"])
-    by_object = qtra.TuningProblem("smc_sat", [qtra.Scenario.paper("step"), qtra.Scenario.paper("tracking")])
+    # Unconstrained, so that every point is flown (docs/API.md).
+    by_name = qtra.TuningProblem("smc_sat", ["step", "tracking"], constrained=False)
+    paper = [qtra.Scenario.paper("step"), qtra.Scenario.paper("tracking")]
+    by_object = qtra.TuningProblem("smc_sat", paper, constrained=False)
     assert by_object(by_object.x0) == by_name(by_name.x0)
     own = qtra.Scenario(qtra.reference.sine(0.03, 2.0), disturbance=qtra.disturbance.gust(2.0, 0.5, 0.4), name="own")
-    p = qtra.TuningProblem("smc_sat", ["step", own])
+    p = qtra.TuningProblem("smc_sat", ["step", own], constrained=False)
     assert p.scenarios == ("step", "own")
     assert p(p.x0) != by_name(by_name.x0)
     back = pickle.loads(pickle.dumps(p))

@@ -41,7 +41,11 @@ pub fn closed_loop_cost(
 /// `plant=` of a tuning objective: a plant name, or names joined by `+`
 /// (`"nominal+rigid_body"`: the cost averaged over both).
 fn plants_arg(obj: &Bound<'_, PyAny>) -> Result<Vec<PlantKind>, Error> {
-    let Ok(text) = obj.extract::<String>() else { return Ok(vec![plant_kind(obj)?]) };
+    let text = match obj.extract::<String>() {
+        Ok(text) if text.contains('+') => text,
+        // One name (or not a str): the message every plant= argument gives.
+        _ => return Ok(vec![plant_kind(obj)?]),
+    };
     let mut plants = Vec::new();
     for part in text.split('+') {
         let p = PlantKind::from_name(part).ok_or_else(|| {

@@ -124,9 +124,11 @@ pub fn tune<'py>(
         let settings = McbdcsSettings { particles, communities, ..McbdcsSettings::default() };
         settings.validate()?;
         let method = Method::Mcbdcs(settings);
-        // The evaluation cap only sizes the progress bar: the initial population
-        // plus one move of every particle per iteration.
-        let budget = Budget { iterations, evaluations: particles.saturating_mul(iterations + 1), ..Budget::default() };
+        // `iterations` swarm iterations' worth of evaluations (the initial
+        // population is iteration 0): M-CBDCS's local-search iterations are
+        // CMA-ES generations of their own size, so the budget is counted in
+        // evaluations, the same number as when every iteration moved the swarm.
+        let budget = Budget::evaluations(particles.saturating_mul(iterations));
         let observers = || -> Vec<Box<dyn Observer>> {
             if progress {
                 vec![Box::new(ProgressLine::new(format!("tune {}", kind.name())))]
@@ -272,6 +274,9 @@ pub struct TuneResult {
     /// Best fitness after each iteration.
     #[pyo3(get)]
     history: Py<PyArray<f64, numpy::Ix1>>,
+    /// Evaluations spent at each history point.
+    #[pyo3(get)]
+    history_evaluations: Py<PyArray<u64, numpy::Ix1>>,
     /// Fitness evaluations spent.
     #[pyo3(get)]
     evaluations: usize,
@@ -305,6 +310,8 @@ impl TuneResult {
             default_fitness: default,
             history: PyArray::from_vec(py, run.history.iter().map(|h| h.best).collect()).unbind(),
             x: PyArray::from_vec(py, run.x.clone()).unbind(),
+            history_evaluations: PyArray::from_vec(py, run.history.iter().map(|h| h.evaluations as u64).collect())
+                .unbind(),
             evaluations: run.evaluations,
             iterations: run.iterations,
             controller,
@@ -323,6 +330,7 @@ impl TuneResult {
         d.set_item("default_fitness", self.default_fitness)?;
         d.set_item("x", &self.x)?;
         d.set_item("history", &self.history)?;
+        d.set_item("history_evaluations", &self.history_evaluations)?;
         d.set_item("evaluations", self.evaluations)?;
         d.set_item("iterations", self.iterations)?;
         d.set_item("controller", self.controller)?;
@@ -344,6 +352,11 @@ impl TuneResult {
                 default_fitness: crate::pickle::take(state, "default_fitness", "a float")?,
                 x: crate::pickle::take(state, "x", "a (d,) float64 array")?,
                 history: crate::pickle::take(state, "history", "an (iterations,) float64 array")?,
+                history_evaluations: crate::pickle::take(
+                    state,
+                    "history_evaluations",
+                    "an (iterations,) uint64 array",
+                )?,
                 evaluations: crate::pickle::take(state, "evaluations", "an int >= 0")?,
                 iterations: crate::pickle::take(state, "iterations", "an int >= 0")?,
                 controller: crate::pickle::name(state, "controller", &crate::sim::controller_names())?,

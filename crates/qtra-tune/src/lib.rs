@@ -9,8 +9,11 @@
 //!   progress and a history;
 //! - [`mcbdcs`]: M-CBDCS, the multi-community bidirectional-drive swarm, each
 //!   community a rayon task between synchronisations;
-//! - [`pso`]: the single-swarm global-best PSO baseline;
-//! - [`functions`]: sphere, Rosenbrock, Rastrigin, Ackley, Griewank;
+//! - [`pso`]: the standard single-swarm global-best PSO baseline;
+//! - [`cmaes`]: CMA-ES with IPOP and BIPOP restarts, the baseline a control
+//!   engineer would pick (`docs/optimizers.md`);
+//! - [`functions`]: sphere, Rosenbrock, Rastrigin, Ackley, Griewank, plain
+//!   and CEC-style shifted and rotated;
 //! - [`tuning`]: every controller's gains as a parameter vector by key, the
 //!   closed-loop cost, [`tuning::tune`];
 //! - [`supervised`]: the eq (28) fitness of ANNSMC's networks on samples
@@ -32,6 +35,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod cmaes;
 pub mod functions;
 pub mod mcbdcs;
 pub mod problem;
@@ -41,6 +45,7 @@ pub mod supervised;
 pub mod swarm;
 pub mod tuning;
 
+pub use cmaes::{Cmaes, CmaesSettings, Restarts};
 pub use mcbdcs::{Mcbdcs, McbdcsSettings};
 pub use problem::{Bounds, FnProblem, Problem};
 pub use pso::{Pso, PsoSettings};
@@ -48,7 +53,7 @@ pub use pso::{Pso, PsoSettings};
 pub use qtra_shipped as shipped;
 pub use qtra_shipped::shipped_gains;
 pub use solver::{Budget, Executor, Observer, OptResult, Progress, ProgressLine, Record, Solver, State, Termination};
-pub use swarm::Motion;
+pub use swarm::{Boundary, Motion};
 
 use qtra_core::Error;
 
@@ -59,6 +64,8 @@ pub enum Method {
     Mcbdcs(McbdcsSettings),
     /// Global-best PSO.
     Pso(PsoSettings),
+    /// CMA-ES with restarts (IPOP by default).
+    Cmaes(CmaesSettings),
 }
 
 impl Default for Method {
@@ -69,12 +76,16 @@ impl Default for Method {
 }
 
 impl Method {
-    /// `"mcbdcs"` or `"pso"` with default settings.
+    /// `"mcbdcs"`, `"pso"`, `"pso-absorb"` (the clamping PSO of before),
+    /// `"cmaes"` (= `"ipop-cmaes"`) or `"bipop-cmaes"`, with default settings.
     pub fn from_name(name: &str) -> Result<Self, Error> {
         match name {
             "mcbdcs" => Ok(Method::Mcbdcs(McbdcsSettings::default())),
             "pso" => Ok(Method::Pso(PsoSettings::default())),
-            _ => Err(Error::UnknownName { arg: "method", expected: "mcbdcs, pso" }),
+            "pso-absorb" => Ok(Method::Pso(PsoSettings { boundary: Boundary::Absorb, ..PsoSettings::default() })),
+            "cmaes" | "ipop-cmaes" => Ok(Method::Cmaes(CmaesSettings::default())),
+            "bipop-cmaes" => Ok(Method::Cmaes(CmaesSettings { restarts: Restarts::Bipop, ..CmaesSettings::default() })),
+            _ => Err(Error::UnknownName { arg: "method", expected: "mcbdcs, pso, pso-absorb, cmaes, bipop-cmaes" }),
         }
     }
 
@@ -82,7 +93,10 @@ impl Method {
     pub fn name(&self) -> &'static str {
         match self {
             Method::Mcbdcs(_) => "mcbdcs",
+            Method::Pso(s) if s.boundary == Boundary::Absorb => "pso-absorb",
             Method::Pso(_) => "pso",
+            Method::Cmaes(s) if s.restarts == Restarts::Bipop => "bipop-cmaes",
+            Method::Cmaes(_) => "cmaes",
         }
     }
 
@@ -91,6 +105,8 @@ impl Method {
         match self {
             Method::Mcbdcs(s) => s.particles,
             Method::Pso(s) => s.particles,
+            // λ of the first run (later runs may differ); 0: the default for the dimension.
+            Method::Cmaes(s) => s.population.unwrap_or(0),
         }
     }
 }
@@ -127,5 +143,8 @@ pub fn minimize_observed<'a, P: Problem + ?Sized>(
             go(Executor::new(problem, Mcbdcs::new(s)).budget(budget).seed(seed).threads(threads), observers)
         }
         Method::Pso(s) => go(Executor::new(problem, Pso::new(s)).budget(budget).seed(seed).threads(threads), observers),
+        Method::Cmaes(s) => {
+            go(Executor::new(problem, Cmaes::new(s)).budget(budget).seed(seed).threads(threads), observers)
+        }
     }
 }

@@ -40,7 +40,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Literal, NoReturn, TypedDict
+from typing import Any, Literal, NoReturn
 
 import matplotlib
 import numpy as np
@@ -62,23 +62,49 @@ def _has_mcap() -> bool:
     return "mcap" in qtra.FEATURES
 
 
-class _TuneSize(TypedDict, total=False):
-    """`qtra.tune`'s search size, when not its default."""
+#: The shipped gains' tuning run (``crates/qtra-shipped/tuned.json`` records
+#: the same: ``cargo run --release -p qtra-tune --bin qtra-tune -- tune``):
+#: every paper case flown on both plants, inside each law's stability
+#: conditions, M-CBDCS with 40 particles in 4 communities, 2400 evaluations,
+#: seed 0.
+SHIPPED_PLANT = "nominal+rigid_body"
+SHIPPED_PARTICLES, SHIPPED_COMMUNITIES, SHIPPED_ITERATIONS, SHIPPED_SEED = 40, 4, 60, 0
 
-    particles: int
-    communities: int
-    iterations: int
 
-
-def _tune_all(scenarios: tuple[str, ...], quick: bool, progress: bool) -> dict[str, Gains]:
-    """Re-runs M-CBDCS for every controller that has tuning; returns gains."""
+def _tune_all(quick: bool, progress: bool) -> dict[str, Gains]:
+    """Re-runs the shipped gains' tuning for every controller (a small swarm
+    on the step case when ``quick``); returns the gains and says whether they
+    are the shipped ones bit for bit."""
     gains: dict[str, Gains] = {}
-    kwargs: _TuneSize = {"particles": 8, "communities": 2, "iterations": 3} if quick else {}
     bar = report.Progress(len(qtra.CONTROLLERS), "tune    ")
+    same = []
+    t0 = time.perf_counter()
     for c in qtra.CONTROLLERS:
-        tr = qtra.tune(c, scenarios=scenarios, progress=progress, **kwargs)
+        if quick:
+            problem = qtra.TuningProblem(c, ["step"])
+            tr = qtra.tune(problem, particles=8, communities=2, iterations=3, progress=progress)
+        else:
+            problem = qtra.TuningProblem(c, qtra.SCENARIOS, plant=SHIPPED_PLANT)
+            tr = qtra.tune(
+                problem,
+                particles=SHIPPED_PARTICLES,
+                communities=SHIPPED_COMMUNITIES,
+                iterations=SHIPPED_ITERATIONS,
+                seed=SHIPPED_SEED,
+                progress=progress,
+            )
         gains[c] = tr.gains
+        shipped = qtra.default_gains(c)
+        same.append(all(np.array_equal(np.asarray(tr.gains[k]), v) for k, v in shipped.items()))
         bar.update(f"{c}: fitness {tr.best_fitness:.4g} (start {tr.default_fitness:.4g})")
+    took = time.perf_counter() - t0
+    if quick:
+        print(f"tuned in {took:.0f} s (--quick: a small swarm on the step case, not the shipped run)")
+    elif all(same):
+        print(f"tuned in {took:.0f} s: every controller's gains equal the shipped ones bit for bit")
+    else:
+        differ = [c for c, ok in zip(qtra.CONTROLLERS, same, strict=True) if not ok]
+        print(f"tuned in {took:.0f} s: gains differ from the shipped ones for {', '.join(differ)}")
     return gains
 
 
@@ -93,7 +119,7 @@ def reproduce(
 
     tuned: dict[str, Gains] = {}
     if tune:
-        tuned = _tune_all(("step",), quick, progress=False)
+        tuned = _tune_all(quick, progress=False)
 
     logs = out / "logs"
     if _has_mcap():
@@ -448,7 +474,12 @@ def _parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("reproduce", help="every controller on every scenario: figures, metrics, logs")
     rep.add_argument("--out", type=Path, default=Path("results"), help="output directory (default: results/)")
     rep.add_argument("--quick", action="store_true", help="short runs (3 s) for a smoke test")
-    rep.add_argument("--tune", action="store_true", help="re-run M-CBDCS tuning first instead of shipped parameters")
+    rep.add_argument(
+        "--tune",
+        action="store_true",
+        help="re-run the shipped gains' tuning first (both plants, 2400 evaluations; "
+        "reproduces crates/qtra-shipped/tuned.json) and fly its gains",
+    )
     rep.add_argument(
         "--log-encoding",
         choices=("json", "cdr"),

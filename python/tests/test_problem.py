@@ -33,7 +33,9 @@ def test_every_controller_has_named_coordinates_a_box_and_its_shipped_gains_as_x
 
 def test_the_repr_and_the_attributes_say_what_the_problem_is():
     p = qtra.TuningProblem("smc_sat", ("step", "noise"), plant="rigid_body")
-    assert repr(p) == "TuningProblem(controller='smc_sat', scenarios=('step', 'noise'), plant='rigid_body', constrained=True, dim=9)"
+    assert repr(p) == (
+        "TuningProblem(controller='smc_sat', scenarios=('step', 'noise'), plant='rigid_body', constrained=True, dim=9)"
+    )
     assert (p.controller, p.scenarios, p.plant) == ("smc_sat", ("step", "noise"), "rigid_body")
     assert qtra.TuningProblem("smc", ["step"]).plant == "nominal"
     assert p.names[:3] == ["c[0]", "c[1]", "c[2]"]

@@ -77,6 +77,10 @@ pub struct TunedFile {
     /// Scenario names the cost sums over.
     #[serde(default)]
     pub scenarios: Vec<String>,
+    /// Plant names every scenario is flown on (the cost averages over all
+    /// the runs); files before this field tuned on the nominal plant.
+    #[serde(default = "nominal_only")]
+    pub plants: Vec<String>,
     /// The cost function, in words.
     #[serde(default)]
     pub cost: String,
@@ -85,6 +89,10 @@ pub struct TunedFile {
     pub note: String,
     /// Per controller name.
     pub controllers: BTreeMap<String, Entry>,
+}
+
+fn nominal_only() -> Vec<String> {
+    vec!["nominal".into()]
 }
 
 impl TunedFile {
@@ -121,6 +129,7 @@ pub fn shipped() -> &'static TunedFile {
             particles: 0,
             communities: 0,
             scenarios: Vec::new(),
+            plants: nominal_only(),
             cost: String::new(),
             note: "unreadable".into(),
             controllers: BTreeMap::new(),

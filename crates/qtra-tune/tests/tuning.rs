@@ -6,6 +6,7 @@
 use proptest::prelude::*;
 use qtra_core::closed_loop::SimConfig;
 use qtra_core::controller::{AnyGains, ControllerKind, ParamSet};
+use qtra_core::plant::PlantKind;
 use qtra_core::scenario::ScenarioKind;
 use qtra_tune::tuning::{tune_with, ClosedLoopCost, GainSpace};
 use qtra_tune::{Budget, McbdcsSettings, Method, Problem};
@@ -69,8 +70,10 @@ fn the_recorded_costs_are_what_the_cost_function_gives_today_and_tuned_beats_def
     let f = qtra_tune::shipped::shipped();
     let scenarios: Vec<ScenarioKind> =
         f.scenarios.iter().map(|s| ScenarioKind::from_name(s).expect("scenario name")).collect();
+    let plants: Vec<PlantKind> = f.plants.iter().map(|p| PlantKind::from_name(p).expect("plant name")).collect();
     for kind in ControllerKind::ALL {
-        let cost = ClosedLoopCost::new(GainSpace::new(kind).unwrap(), &scenarios).unwrap();
+        let cost =
+            ClosedLoopCost::new(GainSpace::new(kind).unwrap(), &scenarios).unwrap().with_plants(&plants).unwrap();
         let e = &f.controllers[kind.name()];
         let j = cost.breakdown(&qtra_tune::shipped_gains(kind)).total;
         assert!((j - e.cost).abs() <= 1e-9 * e.cost, "{}: {j} vs {}", kind.name(), e.cost);

@@ -1,7 +1,7 @@
 //! The tuning command line.
 //!
 //! ```text
-//! qtra-tune tune    [--out crates/qtra-shipped/tuned.json] [--evals 2400] [--seed 0] [--threads N]
+//! qtra-tune tune    [--out crates/qtra-shipped/tuned.json] [--evals 2400] [--seed 0] [--threads N] [--plant both]
 //!                   [--controllers annsmc,cnnsmc,dipid,smc,smc_sat,stsmc] [--method mcbdcs]
 //! qtra-tune compare [--seeds 11] [--first-seed 0] [--evals 20000] [--dims 10,30]
 //!                   [--functions a,b] [--set key=value,...] [--methods mcbdcs,pso,cmaes,bipop-cmaes]
@@ -30,6 +30,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::{Args, Parser, Subcommand};
 use qtra_core::controller::{AnyGains, ControllerKind, ParamSet};
+use qtra_core::plant::PlantKind;
 use qtra_core::scenario::ScenarioKind;
 use qtra_tune::functions::{ShiftedRotated, TestFunction};
 use qtra_tune::shipped::{Entry, TunedFile};
@@ -77,6 +78,23 @@ struct TuneArgs {
     /// The optimizer: mcbdcs or pso.
     #[arg(long, value_parser = method, default_value = "mcbdcs")]
     method: Method,
+    /// The plants every scenario is flown on: nominal, rigid_body or both
+    /// (the cost averaged over all the runs; the shipped gains).
+    #[arg(long, value_parser = plants, default_value = "both")]
+    plant: Plants,
+}
+
+/// `--plant`'s value.
+#[derive(Debug, Clone)]
+struct Plants(Vec<PlantKind>);
+
+fn plants(name: &str) -> std::result::Result<Plants, String> {
+    match name {
+        "both" => Ok(Plants(PlantKind::ALL.to_vec())),
+        _ => PlantKind::from_name(name)
+            .map(|p| Plants(vec![p]))
+            .ok_or_else(|| format!("unknown plant {name:?}; expected one of: nominal, rigid_body, both")),
+    }
 }
 
 #[derive(Args)]
@@ -306,7 +324,8 @@ fn tune_cmd(a: &TuneArgs, args: &[String]) -> Result<()> {
             Method::Pso(_) | Method::Cmaes(_) => 1,
         },
         scenarios: ALL_SCENARIOS.iter().map(|s| s.name().to_string()).collect(),
-        cost: "J = (1/S) sum_scenarios sum_channels [ITAE/|A| + 1e-3 chattering/u_max + saturation share], nominal plant, 10 s at 1 kHz, noise seed 0 (qtra_tune::tuning)".into(),
+        plants: a.plant.0.iter().map(|p| p.name().to_string()).collect(),
+        cost: "J = mean over (plant, scenario) runs of sum_channels [ITAE/|A| + 1e-3 chattering/u_max + saturation share], 10 s at 1 kHz, noise seed 0, inside each law's stability conditions (qtra_tune::tuning)".into(),
         note: "tuned with the same optimizer, budget and seed for every controller".into(),
         controllers: Default::default(),
     };
@@ -315,7 +334,9 @@ fn tune_cmd(a: &TuneArgs, args: &[String]) -> Result<()> {
     for &kind in &a.controllers {
         let name = kind.name();
         let observers: Vec<Box<dyn Observer>> = vec![Box::new(ProgressLine::new(format!("{name:>8}")))];
-        let t = tuning::tune(kind, &ALL_SCENARIOS, method, Budget::evaluations(evals), seed, threads, observers)?;
+        let cost =
+            tuning::ClosedLoopCost::new(tuning::GainSpace::new(kind)?, &ALL_SCENARIOS)?.with_plants(&a.plant.0)?;
+        let t = tuning::tune_with(&cost, method, Budget::evaluations(evals), seed, threads, observers)?;
         let secs = t.run.elapsed.as_secs_f64();
         println!(
             "| {name} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {} | {:.1} | {:.0} |",

@@ -271,3 +271,71 @@ impl<'a> Scenario<'a> {
         finite_all("x0", self.x0.as_slice())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closed_loop::{Sample, Simulation};
+    use crate::controller::{Law, SmcSat, SmcSatGains};
+    use crate::params::Params;
+    use crate::plant::NominalPlant;
+
+    const N: usize = 400;
+
+    /// The states of a 0.4 s smc_sat run of `s` on the nominal plant.
+    fn fly(s: Scenario<'_>) -> Result<[State; N], Error> {
+        let params = Params::default();
+        let config = SimConfig { duration: 0.4, ..SimConfig::default() };
+        let controller = SmcSat::new(SmcSatGains::default(), &params.inertia)?;
+        let mut sim = Simulation::new(controller, NominalPlant::new(&params, &s)?, s, &params, config)?;
+        let mut out = [State::zeros(); N];
+        sim.run(&mut |smp: &Sample| out[smp.k] = smp.x);
+        Ok(out)
+    }
+
+    /// A reference and a disturbance given as tables of exactly what the
+    /// analytic shapes give at the loop's times fly the same run, bit for bit.
+    #[test]
+    fn tables_of_the_loop_s_times_fly_the_analytic_run() {
+        let chirp = Reference::Chirp {
+            amplitude: Vec3::new(0.05, 0.02, 0.01),
+            f0: 0.5,
+            f1: 3.0,
+            sweep: 0.4,
+            offset: Vec3::zeros(),
+        };
+        let gust = DisturbancePart::Gust { start: 0.1, duration: 0.2, amplitude: Vec3::new(0.5, -0.4, 0.3) };
+        let analytic = Scenario { reference: chirp, disturbance: gust.into(), ..Scenario::new(ScenarioKind::Step) };
+        let h = 1e-3;
+        let samples: [RefSample; N] = core::array::from_fn(|k| chirp.sample(k as f64 * h));
+        let stages: [Stages; N] = core::array::from_fn(|k| gust.stages(k, k as f64 * h, h));
+        let tabled = Scenario {
+            reference: Reference::Table(RefTable { dt: h, samples: &samples }),
+            disturbance: DisturbancePart::Table(DisturbanceTable { dt: h, stages: &stages }).into(),
+            ..analytic
+        };
+        assert_eq!(fly(tabled).unwrap(), fly(analytic).unwrap());
+    }
+
+    #[test]
+    fn a_table_that_does_not_fit_the_run_is_refused_naming_it() {
+        let samples = [RefSample::default(); N - 1];
+        let short = Scenario {
+            reference: Reference::Table(RefTable { dt: 1e-3, samples: &samples }),
+            ..Scenario::new(ScenarioKind::Step)
+        };
+        assert_eq!(fly(short).unwrap_err(), Error::Shape { arg: "reference", expected: N, got: N - 1 });
+        let samples = [RefSample::default(); N];
+        let other_dt = Scenario {
+            reference: Reference::Table(RefTable { dt: 2e-3, samples: &samples }),
+            ..Scenario::new(ScenarioKind::Step)
+        };
+        assert_eq!(fly(other_dt).unwrap_err().arg(), "reference.dt");
+        let stages = [[Vec3::zeros(); 3]; N + 1];
+        let long = Scenario {
+            disturbance: DisturbancePart::Table(DisturbanceTable { dt: 1e-3, stages: &stages }).into(),
+            ..Scenario::new(ScenarioKind::Step)
+        };
+        assert_eq!(fly(long).unwrap_err(), Error::Shape { arg: "disturbance", expected: N, got: N + 1 });
+    }
+}

@@ -169,6 +169,16 @@ def test_a_scenario_is_a_value_that_round_trips():
         (lambda: qtra.Scenario(qtra.reference.step(0.0), inertia_scale=math.inf), "inertia_scale must be finite"),
         (lambda: qtra.Scenario(qtra.reference.step(0.0), initial_state=[0.0] * 5), "initial_state must be 6 finite"),
         (lambda: qtra.Scenario(qtra.reference.step(0.0), name=3), "name must be a str"),
+        (
+            lambda: qtra.Scenario.from_dict({"reference": {"kind": "step", "target": 0.0}, "wind": 1}),
+            "unknown key 'wind'",
+        ),
+        (lambda: qtra.Reference.from_dict({"kind": "spiral"}), "unknown reference kind 'spiral'"),
+        (lambda: qtra.Disturbance("storm"), "unknown disturbance kind 'storm'"),
+        (lambda: qtra.ScenarioSampler("step", {"inertia_scale": qtra.draw.uniform(1.2, 0.8)}), "uniform's hi"),
+        (lambda: qtra.ScenarioSampler("step", {"inertia_scale": 0.9}), "draws must be a mapping"),
+        (lambda: qtra.ScenarioSampler(42, {}), "template must be a qtra.Scenario"),
+        (lambda: qtra.Draw("beta"), "unknown draw kind 'beta'"),
         (lambda: qtra.Scenario.paper("hover"), "unknown name 'hover'"),
     ],
 )
@@ -257,6 +267,10 @@ def test_the_cli_flies_a_scenario_from_json_and_says_what_is_wrong_in_one_line(t
     assert p.returncode == 2 and "noise must be >= 0" in p.stderr and "Traceback" not in p.stderr
     p = subprocess.run([str(script), "montecarlo"], capture_output=True, text=True)
     assert p.returncode == 2 and "CONTROLLER and SCENARIO are needed" in p.stderr
+    p = subprocess.run([str(script), "montecarlo", "--study", "--runs", "2", "--quiet"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    rows = p.stdout.splitlines()
+    assert len(rows) == 2 + 12 and rows[2].startswith("| nominal | annsmc | ") and "/2 (" in rows[2]
 
 
 def test_a_tuning_problem_takes_scenarios_and_a_paper_one_costs_what_its_name_does():

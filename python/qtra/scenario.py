@@ -96,8 +96,8 @@ class Reference:
         self._params: dict[str, Any]
         if kind in _BUILTIN_REFERENCES:
             spec = {"kind": kind, **{k: _plain(v) for k, v in params.items()}}
-            _qtra._check_shape("reference", spec)
-            self._params = {k: v for k, v in spec.items() if k != "kind"}
+            canonical = _qtra._check_shape("reference", spec)
+            self._params = {k: v for k, v in canonical.items() if k != "kind"}
         elif kind == "function":
             f = params.get("function")
             if not callable(f) or set(params) != {"function"}:
@@ -325,8 +325,8 @@ class Disturbance:
 def _check_disturbance(kind: str, params: Mapping[str, Any]) -> dict[str, Any]:
     if kind in _BUILTIN_DISTURBANCES:
         spec = {"kind": kind, **{k: _plain(v) for k, v in params.items()}}
-        _qtra._check_shape("disturbance", spec)
-        return {k: v for k, v in spec.items() if k != "kind"}
+        canonical = _qtra._check_shape("disturbance", spec)
+        return {k: v for k, v in canonical.items() if k != "kind"}
     if kind == "function":
         f = params.get("function")
         if not callable(f) or set(params) != {"function"}:

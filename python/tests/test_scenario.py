@@ -127,6 +127,9 @@ def test_a_scenario_is_a_value_that_round_trips():
     )
     assert s == qtra.Scenario.from_dict(s.to_dict())
     assert s == pickle.loads(pickle.dumps(s))
+    # Shapes are stored canonical: one number is every channel's.
+    assert qtra.reference.step(0.1) == qtra.reference.step([0.1, 0.1, 0.1])
+    assert qtra.reference.step(0.1).params == {"target": [0.1, 0.1, 0.1]}
     assert s != s.replace(noise=0.002)
     assert "qtra.reference.sine(" in repr(s) and "qtra.disturbance.turbulence(" in repr(s)
     import json

@@ -372,71 +372,87 @@ fn vec3_list(v: &Vec3) -> Vec<f64> {
     v.iter().copied().collect()
 }
 
-/// The spec dict of a built-in scenario (no tables): the inverse of
-/// [`from_spec`], for sampled scenarios.
-pub fn to_spec<'py>(py: Python<'py>, s: &Scenario<'_>) -> Result<Bound<'py, PyDict>, Error> {
-    let d = PyDict::new(py);
-    let set = |d: &Bound<'py, PyDict>, k: &str, v: Bound<'py, PyAny>| d.set_item(k, v).map_err(internal);
-    let obj =
-        |v: Vec<f64>| -> Result<Bound<'py, PyAny>, Error> { Ok(v.into_pyobject(py).map_err(internal)?.into_any()) };
-    let num = |v: f64| -> Result<Bound<'py, PyAny>, Error> { Ok(pyo3::types::PyFloat::new(py, v).into_any()) };
-    set(&d, "name", PyString::new(py, s.name).into_any())?;
+fn float_list<'py>(py: Python<'py>, v: Vec<f64>) -> Result<Bound<'py, PyAny>, Error> {
+    Ok(v.into_pyobject(py).map_err(internal)?.into_any())
+}
+
+fn float<'py>(py: Python<'py>, v: f64) -> Bound<'py, PyAny> {
+    pyo3::types::PyFloat::new(py, v).into_any()
+}
+
+/// A built-in reference's spec dict (every parameter, per-channel ones as
+/// three floats): the canonical form of `qtra.Reference`.
+fn reference_dict<'py>(py: Python<'py>, reference: &Reference<'_>) -> Result<Bound<'py, PyDict>, Error> {
     let r = PyDict::new(py);
-    let mut reference = s.reference;
-    set(&r, "kind", PyString::new(py, reference.kind_name()).into_any())?;
-    if let Some(fields) = fields_of(REFERENCE_FIELDS, reference.kind_name()) {
-        for (name, _) in fields {
-            match reference.field(name) {
-                Some(Field::Scalar(v)) => set(&r, name, num(*v)?)?,
-                Some(Field::Channels(v)) => set(&r, name, obj(vec3_list(v))?)?,
-                None => {}
-            }
+    let set = |k: &str, v: Bound<'py, PyAny>| r.set_item(k, v).map_err(internal);
+    let mut shape = *reference;
+    set("kind", PyString::new(py, shape.kind_name()).into_any())?;
+    for (name, _) in fields_of(REFERENCE_FIELDS, shape.kind_name()).unwrap_or(&[]) {
+        match shape.field(name) {
+            Some(Field::Scalar(v)) => set(name, float(py, *v))?,
+            Some(Field::Channels(v)) => set(name, float_list(py, vec3_list(v))?)?,
+            None => {}
         }
     }
-    match reference {
+    match shape {
         Reference::Ramp { hold, .. } => match hold {
-            Some(h) => set(&r, "hold", obj(vec3_list(&h))?)?,
-            None => set(&r, "hold", py.None().into_bound(py))?,
+            Some(h) => set("hold", float_list(py, vec3_list(&h))?)?,
+            None => set("hold", py.None().into_bound(py))?,
         },
         Reference::Multisine { count, amplitude, omega, phase, .. } => {
             for (k, a) in [("amplitude", amplitude), ("omega", omega), ("phase", phase)] {
                 let rows: Vec<Vec<f64>> = a[..count].iter().map(vec3_list).collect();
-                set(&r, k, rows.into_pyobject(py).map_err(internal)?.into_any())?;
+                set(k, rows.into_pyobject(py).map_err(internal)?.into_any())?;
             }
         }
-        Reference::Table(_) => return Err(Error::Arg("a scenario with tables has no built-in spec".into())),
+        Reference::Table(_) => return Err(Error::Arg("a table reference has no built-in spec".into())),
         _ => {}
     }
-    set(&d, "reference", r.into_any())?;
-    let parts = PyList::empty(py);
-    for p in s.disturbance.parts() {
-        let pd = PyDict::new(py);
-        set(&pd, "kind", PyString::new(py, p.kind_name()).into_any())?;
-        match p {
-            DisturbancePart::Turbulence(t) => {
-                set(&pd, "sigma", obj(vec3_list(&t.sigma()))?)?;
-                set(&pd, "tau", num(t.tau())?)?;
-                set(&pd, "cutoff", num(t.cutoff())?)?;
-                set(&pd, "seed", pyo3::types::PyInt::new(py, t.seed()).into_any())?;
-            }
-            DisturbancePart::Table(_) => return Err(Error::Arg("a scenario with tables has no built-in spec".into())),
-            _ => {
-                let mut q = *p;
-                for (name, _) in fields_of(DISTURBANCE_FIELDS, p.kind_name()).unwrap_or(&[]) {
-                    match q.field(name) {
-                        Some(Field::Scalar(v)) => set(&pd, name, num(*v)?)?,
-                        Some(Field::Channels(v)) => set(&pd, name, obj(vec3_list(v))?)?,
-                        None => {}
-                    }
+    Ok(r)
+}
+
+/// A built-in disturbance part's spec dict (canonical, as [`reference_dict`]).
+fn part_dict<'py>(py: Python<'py>, part: &DisturbancePart<'_>) -> Result<Bound<'py, PyDict>, Error> {
+    let pd = PyDict::new(py);
+    let set = |k: &str, v: Bound<'py, PyAny>| pd.set_item(k, v).map_err(internal);
+    set("kind", PyString::new(py, part.kind_name()).into_any())?;
+    match part {
+        DisturbancePart::Turbulence(t) => {
+            set("sigma", float_list(py, vec3_list(&t.sigma()))?)?;
+            set("tau", float(py, t.tau()))?;
+            set("cutoff", float(py, t.cutoff()))?;
+            set("seed", pyo3::types::PyInt::new(py, t.seed()).into_any())?;
+        }
+        DisturbancePart::Table(_) => return Err(Error::Arg("a table disturbance has no built-in spec".into())),
+        _ => {
+            let mut q = *part;
+            for (name, _) in fields_of(DISTURBANCE_FIELDS, part.kind_name()).unwrap_or(&[]) {
+                match q.field(name) {
+                    Some(Field::Scalar(v)) => set(name, float(py, *v))?,
+                    Some(Field::Channels(v)) => set(name, float_list(py, vec3_list(v))?)?,
+                    None => {}
                 }
             }
         }
-        parts.append(pd).map_err(internal)?;
     }
-    set(&d, "disturbance", parts.into_any())?;
-    set(&d, "noise", num(s.noise.map(|n| n.sigma).unwrap_or(0.0))?)?;
-    set(&d, "inertia_scale", num(s.plant_inertia_scale)?)?;
-    set(&d, "initial_state", obj(s.x0.iter().copied().collect())?)?;
+    Ok(pd)
+}
+
+/// The spec dict of a built-in scenario (no tables): the inverse of
+/// [`from_spec`], for sampled scenarios.
+pub fn to_spec<'py>(py: Python<'py>, s: &Scenario<'_>) -> Result<Bound<'py, PyDict>, Error> {
+    let d = PyDict::new(py);
+    let set = |k: &str, v: Bound<'py, PyAny>| d.set_item(k, v).map_err(internal);
+    set("name", PyString::new(py, s.name).into_any())?;
+    set("reference", reference_dict(py, &s.reference)?.into_any())?;
+    let parts = PyList::empty(py);
+    for p in s.disturbance.parts() {
+        parts.append(part_dict(py, p)?).map_err(internal)?;
+    }
+    set("disturbance", parts.into_any())?;
+    set("noise", float(py, s.noise.map(|n| n.sigma).unwrap_or(0.0)))?;
+    set("inertia_scale", float(py, s.plant_inertia_scale))?;
+    set("initial_state", float_list(py, s.x0.iter().copied().collect())?)?;
     Ok(d)
 }
 
@@ -464,15 +480,17 @@ pub fn scenario_arg(obj: &Bound<'_, PyAny>, arg: &str, dt: f64, duration: f64) -
 }
 
 /// Checks one shape spec (`what` = "reference" or "disturbance"), raising
-/// `QtraError` naming the parameter; the front calls it at construction.
+/// `QtraError` naming the parameter, and returns its canonical form (every
+/// parameter, per-channel ones as three floats); the front calls it at
+/// construction.
 #[pyfunction(name = "_check_shape")]
-pub fn check_shape(what: &str, spec: &Bound<'_, PyAny>) -> Result<(), Error> {
+pub fn check_shape<'py>(py: Python<'py>, what: &str, spec: &Bound<'py, PyAny>) -> Result<Bound<'py, PyDict>, Error> {
     guard(|| {
         let d = as_dict(spec, what)?;
         let kind = kind_of(&d, what)?;
         match what {
-            "reference" => reference_builtin(&d, &kind).map(|_| ()),
-            _ => disturbance_builtin(&d, &kind, what).map(|_| ()),
+            "reference" => reference_dict(py, &reference_builtin(&d, &kind)?),
+            _ => part_dict(py, &disturbance_builtin(&d, &kind, what)?),
         }
     })
 }

@@ -380,9 +380,8 @@ pub fn simulate<'py>(
         if let Some(f) = faults {
             crate::faults::apply(f, job.config.dt, job.config.duration, job.scenario.base_mut())?;
         }
-        // dt and duration by the core's rules, against this plant's dt
-        // limit; then the binding's cap on recorded samples, before anything
-        // is allocated.
+        // Again with the scenario's own plant (its inertia scale), before
+        // anything is allocated.
         job.config.validate(AnyPlant::new(plant, &job.params, &job.scenario.get())?.max_dt())?;
         let log_file = log_file(log)?;
         let traj = match law {

@@ -30,20 +30,26 @@ def test_smc_eta_against_case_3s_bound_and_a_gains_override():
     assert np.all(d_heavy < d)
 
 
-def test_the_tuned_cnnsmc_is_outside_its_condition_and_costs_the_penalty():
-    conds = qtra.stability_conditions("cnnsmc")
-    assert not any(c["holds"] for c in conds)  # shipped: H·W_max = 4.4–28 against η < 0.04
+def test_a_cnnsmc_whose_network_outweighs_eta_costs_the_penalty():
+    # H·W_max = 8 against η = 2 on every channel (the cnnsmc tuned before the
+    # conditions had 4.4–28 against η < 0.04).
+    big = {"w_max": [2.0, 2.0, 2.0], "eta": [2.0, 2.0, 2.0], "weights": np.zeros((3, 4))}
+    conds = qtra.stability_conditions("cnnsmc", big)
+    assert not any(c["holds"] for c in conds)
     p = qtra.TuningProblem("cnnsmc", ["step"])
     free = qtra.TuningProblem("cnnsmc", ["step"], constrained=False)
     assert p.constrained and not free.constrained
-    violation = sum((c["rhs"] - c["lhs"]) / max(abs(c["lhs"]), abs(c["rhs"])) for c in conds)
-    assert p(p.x0) == pytest.approx(1e6 * (1 + violation), rel=1e-12)
-    assert free(free.x0) < 1.0
-    # The defaults (W_max = η/H) are on the boundary, which the non-strict ≥ admits.
     x = p.x0.copy()
+    for k in range(3):
+        x[p.names.index(f"w_max[{k}]")] = np.log10(2.0)
+        x[p.names.index(f"eta[{k}]")] = np.log10(2.0)
+    conds = qtra.stability_conditions("cnnsmc", p.gains(x))
+    violation = sum((c["rhs"] - c["lhs"]) / max(abs(c["lhs"]), abs(c["rhs"])) for c in conds)
+    assert violation == pytest.approx(3 * 0.75, rel=1e-12)
+    assert p(x) == pytest.approx(1e6 * (1 + violation), rel=1e-12)
+    assert free(x) < 10.0
+    # The boundary H·W_max = η is admitted (the condition is ≥).
     x[p.names.index("w_max[0]")] = np.log10(2.0 / 4)
-    x[p.names.index("eta[0]")] = np.log10(2.0)
-    assert not any(c["holds"] for c in qtra.stability_conditions("cnnsmc", p.gains(x)) if c["channel"] != "roll")
     assert all(c["holds"] for c in qtra.stability_conditions("cnnsmc", p.gains(x)) if c["channel"] == "roll")
 
 

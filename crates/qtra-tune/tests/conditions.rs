@@ -2,7 +2,8 @@
 //! conditions (`docs/MODEL.md` §5) unless told not to.
 
 use qtra_core::closed_loop::SimConfig;
-use qtra_core::controller::{AnyGains, Assumptions, ControllerKind, ParamSet};
+use qtra_core::controller::{AnyGains, Assumptions, CnnsmcGains, ControllerKind, ParamSet};
+use qtra_core::Vec3;
 use qtra_core::params::Params;
 use qtra_core::scenario::ScenarioKind;
 use qtra_tune::tuning::{tune_with, ClosedLoopCost, GainSpace, INFEASIBLE};
@@ -18,10 +19,11 @@ fn a_point_outside_the_conditions_costs_the_penalty_and_is_not_flown() {
     let cost = short(ControllerKind::Cnnsmc);
     let a = Assumptions::paper_cases(&Params::default());
     assert_eq!(cost.conditions(), Some(&a));
-    // The shipped cnnsmc: its network outweighs η by 100–7000× (issue 22).
-    let shipped = qtra_tune::shipped_gains(ControllerKind::Cnnsmc);
+    // A network that can outweigh η fourfold (the tuned cnnsmc of issue 22
+    // did so by 100–7000×): H·W_max = 8 against η = 2, 0.75 per channel.
+    let shipped = AnyGains::Cnnsmc(CnnsmcGains { w_max: Vec3::repeat(2.0), ..CnnsmcGains::default() });
     let (feasible, violation) = shipped.conformance(&a);
-    assert!(!feasible && violation > 2.9, "{violation}");
+    assert!(!feasible && (violation - 2.25).abs() < 1e-12, "{violation}");
     let x = cost.space().encode(&shipped);
     assert_eq!(cost.cost(&x), INFEASIBLE * (1.0 + violation));
     // Unconstrained it is flown, and scores an ordinary cost.
@@ -54,4 +56,48 @@ fn a_constrained_tuning_returns_gains_inside_the_conditions() {
     let x_far = cost.space().encode(&AnyGains::Smc(qtra_core::controller::SmcGains { eta: a.disturbance * 0.1, ..g }));
     let x_near = cost.space().encode(&AnyGains::Smc(qtra_core::controller::SmcGains { eta: a.disturbance * 0.9, ..g }));
     assert!(INFEASIBLE < cost.cost(&x_near) && cost.cost(&x_near) < cost.cost(&x_far));
+}
+
+/// Issue 22's bar: every shipped gain set lies inside its law's declared
+/// conditions (the shipped tuning keeps to them, `qtra-tune tune`).
+fn assert_shipped_conform(kind: ControllerKind) {
+    let a = Assumptions::paper_cases(&Params::default());
+    let g = qtra_tune::shipped_gains(kind);
+    let mut failed = Vec::new();
+    g.conditions(&a, &mut |c| {
+        if !c.holds() {
+            failed.push(format!("{} ch{}: {} vs {}", c.name, c.channel, c.lhs, c.rhs));
+        }
+    });
+    assert!(failed.is_empty(), "{}: {failed:?}", kind.name());
+}
+
+#[test]
+fn the_shipped_annsmc_is_inside_its_conditions() {
+    assert_shipped_conform(ControllerKind::Annsmc);
+}
+
+#[test]
+fn the_shipped_cnnsmc_is_inside_its_conditions() {
+    assert_shipped_conform(ControllerKind::Cnnsmc);
+}
+
+#[test]
+fn the_shipped_dipid_is_inside_its_conditions() {
+    assert_shipped_conform(ControllerKind::Dipid);
+}
+
+#[test]
+fn the_shipped_smc_is_inside_its_conditions() {
+    assert_shipped_conform(ControllerKind::Smc);
+}
+
+#[test]
+fn the_shipped_smc_sat_is_inside_its_conditions() {
+    assert_shipped_conform(ControllerKind::SmcSat);
+}
+
+#[test]
+fn the_shipped_stsmc_is_inside_its_conditions() {
+    assert_shipped_conform(ControllerKind::Stsmc);
 }

@@ -3,9 +3,9 @@
 
 use qtra_core::closed_loop::SimConfig;
 use qtra_core::controller::{AnyGains, Assumptions, CnnsmcGains, ControllerKind, ParamSet};
-use qtra_core::Vec3;
 use qtra_core::params::Params;
 use qtra_core::scenario::ScenarioKind;
+use qtra_core::Vec3;
 use qtra_tune::tuning::{tune_with, ClosedLoopCost, GainSpace, INFEASIBLE};
 use qtra_tune::{Budget, McbdcsSettings, Method, Problem};
 

@@ -21,16 +21,16 @@ fn a_point_outside_the_conditions_costs_the_penalty_and_is_not_flown() {
     assert_eq!(cost.conditions(), Some(&a));
     // A network that can outweigh η fourfold (the tuned cnnsmc of issue 22
     // did so by 100–7000×): H·W_max = 8 against η = 2, 0.75 per channel.
-    let shipped = AnyGains::Cnnsmc(CnnsmcGains { w_max: Vec3::repeat(2.0), ..CnnsmcGains::default() });
-    let (feasible, violation) = shipped.conformance(&a);
+    let wide = AnyGains::Cnnsmc(CnnsmcGains { w_max: Vec3::repeat(2.0), ..CnnsmcGains::default() });
+    let (feasible, violation) = wide.conformance(&a);
     assert!(!feasible && (violation - 2.25).abs() < 1e-12, "{violation}");
-    let x = cost.space().encode(&shipped);
+    let x = cost.space().encode(&wide);
     assert_eq!(cost.cost(&x), INFEASIBLE * (1.0 + violation));
     // Unconstrained it is flown, and scores an ordinary cost.
     let free = short(ControllerKind::Cnnsmc).with_conditions(None);
     let j = free.cost(&x);
     assert!(j.is_finite() && j < 10.0, "{j}");
-    assert_eq!(j, free.breakdown(&shipped).total);
+    assert_eq!(j, free.breakdown(&free.space().decode(&x).unwrap()).total);
 }
 
 #[test]

@@ -264,7 +264,7 @@ fn claims(tables: &[Vec<(ControllerKind, Row)>; 2]) -> Result<String, Error> {
     .fold(0.0, f64::max);
 
     // The columns' winners of the nominal table.
-    let mut best = Vec::new();
+    let mut best: Vec<(ControllerKind, &str)> = Vec::new();
     for (col, label) in [
         ("settling", "the fastest settling"),
         ("rms", "the lowest noise error"),
@@ -284,8 +284,21 @@ fn claims(tables: &[Vec<(ControllerKind, Row)>; 2]) -> Result<String, Error> {
                 winner = (v, kind);
             }
         }
-        best.push(format!("{} has {label}", winner.1.name()));
+        best.push((winner.1, label));
     }
+    let annsmc_best = best.iter().filter(|(k, _)| *k == ControllerKind::Annsmc).count();
+    let others: Vec<String> =
+        best.iter().filter(|(k, _)| *k != ControllerKind::Annsmc).map(|(k, l)| format!("{} {l}", k.name())).collect();
+    let tuned = if others.is_empty() {
+        "With every baseline tuned with the same budget, ANNSMC has the best of all four columns of the nominal table."
+            .to_string()
+    } else {
+        format!(
+            "It does **not** beat every baseline once every baseline is tuned with the\n  same budget: \
+             ANNSMC has the best of {annsmc_best} of the nominal table's four error columns; {}.",
+            others.join(", ")
+        )
+    };
 
     let (total, losses) = defaults_annsmc_vs_dipid()?;
     let defaults = |k| run(AnyGains::default_for(k), PlantKind::Nominal, ScenarioKind::Step, &params);
@@ -332,6 +345,12 @@ fn claims(tables: &[Vec<(ControllerKind, Row)>; 2]) -> Result<String, Error> {
         0 => "No shipped closed loop amplifies a 1e-12 perturbation past 1e-6 in 10 s.".to_string(),
         _ => format!("The shipped loops flagged ⚠ (rounding grows past 1e-6 in 10 s): {}.", flagged.join("; ")),
     };
+    // A limit cycle at the torque limit shows as a command pinned to it.
+    let cnnsmc_rigid = if sat[0].max(sat[1]) > 0.1 {
+        "limit-cycles at the torque limit through the rotor and servo lags"
+    } else {
+        "holds the step on the rigid body"
+    };
     let losses = match losses.len() {
         0 => "in every case and axis".to_string(),
         n => format!("in {} of {total} case-axis comparisons (not: {})", total - n, losses.join("; ")),
@@ -341,8 +360,7 @@ fn claims(tables: &[Vec<(ControllerKind, Row)>; 2]) -> Result<String, Error> {
          {lo:.3}–{hi:.3}× at equal c and η over five settings of c, η, λ and ρ,\n  \
          `qtra::results::equal_c_eta_chattering_ratios`), and its tracking\n  \
          error ({tracking:.3} %) stays well below the paper's 1.89 %.\n\
-         - It does **not** beat every baseline once every baseline is tuned with the\n  \
-         same budget: in the nominal table {best}. With hand-picked baselines (the core's\n  \
+         - {tuned} With hand-picked baselines (the core's\n  \
          defaults) ANNSMC beats DIPID on settling time, overshoot, IAE, RMS error\n  \
          and tracking error {losses}; but DIPID's integral action leaves\n  \
          the smaller steady-state error in {sse_dipid_wins} of the {sse_cases} case-axes (step, roll: dipid\n  \
@@ -352,8 +370,7 @@ fn claims(tables: &[Vec<(ControllerKind, Row)>; 2]) -> Result<String, Error> {
          spin-up and tilt-precession torques, `docs/MODEL.md` §3), stsmc's yaw keeps\n  \
          {yaw_jr:.1} % of the step as error over the last second (through the 50 ms tilt\n  \
          servos; {yaw_0:.1} % without the rotors' inertia), and the tuned cnnsmc\n  \
-         (γ up to {gamma_max:.0}) limit-cycles at the torque limit through the rotor and servo\n  \
-         lags: roll/pitch commands saturated in {:.0} % / {:.0} % of the step case's\n  \
+         (γ up to {gamma_max:.0}) {cnnsmc_rigid}: roll/pitch commands saturated in {:.0} % / {:.0} % of the step case's\n  \
          samples, pitch {pitch_off:.2}° off its 1° step over the last second.\n\
          - {flagged}\n",
         sse_d[0],
@@ -363,7 +380,8 @@ fn claims(tables: &[Vec<(ControllerKind, Row)>; 2]) -> Result<String, Error> {
         params.rotor_inertia,
         100.0 * sat[0],
         100.0 * sat[1],
-        best = best.join(", "),
+        tuned = tuned,
+        cnnsmc_rigid = cnnsmc_rigid,
         more = more,
     ))
 }

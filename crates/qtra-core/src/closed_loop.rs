@@ -7,6 +7,10 @@
 //! 5. x_{k+1} = RK4(x_k, u_k, t_k, h), ℜ at t_k, t_k + h/2, t_k + h
 //!    (a table: its k-th row) handed to the plant.
 //!
+//! [`Simulation::step`] is [`Simulation::observe`] (steps 1–2), the
+//! controller's update, then [`Simulation::act`] (steps 3–5): a caller
+//! with its own policy (a learner) calls the two halves itself.
+//!
 //! t_k = k·h for k = 0 … N−1, N = round(duration/h). Every sample goes to a
 //! caller-provided [`Sink`]: nothing is stored or allocated here.
 //!
@@ -93,6 +97,22 @@ pub struct Sample {
     pub actuators: Option<Actuators>,
 }
 
+/// Steps 1–2 of one loop step: what a controller (or an external policy)
+/// sees at t_k.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// k.
+    pub k: usize,
+    /// t_k = k·h, s.
+    pub t: f64,
+    /// True state x_k.
+    pub x: State,
+    /// Measurement y_k (noise and any sensor fault applied).
+    pub y: State,
+    /// Reference r_k, ṙ_k, r̈_k.
+    pub reference: RefSample,
+}
+
 /// Per channel, whether the actuators fell short of the torque command
 /// upward (`.0`) or downward (`.1`): the allocation could not deliver it
 /// (undelivered beyond 1e-6 of the wrench).
@@ -147,6 +167,8 @@ pub struct Simulation<'a, C: Controller, P: Plant> {
     noise: Rng,
     steps: usize,
     k: usize,
+    /// Steps 1–2 of step k, once observed and until acted on.
+    pending: Option<Observation>,
 }
 
 impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
@@ -182,6 +204,7 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
             noise: Rng::new(config.seed),
             steps: config.steps(),
             k: 0,
+            pending: None,
         })
     }
 
@@ -200,6 +223,12 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
         &self.controller
     }
 
+    /// The controller, to drive it from outside between
+    /// [`Simulation::observe`] and [`Simulation::act`].
+    pub fn controller_mut(&mut self) -> &mut C {
+        &mut self.controller
+    }
+
     /// The plant.
     pub fn plant(&self) -> &P {
         &self.plant
@@ -215,43 +244,71 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
         &self.scenario
     }
 
-    /// One loop step; `None` once all N samples are out.
+    /// Steps 1–2 of the loop for t_k: the measurement y_k (noise, then any
+    /// sensor fault) and the reference r_k, ṙ_k, r̈_k; `None` once all N
+    /// samples are out. Cached until [`Simulation::act`] consumes it, so
+    /// calling it twice draws the noise once: an external policy (a
+    /// learner, `qtra.gym`) may look as often as it likes.
     #[inline]
-    pub fn step(&mut self) -> Option<Sample> {
-        if self.k >= self.steps {
-            return None;
+    pub fn observe(&mut self) -> Option<&Observation> {
+        if self.pending.is_none() {
+            if self.k >= self.steps {
+                return None;
+            }
+            let t = self.k as f64 * self.config.dt;
+            // 1. measurement
+            let x = self.plant.attitude();
+            let mut y = match &self.scenario.noise {
+                Some(n) => x + n.draw(&mut self.noise),
+                None => x,
+            };
+            if let Some(fault) = &self.scenario.sensor_fault {
+                fault.apply(t, &mut y);
+            }
+            // 2. reference
+            let reference = self.scenario.reference.sample_at(self.k, t);
+            self.pending = Some(Observation { k: self.k, t, x, y, reference });
         }
+        self.pending.as_ref()
+    }
+
+    /// Steps 3 (clamp) to 5 for the torque command `raw`, N·m, whoever
+    /// computed it: clamps it to ±u_max, records, integrates, and feeds the
+    /// plant's saturation back to the controller; observes first if
+    /// [`Simulation::observe`] was not called. `None` once all N samples are
+    /// out. The sample's `status` is the controller's (what its last
+    /// `update` computed).
+    #[inline]
+    pub fn act(&mut self, raw: &Vec3) -> Option<Sample> {
+        self.observe()?;
+        let Observation { k, t, x, y, reference } = self.pending.take()?;
         let h = self.config.dt;
-        let t = self.k as f64 * h;
-        // 1. measurement
-        let x = self.plant.attitude();
-        let mut y = match &self.scenario.noise {
-            Some(n) => x + n.draw(&mut self.noise),
-            None => x,
-        };
-        if let Some(fault) = &self.scenario.sensor_fault {
-            fault.apply(t, &mut y);
-        }
-        // 2. reference
-        let reference = self.scenario.reference.sample_at(self.k, t);
-        // 3. control, clamped to the torque limits
-        let raw = self.controller.update(&y, &reference, h);
         // A controller never returns a non-finite torque (it holds its last
-        // output instead); zero is the safe value should one ever slip through.
-        let raw = if finite3(&raw) { raw } else { Vec3::zeros() };
+        // output instead); zero is the safe value should one ever slip through
+        // (or an external policy send one).
+        let raw = if finite3(raw) { *raw } else { Vec3::zeros() };
         let u = raw.zip_map(&self.u_max, |v, m| v.clamp(-m, m));
         let saturated = [raw[0] != u[0], raw[1] != u[1], raw[2] != u[2]];
         // 4. record (the caller's sink)
         let mut sample =
-            Sample { k: self.k, t, x, y, reference, u, status: self.controller.status(), saturated, actuators: None };
+            Sample { k, t, x, y, reference, u, status: self.controller.status(), saturated, actuators: None };
         // 5. integrate
-        let disturbance = self.scenario.disturbance.stages(self.k, t, h);
+        let disturbance = self.scenario.disturbance.stages(k, t, h);
         self.plant.step(t, &u, h, &disturbance);
         sample.actuators = self.plant.actuators();
         let (upper, lower) = saturation(sample.actuators.as_ref());
         self.controller.set_saturation(upper, lower);
         self.k += 1;
         Some(sample)
+    }
+
+    /// One loop step: [`Simulation::observe`], the controller's update,
+    /// [`Simulation::act`]; `None` once all N samples are out.
+    #[inline]
+    pub fn step(&mut self) -> Option<Sample> {
+        let o = *self.observe()?;
+        let raw = self.controller.update(&o.y, &o.reference, self.config.dt);
+        self.act(&raw)
     }
 
     /// Runs the remaining steps into `sink`.

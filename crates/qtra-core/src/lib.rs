@@ -60,7 +60,7 @@ pub type State = nalgebra::SVector<f64, 6>;
 /// The names most programs need.
 pub mod prelude {
     pub use crate::allocation::{AllocStatus, Allocation, Effectiveness, FastAllocator, Limits, Wrench};
-    pub use crate::closed_loop::{Sample, SimConfig, Simulation, Sink};
+    pub use crate::closed_loop::{Observation, Sample, SimConfig, Simulation, Sink};
     pub use crate::controller::{
         Annsmc, AnnsmcGains, AnyController, AnyGains, Cnnsmc, CnnsmcGains, Controller, ControllerKind, Dipid,
         DipidGains, Gains, Law, ParamSet, Smc, SmcGains, SmcSat, SmcSatGains, Status, Stsmc, StsmcGains,

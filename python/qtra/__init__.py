@@ -454,3 +454,17 @@ def tune(
         controller, scenarios, particles, communities, iterations, seed, threads, fitness, progress, executor,
         chunk_size,
     )
+
+
+def _register_gym() -> None:
+    """``qtra/Attitude-v0`` with gymnasium, if it is installed (qtra does not need it)."""
+    import importlib.util
+
+    if importlib.util.find_spec("gymnasium") is None:
+        return
+    from qtra import gym
+
+    gym.register()
+
+
+_register_gym()

@@ -19,6 +19,7 @@ __all__ = [
     "SCENARIOS",
     "Aircraft",
     "AllocResult",
+    "AttitudeBatch",
     "BatchResult",
     "MinimizeResult",
     "QtraError",
@@ -141,6 +142,49 @@ class BatchResult:
     def _from_state(state: dict[str, Any]) -> BatchResult: ...
     def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
     def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class AttitudeBatch:
+    """N attitude loops stepped together (the engine of qtra.gym)."""
+
+    def __new__(
+        cls,
+        num_envs: int,
+        *,
+        plant: str,
+        aircraft: Aircraft | None,
+        scenario: str | object,
+        control_dt: float,
+        sim_substeps: int,
+        duration: float,
+        max_angle: float,
+        max_rate: float,
+        reward_weights: Sequence[float],
+        allocator: str | None = None,
+        threads: int | None = None,
+    ) -> AttitudeBatch: ...
+    def reset(
+        self, seeds: Sequence[int] | None = None, mask: Sequence[bool] | npt.NDArray[np.bool_] | None = None
+    ) -> npt.NDArray[np.float32]: ...
+    def step(
+        self, actions: npt.NDArray[np.float32]
+    ) -> tuple[
+        npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[np.bool_], npt.NDArray[np.bool_]
+    ]: ...
+    @property
+    def time(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def horizon(self) -> int: ...
+    @property
+    def sim_dt(self) -> float: ...
+    @property
+    def u_max(self) -> tuple[float, float, float]: ...
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def plant(self) -> str: ...
 
 def simulate(
     controller: str | object,

@@ -33,6 +33,7 @@ EXAMPLE_OUTPUTS = {
     "ray_campaign.py": [],
     "own_aircraft_gust.py": ["own_aircraft_gust.png"],
     "chirp_from_samples.py": ["chirp_from_samples.png"],
+    "train_ars.py": [],
 }
 
 

@@ -25,6 +25,7 @@ mod aircraft;
 mod alloc;
 mod args;
 mod batch;
+mod env;
 mod error;
 mod faults;
 mod optim;
@@ -58,6 +59,7 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<sim::SimResult>()?;
     m.add_class::<batch::BatchResult>()?;
+    m.add_class::<env::AttitudeBatch>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::default_gains, m)?)?;
     m.add_function(wrap_pyfunction!(sim::gain_parameters, m)?)?;

@@ -1,0 +1,145 @@
+"""qtra/Attitude-v0 and its native vector env (issue 17)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import qtra
+
+gymnasium = pytest.importorskip("gymnasium")
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+from qtra.gym import AttitudeEnv, AttitudeVectorEnv  # noqa: E402
+
+SHORT = {"duration": 0.5}
+
+
+def test_check_env_passes_on_make() -> None:
+    env = gymnasium.make("qtra/Attitude-v0", **SHORT)
+    check_env(env.unwrapped, skip_render_check=True)
+    check_env(gymnasium.make("qtra/Attitude-v0", plant="rigid_body", scenario="noise", **SHORT).unwrapped)
+
+
+def rollout(env: AttitudeEnv, seed: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(1)
+    obs, _ = env.reset(seed=seed)
+    out, rewards = [obs], []
+    for _ in range(steps):
+        obs, r, term, trunc, _ = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+        out.append(obs)
+        rewards.append(r)
+        if term or trunc:
+            break
+    return np.array(out), np.array(rewards)
+
+
+def test_a_seeded_reset_replays_the_episode_and_another_seed_differs() -> None:
+    sampler = qtra.ScenarioSampler("noise", {"inertia_scale": qtra.draw.uniform(0.7, 1.3)})
+    env = AttitudeEnv(scenario=sampler, **SHORT)
+    a, ra = rollout(env, 3, 30)
+    b, rb = rollout(env, 3, 30)
+    c, _ = rollout(env, 4, 30)
+    assert a.tobytes() == b.tobytes() and ra.tobytes() == rb.tobytes()
+    assert a.tobytes() != c.tobytes()
+    # Not the same episode twice without a seed: the generator moves on.
+    env.reset(seed=3)
+    first = env.reset()[0]
+    second = env.reset()[0]
+    assert first.tobytes() != second.tobytes(), "noise differs between episodes"
+
+
+def test_the_observation_fields_are_what_the_docs_say() -> None:
+    env = AttitudeEnv(scenario="step", **SHORT)
+    obs, _ = env.reset(seed=0)
+    assert obs.dtype == np.float32 and obs.shape == (21,)
+    # Step case: x0 = 0, reference a constant step, no noise.
+    np.testing.assert_array_equal(obs[0:6], 0.0)
+    np.testing.assert_allclose(obs[6:9], np.radians([3.0, 1.0, 2.0]), rtol=1e-6)
+    np.testing.assert_array_equal(obs[9:15], 0.0)
+    np.testing.assert_allclose(obs[15:18], -obs[6:9])
+    obs, r, *_ = env.step(np.zeros(3, np.float32))
+    assert r == pytest.approx(-np.sum(np.abs(obs[15:18])), rel=1e-5)
+
+
+def test_full_torque_leaves_the_envelope_and_the_horizon_truncates() -> None:
+    env = AttitudeEnv(duration=5.0, max_angle=0.3)
+    env.reset(seed=0)
+    steps = 0
+    for _ in range(500):
+        _, _, term, trunc, _ = env.step(np.ones(3, np.float32))
+        steps += 1
+        if term:
+            break
+    assert term and not trunc and steps < 500
+    env = AttitudeEnv(duration=0.1, control_dt=0.01)
+    env.reset(seed=0)
+    flags = [env.step(np.zeros(3, np.float32))[3] for _ in range(10)]
+    assert flags == [False] * 9 + [True]
+
+
+def test_the_vector_env_is_n_single_envs_bit_for_bit() -> None:
+    n, steps = 5, 40
+    sampler = qtra.ScenarioSampler("noise", {"inertia_scale": qtra.draw.uniform(0.7, 1.3)})
+    venv = gymnasium.make_vec(
+        "qtra/Attitude-v0", num_envs=n, vectorization_mode="vector_entry_point", scenario=sampler,
+        duration=0.2, plant="rigid_body",
+    )
+    assert isinstance(venv.unwrapped, AttitudeVectorEnv)
+    assert venv.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.NEXT_STEP
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (steps, n, 3)).astype(np.float32)
+    obs, _ = venv.reset(seed=10)
+    vec = [obs]
+    for a in actions:
+        vec.append(venv.step(a)[0])
+    vec_arr = np.array(vec)
+    for i in range(n):
+        env = AttitudeEnv(scenario=sampler, duration=0.2, plant="rigid_body")
+        single = [env.reset(seed=10 + i)[0]]
+        done = False
+        for a in actions:
+            if done:
+                # NEXT_STEP autoreset: the vector env's next episode.
+                single.append(env.reset()[0])
+                done = False
+                continue
+            o, _, te, tr, _ = env.step(a[i])
+            single.append(o)
+            done = te or tr
+        assert np.array(single).tobytes() == vec_arr[:, i].tobytes(), f"env {i}"
+
+
+def test_bad_options_raise_qtra_error_naming_them() -> None:
+    cases = {
+        "plant": {"plant": "rocket"},
+        "scenario": {"scenario": "storm"},
+        "control_dt": {"control_dt": -1.0},
+        "sim_substeps": {"sim_substeps": 0},
+        "duration": {"duration": float("nan")},
+        "max_angle": {"max_angle": 0.0},
+        "reward_weights": {"reward_weights": (1.0, -1.0, 0.0)},
+        "aircraft": {"aircraft": "big"},
+        "windy": {"windy": True},
+        "allocator": {"allocator": "fast"},
+        "render_mode": {"render_mode": "human"},
+    }
+    for name, opts in cases.items():
+        with pytest.raises(qtra.QtraError, match=name):
+            AttitudeEnv(**opts)
+    # h above the plant's RK4 limit, named by the core.
+    with pytest.raises(qtra.QtraError, match="dt"):
+        AttitudeEnv(control_dt=1.0, sim_substeps=1)
+    env = AttitudeVectorEnv(3)
+    with pytest.raises(qtra.QtraError, match="actions"):
+        env.step(np.zeros((2, 3), np.float32))
+    with pytest.raises(qtra.QtraError, match="seeds"):
+        env.reset(seed=[1, 2])
+
+
+def test_render_draws_an_rgb_array() -> None:
+    env = AttitudeEnv(render_mode="rgb_array", **SHORT)
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(np.zeros(3, np.float32))
+    img = env.render()
+    assert img is not None and img.dtype == np.uint8 and img.shape[2] == 3
+    assert img.min() < 128 < img.max(), "something is drawn"

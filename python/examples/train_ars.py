@@ -14,7 +14,7 @@ The policy is then flown through ``qtra.simulate`` as a Python controller on
 the paper's four cases beside the shipped annsmc, and the headline metric of
 each case is printed as a Markdown table (what README.md shows).
 
-    python python/examples/train_ars.py [--iterations 150] [--seed 0] [--out DIR] [--quick]
+    python python/examples/train_ars.py [--iterations 500] [--seed 0] [--out DIR] [--quick]
 """
 
 from __future__ import annotations
@@ -126,7 +126,7 @@ def table(m: np.ndarray, duration: float) -> str:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--iterations", type=int, default=150)
+    p.add_argument("--iterations", type=int, default=500)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=None, help="also save the policy M there (ars_policy.npy)")
     p.add_argument("--quick", action="store_true", help="a few iterations on short episodes (the test)")

@@ -143,3 +143,23 @@ def test_render_draws_an_rgb_array() -> None:
     img = env.render()
     assert img is not None and img.dtype == np.uint8 and img.shape[2] == 3
     assert img.min() < 128 < img.max(), "something is drawn"
+
+
+def test_the_vector_env_is_the_same_for_any_thread_count_and_a_mask_resets_only_its_envs() -> None:
+    sampler = qtra.ScenarioSampler("noise", {"inertia_scale": qtra.draw.uniform(0.7, 1.3)})
+    runs = []
+    for threads in (1, 2):
+        env = AttitudeVectorEnv(64, threads=threads, scenario=sampler, duration=0.1)
+        obs = [env.reset(seed=5)[0]]
+        a = np.random.default_rng(2).uniform(-1, 1, (64, 3)).astype(np.float32)
+        for _ in range(15):
+            obs.append(env.step(a)[0])
+        runs.append(np.array(obs))
+    assert runs[0].tobytes() == runs[1].tobytes()
+    env = AttitudeVectorEnv(4, scenario="noise")
+    env.reset(seed=0)
+    before = env.step(np.zeros((4, 3), np.float32))[0]
+    mask = np.array([True, False, True, False])
+    after, _ = env.reset(seed=[7, 8, 9, 10], options={"reset_mask": mask})
+    assert np.array_equal(after[~mask], before[~mask]), "unmasked envs untouched"
+    assert np.all(env.batch.time[mask] == 0.0) and np.all(env.batch.time[~mask] > 0.0)

@@ -224,7 +224,8 @@ fn positive(arg: &str, obj: &Bound<'_, PyAny>) -> Result<f64, Error> {
 pub struct AttitudeBatch {
     setup: Setup,
     envs: Vec<Env>,
-    pool: rayon::ThreadPool,
+    /// None: one env or one thread, stepped on the calling thread.
+    pool: Option<rayon::ThreadPool>,
     obs: Py<PyArray2<f32>>,
     reward: Py<PyArray1<f32>>,
     terminated: Py<PyArray1<bool>>,
@@ -253,8 +254,28 @@ impl AttitudeBatch {
             return Err(Error::Internal("a buffer is not contiguous".into()));
         };
         let (setup, envs, pool) = (&self.setup, &mut self.envs, &self.pool);
-        py.detach(|| {
-            pool.install(|| {
+        let one = |(i, (((((env, o), r), te), tr), t)): (
+            usize,
+            (((((&mut Env, &mut [f32]), &mut f32), &mut bool), &mut bool), &mut f64),
+        )| {
+            if mask.is_some_and(|m| !m[i]) {
+                return Ok(());
+            }
+            f(setup, i, env, o, r, te, tr, t).map_err(|e| format!("env {i}: {e}"))
+        };
+        py.detach(|| match pool {
+            // One env or one thread: here, on the calling thread — a
+            // hand-off to a pool thread costs more than a step.
+            None => envs
+                .iter_mut()
+                .zip(obs.chunks_mut(OBS_DIM))
+                .zip(reward.iter_mut())
+                .zip(term.iter_mut())
+                .zip(trunc.iter_mut())
+                .zip(time.iter_mut())
+                .enumerate()
+                .try_for_each(one),
+            Some(pool) => pool.install(|| {
                 envs.par_iter_mut()
                     .zip(obs.par_chunks_mut(OBS_DIM))
                     .zip(reward.par_iter_mut())
@@ -263,13 +284,8 @@ impl AttitudeBatch {
                     .zip(time.par_iter_mut())
                     .enumerate()
                     .with_min_len(16)
-                    .try_for_each(|(i, (((((env, o), r), te), tr), t))| {
-                        if mask.is_some_and(|m| !m[i]) {
-                            return Ok(());
-                        }
-                        f(setup, i, env, o, r, te, tr, t).map_err(|e| format!("env {i}: {e}"))
-                    })
-            })
+                    .try_for_each(one)
+            }),
         })
         .map_err(Error::Arg)
     }
@@ -370,10 +386,16 @@ impl AttitudeBatch {
             let mut probe = Env { sim: None, rng: Rng::new(0), prev: [0.0; 3], step: 0, done: true };
             let mut row = [0.0f32; OBS_DIM];
             setup.start(&mut probe, &mut row, &mut 0.0).map_err(Error::Arg)?;
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(qtra_sim::pool_size(threads))
-                .build()
-                .map_err(|e| Error::Internal(format!("thread pool: {e}")))?;
+            let size = qtra_sim::pool_size(threads).min(n);
+            let pool = if size <= 1 {
+                None
+            } else {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(size)
+                    .build()
+                    .map_err(|e| Error::Internal(format!("thread pool: {e}")))?;
+                Some(pool)
+            };
             let envs = (0..n)
                 .map(|i| Env { sim: None, rng: Rng::new(i as u64), prev: [0.0; 3], step: 0, done: true })
                 .collect();

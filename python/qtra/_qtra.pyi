@@ -162,6 +162,7 @@ class AttitudeBatch:
         reward_weights: Sequence[float],
         allocator: str | None = None,
         threads: int | None = None,
+        log_dir: str | os.PathLike[str] | None = None,
     ) -> AttitudeBatch: ...
     def reset(
         self, seeds: Sequence[int] | None = None, mask: Sequence[bool] | npt.NDArray[np.bool_] | None = None

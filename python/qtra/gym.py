@@ -49,8 +49,11 @@ channels — the tuning cost's tracking and chattering terms
 paper case's name, a :class:`qtra.Scenario` of built-in shapes, or a
 :class:`qtra.ScenarioSampler`: inertia scale, disturbance, noise and
 reference drawn per episode), ``control_dt``, ``sim_substeps``,
-``duration``, ``max_angle``, ``max_rate``, ``reward_weights``. A bad option
-raises :class:`qtra.QtraError` naming it.
+``duration``, ``max_angle``, ``max_rate``, ``reward_weights``, ``log_dir``
+(an existing directory: every finished episode, terminated or truncated, is
+written there as ``env{i}_episode{n}.mcap`` with the topics of
+``qtra.simulate(log=...)``, controller "python" as for a Python controller; ``qtra.read_log`` reads
+it). A bad option raises :class:`qtra.QtraError` naming it.
 
 **Seeding**: ``reset(seed=s)`` seeds the env's generator; each episode then
 draws its own seed from it (the scenario draw and the sensor noise), so the
@@ -101,6 +104,7 @@ _DEFAULTS: dict[str, Any] = {
     "max_angle": 1.0,
     "max_rate": 20.0,
     "reward_weights": (1.0, 1e-3, 1e-3),
+    "log_dir": None,
 }
 
 Obs = npt.NDArray[np.float32]

@@ -163,3 +163,21 @@ def test_the_vector_env_is_the_same_for_any_thread_count_and_a_mask_resets_only_
     after, _ = env.reset(seed=[7, 8, 9, 10], options={"reset_mask": mask})
     assert np.array_equal(after[~mask], before[~mask]), "unmasked envs untouched"
     assert np.all(env.batch.time[mask] == 0.0) and np.all(env.batch.time[~mask] > 0.0)
+
+
+def test_finished_episodes_are_logged_to_mcap_with_the_simulate_topics(tmp_path) -> None:
+    env = AttitudeEnv(scenario="noise", duration=0.05, control_dt=0.01, sim_substeps=10, log_dir=tmp_path)
+    obs = [env.reset(seed=1)[0]]
+    done = False
+    while not done:
+        o, _, te, tr, _ = env.step(np.full(3, 0.2, np.float32))
+        obs.append(o)
+        done = te or tr
+    log = qtra.read_log(tmp_path / "env0_episode1.mcap")
+    assert log.controller == "python" and log.scenario == "noise"
+    assert len(log.t) == 50  # 5 control steps of 10 substeps
+    # The observation at each control step is the logged measurement there.
+    np.testing.assert_array_equal(np.array(obs[:-1])[:, :6], log.measured[::10].astype(np.float32))
+    np.testing.assert_allclose(log.control, 0.2 * np.array(env.batch.u_max)[None, :].repeat(50, 0))
+    with pytest.raises(qtra.QtraError, match="log_dir"):
+        AttitudeEnv(log_dir=tmp_path / "missing")

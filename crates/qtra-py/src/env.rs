@@ -98,6 +98,11 @@ struct Setup {
     max_angle: f64,
     max_rate: f64,
     weights: Weights,
+    /// Where each finished episode goes as an MCAP log (the topics of
+    /// `simulate(log=...)`), if anywhere.
+    log_dir: Option<std::path::PathBuf>,
+    /// The scenario's name, for the logs.
+    name: String,
 }
 
 /// One env: its episode and its generator of episode seeds.
@@ -110,6 +115,10 @@ struct Env {
     step: usize,
     /// The last step ended the episode: the next step resets (NEXT_STEP).
     done: bool,
+    /// Episodes started.
+    episode: u64,
+    /// The episode's samples and metrics (`docs/MODEL.md` §7), when logging.
+    log: Option<(qtra_core::runner::Trajectory, qtra_core::metrics::MetricsAccumulator)>,
 }
 
 /// The observation of `o` into `out` (float32, [`OBS_DIM`] wide).
@@ -150,6 +159,32 @@ impl Setup {
         env.prev = [0.0; 3];
         env.step = 0;
         env.done = false;
+        env.episode += 1;
+        // Room for the whole episode now, so recording never grows.
+        env.log = self.log_dir.as_ref().map(|_| {
+            (
+                qtra_core::runner::Trajectory::with_capacity(samples - 1),
+                qtra_core::metrics::MetricsAccumulator::new(&scenario, self.h, samples - 1),
+            )
+        });
+        Ok(())
+    }
+
+    /// Writes env `i`'s finished episode to `log_dir/env{i}_episode{n}.mcap`.
+    fn write_log(&self, i: usize, env: &mut Env) -> Result<(), String> {
+        let (Some(dir), Some((mut traj, metrics)), Some(sim)) = (&self.log_dir, env.log.take(), env.sim.as_ref())
+        else {
+            return Ok(());
+        };
+        traj.metrics = Some(metrics.finish());
+        let path = dir.join(format!("env{i}_episode{}.mcap", env.episode));
+        let config = SimConfig { duration: traj.len() as f64 * self.h, ..*sim.config() };
+        // "python", as `simulate` logs a Python controller: the commands
+        // came from Python (the learner), and `read_log` knows the name.
+        let info = qtra_mcap::RunInfo::new(crate::pyctl::NAME, &self.name, self.plant.name(), &config);
+        let file = std::fs::File::create(&path).map_err(|e| format!("log_dir: {}: {e}", path.display()))?;
+        qtra_mcap::write_run_to(file, &traj, &info, qtra_mcap::WriterOptions::default())
+            .map_err(|e| format!("log_dir: {}: {e}", path.display()))?;
         Ok(())
     }
 
@@ -157,6 +192,7 @@ impl Setup {
     #[allow(clippy::too_many_arguments)]
     fn advance(
         &self,
+        i: usize,
         env: &mut Env,
         action: &[f32],
         obs: &mut [f32],
@@ -176,8 +212,9 @@ impl Setup {
         let a = [0, 1, 2].map(|c| (action[c] as f64).clamp(-1.0, 1.0));
         let u = Vec3::new(a[0] * self.params.u_max[0], a[1] * self.params.u_max[1], a[2] * self.params.u_max[2]);
         for _ in 0..self.substeps {
-            if sim.act(&u).is_none() {
-                break;
+            let Some(sample) = sim.act(&u) else { break };
+            if let Some(log) = env.log.as_mut() {
+                qtra_core::closed_loop::Sink::record(log, &sample);
             }
         }
         env.step += 1;
@@ -201,6 +238,9 @@ impl Setup {
         *terminated = outside;
         *truncated = !outside && env.step >= self.horizon;
         env.done = *terminated || *truncated;
+        if env.done {
+            self.write_log(i, env)?;
+        }
         Ok(())
     }
 }
@@ -294,7 +334,7 @@ impl AttitudeBatch {
 #[pymethods]
 impl AttitudeBatch {
     #[new]
-    #[pyo3(signature = (num_envs, *, plant, aircraft, scenario, control_dt, sim_substeps, duration, max_angle, max_rate, reward_weights, allocator=None, threads=None))]
+    #[pyo3(signature = (num_envs, *, plant, aircraft, scenario, control_dt, sim_substeps, duration, max_angle, max_rate, reward_weights, allocator=None, threads=None, log_dir=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -310,6 +350,7 @@ impl AttitudeBatch {
         reward_weights: &Bound<'_, PyAny>,
         allocator: Option<&Bound<'_, PyAny>>,
         threads: Option<&Bound<'_, PyAny>>,
+        log_dir: Option<&Bound<'_, PyAny>>,
     ) -> Result<AttitudeBatch, Error> {
         guard(|| {
             let bad_n =
@@ -380,10 +421,42 @@ impl AttitudeBatch {
                 }
                 (World::Fixed(*owned.base()), owned.name().to_string())
             };
-            let setup = Setup { world, params, plant, allocator, h, substeps, horizon, max_angle, max_rate, weights };
+            let log_dir = match log_dir.filter(|d| !d.is_none()) {
+                None => None,
+                Some(d) => {
+                    let path: std::path::PathBuf = d.extract().map_err(|_| {
+                        Error::Arg(format!(
+                            "log_dir must be None or a path (str or os.PathLike), got {}",
+                            args::show(d)
+                        ))
+                    })?;
+                    if !path.is_dir() {
+                        return Err(Error::Arg(format!(
+                            "log_dir must be an existing directory, got {}",
+                            args::repr(d)
+                        )));
+                    }
+                    Some(path)
+                }
+            };
+            let setup = Setup {
+                log_dir,
+                name: scenario_name.clone(),
+                world,
+                params,
+                plant,
+                allocator,
+                h,
+                substeps,
+                horizon,
+                max_angle,
+                max_rate,
+                weights,
+            };
             // Everything an episode checks, once here (seed 0's draw), so a
             // bad option fails at construction naming itself.
-            let mut probe = Env { sim: None, rng: Rng::new(0), prev: [0.0; 3], step: 0, done: true };
+            let mut probe =
+                Env { sim: None, rng: Rng::new(0), prev: [0.0; 3], step: 0, done: true, episode: 0, log: None };
             let mut row = [0.0f32; OBS_DIM];
             setup.start(&mut probe, &mut row, &mut 0.0).map_err(Error::Arg)?;
             let size = qtra_sim::pool_size(threads).min(n);
@@ -397,7 +470,15 @@ impl AttitudeBatch {
                 Some(pool)
             };
             let envs = (0..n)
-                .map(|i| Env { sim: None, rng: Rng::new(i as u64), prev: [0.0; 3], step: 0, done: true })
+                .map(|i| Env {
+                    sim: None,
+                    rng: Rng::new(i as u64),
+                    prev: [0.0; 3],
+                    step: 0,
+                    done: true,
+                    episode: 0,
+                    log: None,
+                })
                 .collect();
             Ok(AttitudeBatch {
                 setup,
@@ -491,7 +572,7 @@ impl AttitudeBatch {
                 }
             };
             self.each(py, None, |setup, i, env, o, r, te, tr, t| {
-                setup.advance(env, &a[3 * i..3 * i + 3], o, r, te, tr, t)
+                setup.advance(i, env, &a[3 * i..3 * i + 3], o, r, te, tr, t)
             })?;
             Ok((
                 self.obs.bind(py).clone(),

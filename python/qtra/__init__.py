@@ -39,6 +39,7 @@ from qtra._qtra import (
     SCENARIOS,
     Aircraft,
     AllocResult,
+    AttitudeBatch,
     BatchResult,
     BenchmarkFunction,
     MinimizeResult,
@@ -61,6 +62,7 @@ __all__ = [
     "SCENARIOS",
     "Aircraft",
     "AllocResult",
+    "AttitudeBatch",
     "BatchResult",
     "BenchmarkFunction",
     "Controller",
@@ -462,3 +464,17 @@ def tune(
         controller, scenarios, particles, communities, iterations, seed, threads, fitness, progress, executor,
         chunk_size,
     )
+
+
+def _register_gym() -> None:
+    """``qtra/Attitude-v0`` with gymnasium, if it is installed (qtra does not need it)."""
+    import importlib.util
+
+    if importlib.util.find_spec("gymnasium") is None:
+        return
+    from qtra import gym
+
+    gym.register()
+
+
+_register_gym()

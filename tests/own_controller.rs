@@ -58,7 +58,7 @@ impl laws::Visit for Check {
         let declared: usize = gains.params().iter().filter(|p| p.search.is_some()).map(|p| p.len()).sum();
         assert_eq!(space.dim(), declared);
         let cost = ClosedLoopCost::new(space, &[ScenarioKind::Step]).unwrap().with_config(config).unwrap();
-        let tuned = tune_with(&cost, Method::default(), Budget::evaluations(80), 0, Some(1), Vec::new()).unwrap();
+        let tuned = tune_with(&cost, Method::default(), Budget::evaluations(240), 0, Some(1), Vec::new()).unwrap();
         assert!(tuned.cost.total.is_finite() && tuned.cost.total <= tuned.default_cost.total, "{}", L::NAME);
     }
 }

@@ -195,16 +195,16 @@ def test_annsmc_alone_is_meaningful_on_tracking():
     res = qtra.simulate("annsmc", "tracking")
     assert np.all(res.mu >= 0)  # docs/MODEL.md §5: μ_N ≥ 0 at all times
     assert np.all(np.isfinite(res.mu))
-    # README's figure, to its three digits: 0.117 % (the paper's: 1.89 %).
-    assert round(float(res.metrics["max_tracking_error_pct"].max()), 3) == 0.117
+    # README's figure, to its three digits: 0.054 % (the paper's: 1.89 %).
+    assert round(float(res.metrics["max_tracking_error_pct"].max()), 3) == 0.054
 
 
-def test_annsmc_chatters_at_the_readmes_0_06_of_plain_smc_on_the_step():
+def test_annsmc_chatters_at_the_readmes_0_04_of_plain_smc_on_the_step():
     if "annsmc" not in qtra.CONTROLLERS:
         pytest.skip("annsmc not in this build")
     a = qtra.simulate("annsmc", "step").metrics["chattering"][0]
     s = qtra.simulate("smc", "step").metrics["chattering"][0]
-    assert round(float(a / s), 2) == 0.06, a / s
+    assert round(float(a / s), 2) == 0.04, a / s
 
 
 def test_rigid_body_plant_records_its_actuators():

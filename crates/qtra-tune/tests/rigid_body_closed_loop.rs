@@ -41,17 +41,13 @@ fn every_controller_holds_the_step_case() {
 }
 
 #[test]
-fn the_shipped_gains_hold_the_step_case_except_cnnsmc() {
-    // What `qtra.simulate(c, "step", plant="rigid_body")` flies. The tuned
-    // cnnsmc (gamma up to 3181, tuned on the nominal model) limit-cycles at
-    // the torque limit through the rotor and tilt-servo lags: pitch ends
-    // 0.27 deg off its 1 deg step (README "Results"); its default gains hold.
-    for kind in ControllerKind::ALL.into_iter().filter(|&k| k != ControllerKind::Cnnsmc) {
+fn the_shipped_gains_hold_the_step_case() {
+    // What `qtra.simulate(c, "step", plant="rigid_body")` flies: the shipped
+    // gains are tuned on both plants inside each law's stability conditions
+    // (the cnnsmc tuned on the nominal model alone limit-cycled here).
+    for kind in ControllerKind::ALL {
         assert_holds_step(kind, &run_with(PlantKind::RigidBody, qtra_tune::shipped_gains(kind), ScenarioKind::Step));
     }
-    let cnnsmc = run_with(PlantKind::RigidBody, qtra_tune::shipped_gains(ControllerKind::Cnnsmc), ScenarioKind::Step);
-    let sse = cnnsmc.metrics.as_ref().unwrap().get("steady_state_error").unwrap();
-    assert!(sse[1] > 0.10 * STEP_DEG[1].to_radians(), "cnnsmc now holds the step: update this test and the README");
 }
 
 fn assert_holds_step(kind: ControllerKind, traj: &Trajectory) {

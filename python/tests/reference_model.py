@@ -99,6 +99,15 @@ class Dipid:
         return self.m.I @ v
 
 
+def rk4(deriv, t: float, x: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
+    """One classical RK4 step with u held, the stages at t, t + h/2, t + h/2, t + h (docs/MODEL.md §4)."""
+    k1 = deriv(t, x, u)
+    k2 = deriv(t + h / 2, x + h / 2 * k1, u)
+    k3 = deriv(t + h / 2, x + h / 2 * k2, u)
+    k4 = deriv(t + h, x + h * k3, u)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def closed_loop(controller, scenario: str, dt: float, duration: float, noise: np.ndarray | None = None):
     """docs/MODEL.md §4: y = x + n; r; u = clamp(ctrl); record; x ← RK4(x, u, t, h).
 
@@ -124,11 +133,7 @@ def closed_loop(controller, scenario: str, dt: float, duration: float, noise: np
         states[k], controls[k] = x, u
         if hasattr(controller, "saturation"):
             controller.saturation(raw, u)
-        k1 = deriv(t, x, u)
-        k2 = deriv(t + dt / 2, x + dt / 2 * k1, u)
-        k3 = deriv(t + dt / 2, x + dt / 2 * k2, u)
-        k4 = deriv(t + dt, x + dt * k3, u)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4(deriv, t, x, u, dt)
     return states, controls
 
 
@@ -185,9 +190,5 @@ def closed_loop_world(controller, inertia: np.ndarray, u_max, reference, disturb
         r, rd, rdd = reference(t)
         u = np.clip(np.asarray(controller(t, x.copy(), np.stack([r, rd, rdd], axis=1)), float), -u_max, u_max)
         states[k], controls[k] = x, u
-        k1 = deriv(t, x, u)
-        k2 = deriv(t + dt / 2, x + dt / 2 * k1, u)
-        k3 = deriv(t + dt / 2, x + dt / 2 * k2, u)
-        k4 = deriv(t + dt, x + dt * k3, u)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4(deriv, t, x, u, dt)
     return states, controls

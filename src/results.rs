@@ -207,16 +207,24 @@ pub fn equal_c_eta_chattering_ratios() -> Result<Vec<f64>, Error> {
 
 const AXES: [&str; 3] = ["roll", "pitch", "yaw"];
 
-/// ANNSMC against DIPID, both with the core's defaults, on the metrics the
-/// paper compares (settling time, overshoot, IAE, RMS error, max tracking
-/// error) in every case and axis: (comparisons, losses described).
-fn defaults_annsmc_vs_dipid() -> Result<(usize, Vec<String>), Error> {
+/// ANNSMC's and DIPID's metrics with the core's defaults on each case, in
+/// [`ScenarioKind::ALL`]'s order (what the claims compare).
+fn defaults_annsmc_and_dipid() -> Result<Vec<(Metrics, Metrics)>, Error> {
     let params = Params::default();
+    let on = |k, case| run(AnyGains::default_for(k), PlantKind::Nominal, case, &params);
+    ScenarioKind::ALL
+        .iter()
+        .map(|&case| Ok((on(ControllerKind::Annsmc, case)?, on(ControllerKind::Dipid, case)?)))
+        .collect()
+}
+
+/// ANNSMC against DIPID on the metrics the paper compares (settling time,
+/// overshoot, IAE, RMS error, max tracking error) in every case and axis:
+/// (comparisons, losses described).
+fn annsmc_vs_dipid(pairs: &[(Metrics, Metrics)]) -> (usize, Vec<String>) {
     let mut total = 0;
     let mut losses = Vec::new();
-    for case in ScenarioKind::ALL {
-        let a = run(AnyGains::default_for(ControllerKind::Annsmc), PlantKind::Nominal, case, &params)?;
-        let d = run(AnyGains::default_for(ControllerKind::Dipid), PlantKind::Nominal, case, &params)?;
+    for (case, (a, d)) in ScenarioKind::ALL.iter().zip(pairs) {
         for (name, label, unit) in [
             ("settling_time", "settles in", " s"),
             ("overshoot", "overshoots by", " %"),
@@ -224,7 +232,7 @@ fn defaults_annsmc_vs_dipid() -> Result<(usize, Vec<String>), Error> {
             ("rms_error", "RMS error", " rad"),
             ("max_tracking_error_pct", "max tracking error", " %"),
         ] {
-            let (av, dv) = (metric(&a, name), metric(&d, name));
+            let (av, dv) = (metric(a, name), metric(d, name));
             for k in 0..3 {
                 total += 1;
                 // Not settled (NaN) is the worse of any pair.
@@ -241,7 +249,7 @@ fn defaults_annsmc_vs_dipid() -> Result<(usize, Vec<String>), Error> {
             }
         }
     }
-    Ok((total, losses))
+    (total, losses)
 }
 
 /// The block between `<!-- qtra:claims -->` and its end marker: the figures
@@ -249,19 +257,12 @@ fn defaults_annsmc_vs_dipid() -> Result<(usize, Vec<String>), Error> {
 /// (the Results tables' rows, `tables`, nominal then rigid body, are reused).
 fn claims(tables: &[Vec<(ControllerKind, Row)>; 2]) -> Result<String, Error> {
     let params = Params::default();
-    let shipped = |k| run(qtra_shipped::shipped_gains(k), PlantKind::Nominal, ScenarioKind::Step, &params);
-    let chat = |k| shipped(k).map(|m| metric(&m, "chattering")[0]);
-    let ratio = chat(ControllerKind::Annsmc)? / chat(ControllerKind::Smc)?;
+    let nominal = |k: ControllerKind| &tables[0].iter().find(|(c, _)| *c == k).expect("every controller has a row").1;
+    let ratio = nominal(ControllerKind::Annsmc).chattering_roll / nominal(ControllerKind::Smc).chattering_roll;
     let equal = equal_c_eta_chattering_ratios()?;
     let lo = equal.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = equal.iter().copied().fold(0.0, f64::max);
-    let tracking = metric(
-        &run(qtra_shipped::shipped_gains(ControllerKind::Annsmc), PlantKind::Nominal, ScenarioKind::Tracking, &params)?,
-        "max_tracking_error_pct",
-    )
-    .iter()
-    .copied()
-    .fold(0.0, f64::max);
+    let tracking = nominal(ControllerKind::Annsmc).tracking_pct;
 
     // The columns' winners of the nominal table.
     let mut best: Vec<(ControllerKind, &str)> = Vec::new();
@@ -300,20 +301,18 @@ fn claims(tables: &[Vec<(ControllerKind, Row)>; 2]) -> Result<String, Error> {
         )
     };
 
-    let (total, losses) = defaults_annsmc_vs_dipid()?;
-    let defaults = |k| run(AnyGains::default_for(k), PlantKind::Nominal, ScenarioKind::Step, &params);
-    let (da, dd) = (defaults(ControllerKind::Annsmc)?, defaults(ControllerKind::Dipid)?);
+    let pairs = defaults_annsmc_and_dipid()?;
+    let (total, losses) = annsmc_vs_dipid(&pairs);
     let mut sse_dipid_wins = 0;
     let mut sse_cases = 0;
-    for case in ScenarioKind::ALL {
-        let a = run(AnyGains::default_for(ControllerKind::Annsmc), PlantKind::Nominal, case, &params)?;
-        let d = run(AnyGains::default_for(ControllerKind::Dipid), PlantKind::Nominal, case, &params)?;
-        let (av, dv) = (metric(&a, "steady_state_error"), metric(&d, "steady_state_error"));
+    for (a, d) in &pairs {
+        let (av, dv) = (metric(a, "steady_state_error"), metric(d, "steady_state_error"));
         sse_cases += 3;
         sse_dipid_wins += (0..3).filter(|&k| dv[k] < av[k]).count();
     }
-    let (sse_a, sse_d) = (metric(&da, "steady_state_error"), metric(&dd, "steady_state_error"));
-    let (chat_a, chat_d) = (metric(&da, "chattering")[0], metric(&dd, "chattering")[0]);
+    let (da, dd) = &pairs[0]; // the step case
+    let (sse_a, sse_d) = (metric(da, "steady_state_error"), metric(dd, "steady_state_error"));
+    let (chat_a, chat_d) = (metric(da, "chattering")[0], metric(dd, "chattering")[0]);
     let more = match (chat_a / chat_d).log10().floor() {
         o if o >= 2.0 => format!("{o:.0} orders of magnitude more"),
         _ => format!("{:.1}× as much", chat_a / chat_d),

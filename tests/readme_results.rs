@@ -22,15 +22,21 @@ fn update_readme(text: &str) -> Result<String, String> {
     apply_blocks(text, &fresh().readme)
 }
 
-/// The lines where `committed` and `fresh` differ, for a failure message.
-fn diff(committed: &str, fresh: &str) -> String {
-    committed
+/// Fails, with the lines that differ, when `file`'s `committed` text is not
+/// its `fresh` regeneration.
+fn assert_fresh(file: &str, committed: &str, fresh: &str) {
+    let diff: Vec<String> = committed
         .lines()
         .zip(fresh.lines())
         .filter(|(a, b)| a != b)
         .map(|(a, b)| format!("  committed: {a}\n  fresh:     {b}"))
-        .collect::<Vec<_>>()
-        .join("\n")
+        .collect();
+    assert!(
+        fresh == committed,
+        "{file}'s generated blocks differ from a fresh run \
+         (cargo run --release --example metrics_table -- --update-readme):\n{}",
+        diff.join("\n")
+    );
 }
 
 #[test]
@@ -39,24 +45,12 @@ fn the_readme_results_tables_are_what_a_fresh_run_gives() {
         let (open, close) = markers(plant);
         assert!(README.contains(&open) && README.contains(&close), "README.md lacks {open} … {close}");
     }
-    let fresh = update_readme(README).unwrap();
-    assert!(
-        fresh == README,
-        "README.md's generated blocks differ from a fresh run \
-         (cargo run --release --example metrics_table -- --update-readme):\n{}",
-        diff(README, &fresh)
-    );
+    assert_fresh("README.md", README, &update_readme(README).unwrap());
 }
 
 #[test]
 fn the_benchmarks_non_timing_figures_are_what_a_fresh_run_gives() {
-    let fresh = apply_blocks(BENCHMARKS, &fresh().benchmarks).unwrap();
-    assert!(
-        fresh == BENCHMARKS,
-        "BENCHMARKS.md's generated blocks differ from a fresh run \
-         (cargo run --release --example metrics_table -- --update-readme):\n{}",
-        diff(BENCHMARKS, &fresh)
-    );
+    assert_fresh("BENCHMARKS.md", BENCHMARKS, &apply_blocks(BENCHMARKS, &fresh().benchmarks).unwrap());
 }
 
 #[test]

@@ -87,6 +87,7 @@ __all__ = [
     "minimize",
     "read_log",
     "reference",
+    "shipped_tuning",
     "simulate",
     "simulate_many",
     "stability_conditions",
@@ -319,6 +320,14 @@ def read_log(path: str | os.PathLike[str]) -> SimResult:
 def default_gains(controller: str) -> dict[str, np.ndarray]:
     """The shipped parameters of ``controller``, as ``simulate(gains=None)`` uses them."""
     return _qtra.default_gains(controller)
+
+
+def shipped_tuning() -> dict[str, Any]:
+    """How the shipped gains (:func:`default_gains`) were tuned: the header of
+    ``crates/qtra-shipped/tuned.json`` — ``command``, ``method``, ``seed``,
+    ``evaluations``, ``particles``, ``communities``, ``scenarios`` and
+    ``plants``, the run ``qtra reproduce --tune`` repeats."""
+    return _qtra.shipped_tuning()
 
 
 def gain_parameters(controller: str) -> list[dict[str, Any]]:

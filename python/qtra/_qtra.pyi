@@ -40,6 +40,7 @@ __all__ = [
     "gain_parameters",
     "minimize",
     "read_log",
+    "shipped_tuning",
     "simulate",
     "simulate_many",
     "stability_conditions",
@@ -220,6 +221,7 @@ def simulate_many(
     dry_run: bool = False,
 ) -> BatchResult: ...
 def default_gains(controller: str) -> dict[str, npt.NDArray[np.float64]]: ...
+def shipped_tuning() -> dict[str, Any]: ...
 def gain_parameters(controller: str) -> list[dict[str, Any]]: ...
 def stability_conditions(
     controller: str, gains: Mapping[str, Any] | None = None, *, aircraft: Aircraft | None = None

@@ -62,19 +62,12 @@ def _has_mcap() -> bool:
     return "mcap" in qtra.FEATURES
 
 
-#: The shipped gains' tuning run (``crates/qtra-shipped/tuned.json`` records
-#: the same: ``cargo run --release -p qtra-tune --bin qtra-tune -- tune``):
-#: every paper case flown on both plants, inside each law's stability
-#: conditions, M-CBDCS with 40 particles in 4 communities, 2400 evaluations,
-#: seed 0.
-SHIPPED_PLANT = "nominal+rigid_body"
-SHIPPED_PARTICLES, SHIPPED_COMMUNITIES, SHIPPED_ITERATIONS, SHIPPED_SEED = 40, 4, 60, 0
-
-
 def _tune_all(quick: bool, progress: bool) -> dict[str, Gains]:
-    """Re-runs the shipped gains' tuning for every controller (a small swarm
-    on the step case when ``quick``); returns the gains and says whether they
-    are the shipped ones bit for bit."""
+    """Re-runs the shipped gains' tuning (:func:`qtra.shipped_tuning`: the
+    scenarios and plants, M-CBDCS's swarm, budget and seed the file records)
+    for every controller — a small swarm on the step case when ``quick`` —
+    and says whether the gains are the shipped ones bit for bit."""
+    run = qtra.shipped_tuning()
     gains: dict[str, Gains] = {}
     bar = report.Progress(len(qtra.CONTROLLERS), "tune    ")
     same = []
@@ -84,13 +77,13 @@ def _tune_all(quick: bool, progress: bool) -> dict[str, Gains]:
             problem = qtra.TuningProblem(c, ["step"])
             tr = qtra.tune(problem, particles=8, communities=2, iterations=3, progress=progress)
         else:
-            problem = qtra.TuningProblem(c, qtra.SCENARIOS, plant=SHIPPED_PLANT)
+            problem = qtra.TuningProblem(c, list(run["scenarios"]), plant="+".join(run["plants"]))
             tr = qtra.tune(
                 problem,
-                particles=SHIPPED_PARTICLES,
-                communities=SHIPPED_COMMUNITIES,
-                iterations=SHIPPED_ITERATIONS,
-                seed=SHIPPED_SEED,
+                particles=run["particles"],
+                communities=run["communities"],
+                iterations=run["evaluations"] // run["particles"],
+                seed=run["seed"],
                 progress=progress,
             )
         gains[c] = tr.gains

@@ -72,3 +72,13 @@ def test_bad_controller_and_gains_are_named():
         qtra.stability_conditions("pid")
     with pytest.raises(qtra.QtraError, match="eta"):
         qtra.stability_conditions("smc", {"eta": [1.0, 2.0]})
+
+
+def test_the_shipped_tuning_header_is_what_reproduce_tune_repeats():
+    run = qtra.shipped_tuning()
+    assert run["method"] == "mcbdcs" and run["evaluations"] % run["particles"] == 0
+    assert set(run["scenarios"]) == set(qtra.SCENARIOS) and set(run["plants"]) == set(qtra.PLANTS)
+    assert "qtra-tune" in run["command"]
+    # The objective it names exists and is inside the conditions at the shipped gains.
+    p = qtra.TuningProblem("smc", list(run["scenarios"]), plant="+".join(run["plants"]))
+    assert p(p.x0) < 1e6

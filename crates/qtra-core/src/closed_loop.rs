@@ -252,24 +252,30 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
     #[inline]
     pub fn observe(&mut self) -> Option<&Observation> {
         if self.pending.is_none() {
-            if self.k >= self.steps {
-                return None;
-            }
-            let t = self.k as f64 * self.config.dt;
-            // 1. measurement
-            let x = self.plant.attitude();
-            let mut y = match &self.scenario.noise {
-                Some(n) => x + n.draw(&mut self.noise),
-                None => x,
-            };
-            if let Some(fault) = &self.scenario.sensor_fault {
-                fault.apply(t, &mut y);
-            }
-            // 2. reference
-            let reference = self.scenario.reference.sample_at(self.k, t);
-            self.pending = Some(Observation { k: self.k, t, x, y, reference });
+            self.pending = Some(self.measure()?);
         }
         self.pending.as_ref()
+    }
+
+    /// Steps 1–2 for the current k (noise drawn), without caching.
+    #[inline]
+    fn measure(&mut self) -> Option<Observation> {
+        if self.k >= self.steps {
+            return None;
+        }
+        let t = self.k as f64 * self.config.dt;
+        // 1. measurement
+        let x = self.plant.attitude();
+        let mut y = match &self.scenario.noise {
+            Some(n) => x + n.draw(&mut self.noise),
+            None => x,
+        };
+        if let Some(fault) = &self.scenario.sensor_fault {
+            fault.apply(t, &mut y);
+        }
+        // 2. reference
+        let reference = self.scenario.reference.sample_at(self.k, t);
+        Some(Observation { k: self.k, t, x, y, reference })
     }
 
     /// Steps 3 (clamp) to 5 for the torque command `raw`, N·m, whoever
@@ -281,7 +287,14 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
     #[inline]
     pub fn act(&mut self, raw: &Vec3) -> Option<Sample> {
         self.observe()?;
-        let Observation { k, t, x, y, reference } = self.pending.take()?;
+        let o = self.pending.take()?;
+        Some(self.apply(o, raw))
+    }
+
+    /// Steps 3–5 for observation `o` of the current k.
+    #[inline]
+    fn apply(&mut self, o: Observation, raw: &Vec3) -> Sample {
+        let Observation { k, t, x, y, reference } = o;
         let h = self.config.dt;
         // A controller never returns a non-finite torque (it holds its last
         // output instead); zero is the safe value should one ever slip through
@@ -299,16 +312,21 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
         let (upper, lower) = saturation(sample.actuators.as_ref());
         self.controller.set_saturation(upper, lower);
         self.k += 1;
-        Some(sample)
+        sample
     }
 
     /// One loop step: [`Simulation::observe`], the controller's update,
     /// [`Simulation::act`]; `None` once all N samples are out.
     #[inline]
     pub fn step(&mut self) -> Option<Sample> {
-        let o = *self.observe()?;
+        // A pending observation (observe() called from outside) is this
+        // step's; otherwise measure without the cache's round trip.
+        let o = match self.pending.take() {
+            Some(o) => o,
+            None => self.measure()?,
+        };
         let raw = self.controller.update(&o.y, &o.reference, self.config.dt);
-        self.act(&raw)
+        Some(self.apply(o, &raw))
     }
 
     /// Runs the remaining steps into `sink`.

@@ -57,6 +57,13 @@ fn stsmc_follows_levants_conditions() {
     let at = StsmcGains { k1: Vec3::repeat(8f64.sqrt()), ..ok };
     let cs = conditions(&at, &a);
     assert!(cs.iter().all(|c| c.holds() || (c.lhs - c.rhs).abs() < 1e-12), "non-strict at the boundary");
+    // k1² ≥ …, not >: on the boundary itself (lhs = rhs = 8) it holds, where
+    // a strict condition would not.
+    let k1 = cs.into_iter().find(|c| c.name.starts_with("k1")).unwrap();
+    assert_eq!(k1.rhs, 8.0);
+    let boundary = qtra_core::controller::Condition { lhs: k1.rhs, ..k1 };
+    assert!(!boundary.strict && boundary.holds() && boundary.violation() == 0.0);
+    assert!(!qtra_core::controller::Condition { strict: true, ..boundary }.holds());
     let low = StsmcGains { k1: Vec3::repeat(2.0), ..ok };
     assert_eq!(conditions(&low, &a).iter().filter(|c| !c.holds()).count(), 3);
     // k2 ≤ L: no k1 is enough.

@@ -62,6 +62,7 @@ fn _qtra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::AttitudeBatch>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::default_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::shipped_tuning, m)?)?;
     m.add_function(wrap_pyfunction!(sim::gain_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(sim::read_log, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;

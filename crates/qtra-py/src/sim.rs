@@ -450,6 +450,28 @@ pub fn default_gains<'py>(py: Python<'py>, controller: &Bound<'py, PyAny>) -> Re
     })
 }
 
+/// How the shipped gains were tuned (`crates/qtra-shipped/tuned.json`'s
+/// header): `command`, `method`, `seed`, `evaluations`, `particles`,
+/// `communities`, `scenarios` and `plants` — what `qtra reproduce --tune`
+/// re-runs.
+#[pyfunction]
+pub fn shipped_tuning<'py>(py: Python<'py>) -> Result<Bound<'py, PyDict>, Error> {
+    guard(|| {
+        let f = qtra_tune::shipped::shipped();
+        let d = PyDict::new(py);
+        let internal = |e: PyErr| Error::Internal(e.to_string());
+        d.set_item("command", &f.command).map_err(internal)?;
+        d.set_item("method", &f.method).map_err(internal)?;
+        d.set_item("seed", f.seed).map_err(internal)?;
+        d.set_item("evaluations", f.evaluations).map_err(internal)?;
+        d.set_item("particles", f.particles).map_err(internal)?;
+        d.set_item("communities", f.communities).map_err(internal)?;
+        d.set_item("scenarios", PyTuple::new(py, &f.scenarios).map_err(internal)?).map_err(internal)?;
+        d.set_item("plants", PyTuple::new(py, &f.plants).map_err(internal)?).map_err(internal)?;
+        Ok(d)
+    })
+}
+
 /// A controller's declared parameters (the registry's table), in key order:
 /// a list of dicts with `name`, `shape`, `unit`, `rule`, `search` (`None` or
 /// a dict with `scale` and `ranges`) and `doc`.

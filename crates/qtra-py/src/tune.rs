@@ -157,11 +157,7 @@ pub fn tune<'py>(
                         let t = py.detach(|| {
                             qtra_tune::tuning::tune_with(cost, method, budget, seed, threads, observers())
                         })?;
-                        // What was minimised (a point outside the law's
-                        // stability conditions costs the penalty), so that
-                        // best_fitness == problem(x).
-                        let default = qtra_tune::Problem::cost(cost, &cost.space().encode(cost.space().base()));
-                        (t.gains, t.run.fun, default, t.run)
+                        (t.gains, t.run.fun, start_fitness(cost), t.run)
                     }
                     Some(executor) => {
                         // The workers get the problem itself (it pickles as its
@@ -232,6 +228,13 @@ pub fn tune<'py>(
     })
 }
 
+/// The cost of the gains a search starts from, as the search counts it (a
+/// point outside the law's stability conditions costs the penalty): with
+/// `run.fun` as `best_fitness`, `best_fitness == problem(x)` holds.
+fn start_fitness(cost: &ClosedLoopCost<AnyGains>) -> f64 {
+    qtra_tune::Problem::cost(cost, &cost.space().encode(cost.space().base()))
+}
+
 /// `qtra_tune::tuning::tune_with` over a [`RemoteCost`]: the search's
 /// batches go to the executor; the starting gains' cost is a single point,
 /// evaluated here.
@@ -249,9 +252,7 @@ fn tune_remote(
         return Err(qtra_core::Error::invalid("cost", "finite for at least one evaluated point", run.fun).into());
     }
     let gains = cost.space().decode(&run.x)?;
-    let best = run.fun;
-    let default = qtra_tune::Problem::cost(cost, &cost.space().encode(cost.space().base()));
-    Ok((gains, best, default, run))
+    Ok((gains, run.fun, start_fitness(cost), run))
 }
 
 /// The outcome of `qtra.tune`.

@@ -262,7 +262,18 @@ pub struct ClosedLoopCost<G = AnyGains> {
     weights: CostWeights,
     /// Every evaluation flies each scenario on each of these (non-empty).
     plants: Vec<PlantKind>,
-    conditions: Option<Assumptions>,
+    conditions: Conditions,
+}
+
+/// Under which assumptions the stability conditions are kept.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Conditions {
+    /// Not kept: the whole box is searched.
+    Off,
+    /// [`Assumptions::paper_cases`] of the flown aircraft (the default).
+    PaperCases,
+    /// The caller's.
+    Given(Assumptions),
 }
 
 impl<G: GainSet> ClosedLoopCost<G> {
@@ -279,7 +290,7 @@ impl<G: GainSet> ClosedLoopCost<G> {
             config: SimConfig::default(),
             weights: CostWeights::default(),
             plants: vec![PlantKind::Nominal],
-            conditions: Some(Assumptions::paper_cases(&Params::default())),
+            conditions: Conditions::PaperCases,
         })
     }
 
@@ -307,10 +318,6 @@ impl<G: GainSet> ClosedLoopCost<G> {
         params.validate()?;
         self.config.validate(max_dt(&self.plants, &params, &self.scenarios[0])?)?;
         self.params = params;
-        if self.conditions.is_some() {
-            // The torque-limited accelerations in D are the aircraft's own.
-            self.conditions = Some(Assumptions::paper_cases(&params));
-        }
         Ok(self)
     }
 
@@ -318,13 +325,19 @@ impl<G: GainSet> ClosedLoopCost<G> {
     /// `assumptions` (default: [`Assumptions::paper_cases`] of the aircraft),
     /// or, with `None`, searches the whole box.
     pub fn with_conditions(mut self, assumptions: Option<Assumptions>) -> Self {
-        self.conditions = assumptions;
+        self.conditions = assumptions.map_or(Conditions::Off, Conditions::Given);
         self
     }
 
-    /// The assumptions the conditions are checked under, if constrained.
-    pub fn conditions(&self) -> Option<&Assumptions> {
-        self.conditions.as_ref()
+    /// The assumptions the conditions are checked under, if constrained (by
+    /// default the paper cases' bounds for the aircraft flown: D holds its
+    /// torque-limited accelerations).
+    pub fn conditions(&self) -> Option<Assumptions> {
+        match self.conditions {
+            Conditions::Off => None,
+            Conditions::PaperCases => Some(Assumptions::paper_cases(&self.params)),
+            Conditions::Given(a) => Some(a),
+        }
     }
 
     /// The aircraft every evaluation flies.
@@ -456,7 +469,7 @@ impl<G: GainSet> Problem for ClosedLoopCost<G> {
     }
     fn cost(&self, x: &[f64]) -> f64 {
         let Ok(g) = self.space.decode(x) else { return f64::NAN };
-        if let Some(a) = &self.conditions {
+        if let Some(a) = &self.conditions() {
             let (feasible, violation) = g.conformance(a);
             if !feasible {
                 return INFEASIBLE * (1.0 + violation);

@@ -18,7 +18,7 @@ fn short(kind: ControllerKind) -> ClosedLoopCost {
 fn a_point_outside_the_conditions_costs_the_penalty_and_is_not_flown() {
     let cost = short(ControllerKind::Cnnsmc);
     let a = Assumptions::paper_cases(&Params::default());
-    assert_eq!(cost.conditions(), Some(&a));
+    assert_eq!(cost.conditions(), Some(a));
     // A network that can outweigh η fourfold (the tuned cnnsmc of issue 22
     // did so by 100–7000×): H·W_max = 8 against η = 2, 0.75 per channel.
     let wide = AnyGains::Cnnsmc(CnnsmcGains { w_max: Vec3::repeat(2.0), ..CnnsmcGains::default() });
@@ -34,10 +34,22 @@ fn a_point_outside_the_conditions_costs_the_penalty_and_is_not_flown() {
 }
 
 #[test]
+fn the_paper_bounds_follow_the_aircraft_and_given_bounds_stay() {
+    let heavy = Params { u_max: Vec3::new(6.0, 6.0, 2.0), ..Params::default() };
+    let cost = short(ControllerKind::Smc).with_params(heavy).unwrap();
+    assert_eq!(cost.conditions(), Some(Assumptions::paper_cases(&heavy)));
+    assert_ne!(cost.conditions(), Some(Assumptions::paper_cases(&Params::default())));
+    let mine = Assumptions { disturbance: Vec3::repeat(0.1), disturbance_rate: Vec3::repeat(0.2) };
+    let given = short(ControllerKind::Smc).with_conditions(Some(mine)).with_params(heavy).unwrap();
+    assert_eq!(given.conditions(), Some(mine));
+    assert_eq!(short(ControllerKind::Smc).with_conditions(None).conditions(), None);
+}
+
+#[test]
 fn a_point_inside_costs_exactly_its_closed_loop_cost() {
     let cost = short(ControllerKind::Dipid);
     let g = qtra_tune::shipped_gains(ControllerKind::Dipid);
-    assert!(g.conformance(cost.conditions().unwrap()).0);
+    assert!(g.conformance(&cost.conditions().unwrap()).0);
     let x = cost.space().encode(&g);
     assert_eq!(cost.cost(&x), cost.breakdown(&g).total);
 }
@@ -48,7 +60,7 @@ fn a_constrained_tuning_returns_gains_inside_the_conditions() {
     let cost = short(ControllerKind::Smc);
     let method = Method::Mcbdcs(McbdcsSettings { particles: 12, communities: 3, ..Default::default() });
     let t = tune_with(&cost, method, Budget::evaluations(240), 3, Some(1), vec![]).unwrap();
-    let a = cost.conditions().unwrap();
+    let a = &cost.conditions().unwrap();
     assert!(t.gains.conformance(a).0, "{:?}", t.gains);
     let AnyGains::Smc(g) = t.gains else { unreachable!() };
     assert!((0..3).all(|k| g.eta[k] > a.disturbance[k]));

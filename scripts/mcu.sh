@@ -84,7 +84,7 @@ firmware() {
     echo "   trajectory: $lines samples of x_k and u_k, bit for bit equal to the host run"
     awk '
         /^calibration/ { per_tick = $3 / $5 }
-        /^cost/ { printf "   %-8s %9.0f instructions per closed-loop step (%d steps)\n", $2, $6 * per_tick / $4, $4 }
+        /^cost/ { printf "   %-12s %9.0f instructions per closed-loop step (%d steps)\n", $2, $6 * per_tick / $4, $4 }
         /^stack/ { printf "   stack    %9d bytes at most\n", $2 }
         END { if (per_tick == 0) { print "FAIL: no calibration line"; exit 1 } printf "   (%.3f instructions per SysTick tick)\n", per_tick }
     ' "$work/qemu.out"

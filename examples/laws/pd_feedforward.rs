@@ -49,7 +49,7 @@ impl Law for PdFf {
     fn new(gains: PdFfGains, inertia: &Inertia) -> Result<Self, Error> {
         gains.validate()?;
         inertia.validate()?;
-        Ok(PdFf { gains, inertia: inertia.matrix(), out: Output::START })
+        Ok(PdFf { gains, inertia: inertia.matrix(), out: Output::default() })
     }
     fn gains(&self) -> &PdFfGains {
         &self.gains
@@ -68,7 +68,7 @@ impl Controller for PdFf {
         self.out.commit(inputs_ok(y, r, h), u, Status::EMPTY).0
     }
     fn reset(&mut self) {
-        self.out = Output::START;
+        self.out = Output::default();
     }
     fn status(&self) -> Status {
         self.out.status

@@ -33,7 +33,7 @@ fuzz_target!(|data: &[u8]| {
     };
     let ok = p.validate().is_ok();
     let s = Scenario::new(ScenarioKind::Step);
-    assert_eq!(NominalPlant::new(&p, &s).is_ok(), ok);
+    assert_eq!(NominalPlant::<f64>::new(&p, &s).is_ok(), ok);
     // The rotor geometry may still be refused for valid but absurd values
     // (a numerically rank-deficient effectiveness matrix): refused params
     // are always refused, and the allocator and the rigid body agree.

@@ -19,6 +19,12 @@
 //! allocation did not deliver the torque are fed back to the
 //! controller's anti-windup ([`Controller::set_saturation`], PX4's
 //! saturation-status feedback), which acts from the next update.
+//!
+//! The loop runs in the scalar `T` of its controller and plant ([`Real`]:
+//! `f64`, or `f32` as on a single-precision flight computer). The scenario
+//! stays `f64` — it is the world, not the flight software — and its
+//! reference, noise and disturbance are rounded to `T` where they enter the
+//! loop; time t_k = k·h is `f64` in both.
 
 use crate::controller::{finite3, Controller, Status};
 use crate::error::{positive, Error};
@@ -26,7 +32,7 @@ use crate::params::Params;
 use crate::plant::{Actuators, Plant};
 use crate::rng::Rng;
 use crate::scenario::{RefSample, Scenario};
-use crate::{State, Vec3};
+use crate::{Real, StateOf, Vec3Of};
 
 /// Step, duration and seed of one run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,21 +81,21 @@ impl SimConfig {
 
 /// One recorded sample, step 4 of the loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sample {
+pub struct Sample<T: Real = f64> {
     /// k.
     pub k: usize,
     /// t_k = k·h, s.
     pub t: f64,
     /// True state x_k.
-    pub x: State,
+    pub x: StateOf<T>,
     /// Measurement y_k the controller saw.
-    pub y: State,
+    pub y: StateOf<T>,
     /// Reference r_k, ṙ_k, r̈_k.
-    pub reference: RefSample,
+    pub reference: RefSample<T>,
     /// Applied (clamped) torque u_k, N·m.
-    pub u: Vec3,
+    pub u: Vec3Of<T>,
     /// The controller's status after computing u_k.
-    pub status: Status,
+    pub status: Status<T>,
     /// Per channel: the controller asked for more than the torque limit.
     pub saturated: [bool; 3],
     /// The plant's actuator record of this step (rotor speeds, tilts,
@@ -100,17 +106,17 @@ pub struct Sample {
 /// Steps 1–2 of one loop step: what a controller (or an external policy)
 /// sees at t_k.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Observation {
+pub struct Observation<T: Real = f64> {
     /// k.
     pub k: usize,
     /// t_k = k·h, s.
     pub t: f64,
     /// True state x_k.
-    pub x: State,
+    pub x: StateOf<T>,
     /// Measurement y_k (noise and any sensor fault applied).
-    pub y: State,
+    pub y: StateOf<T>,
     /// Reference r_k, ṙ_k, r̈_k.
-    pub reference: RefSample,
+    pub reference: RefSample<T>,
 }
 
 /// Per channel, whether the actuators fell short of the torque command
@@ -136,42 +142,42 @@ pub fn saturation(actuators: Option<&Actuators>) -> ([bool; 3], [bool; 3]) {
 }
 
 /// Where samples go.
-pub trait Sink {
+pub trait Sink<T: Real = f64> {
     /// Called once per step, in order.
-    fn record(&mut self, sample: &Sample);
+    fn record(&mut self, sample: &Sample<T>);
 }
 
-impl<F: FnMut(&Sample)> Sink for F {
+impl<T: Real, F: FnMut(&Sample<T>)> Sink<T> for F {
     #[inline]
-    fn record(&mut self, sample: &Sample) {
+    fn record(&mut self, sample: &Sample<T>) {
         self(sample)
     }
 }
 
-impl<A: Sink, B: Sink> Sink for (A, B) {
+impl<T: Real, A: Sink<T>, B: Sink<T>> Sink<T> for (A, B) {
     #[inline]
-    fn record(&mut self, sample: &Sample) {
+    fn record(&mut self, sample: &Sample<T>) {
         self.0.record(sample);
         self.1.record(sample);
     }
 }
 
-/// A controller flying a plant through a scenario, one step at a time; `'a`
-/// is the scenario's borrow of any user tables.
-pub struct Simulation<'a, C: Controller, P: Plant> {
+/// A controller flying a plant through a scenario, one step at a time, in
+/// the scalar `T` of both; `'a` is the scenario's borrow of any user tables.
+pub struct Simulation<'a, C: Controller<T>, P: Plant<T>, T: Real = f64> {
     controller: C,
     plant: P,
     scenario: Scenario<'a>,
     config: SimConfig,
-    u_max: Vec3,
+    u_max: Vec3Of<T>,
     noise: Rng,
     steps: usize,
     k: usize,
     /// Steps 1–2 of step k, once observed and until acted on.
-    pending: Option<Observation>,
+    pending: Option<Observation<T>>,
 }
 
-impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
+impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
     /// Checks everything once, so the loop itself never fails; a sensor or
     /// rotor fault must start in `[0, duration)`, and a table must hold one
     /// row per step of this run's dt.
@@ -194,13 +200,13 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
         if let Some(f) = scenario.rotor_fault.filter(|f| !in_run(f.start)) {
             return Err(Error::invalid("rotor_fault.start", "in [0, duration)", f.start));
         }
-        plant.reset(&scenario.x0);
+        plant.reset(&scenario.x0.cast());
         Ok(Simulation {
             controller,
             plant,
             scenario,
             config,
-            u_max: params.u_max,
+            u_max: params.u_max.cast(),
             noise: Rng::new(config.seed),
             steps: config.steps(),
             k: 0,
@@ -250,7 +256,7 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
     /// calling it twice draws the noise once: an external policy (a
     /// learner, `qtra.gym`) may look as often as it likes.
     #[inline]
-    pub fn observe(&mut self) -> Option<&Observation> {
+    pub fn observe(&mut self) -> Option<&Observation<T>> {
         if self.pending.is_none() {
             self.pending = Some(self.measure()?);
         }
@@ -259,7 +265,7 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
 
     /// Steps 1–2 for the current k (noise drawn), without caching.
     #[inline]
-    fn measure(&mut self) -> Option<Observation> {
+    fn measure(&mut self) -> Option<Observation<T>> {
         if self.k >= self.steps {
             return None;
         }
@@ -267,14 +273,14 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
         // 1. measurement
         let x = self.plant.attitude();
         let mut y = match &self.scenario.noise {
-            Some(n) => x + n.draw(&mut self.noise),
+            Some(n) => x + n.draw(&mut self.noise).cast(),
             None => x,
         };
         if let Some(fault) = &self.scenario.sensor_fault {
             fault.apply(t, &mut y);
         }
         // 2. reference
-        let reference = self.scenario.reference.sample_at(self.k, t);
+        let reference = self.scenario.reference.sample_at(self.k, t).cast();
         Some(Observation { k: self.k, t, x, y, reference })
     }
 
@@ -285,7 +291,7 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
     /// out. The sample's `status` is the controller's (what its last
     /// `update` computed).
     #[inline]
-    pub fn act(&mut self, raw: &Vec3) -> Option<Sample> {
+    pub fn act(&mut self, raw: &Vec3Of<T>) -> Option<Sample<T>> {
         self.observe()?;
         let o = self.pending.take()?;
         Some(self.apply(o, raw))
@@ -293,20 +299,20 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
 
     /// Steps 3–5 for observation `o` of the current k.
     #[inline]
-    fn apply(&mut self, o: Observation, raw: &Vec3) -> Sample {
+    fn apply(&mut self, o: Observation<T>, raw: &Vec3Of<T>) -> Sample<T> {
         let Observation { k, t, x, y, reference } = o;
         let h = self.config.dt;
         // A controller never returns a non-finite torque (it holds its last
         // output instead); zero is the safe value should one ever slip through
         // (or an external policy send one).
-        let raw = if finite3(raw) { *raw } else { Vec3::zeros() };
+        let raw = if finite3(raw) { *raw } else { Vec3Of::zeros() };
         let u = raw.zip_map(&self.u_max, |v, m| v.clamp(-m, m));
         let saturated = [raw[0] != u[0], raw[1] != u[1], raw[2] != u[2]];
         // 4. record (the caller's sink)
         let mut sample =
             Sample { k, t, x, y, reference, u, status: self.controller.status(), saturated, actuators: None };
         // 5. integrate
-        let disturbance = self.scenario.disturbance.stages(k, t, h);
+        let disturbance = self.scenario.disturbance.stages(k, t, h).map(|d| d.cast());
         self.plant.step(t, &u, h, &disturbance);
         sample.actuators = self.plant.actuators();
         let (upper, lower) = saturation(sample.actuators.as_ref());
@@ -318,19 +324,19 @@ impl<'a, C: Controller, P: Plant> Simulation<'a, C, P> {
     /// One loop step: [`Simulation::observe`], the controller's update,
     /// [`Simulation::act`]; `None` once all N samples are out.
     #[inline]
-    pub fn step(&mut self) -> Option<Sample> {
+    pub fn step(&mut self) -> Option<Sample<T>> {
         // A pending observation (observe() called from outside) is this
         // step's; otherwise measure without the cache's round trip.
         let o = match self.pending.take() {
             Some(o) => o,
             None => self.measure()?,
         };
-        let raw = self.controller.update(&o.y, &o.reference, self.config.dt);
+        let raw = self.controller.update(&o.y, &o.reference, T::of(self.config.dt));
         Some(self.apply(o, &raw))
     }
 
     /// Runs the remaining steps into `sink`.
-    pub fn run<S: Sink>(&mut self, sink: &mut S) {
+    pub fn run<S: Sink<T>>(&mut self, sink: &mut S) {
         while let Some(sample) = self.step() {
             sink.record(&sample);
         }

@@ -4,31 +4,35 @@
 //! controller does); anything time-varying inside the dynamics (the
 //! disturbance ℜ(t)) is evaluated at the stage times t, t+h/2, t+h/2, t+h.
 //! Generic over [`Dynamics`] so the nominal model and the rigid-body plant
-//! share one integrator.
+//! share one integrator. The state is in the core's scalar `T`; time stays
+//! `f64`, so that t_k = k·h names the same instants in `f32` runs.
 
 use nalgebra::SVector;
 
+use crate::Real;
+
 /// A continuous-time system ẋ = F(t, x, u) with an `N`-dimensional state.
-pub trait Dynamics<const N: usize> {
+pub trait Dynamics<const N: usize, T: Real = f64> {
     /// What is held constant over a step (a torque, actuator commands…).
     type Input;
     /// ẋ at time `t` (s).
-    fn derivative(&self, t: f64, x: &SVector<f64, N>, u: &Self::Input) -> SVector<f64, N>;
+    fn derivative(&self, t: f64, x: &SVector<T, N>, u: &Self::Input) -> SVector<T, N>;
 }
 
 /// One RK4 step of length `h` from `(t, x)` with `u` held.
 #[inline]
-pub fn rk4_step<const N: usize, D: Dynamics<N>>(
+pub fn rk4_step<const N: usize, T: Real, D: Dynamics<N, T>>(
     dynamics: &D,
     t: f64,
-    x: &SVector<f64, N>,
+    x: &SVector<T, N>,
     u: &D::Input,
     h: f64,
-) -> SVector<f64, N> {
+) -> SVector<T, N> {
     let half = 0.5 * h;
+    let (half_t, h_t) = (T::of(half), T::of(h));
     let k1 = dynamics.derivative(t, x, u);
-    let k2 = dynamics.derivative(t + half, &(x + k1 * half), u);
-    let k3 = dynamics.derivative(t + half, &(x + k2 * half), u);
-    let k4 = dynamics.derivative(t + h, &(x + k3 * h), u);
-    x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+    let k2 = dynamics.derivative(t + half, &(x + k1 * half_t), u);
+    let k3 = dynamics.derivative(t + half, &(x + k2 * half_t), u);
+    let k4 = dynamics.derivative(t + h, &(x + k3 * h_t), u);
+    x + (k1 + (k2 + k3) * T::of(2.0) + k4) * T::of(h / 6.0)
 }

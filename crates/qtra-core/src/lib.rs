@@ -41,6 +41,7 @@ pub mod model;
 pub mod params;
 pub mod plant;
 pub mod rbf;
+pub mod real;
 pub mod rng;
 #[cfg(feature = "std")]
 pub mod runner;
@@ -50,12 +51,20 @@ pub use error::Error;
 /// The linear-algebra crate of the public types, re-exported so users need no version match.
 pub use nalgebra;
 
+pub use real::Real;
+
 /// Per-channel vector (roll, pitch, yaw).
-pub type Vec3 = nalgebra::Vector3<f64>;
+pub type Vec3 = Vec3Of<f64>;
 /// 3×3 matrix (inertia, Γ).
-pub type Mat3 = nalgebra::Matrix3<f64>;
+pub type Mat3 = Mat3Of<f64>;
 /// The attitude state `[φ, φ̇, θ, θ̇, ψ, ψ̇]` of eq (12).
-pub type State = nalgebra::SVector<f64, 6>;
+pub type State = StateOf<f64>;
+/// [`Vec3`] in the scalar `T` ([`Real`]).
+pub type Vec3Of<T> = nalgebra::Vector3<T>;
+/// [`Mat3`] in the scalar `T`.
+pub type Mat3Of<T> = nalgebra::Matrix3<T>;
+/// [`State`] in the scalar `T`.
+pub type StateOf<T> = nalgebra::SVector<T, 6>;
 
 /// The names most programs need.
 pub mod prelude {
@@ -72,5 +81,5 @@ pub mod prelude {
     pub use crate::params::{Inertia, Params};
     pub use crate::plant::{Actuators, AnyPlant, NominalPlant, Plant, PlantKind, RigidBodyPlant};
     pub use crate::scenario::{RefSample, Scenario, ScenarioKind};
-    pub use crate::{Mat3, State, Vec3};
+    pub use crate::{Mat3, Mat3Of, Real, State, StateOf, Vec3, Vec3Of};
 }

@@ -15,20 +15,21 @@
 
 use crate::integrate::Dynamics;
 use crate::params::Inertia;
-use crate::{Mat3, State, Vec3};
+use crate::{Mat3Of, Real, StateOf, Vec3, Vec3Of};
 
-/// f and Γ for one inertia tensor, precomputed.
+/// f and Γ for one inertia tensor, precomputed in `f64` and rounded once to
+/// the scalar `T`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NominalModel {
+pub struct NominalModel<T: Real = f64> {
     inertia: Inertia,
-    tensor: Mat3,
-    gamma: Mat3,
+    tensor: Mat3Of<T>,
+    gamma: Mat3Of<T>,
 }
 
-impl NominalModel {
+impl<T: Real> NominalModel<T> {
     /// The model of an inertia tensor (validate it first: see [`Inertia::validate`]).
     pub fn new(inertia: Inertia) -> Self {
-        NominalModel { inertia, tensor: inertia.matrix(), gamma: inertia.gamma() }
+        NominalModel { inertia, tensor: inertia.matrix().cast(), gamma: inertia.gamma().cast() }
     }
 
     /// The inertia tensor this model was built from.
@@ -38,22 +39,40 @@ impl NominalModel {
 
     /// I, kg·m²; also Γ⁻¹, which turns a wanted angular acceleration into a torque.
     #[inline]
-    pub fn tensor(&self) -> &Mat3 {
+    pub fn tensor(&self) -> &Mat3Of<T> {
         &self.tensor
     }
 
     /// Γ = I⁻¹ of eq (13).
     #[inline]
-    pub fn gamma(&self) -> &Mat3 {
+    pub fn gamma(&self) -> &Mat3Of<T> {
         &self.gamma
     }
 
     /// f(ω) = −I⁻¹(ω × Iω), the gyroscopic coupling of eq (9)–(11), rad/s².
     #[inline]
-    pub fn f(&self, omega: &Vec3) -> Vec3 {
+    pub fn f(&self, omega: &Vec3Of<T>) -> Vec3Of<T> {
         -(self.gamma * omega.cross(&(self.tensor * omega)))
     }
 
+    /// Angular acceleration f(ω) + Γu + ℜ, eq (12).
+    #[inline]
+    pub fn angular_acceleration(&self, omega: &Vec3Of<T>, u: &Vec3Of<T>, disturbance: &Vec3Of<T>) -> Vec3Of<T> {
+        self.f(omega) + self.gamma * u + disturbance
+    }
+
+    /// Kinetic energy ½ωᵀIω, J.
+    pub fn kinetic_energy(&self, omega: &Vec3Of<T>) -> T {
+        T::of(0.5) * omega.dot(&(self.tensor * omega))
+    }
+
+    /// Angular momentum Iω, N·m·s.
+    pub fn angular_momentum(&self, omega: &Vec3Of<T>) -> Vec3Of<T> {
+        self.tensor * omega
+    }
+}
+
+impl NominalModel {
     /// f(ω) written out with the Stevens & Lewis constants (`docs/MODEL.md` §2);
     /// agrees with [`NominalModel::f`] to rounding. Kept as the readable form
     /// the paper's eq (9)–(11) intend, and as a check on the matrix form.
@@ -67,25 +86,9 @@ impl NominalModel {
             ((ixx * (ixx - iyy) + ixz * ixz) * p * q - ixz * (ixx - iyy + izz) * q * r) / d,
         )
     }
-
-    /// Angular acceleration f(ω) + Γu + ℜ, eq (12).
-    #[inline]
-    pub fn angular_acceleration(&self, omega: &Vec3, u: &Vec3, disturbance: &Vec3) -> Vec3 {
-        self.f(omega) + self.gamma * u + disturbance
-    }
-
-    /// Kinetic energy ½ωᵀIω, J.
-    pub fn kinetic_energy(&self, omega: &Vec3) -> f64 {
-        0.5 * omega.dot(&(self.tensor * omega))
-    }
-
-    /// Angular momentum Iω, N·m·s.
-    pub fn angular_momentum(&self, omega: &Vec3) -> Vec3 {
-        self.tensor * omega
-    }
 }
 
-impl Default for NominalModel {
+impl<T: Real> Default for NominalModel<T> {
     fn default() -> Self {
         NominalModel::new(Inertia::TABLE1)
     }
@@ -93,37 +96,37 @@ impl Default for NominalModel {
 
 /// Angles of the 6-state `[φ, φ̇, θ, θ̇, ψ, ψ̇]`.
 #[inline]
-pub fn angles(x: &State) -> Vec3 {
-    Vec3::new(x[0], x[2], x[4])
+pub fn angles<T: Real>(x: &StateOf<T>) -> Vec3Of<T> {
+    Vec3Of::new(x[0], x[2], x[4])
 }
 
 /// Rates of the 6-state `[φ, φ̇, θ, θ̇, ψ, ψ̇]`.
 #[inline]
-pub fn rates(x: &State) -> Vec3 {
-    Vec3::new(x[1], x[3], x[5])
+pub fn rates<T: Real>(x: &StateOf<T>) -> Vec3Of<T> {
+    Vec3Of::new(x[1], x[3], x[5])
 }
 
 /// The 6-state from angles and rates, interleaved as eq (12) orders it.
 #[inline]
-pub fn interleave(angles: &Vec3, rates: &Vec3) -> State {
-    State::from([angles[0], rates[0], angles[1], rates[1], angles[2], rates[2]])
+pub fn interleave<T: Real>(angles: &Vec3Of<T>, rates: &Vec3Of<T>) -> StateOf<T> {
+    StateOf::from([angles[0], rates[0], angles[1], rates[1], angles[2], rates[2]])
 }
 
 /// Eq (12) as a [`Dynamics`]: the nominal model driven by a held torque and
 /// a time-varying disturbance ℜ(t) (rad/s²).
-pub struct AttitudeDynamics<'a, F: Fn(f64) -> Vec3> {
+pub struct AttitudeDynamics<'a, F: Fn(f64) -> Vec3Of<T>, T: Real = f64> {
     /// The (plant's) model.
-    pub model: &'a NominalModel,
+    pub model: &'a NominalModel<T>,
     /// ℜ(t), evaluated at the RK4 stage times.
     pub disturbance: F,
 }
 
-impl<F: Fn(f64) -> Vec3> Dynamics<6> for AttitudeDynamics<'_, F> {
-    type Input = Vec3;
+impl<T: Real, F: Fn(f64) -> Vec3Of<T>> Dynamics<6, T> for AttitudeDynamics<'_, F, T> {
+    type Input = Vec3Of<T>;
 
     #[inline]
-    fn derivative(&self, t: f64, x: &State, u: &Vec3) -> State {
+    fn derivative(&self, t: f64, x: &StateOf<T>, u: &Vec3Of<T>) -> StateOf<T> {
         let acc = self.model.angular_acceleration(&rates(x), u, &(self.disturbance)(t));
-        State::from([x[1], acc[0], x[3], acc[1], x[5], acc[2]])
+        StateOf::from([x[1], acc[0], x[3], acc[1], x[5], acc[2]])
     }
 }

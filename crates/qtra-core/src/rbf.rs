@@ -23,43 +23,45 @@
 //! activations in [0, 1].
 
 use crate::error::{finite_all, positive_all, Error};
+use crate::real::{exp, Real};
 
 /// Input dimension of the network (X = [s, ṡ]).
 pub const INPUTS: usize = 2;
 
 /// Gaussian activation of one unit, eq (27): exp(−½‖(x − c)/b‖²).
 #[inline]
-pub fn gaussian(x: &[f64; INPUTS], c: &[f64; INPUTS], b: f64) -> f64 {
+pub fn gaussian<T: Real>(x: &[T; INPUTS], c: &[T; INPUTS], b: T) -> T {
     let z0 = (x[0] - c[0]) / b;
     let z1 = (x[1] - c[1]) / b;
-    libm::exp(-0.5 * (z0 * z0 + z1 * z1))
+    exp(T::of(-0.5) * (z0 * z0 + z1 * z1))
 }
 
-/// An RBF network with `H` Gaussian hidden units and one linear output.
+/// An RBF network with `H` Gaussian hidden units and one linear output, in
+/// the scalar `T`.
 ///
 /// Plain data (`Copy`): a controller keeps one per channel and adapts its
 /// weights in place.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Rbf<const H: usize> {
+pub struct Rbf<const H: usize, T: Real = f64> {
     /// Centres C_j (units of X).
-    pub centers: [[f64; INPUTS]; H],
+    pub centers: [[T; INPUTS]; H],
     /// Widths b_j > 0 (units of X).
-    pub widths: [f64; H],
+    pub widths: [T; H],
     /// Output weights W_j.
-    pub weights: [f64; H],
+    pub weights: [T; H],
 }
 
 /// Gradient of the network output y = Wᵀh(X) at one input.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Gradient<const H: usize> {
+pub struct Gradient<const H: usize, T: Real = f64> {
     /// ∂y/∂W_j = h_j.
-    pub weights: [f64; H],
+    pub weights: [T; H],
     /// ∂y/∂C_j.
-    pub centers: [[f64; INPUTS]; H],
+    pub centers: [[T; INPUTS]; H],
     /// ∂y/∂b_j.
-    pub widths: [f64; H],
+    pub widths: [T; H],
     /// ∂y/∂X.
-    pub input: [f64; INPUTS],
+    pub input: [T; INPUTS],
 }
 
 impl<const H: usize> Rbf<H> {
@@ -78,10 +80,23 @@ impl<const H: usize> Rbf<H> {
         finite_all("weights", &self.weights)
     }
 
+    /// The same network in the scalar `T`, every parameter rounded to nearest
+    /// (validate first: rounding keeps finite values finite, but a width
+    /// below `T`'s smallest value becomes 0).
+    pub fn cast<T: Real>(&self) -> Rbf<H, T> {
+        Rbf {
+            centers: self.centers.map(|c| c.map(T::of)),
+            widths: self.widths.map(T::of),
+            weights: self.weights.map(T::of),
+        }
+    }
+}
+
+impl<const H: usize, T: Real> Rbf<H, T> {
     /// The hidden layer h(X) of eq (27); every entry in [0, 1].
     #[inline]
-    pub fn hidden(&self, x: &[f64; INPUTS]) -> [f64; H] {
-        let mut h = [0.0; H];
+    pub fn hidden(&self, x: &[T; INPUTS]) -> [T; H] {
+        let mut h = [T::zero(); H];
         for (j, hj) in h.iter_mut().enumerate() {
             *hj = gaussian(x, &self.centers[j], self.widths[j]);
         }
@@ -90,21 +105,23 @@ impl<const H: usize> Rbf<H> {
 
     /// Wᵀh for a hidden layer already computed.
     #[inline]
-    pub fn output_of(&self, h: &[f64; H]) -> f64 {
-        self.weights.iter().zip(h).map(|(w, h)| w * h).sum()
+    pub fn output_of(&self, h: &[T; H]) -> T {
+        self.weights.iter().zip(h).map(|(&w, &h)| w * h).sum()
     }
 
     /// The output y(X) = Wᵀh(X).
     #[inline]
-    pub fn output(&self, x: &[f64; INPUTS]) -> f64 {
+    pub fn output(&self, x: &[T; INPUTS]) -> T {
         self.output_of(&self.hidden(x))
     }
 
     /// The output and its analytic gradient with respect to weights, centres,
     /// widths and the input (formulas in the module docs).
-    pub fn gradient(&self, x: &[f64; INPUTS]) -> (f64, Gradient<H>) {
-        let mut g = Gradient { weights: [0.0; H], centers: [[0.0; INPUTS]; H], widths: [0.0; H], input: [0.0; INPUTS] };
-        let mut y = 0.0;
+    pub fn gradient(&self, x: &[T; INPUTS]) -> (T, Gradient<H, T>) {
+        let zero = T::zero();
+        let mut g =
+            Gradient { weights: [zero; H], centers: [[zero; INPUTS]; H], widths: [zero; H], input: [zero; INPUTS] };
+        let mut y = zero;
         for j in 0..H {
             let c = &self.centers[j];
             let b = self.widths[j];
@@ -113,7 +130,7 @@ impl<const H: usize> Rbf<H> {
             y += self.weights[j] * h;
             // A unit whose activation underflowed contributes nothing; skipping
             // it also avoids 0·∞ when (X − C)/b overflows for a tiny width.
-            if h == 0.0 {
+            if h == zero {
                 continue;
             }
             let z = [(x[0] - c[0]) / b, (x[1] - c[1]) / b];

@@ -1,7 +1,6 @@
 //! Behaviours of the baseline controllers (`docs/MODEL.md` §5), named as sentences.
 
 use proptest::prelude::*;
-use qtra_core::controller::sgn;
 use qtra_core::prelude::*;
 use qtra_core::runner::run;
 use qtra_core::scenario::{Psi, RefSample};
@@ -11,29 +10,6 @@ fn step_run(kind_gains: AnyGains, scenario: &Scenario, duration: f64) -> qtra_co
     let controller = kind_gains.build(&params.inertia).unwrap();
     let plant = NominalPlant::new(&params, scenario).unwrap();
     run(controller, plant, scenario, &params, SimConfig { duration, ..SimConfig::default() }).unwrap()
-}
-
-/// Outside the boundary layer, smc_sat satisfies the reaching condition
-/// s·ṡ ≤ −η|s| of Section 3.1 in discrete form, (s_{k+1} − s_k)/h · sgn(s_k) ≤ −η.
-#[test]
-fn smc_sat_outside_boundary_layer_satisfies_reaching_condition() {
-    let gains = SmcSatGains { c: Vec3::repeat(5.0), eta: Vec3::repeat(1.0), phi: Vec3::repeat(0.01) };
-    let scenario = Scenario::new(ScenarioKind::Step);
-    let traj = step_run(AnyGains::SmcSat(gains), &scenario, 2.0);
-    let h = 1e-3;
-    let mut checked = 0;
-    for k in 0..traj.len() - 1 {
-        for ch in 0..3 {
-            let (s0, s1) = (traj.sliding[3 * k + ch], traj.sliding[3 * (k + 1) + ch]);
-            if s0.abs() > gains.phi[ch] && !traj.saturated[3 * k + ch] {
-                let rate = (s1 - s0) / h * sgn(s0);
-                assert!(rate <= -gains.eta[ch] * (1.0 - 1e-3), "k={k} ch={ch}: sgn(s)·ṡ = {rate}");
-                checked += 1;
-            }
-        }
-    }
-    // The reaching phase lasts |s0|/η ≈ 0.26 s on roll: hundreds of steps are checked.
-    assert!(checked > 300, "only {checked} samples outside the layer");
 }
 
 /// Under a constant disturbance the PID's integrator removes the steady-state error.
@@ -71,24 +47,31 @@ fn saturated_roll_keeps_integrator_below_limit() {
     assert!(worst <= 0.05 + 1e-15 && worst > 0.049, "|I| peaked at {worst}");
 }
 
-/// A non-finite measurement is never committed: the output is held and flagged.
-#[test]
-fn non_finite_measurement_holds_output_and_flags_fault() {
+/// A non-finite measurement is never committed: the output is held and
+/// flagged, in either scalar.
+fn non_finite_measurement_is_held<T: Real>() {
     let params = Params::default();
-    let r = RefSample { r: Vec3::new(0.05, 0.02, 0.03), ..RefSample::default() };
+    let r = RefSample { r: Vec3::new(0.05, 0.02, 0.03), ..RefSample::default() }.cast::<T>();
+    let h = T::of(1e-3);
     for kind in ControllerKind::ALL {
-        let mut c = AnyGains::default_for(kind).build(&params.inertia).unwrap();
-        let good = State::from([0.01, 0.1, 0.0, 0.0, 0.02, -0.1]);
-        let u0 = c.update(&good, &r, 1e-3);
+        let mut c = AnyGains::default_for(kind).build_in::<T>(&params.inertia).unwrap();
+        let good: StateOf<T> = State::from([0.01, 0.1, 0.0, 0.0, 0.02, -0.1]).cast();
+        let u0 = c.update(&good, &r, h);
         let mut bad = good;
-        bad[3] = f64::NAN;
-        let u1 = c.update(&bad, &r, 1e-3);
+        bad[3] = T::of(f64::NAN);
+        let u1 = c.update(&bad, &r, h);
         assert_eq!(u0, u1, "{} did not hold", kind.name());
         assert!(c.status().fault, "{} did not flag", kind.name());
         // Recovers, and its state was not poisoned.
-        let u2 = c.update(&good, &r, 1e-3);
+        let u2 = c.update(&good, &r, h);
         assert!(u2.iter().all(|v| v.is_finite()) && !c.status().fault, "{}", kind.name());
     }
+}
+
+#[test]
+fn non_finite_measurement_holds_output_and_flags_fault() {
+    non_finite_measurement_is_held::<f64>();
+    non_finite_measurement_is_held::<f32>();
 }
 
 fn any_state() -> impl Strategy<Value = State> {

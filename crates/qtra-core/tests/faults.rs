@@ -65,6 +65,6 @@ fn sensor_fault_outside_the_measurement_is_a_typed_error() {
     let params = Params::default();
     let mut scenario = Scenario::new(ScenarioKind::Step);
     scenario.sensor_fault = Some(SensorFault { kind: SensorFaultKind::Nan { component: 6 }, start: 0.0, end: 1.0 });
-    let err = NominalPlant::new(&params, &scenario).unwrap_err();
+    let err = NominalPlant::<f64>::new(&params, &scenario).unwrap_err();
     assert_eq!(err.to_string(), "sensor_fault.component must be in 0..6, got 6");
 }

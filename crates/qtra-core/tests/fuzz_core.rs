@@ -131,7 +131,7 @@ proptest! {
         };
         let ok = p.validate().is_ok();
         let scenario = Scenario::new(ScenarioKind::Step);
-        prop_assert_eq!(NominalPlant::new(&p, &scenario).is_ok(), ok);
+        prop_assert_eq!(NominalPlant::<f64>::new(&p, &scenario).is_ok(), ok);
         let rigid = RigidBodyPlant::new(&p, &scenario);
         let fast = FastAllocator::from_params(&p);
         prop_assert_eq!(rigid.is_ok(), fast.is_ok());

@@ -41,43 +41,55 @@ proptest! {
     }
 }
 
-/// Torque-free: kinetic energy ½ωᵀIω and |Iω| are conserved (RK4, 1 ms, 10 s).
-#[test]
-fn torque_free_motion_conserves_energy_and_momentum() {
-    let model = NominalModel::default();
-    let dynamics = AttitudeDynamics { model: &model, disturbance: |_| Vec3::zeros() };
-    let mut x = State::from([0.0, 0.8, 0.0, -0.5, 0.0, 1.2]);
-    let (e0, l0) = (model.kinetic_energy(&rates(&x)), model.angular_momentum(&rates(&x)).norm());
+/// Torque-free: kinetic energy ½ωᵀIω and |Iω| are conserved (RK4, 1 ms,
+/// 10 s), to `tol` relative in the scalar `T`.
+fn torque_free_motion_conserves<T: Real>(tol: f64) {
+    let model = NominalModel::<T>::default();
+    let dynamics = AttitudeDynamics { model: &model, disturbance: |_| Vec3Of::zeros() };
+    let x0 = State::from([0.0, 0.8, 0.0, -0.5, 0.0, 1.2]);
+    let mut x: StateOf<T> = x0.cast();
+    let energy_momentum = |x: &StateOf<T>| {
+        let w = rates(x);
+        (model.kinetic_energy(&w).to_f64(), model.angular_momentum(&w).norm().to_f64())
+    };
+    let (e0, l0) = energy_momentum(&x);
     let h = 1e-3;
     for k in 0..10_000 {
-        x = rk4_step(&dynamics, k as f64 * h, &x, &Vec3::zeros(), h);
+        x = rk4_step(&dynamics, k as f64 * h, &x, &Vec3Of::zeros(), h);
     }
-    let (e1, l1) = (model.kinetic_energy(&rates(&x)), model.angular_momentum(&rates(&x)).norm());
-    assert_relative_eq!(e1, e0, max_relative = 1e-11);
-    assert_relative_eq!(l1, l0, max_relative = 1e-11);
+    let (e1, l1) = energy_momentum(&x);
+    assert_relative_eq!(e1, e0, max_relative = tol);
+    assert_relative_eq!(l1, l0, max_relative = tol);
     // Not trivially conserved: the rates did change (the body tumbles).
-    assert!((rates(&x) - Vec3::new(0.8, -0.5, 1.2)).norm() > 1e-3);
+    assert!((rates(&x).map(T::to_f64) - rates(&x0)).norm() > 1e-3);
+}
+
+#[test]
+fn torque_free_motion_conserves_energy_and_momentum() {
+    torque_free_motion_conserves::<f64>(1e-11);
+    // 10⁴ steps of f32 rounding (ε = 6e-8) as a random walk: ≈ 100·ε.
+    torque_free_motion_conserves::<f32>(1e-5);
 }
 
 /// ẍ = −x, x(0) = 1: x(t) = cos t, ẋ = −sin t.
 struct Oscillator;
-impl Dynamics<2> for Oscillator {
+impl<T: Real> Dynamics<2, T> for Oscillator {
     type Input = ();
-    fn derivative(&self, _t: f64, x: &SVector<f64, 2>, _u: &()) -> SVector<f64, 2> {
-        SVector::<f64, 2>::new(x[1], -x[0])
+    fn derivative(&self, _t: f64, x: &SVector<T, 2>, _u: &()) -> SVector<T, 2> {
+        SVector::<T, 2>::new(x[1], -x[0])
     }
 }
 
 /// ẋ = cos(t) + u: exercises the stage times (x = sin t + u·t) and the held input.
 struct Forced;
-impl Dynamics<1> for Forced {
-    type Input = f64;
-    fn derivative(&self, t: f64, _x: &SVector<f64, 1>, u: &f64) -> SVector<f64, 1> {
-        SVector::<f64, 1>::new(t.cos() + u)
+impl<T: Real> Dynamics<1, T> for Forced {
+    type Input = T;
+    fn derivative(&self, t: f64, _x: &SVector<T, 1>, u: &T) -> SVector<T, 1> {
+        SVector::<T, 1>::new(T::of(t.cos()) + *u)
     }
 }
 
-fn global_error<const N: usize, D: Dynamics<N>>(
+fn global_error<const N: usize, T: Real, D: Dynamics<N, T>>(
     d: &D,
     u: &D::Input,
     x0: SVector<f64, N>,
@@ -86,32 +98,41 @@ fn global_error<const N: usize, D: Dynamics<N>>(
     exact: SVector<f64, N>,
 ) -> f64 {
     let n = (t_end / h).round() as usize;
-    let mut x = x0;
+    let mut x: SVector<T, N> = x0.cast();
     for k in 0..n {
         x = rk4_step(d, k as f64 * h, &x, u, h);
     }
-    (x - exact).norm()
+    (x.map(T::to_f64) - exact).norm()
 }
 
-/// RK4 is fourth order: halving h divides the global error by ≈ 16.
-#[test]
-fn rk4_error_shrinks_sixteenfold_when_h_halves() {
+/// RK4 is fourth order: halving h divides the global error by ≈ 16, in the
+/// scalar `T`, at steps `hs` whose truncation error is well above `T`'s
+/// rounding.
+fn rk4_is_fourth_order<T: Real>(oscillator_hs: [f64; 3], forced_hs: [f64; 3]) {
     let t = 2.0f64;
     let exact = SVector::<f64, 2>::new(t.cos(), -t.sin());
     let x0 = SVector::<f64, 2>::new(1.0, 0.0);
     let errors: Vec<f64> =
-        [0.1, 0.05, 0.025].iter().map(|&h| global_error(&Oscillator, &(), x0, h, t, exact)).collect();
+        oscillator_hs.iter().map(|&h| global_error::<2, T, _>(&Oscillator, &(), x0, h, t, exact)).collect();
     for w in errors.windows(2) {
         let ratio = w[0] / w[1];
         assert!((14.5..17.5).contains(&ratio), "error ratio {ratio} (errors {errors:?})");
     }
     let exact = SVector::<f64, 1>::new(t.sin() + 0.3 * t);
     let x0 = SVector::<f64, 1>::zeros();
-    let errors: Vec<f64> = [0.2, 0.1, 0.05].iter().map(|&h| global_error(&Forced, &0.3, x0, h, t, exact)).collect();
+    let errors: Vec<f64> =
+        forced_hs.iter().map(|&h| global_error::<1, T, _>(&Forced, &T::of(0.3), x0, h, t, exact)).collect();
     for w in errors.windows(2) {
         let ratio = w[0] / w[1];
         assert!((14.5..17.5).contains(&ratio), "error ratio {ratio} (errors {errors:?})");
     }
+}
+
+#[test]
+fn rk4_error_shrinks_sixteenfold_when_h_halves() {
+    rk4_is_fourth_order::<f64>([0.1, 0.05, 0.025], [0.2, 0.1, 0.05]);
+    // f32: errors of 1e-4…1e-6, far above its 1e-7 rounding floor.
+    rk4_is_fourth_order::<f32>([0.4, 0.2, 0.1], [1.0, 0.5, 0.25]);
 }
 
 /// Every controller, from rest, asked to hold zero, outputs zero and stays at zero.

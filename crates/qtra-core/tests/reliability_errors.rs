@@ -39,7 +39,7 @@ fn a_bad_dt_or_duration_is_refused_naming_it_and_its_value() {
         (1e-3, 1e-4, "duration", "duration must be >= dt/2 (at least one sample), got 0.0001"),
         (1e-3, 1e6, "duration", "duration must be <= 1e8 samples of dt, got 1000000"),
     ];
-    let nominal = NominalPlant::new(&Params::default(), &Scenario::new(ScenarioKind::Step)).unwrap();
+    let nominal = NominalPlant::<f64>::new(&Params::default(), &Scenario::new(ScenarioKind::Step)).unwrap();
     for &(dt, duration, arg, msg) in cases {
         refused(config(dt, duration).validate(nominal.max_dt()), arg, msg);
     }
@@ -92,14 +92,14 @@ fn bad_aircraft_parameters_are_refused_naming_the_field() {
         edit(&mut p);
         refused(p.validate(), arg, msg);
         // Every consumer refuses it the same way.
-        refused(NominalPlant::new(&p, &scenario), arg, msg);
+        refused(NominalPlant::<f64>::new(&p, &scenario), arg, msg);
         refused(RigidBodyPlant::new(&p, &scenario), arg, msg);
     }
     // A scenario's inertia scale that is not positive.
     let mut s = scenario;
     s.plant_inertia_scale = -1.0;
     refused(
-        NominalPlant::new(&Params::default(), &s),
+        NominalPlant::<f64>::new(&Params::default(), &s),
         "plant_inertia_scale",
         "plant_inertia_scale must be finite and > 0, got -1",
     );

@@ -176,7 +176,7 @@ fn reset_after_a_rotor_fault_flies_healthy_again() {
 
 #[test]
 fn a_rotor_fault_on_the_nominal_plant_is_refused_not_ignored() {
-    let err = NominalPlant::new(&Params::default(), &rotor_fault(RotorFaultKind::Failed, 1)).unwrap_err();
+    let err = NominalPlant::<f64>::new(&Params::default(), &rotor_fault(RotorFaultKind::Failed, 1)).unwrap_err();
     assert_eq!(err.arg(), "rotor_fault.rotor");
     assert!(err.to_string().contains("rigid_body"), "{err}");
 }

@@ -30,6 +30,27 @@ fn closed_loop_allocates_nothing_after_start_up() {
     }
 }
 
+/// The same proof for the single-precision loop (`f32` controller and plant).
+#[test]
+fn the_f32_closed_loop_allocates_nothing_after_start_up() {
+    let params = Params::default();
+    let config = SimConfig { duration: 100.0, ..SimConfig::default() };
+    for kind in ControllerKind::ALL {
+        for scenario_kind in ScenarioKind::ALL {
+            let scenario = Scenario::new(scenario_kind);
+            let controller = AnyGains::default_for(kind).build_in::<f32>(&params.inertia).unwrap();
+            let plant = NominalPlant::<f32>::new(&params, &scenario).unwrap();
+            let mut sim = Simulation::new(controller, plant, scenario, &params, config).unwrap();
+            let what = format!("{} on {} in f32", kind.name(), scenario_kind.name());
+            let mut worst = 0.0f32;
+            assert_allocates_nothing(&what, || {
+                sim.run(&mut |s: &Sample<f32>| worst = worst.max(s.x[0].abs()));
+            });
+            assert!(worst.is_finite() && worst < 1.0, "{what}: |φ| reached {worst}");
+        }
+    }
+}
+
 /// Soak: one simulated hour at 1 kHz (3.6 million steps) per controller on
 /// the noisy, disturbed case: states finite, integrators and adaptive
 /// quantities bounded, the attitude still held, zero allocations.

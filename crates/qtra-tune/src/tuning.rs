@@ -238,7 +238,7 @@ fn max_dt(plants: &[PlantKind], params: &Params, probe: &Scenario) -> Result<f64
     let mut dt = f64::INFINITY;
     for plant in plants {
         dt = dt.min(match plant {
-            PlantKind::Nominal => NominalPlant::new(params, probe)?.max_dt(),
+            PlantKind::Nominal => NominalPlant::<f64>::new(params, probe)?.max_dt(),
             PlantKind::RigidBody => RigidBodyPlant::new(params, probe)?.max_dt(),
         });
     }

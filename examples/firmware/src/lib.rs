@@ -6,8 +6,9 @@
 //! The case: annsmc with the shipped gains ([`annsmc_gains`], constants that
 //! build.rs generates from crates/qtra-shipped/tuned.json) against the
 //! nominal plant on the paper's step case as the paper flies it: 10 s at
-//! 1 kHz (`SimConfig::default()`). smc_sat, timed for its cost only, flies
-//! its core defaults.
+//! 1 kHz (`SimConfig::default()`), once in `f64` and once in `f32` (the
+//! controller and the plant in single precision, as on an MCU whose FPU has
+//! only that). smc_sat, timed for its cost only, flies its core defaults.
 #![no_std]
 
 use core::fmt::Write;
@@ -37,18 +38,19 @@ pub fn case() -> (Params, Scenario<'static>, SimConfig) {
     (Params::default(), Scenario::new(ScenarioKind::Step), SimConfig::default())
 }
 
-/// annsmc (shipped gains) against the nominal plant on [`case`].
-pub fn annsmc_run() -> Result<Simulation<'static, Annsmc, NominalPlant>, Error> {
+/// annsmc (shipped gains) against the nominal plant on [`case`], in `T`.
+pub fn annsmc_run<T: Real>() -> Result<Simulation<'static, Annsmc<4, T>, NominalPlant<T>, T>, Error> {
     let (params, scenario, config) = case();
-    let controller = Annsmc::new(annsmc_gains()?, &params.inertia)?;
+    let controller = Annsmc::with_gains(annsmc_gains()?, &params.inertia)?;
     let plant = NominalPlant::new(&params, &scenario)?;
     Simulation::new(controller, plant, scenario, &params, config)
 }
 
-/// smc_sat (default gains) against the nominal plant on [`case`] (cost only).
-pub fn smc_sat_run() -> Result<Simulation<'static, SmcSat, NominalPlant>, Error> {
+/// smc_sat (default gains) against the nominal plant on [`case`], in `T`
+/// (cost only).
+pub fn smc_sat_run<T: Real>() -> Result<Simulation<'static, SmcSat<T>, NominalPlant<T>, T>, Error> {
     let (params, scenario, config) = case();
-    let controller = SmcSat::new(SmcSatGains::default(), &params.inertia)?;
+    let controller = SmcSat::with_gains(SmcSatGains::default(), &params.inertia)?;
     let plant = NominalPlant::new(&params, &scenario)?;
     Simulation::new(controller, plant, scenario, &params, config)
 }
@@ -83,13 +85,14 @@ impl Write for Line {
 }
 
 /// One sample as `k x0 … x5 u0 u1 u2\n`: the true state x_k and the applied
-/// torque u_k as IEEE-754 bit patterns in hex, so equal text is equal bits.
-pub fn line(sample: &Sample) -> Line {
+/// torque u_k as IEEE-754 bit patterns in hex (an `f32` widened to `f64`
+/// first, which is exact), so equal text is equal bits.
+pub fn line<T: Real>(sample: &Sample<T>) -> Line {
     let mut out = Line { buf: [0; LINE_MAX], len: 0 };
     // LINE_MAX fits the longest line, so the writes cannot fail.
     let _ = write!(out, "{}", sample.k);
     for v in sample.x.iter().chain(sample.u.iter()) {
-        let _ = write!(out, " {:016x}", v.to_bits());
+        let _ = write!(out, " {:016x}", v.to_f64().to_bits());
     }
     let _ = out.write_str("\n");
     out

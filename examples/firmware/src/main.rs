@@ -1,8 +1,9 @@
 //! The firmware: on a Cortex-M4F (QEMU `mps2-an386`, semihosting) it
 //!
-//! 1. flies `qtra_firmware::annsmc_run` and prints every sample's line (the
-//!    host reference prints the same run; scripts/mcu.sh diffs the two);
-//! 2. times the closed loop of annsmc and smc_sat with SysTick, calibrated
+//! 1. flies `qtra_firmware::annsmc_run` in `f64`, then in `f32`, and prints
+//!    every sample's line (the host reference prints the same runs;
+//!    scripts/mcu.sh diffs the two);
+//! 2. times the closed loop of annsmc and smc_sat, in both scalars, with SysTick, calibrated
 //!    in instructions by a loop of known length (QEMU's `-icount` makes
 //!    time a count of instructions), and prints `cost …` lines;
 //! 3. prints the deepest stack the runs used (`stack …`), found by painting
@@ -56,12 +57,43 @@ mod firmware {
     }
 
     /// Ticks of a whole run of `sim`, the samples kept alive but not printed.
-    fn timed<C: Controller, P: Plant>(mut sim: Simulation<C, P>) -> (usize, u64) {
+    fn timed<T: Real, C: Controller<T>, P: Plant<T>>(mut sim: Simulation<C, P, T>) -> (usize, u64) {
         let t0 = ticks();
         while let Some(sample) = sim.step() {
             core::hint::black_box(sample);
         }
         (sim.done(), ticks() - t0)
+    }
+
+    /// Prints every sample of the annsmc run in `T`.
+    fn print_run<T: Real>(out: &mut hio::HostStream) {
+        let mut sim = match qtra_firmware::annsmc_run::<T>() {
+            Ok(sim) => sim,
+            Err(e) => fail(out, "annsmc case", &e),
+        };
+        while let Some(sample) = sim.step() {
+            if out.write_all(qtra_firmware::line(&sample).as_str().as_bytes()).is_err() {
+                debug::exit(debug::EXIT_FAILURE);
+            }
+        }
+    }
+
+    /// Times the annsmc and smc_sat runs in `T` and prints their `cost` lines.
+    fn cost<T: Real>(out: &mut hio::HostStream, scalar: &str) {
+        match qtra_firmware::annsmc_run::<T>() {
+            Ok(sim) => {
+                let (steps, t) = timed(sim);
+                let _ = writeln!(out, "cost annsmc-{scalar} steps {steps} ticks {t}");
+            }
+            Err(e) => fail(out, "annsmc case", &e),
+        }
+        match qtra_firmware::smc_sat_run::<T>() {
+            Ok(sim) => {
+                let (steps, t) = timed(sim);
+                let _ = writeln!(out, "cost smc_sat-{scalar} steps {steps} ticks {t}");
+            }
+            Err(e) => fail(out, "smc_sat case", &e),
+        }
     }
 
     fn fail(out: &mut hio::HostStream, what: &str, e: &Error) -> ! {
@@ -109,15 +141,8 @@ mod firmware {
             debug::exit(debug::EXIT_FAILURE);
             loop {}
         };
-        let mut sim = match qtra_firmware::annsmc_run() {
-            Ok(sim) => sim,
-            Err(e) => fail(&mut out, "annsmc case", &e),
-        };
-        while let Some(sample) = sim.step() {
-            if out.write_all(qtra_firmware::line(&sample).as_str().as_bytes()).is_err() {
-                debug::exit(debug::EXIT_FAILURE);
-            }
-        }
+        print_run::<f64>(&mut out);
+        print_run::<f32>(&mut out);
 
         let Some(mut p) = cortex_m::Peripherals::take() else {
             let _ = writeln!(out, "error: peripherals taken twice");
@@ -135,20 +160,8 @@ mod firmware {
 
         const TURNS: u32 = 10_000_000;
         let _ = writeln!(out, "calibration instructions {} ticks {}", 2 * u64::from(TURNS), calibration(TURNS));
-        match qtra_firmware::annsmc_run() {
-            Ok(sim) => {
-                let (steps, t) = timed(sim);
-                let _ = writeln!(out, "cost annsmc steps {steps} ticks {t}");
-            }
-            Err(e) => fail(&mut out, "annsmc case", &e),
-        }
-        match qtra_firmware::smc_sat_run() {
-            Ok(sim) => {
-                let (steps, t) = timed(sim);
-                let _ = writeln!(out, "cost smc_sat steps {steps} ticks {t}");
-            }
-            Err(e) => fail(&mut out, "smc_sat case", &e),
-        }
+        cost::<f64>(&mut out, "f64");
+        cost::<f32>(&mut out, "f32");
         let _ = writeln!(out, "stack {}", stack_used());
         debug::exit(debug::EXIT_SUCCESS);
         loop {}

@@ -85,7 +85,7 @@ use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::rbf::{Rbf, INPUTS};
 use crate::scenario::RefSample;
-use crate::{State, Vec3};
+use crate::{Real, StateOf, Vec3, Vec3Of};
 
 crate::gains! {
     /// Parameters of [`Annsmc`], per channel (roll, pitch, yaw); `H` hidden
@@ -206,90 +206,128 @@ impl<const H: usize> Default for AnnsmcGains<H> {
             w_max: Vec3::repeat(3.0),
             mu_max: Vec3::repeat(3.0),
             tau_s: Vec3::repeat(0.05),
-            rho: Vec3::zeros(),
+            rho: Vec3Of::zeros(),
         }
     }
 }
 
 /// What ANNSMC remembers between steps, per channel.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Memory {
+struct Memory<T: Real> {
     /// s_{k−1}; NaN before the first committed step.
-    s_prev: Vec3,
+    s_prev: Vec3Of<T>,
     /// ρ·ℜ̃_{k−1} + μ_{N,k−1}·η·sgn(s_{k−1}), the correction last commanded.
-    switching_prev: Vec3,
+    switching_prev: Vec3Of<T>,
     /// Filtered ṡ estimate, rad/s².
-    s_dot: Vec3,
+    s_dot: Vec3Of<T>,
     /// Filtered residual ℜ̃, rad/s².
-    residual: Vec3,
+    residual: Vec3Of<T>,
 }
 
-impl Memory {
-    const START: Memory = Memory {
-        s_prev: Vec3::new(f64::NAN, f64::NAN, f64::NAN),
-        switching_prev: Vec3::new(0.0, 0.0, 0.0),
-        s_dot: Vec3::new(0.0, 0.0, 0.0),
-        residual: Vec3::new(0.0, 0.0, 0.0),
-    };
+impl<T: Real> Memory<T> {
+    fn start() -> Self {
+        let zero = Vec3Of::zeros();
+        Memory { s_prev: Vec3Of::repeat(T::of(f64::NAN)), switching_prev: zero, s_dot: zero, residual: zero }
+    }
 }
 
-/// Adaptive neural-network SMC.
+/// The per-channel gains of [`AnnsmcGains`] in the scalar of the computation.
+#[derive(Debug, Clone, Copy)]
+struct Coefficients<T: Real> {
+    c: Vec3Of<T>,
+    eta: Vec3Of<T>,
+    gamma: Vec3Of<T>,
+    kappa: Vec3Of<T>,
+    margin: Vec3Of<T>,
+    lambda: Vec3Of<T>,
+    w_max: Vec3Of<T>,
+    mu_max: Vec3Of<T>,
+    tau_s: Vec3Of<T>,
+    rho: Vec3Of<T>,
+}
+
+/// Adaptive neural-network SMC, computing in `T`.
 #[derive(Debug, Clone)]
-pub struct Annsmc<const H: usize = 4> {
+pub struct Annsmc<const H: usize = 4, T: Real = f64> {
     gains: AnnsmcGains<H>,
-    model: NominalModel,
+    k: Coefficients<T>,
+    model: NominalModel<T>,
     /// One network per channel; its weights are the adaptive state.
-    nets: [Rbf<H>; 3],
-    memory: Memory,
+    nets: [Rbf<H, T>; 3],
+    memory: Memory<T>,
     /// The last [`Controller::set_saturation`]: (upper, lower) per channel.
     saturation: ([bool; 3], [bool; 3]),
-    out: Output,
+    out: Output<T>,
+}
+
+impl<const H: usize, T: Real> Annsmc<H, T> {
+    /// The law with `gains` (validated) on the nominal model of `inertia`,
+    /// computing in `T` ([`Law::new`] for `f64`).
+    pub fn with_gains(gains: AnnsmcGains<H>, inertia: &Inertia) -> Result<Self, Error> {
+        gains.validate()?;
+        inertia.validate()?;
+        let g = &gains;
+        let k = Coefficients {
+            c: g.c.cast(),
+            eta: g.eta.cast(),
+            gamma: g.gamma.cast(),
+            kappa: g.kappa.cast(),
+            margin: g.margin.cast(),
+            lambda: g.lambda.cast(),
+            w_max: g.w_max.cast(),
+            mu_max: g.mu_max.cast(),
+            tau_s: g.tau_s.cast(),
+            rho: g.rho.cast(),
+        };
+        Ok(Annsmc {
+            gains,
+            k,
+            model: NominalModel::new(*inertia),
+            nets: Self::initial_networks(&gains),
+            memory: Memory::start(),
+            saturation: ([false; 3], [false; 3]),
+            out: Output::default(),
+        })
+    }
+
+    fn initial_networks(gains: &AnnsmcGains<H>) -> [Rbf<H, T>; 3] {
+        [gains.network(0).cast(), gains.network(1).cast(), gains.network(2).cast()]
+    }
+
+    /// The current network of channel `k` (its weights have adapted).
+    pub fn network(&self, k: usize) -> &Rbf<H, T> {
+        &self.nets[k]
+    }
+
+    /// The filtered residual ℜ̃ (rad/s²): the composite disturbance as the
+    /// switching term sees it.
+    pub fn residual(&self) -> Vec3Of<T> {
+        self.memory.residual
+    }
 }
 
 impl<const H: usize> Law for Annsmc<H> {
     const NAME: &'static str = "annsmc";
     type Gains = AnnsmcGains<H>;
     fn new(gains: AnnsmcGains<H>, inertia: &Inertia) -> Result<Self, Error> {
-        gains.validate()?;
-        inertia.validate()?;
-        let nets = [gains.network(0), gains.network(1), gains.network(2)];
-        Ok(Annsmc {
-            gains,
-            model: NominalModel::new(*inertia),
-            nets,
-            memory: Memory::START,
-            saturation: ([false; 3], [false; 3]),
-            out: Output::START,
-        })
+        Self::with_gains(gains, inertia)
     }
     fn gains(&self) -> &AnnsmcGains<H> {
         &self.gains
     }
 }
 
-impl<const H: usize> Annsmc<H> {
-    /// The current network of channel `k` (its weights have adapted).
-    pub fn network(&self, k: usize) -> &Rbf<H> {
-        &self.nets[k]
-    }
-
-    /// The filtered residual ℜ̃ (rad/s²): the composite disturbance as the
-    /// switching term sees it.
-    pub fn residual(&self) -> Vec3 {
-        self.memory.residual
-    }
-}
-
-impl<const H: usize> Controller for Annsmc<H> {
+impl<const H: usize, T: Real> Controller<T> for Annsmc<H, T> {
     #[inline]
-    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
-        let g = &self.gains;
+    fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
+        let g = &self.k;
+        let (zero, one) = (T::zero(), T::one());
         let m = &self.memory;
         let sf = Surface::new(&self.model, &g.c, y, r);
         let mut next = *m;
-        let mut weights = [[0.0; H]; 3];
-        let mut mu = Vec3::zeros();
-        let mut switching = Vec3::zeros();
+        let mut weights = [[zero; H]; 3];
+        let mut mu = Vec3Of::zeros();
+        let mut switching = Vec3Of::zeros();
         // After a fault the last committed s is several steps old and the
         // plant felt the held torque, not μ_N·η·sgn(s): restart the
         // difference rather than feed the filters a bogus slope.
@@ -308,22 +346,22 @@ impl<const H: usize> Controller for Annsmc<H> {
             let hid = net.hidden(&[s, next.s_dot[k]]);
             let raw = net.output_of(&hid);
             let mu_max = g.mu_max[k];
-            mu[k] = raw.clamp(0.0, mu_max);
+            mu[k] = raw.clamp(zero, mu_max);
             let feed = g.rho[k] * next.residual[k];
             switching[k] = feed + mu[k] * eta * sgn(s);
             // Online adaptation with the approximation error as leakage: the
             // switching term must dominate what the feed-forward leaves.
-            let left = (1.0 - g.rho[k]) * next.residual[k].abs();
+            let left = (one - g.rho[k]) * next.residual[k].abs();
             let ideal = ((left + g.lambda[k] * s.abs()) / eta + g.margin[k]).min(mu_max);
             let err = ideal - mu[k];
             let leak = g.kappa[k] * err.abs();
             let w_max = g.w_max[k];
             for j in 0..H {
                 let w = net.weights[j];
-                weights[k][j] = (w + h * g.gamma[k] * (err * hid[j] - leak * w)).clamp(0.0, w_max);
+                weights[k][j] = (w + h * g.gamma[k] * (err * hid[j] - leak * w)).clamp(zero, w_max);
             }
-            let into_limit = (self.saturation.0[k] && s < 0.0) || (self.saturation.1[k] && s > 0.0);
-            if into_limit && weights[k].iter().zip(&hid).map(|(w, h)| w * h).sum::<f64>() > raw {
+            let into_limit = (self.saturation.0[k] && s < zero) || (self.saturation.1[k] && s > zero);
+            if into_limit && weights[k].iter().zip(&hid).map(|(&w, &h)| w * h).sum::<T>() > raw {
                 weights[k] = net.weights;
             }
         }
@@ -332,7 +370,7 @@ impl<const H: usize> Controller for Annsmc<H> {
         let u = self.model.tensor() * (sf.v_eq - switching);
         // ℜ̃ stays out of the integrator slot: under torque saturation it
         // carries the whole unmet demand, which is not a wound-up state.
-        let status = Status { sliding: sf.s, sliding_rate: next.s_dot, mu, ..Status::EMPTY };
+        let status = Status { sliding: sf.s, sliding_rate: next.s_dot, mu, ..Status::default() };
         let ok = inputs_ok(y, r, h)
             && [next.s_dot, next.residual, switching].iter().all(|v| v.iter().all(|x| x.is_finite()))
             && weights.as_flattened().iter().all(|w| w.is_finite());
@@ -346,19 +384,19 @@ impl<const H: usize> Controller for Annsmc<H> {
         u
     }
     fn reset(&mut self) {
-        self.nets = [self.gains.network(0), self.gains.network(1), self.gains.network(2)];
-        self.memory = Memory::START;
+        self.nets = Self::initial_networks(&self.gains);
+        self.memory = Memory::start();
         self.saturation = ([false; 3], [false; 3]);
-        self.out = Output::START;
+        self.out = Output::default();
     }
     fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
         self.saturation = (upper, lower);
     }
-    fn status(&self) -> Status {
+    fn status(&self) -> Status<T> {
         self.out.status
     }
     fn name(&self) -> &'static str {
-        Self::NAME
+        <Annsmc as Law>::NAME
     }
 }
 
@@ -366,6 +404,7 @@ impl<const H: usize> Controller for Annsmc<H> {
 mod tests {
     use super::*;
     use crate::model::interleave;
+    use crate::State;
 
     fn controller() -> Annsmc {
         Annsmc::new(AnnsmcGains::<4>::default(), &Inertia::default()).unwrap()

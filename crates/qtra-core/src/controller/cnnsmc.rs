@@ -34,7 +34,7 @@ use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::rbf::{Rbf, INPUTS};
 use crate::scenario::RefSample;
-use crate::{State, Vec3};
+use crate::{Real, StateOf, Vec3, Vec3Of};
 
 crate::gains! {
     /// Parameters of [`Cnnsmc`], per channel (roll, pitch, yaw); `H` hidden
@@ -129,53 +129,82 @@ impl<const H: usize> Default for CnnsmcGains<H> {
     }
 }
 
-/// Classical RBF-network SMC.
+/// Classical RBF-network SMC, computing in `T`.
 #[derive(Debug, Clone)]
-pub struct Cnnsmc<const H: usize = 4> {
+pub struct Cnnsmc<const H: usize = 4, T: Real = f64> {
     gains: CnnsmcGains<H>,
-    model: NominalModel,
+    /// c, η, γ, W_max in `T`.
+    k: Coefficients<T>,
+    model: NominalModel<T>,
     /// One network per channel; its weights are the adaptive state.
-    nets: [Rbf<H>; 3],
+    nets: [Rbf<H, T>; 3],
     /// The last [`Controller::set_saturation`]: (upper, lower) per channel.
     saturation: ([bool; 3], [bool; 3]),
-    out: Output,
+    out: Output<T>,
+}
+
+/// The per-channel gains of [`CnnsmcGains`] in the scalar of the computation.
+#[derive(Debug, Clone, Copy)]
+struct Coefficients<T: Real> {
+    c: Vec3Of<T>,
+    eta: Vec3Of<T>,
+    gamma: Vec3Of<T>,
+    w_max: Vec3Of<T>,
+}
+
+impl<const H: usize, T: Real> Cnnsmc<H, T> {
+    /// The law with `gains` (validated) on the nominal model of `inertia`,
+    /// computing in `T` ([`Law::new`] for `f64`).
+    pub fn with_gains(gains: CnnsmcGains<H>, inertia: &Inertia) -> Result<Self, Error> {
+        gains.validate()?;
+        inertia.validate()?;
+        let k = Coefficients { c: gains.c.cast(), eta: gains.eta.cast(), gamma: gains.gamma.cast(), w_max: gains.w_max.cast() };
+        Ok(Cnnsmc {
+            gains,
+            k,
+            model: NominalModel::new(*inertia),
+            nets: Self::initial_networks(&gains),
+            saturation: ([false; 3], [false; 3]),
+            out: Output::default(),
+        })
+    }
+
+    fn initial_networks(gains: &CnnsmcGains<H>) -> [Rbf<H, T>; 3] {
+        [gains.network(0).cast(), gains.network(1).cast(), gains.network(2).cast()]
+    }
+
+    /// The current network of channel `k` (its weights have adapted).
+    pub fn network(&self, k: usize) -> &Rbf<H, T> {
+        &self.nets[k]
+    }
 }
 
 impl<const H: usize> Law for Cnnsmc<H> {
     const NAME: &'static str = "cnnsmc";
     type Gains = CnnsmcGains<H>;
     fn new(gains: CnnsmcGains<H>, inertia: &Inertia) -> Result<Self, Error> {
-        gains.validate()?;
-        inertia.validate()?;
-        let nets = [gains.network(0), gains.network(1), gains.network(2)];
-        Ok(Cnnsmc { gains, model: NominalModel::new(*inertia), nets, saturation: ([false; 3], [false; 3]), out: Output::START })
+        Self::with_gains(gains, inertia)
     }
     fn gains(&self) -> &CnnsmcGains<H> {
         &self.gains
     }
 }
 
-impl<const H: usize> Cnnsmc<H> {
-    /// The current network of channel `k` (its weights have adapted).
-    pub fn network(&self, k: usize) -> &Rbf<H> {
-        &self.nets[k]
-    }
-}
-
-impl<const H: usize> Controller for Cnnsmc<H> {
+impl<const H: usize, T: Real> Controller<T> for Cnnsmc<H, T> {
     #[inline]
-    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
-        let g = &self.gains;
+    fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
+        let g = &self.k;
+        let zero = T::zero();
         let sf = Surface::new(&self.model, &g.c, y, r);
-        let mut estimate = Vec3::zeros();
-        let mut next = [[0.0; H]; 3];
+        let mut estimate = Vec3Of::zeros();
+        let mut next = [[zero; H]; 3];
         for k in 0..3 {
             let net = &self.nets[k];
             let hid = net.hidden(&[sf.e[k], sf.e_dot[k]]);
             estimate[k] = net.output_of(&hid);
             let (upper, lower) = (self.saturation.0[k], self.saturation.1[k]);
-            let into_limit = (upper && sf.s[k] < 0.0) || (lower && sf.s[k] > 0.0);
-            let step = if into_limit { 0.0 } else { g.gamma[k] * sf.s[k] * h };
+            let into_limit = (upper && sf.s[k] < zero) || (lower && sf.s[k] > zero);
+            let step = if into_limit { zero } else { g.gamma[k] * sf.s[k] * h };
             for j in 0..H {
                 next[k][j] = (net.weights[j] + step * hid[j]).clamp(-g.w_max[k], g.w_max[k]);
             }
@@ -183,7 +212,7 @@ impl<const H: usize> Controller for Cnnsmc<H> {
         let switching = g.eta.zip_map(&sf.s, |eta, s| eta * sgn(s));
         let u = self.model.tensor() * (sf.v_eq - estimate - switching);
         // The disturbance estimate ℜ̂ is logged in the integrator slot.
-        let status = Status { sliding: sf.s, integrator: estimate, ..Status::EMPTY };
+        let status = Status { sliding: sf.s, integrator: estimate, ..Status::default() };
         let ok = inputs_ok(y, r, h) && finite3(&estimate) && next.as_flattened().iter().all(|w| w.is_finite());
         let (u, committed) = self.out.commit(ok, u, status);
         if committed {
@@ -194,18 +223,18 @@ impl<const H: usize> Controller for Cnnsmc<H> {
         u
     }
     fn reset(&mut self) {
-        self.nets = [self.gains.network(0), self.gains.network(1), self.gains.network(2)];
+        self.nets = Self::initial_networks(&self.gains);
         self.saturation = ([false; 3], [false; 3]);
-        self.out = Output::START;
+        self.out = Output::default();
     }
     fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
         self.saturation = (upper, lower);
     }
-    fn status(&self) -> Status {
+    fn status(&self) -> Status<T> {
         self.out.status
     }
     fn name(&self) -> &'static str {
-        Self::NAME
+        <Cnnsmc as Law>::NAME
     }
 }
 
@@ -213,6 +242,7 @@ impl<const H: usize> Controller for Cnnsmc<H> {
 mod tests {
     use super::*;
     use crate::model::interleave;
+    use crate::State;
 
     fn controller() -> Cnnsmc {
         Cnnsmc::new(CnnsmcGains::<4>::default(), &Inertia::default()).unwrap()

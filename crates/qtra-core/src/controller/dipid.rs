@@ -20,7 +20,7 @@ use crate::error::Error;
 use crate::model::{angles, rates, NominalModel};
 use crate::params::Inertia;
 use crate::scenario::RefSample;
-use crate::{State, Vec3};
+use crate::{Real, StateOf, Vec3, Vec3Of};
 
 crate::gains! {
     /// Gains of [`Dipid`].
@@ -60,50 +60,72 @@ impl Default for DipidGains {
     }
 }
 
-/// Dynamic-inverse PID.
+/// Dynamic-inverse PID, computing in `T`.
 #[derive(Debug, Clone)]
-pub struct Dipid {
+pub struct Dipid<T: Real = f64> {
     gains: DipidGains,
-    model: NominalModel,
+    /// k_p, k_i, k_d, I_max in `T`.
+    k: Pid<T>,
+    model: NominalModel<T>,
     /// ∫e dt, rad·s.
-    integral: Vec3,
+    integral: Vec3Of<T>,
     /// Saturation feedback of the last step: (upper, lower) per channel.
     saturation: ([bool; 3], [bool; 3]),
-    out: Output,
+    out: Output<T>,
+}
+
+/// [`DipidGains`] in the scalar of the computation.
+#[derive(Debug, Clone, Copy)]
+struct Pid<T: Real> {
+    kp: Vec3Of<T>,
+    ki: Vec3Of<T>,
+    kd: Vec3Of<T>,
+    i_max: Vec3Of<T>,
+}
+
+impl<T: Real> Dipid<T> {
+    /// The law with `gains` (validated) on the nominal model of `inertia`,
+    /// computing in `T` ([`Law::new`] for `f64`).
+    pub fn with_gains(gains: DipidGains, inertia: &Inertia) -> Result<Self, Error> {
+        gains.validate()?;
+        inertia.validate()?;
+        let k = Pid { kp: gains.kp.cast(), ki: gains.ki.cast(), kd: gains.kd.cast(), i_max: gains.i_max.cast() };
+        Ok(Dipid {
+            gains,
+            k,
+            model: NominalModel::new(*inertia),
+            integral: Vec3Of::zeros(),
+            saturation: ([false; 3], [false; 3]),
+            out: Output::default(),
+        })
+    }
 }
 
 impl Law for Dipid {
     const NAME: &'static str = "dipid";
     type Gains = DipidGains;
     fn new(gains: DipidGains, inertia: &Inertia) -> Result<Self, Error> {
-        gains.validate()?;
-        inertia.validate()?;
-        Ok(Dipid {
-            gains,
-            model: NominalModel::new(*inertia),
-            integral: Vec3::zeros(),
-            saturation: ([false; 3], [false; 3]),
-            out: Output::START,
-        })
+        Self::with_gains(gains, inertia)
     }
     fn gains(&self) -> &DipidGains {
         &self.gains
     }
 }
 
-impl Controller for Dipid {
+impl<T: Real> Controller<T> for Dipid<T> {
     #[inline]
-    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
-        let g = &self.gains;
+    fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
+        let g = &self.k;
+        let zero = T::zero();
         let rate = rates(y);
         let e = angles(y) - r.r;
         let e_dot = rate - r.rd;
         let (upper, lower) = self.saturation;
-        let step = Vec3::from_fn(|k, _| {
+        let step = Vec3Of::from_fn(|k, _| {
             let di = e[k] * h;
             // u_k grows as I_k falls (u = Γ⁻¹(… − k_i I)).
-            if (upper[k] && di < 0.0) || (lower[k] && di > 0.0) {
-                0.0
+            if (upper[k] && di < zero) || (lower[k] && di > zero) {
+                zero
             } else {
                 di
             }
@@ -115,7 +137,7 @@ impl Controller for Dipid {
             - g.ki.component_mul(&integral)
             - g.kd.component_mul(&e_dot);
         let u = self.model.tensor() * v;
-        let status = Status { integrator: integral, ..Status::EMPTY };
+        let status = Status { integrator: integral, ..Status::default() };
         let (u, committed) = self.out.commit(inputs_ok(y, r, h) && finite3(&integral), u, status);
         if committed {
             self.integral = integral;
@@ -123,15 +145,15 @@ impl Controller for Dipid {
         u
     }
     fn reset(&mut self) {
-        self.integral = Vec3::zeros();
+        self.integral = Vec3Of::zeros();
         self.saturation = ([false; 3], [false; 3]);
-        self.out = Output::START;
+        self.out = Output::default();
     }
-    fn status(&self) -> Status {
+    fn status(&self) -> Status<T> {
         self.out.status
     }
     fn name(&self) -> &'static str {
-        Self::NAME
+        <Dipid as Law>::NAME
     }
     fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
         self.saturation = (upper, lower);

@@ -47,27 +47,27 @@ crate::controllers! {
 
 use crate::model::{angles, rates, NominalModel};
 use crate::scenario::RefSample;
-use crate::{State, Vec3};
+use crate::{Real, StateOf, Vec3, Vec3Of};
 
 /// What a controller exposes for logging after each `update`.
 /// Quantities a controller does not have are NaN.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Status {
+pub struct Status<T: Real = f64> {
     /// Sliding variable s, eq (17).
-    pub sliding: Vec3,
+    pub sliding: Vec3Of<T>,
     /// Estimate of ṡ (adaptive controllers).
-    pub sliding_rate: Vec3,
+    pub sliding_rate: Vec3Of<T>,
     /// Adaptive switching factor μ_N, eq (22).
-    pub mu: Vec3,
+    pub mu: Vec3Of<T>,
     /// Integrator state (DIPID's ∫e, super-twisting's v; CNNSMC's
     /// disturbance estimate ℜ̂).
-    pub integrator: Vec3,
+    pub integrator: Vec3Of<T>,
     /// The last `update` saw a non-finite input or result and held its output.
     pub fault: bool,
 }
 
 impl Status {
-    /// Nothing known yet.
+    /// Nothing known yet ([`Status::default`] in any scalar).
     pub const EMPTY: Status = Status {
         sliding: Vec3::new(f64::NAN, f64::NAN, f64::NAN),
         sliding_rate: Vec3::new(f64::NAN, f64::NAN, f64::NAN),
@@ -77,23 +77,39 @@ impl Status {
     };
 }
 
-impl Default for Status {
+impl<T: Real> Status<T> {
+    /// The status in `f64`, for logs and metrics (exact).
+    pub fn to_f64(&self) -> Status {
+        let w = |v: &Vec3Of<T>| v.map(T::to_f64);
+        Status {
+            sliding: w(&self.sliding),
+            sliding_rate: w(&self.sliding_rate),
+            mu: w(&self.mu),
+            integrator: w(&self.integrator),
+            fault: self.fault,
+        }
+    }
+}
+
+impl<T: Real> Default for Status<T> {
+    /// Nothing known yet: every quantity NaN, no fault.
     fn default() -> Self {
-        Status::EMPTY
+        let nan = Vec3Of::repeat(T::of(f64::NAN));
+        Status { sliding: nan, sliding_rate: nan, mu: nan, integrator: nan, fault: false }
     }
 }
 
 /// One attitude controller: three channels (roll, pitch, yaw) in, three
-/// torques (N·m) out.
-pub trait Controller {
+/// torques (N·m) out, in the scalar `T` (`f64` unless said otherwise).
+pub trait Controller<T: Real = f64> {
     /// The torque command for measurement `y = [φ, φ̇, θ, θ̇, ψ, ψ̇]` and
     /// reference `r`, with `h` (s) the time since the previous call. The
     /// caller clamps it to the torque limits (`docs/MODEL.md` §4 step 3).
-    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3;
+    fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T>;
     /// Back to the state right after construction.
     fn reset(&mut self);
     /// What the last `update` computed, for logging.
-    fn status(&self) -> Status;
+    fn status(&self) -> Status<T>;
     /// The law's name ([`Law::NAME`] for a registered law).
     fn name(&self) -> &'static str;
     /// Anti-windup feedback, after each step (PX4's saturation status): per
@@ -114,21 +130,21 @@ pub trait Controller {
 /// The sliding surface of eq (15)–(17) and the equivalent control of eq (19)
 /// (as an angular acceleration, with ℜ̂ = 0), shared by every SMC law.
 #[derive(Debug, Clone, Copy)]
-pub struct Surface {
+pub struct Surface<T: Real = f64> {
     /// e = y_angle − r.
-    pub e: Vec3,
+    pub e: Vec3Of<T>,
     /// ė = y_rate − ṙ.
-    pub e_dot: Vec3,
+    pub e_dot: Vec3Of<T>,
     /// s = c⊙e + ė.
-    pub s: Vec3,
+    pub s: Vec3Of<T>,
     /// −c⊙ė + r̈ − f(y): the angular acceleration that holds ṡ = 0.
-    pub v_eq: Vec3,
+    pub v_eq: Vec3Of<T>,
 }
 
-impl Surface {
+impl<T: Real> Surface<T> {
     /// Evaluates the surface at measurement `y`.
     #[inline]
-    pub fn new(model: &NominalModel, c: &Vec3, y: &State, r: &RefSample) -> Surface {
+    pub fn new(model: &NominalModel<T>, c: &Vec3Of<T>, y: &StateOf<T>, r: &RefSample<T>) -> Surface<T> {
         let rate = rates(y);
         let e = angles(y) - r.r;
         let e_dot = rate - r.rd;
@@ -138,25 +154,25 @@ impl Surface {
 
 /// sgn with sgn(0) = 0 (`docs/MODEL.md` §5).
 #[inline]
-pub fn sgn(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
+pub fn sgn<T: Real>(x: T) -> T {
+    if x > T::zero() {
+        T::one()
+    } else if x < T::zero() {
+        -T::one()
     } else {
-        0.0
+        T::zero()
     }
 }
 
 /// Element-wise [`sgn`].
 #[inline]
-pub fn sgn3(v: &Vec3) -> Vec3 {
+pub fn sgn3<T: Real>(v: &Vec3Of<T>) -> Vec3Of<T> {
     v.map(sgn)
 }
 
 /// All three components finite.
 #[inline]
-pub fn finite3(v: &Vec3) -> bool {
+pub fn finite3<T: Real>(v: &Vec3Of<T>) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
@@ -172,26 +188,30 @@ pub const HOLD_STEPS: u32 = 20;
 /// The last output and status of a controller, with the fault rule every law
 /// shares: a non-finite input or result is never committed into state.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Output {
+pub struct Output<T: Real = f64> {
     /// Last committed torque, N·m.
-    pub u: Vec3,
+    pub u: Vec3Of<T>,
     /// Status of the last update.
-    pub status: Status,
+    pub status: Status<T>,
     /// Consecutive faulty updates so far.
     pub faulty_steps: u32,
 }
 
-impl Output {
+impl<T: Real> Default for Output<T> {
     /// Zero torque, empty status.
-    pub const START: Output = Output { u: Vec3::new(0.0, 0.0, 0.0), status: Status::EMPTY, faulty_steps: 0 };
+    fn default() -> Self {
+        Output { u: Vec3Of::zeros(), status: Status::default(), faulty_steps: 0 }
+    }
+}
 
+impl<T: Real> Output<T> {
     /// Commits `u` and `status` when `ok` and `u` is finite and returns `u`;
     /// otherwise flags the fault and returns the held torque (zero after
     /// [`HOLD_STEPS`] faulty updates in a row). The caller commits its own
     /// state (integrators, weights) only when `.1` is `true`, so adaptation
     /// and integration freeze for the length of the fault.
     #[inline]
-    pub fn commit(&mut self, ok: bool, u: Vec3, status: Status) -> (Vec3, bool) {
+    pub fn commit(&mut self, ok: bool, u: Vec3Of<T>, status: Status<T>) -> (Vec3Of<T>, bool) {
         if ok && finite3(&u) {
             self.u = u;
             self.status = status;
@@ -201,7 +221,7 @@ impl Output {
             self.status.fault = true;
             self.faulty_steps = self.faulty_steps.saturating_add(1);
             if self.faulty_steps > HOLD_STEPS {
-                self.u = Vec3::zeros();
+                self.u = Vec3Of::zeros();
             }
             (self.u, false)
         }
@@ -210,6 +230,11 @@ impl Output {
 
 /// `y`, `r` and `h` usable by a control law (finite, h > 0).
 #[inline]
-pub fn inputs_ok(y: &State, r: &RefSample, h: f64) -> bool {
-    y.iter().all(|v| v.is_finite()) && finite3(&r.r) && finite3(&r.rd) && finite3(&r.rdd) && h.is_finite() && h > 0.0
+pub fn inputs_ok<T: Real>(y: &StateOf<T>, r: &RefSample<T>, h: T) -> bool {
+    y.iter().all(|v| v.is_finite())
+        && finite3(&r.r)
+        && finite3(&r.rd)
+        && finite3(&r.rdd)
+        && h.is_finite()
+        && h > T::zero()
 }

@@ -495,10 +495,16 @@ macro_rules! __search {
 /// Lists the built-in laws, one line each (`Variant(file::Law)`), declares
 /// each file's module, re-exports its public items, and derives from the
 /// list `ControllerKind` (names, `ALL`), `AnyGains` and `AnyController`.
+/// A built-in law is generic over the scalar as its last type parameter and
+/// has `with_gains(gains, inertia)` in any scalar (its [`Law`] is the `f64`
+/// one), which `AnyGains::build_in` calls.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! controllers {
-    ($( $(#[doc = $doc:literal])* $variant:ident($file:ident :: $law:ty), )+) => {
+    ($( $(#[doc = $doc:literal])* $variant:ident($file:ident :: $name:ident $(<$($arg:ident),+>)?), )+) => {
+        $crate::controllers!(@with $( $(#[doc = $doc])* $variant($file, $file::$name $(<$($arg),+>)?, $file::$name<$($($arg,)+)? T>), )+);
+    };
+    (@with $( $(#[doc = $doc:literal])* $variant:ident($file:ident, $law:ty, $generic:ty), )+) => {
         $(
             mod $file;
             pub use $file::*;
@@ -563,9 +569,17 @@ macro_rules! controllers {
 
             /// The controller with these gains on the nominal model of `inertia`.
             pub fn build(&self, inertia: &$crate::params::Inertia) -> Result<AnyController, $crate::Error> {
+                self.build_in(inertia)
+            }
+
+            /// The controller with these gains on the nominal model of
+            /// `inertia`, computing in the scalar `T` (each law's `with_gains`).
+            pub fn build_in<T: $crate::Real>(
+                &self,
+                inertia: &$crate::params::Inertia,
+            ) -> Result<AnyController<T>, $crate::Error> {
                 Ok(match *self {
-                    $( AnyGains::$variant(g) =>
-                        AnyController::$variant(<$law as $crate::controller::Law>::new(g, inertia)?), )+
+                    $( AnyGains::$variant(g) => AnyController::$variant(<$generic>::with_gains(g, inertia)?), )+
                 })
             }
         }
@@ -611,22 +625,24 @@ macro_rules! controllers {
         }
 
         /// Any built-in controller, picked at run time (the Crazyflie
-        /// pattern: one signature, an enum to choose). Dispatch is a
-        /// `match`, no allocation.
+        /// pattern: one signature, an enum to choose), computing in `T`.
+        /// Dispatch is a `match`, no allocation.
         #[derive(Debug, Clone)]
         #[allow(clippy::large_enum_variant)]
-        pub enum AnyController {
-            $( #[doc = concat!("See `", stringify!($law), "`.")] $variant($law), )+
+        pub enum AnyController<T: $crate::Real = f64> {
+            $( #[doc = concat!("See `", stringify!($law), "`.")] $variant($generic), )+
         }
 
-        impl AnyController {
+        impl<T: $crate::Real> AnyController<T> {
             /// Which controller this is.
             pub fn kind(&self) -> ControllerKind {
                 match self {
                     $( AnyController::$variant(_) => ControllerKind::$variant, )+
                 }
             }
+        }
 
+        impl AnyController {
             /// Its gains.
             pub fn gains(&self) -> AnyGains {
                 match self {
@@ -635,9 +651,14 @@ macro_rules! controllers {
             }
         }
 
-        impl $crate::controller::Controller for AnyController {
+        impl<T: $crate::Real> $crate::controller::Controller<T> for AnyController<T> {
             #[inline]
-            fn update(&mut self, y: &$crate::State, r: &$crate::scenario::RefSample, h: f64) -> $crate::Vec3 {
+            fn update(
+                &mut self,
+                y: &$crate::StateOf<T>,
+                r: &$crate::scenario::RefSample<T>,
+                h: T,
+            ) -> $crate::Vec3Of<T> {
                 match self {
                     $( AnyController::$variant(c) => c.update(y, r, h), )+
                 }
@@ -647,7 +668,7 @@ macro_rules! controllers {
                     $( AnyController::$variant(c) => c.reset(), )+
                 }
             }
-            fn status(&self) -> $crate::controller::Status {
+            fn status(&self) -> $crate::controller::Status<T> {
                 match self {
                     $( AnyController::$variant(c) => c.status(), )+
                 }

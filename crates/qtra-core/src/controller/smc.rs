@@ -12,7 +12,7 @@ use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::scenario::RefSample;
-use crate::{State, Vec3};
+use crate::{Real, StateOf, Vec3, Vec3Of};
 crate::gains! {
     /// Gains of [`Smc`].
     pub struct SmcGains for Smc {
@@ -43,42 +43,53 @@ impl Default for SmcGains {
         SmcGains { c: Vec3::repeat(5.0), eta: Vec3::repeat(2.0) }
     }
 }
-/// Plain SMC, eq (19)–(21).
+/// Plain SMC, eq (19)–(21), computing in `T`.
 #[derive(Debug, Clone)]
-pub struct Smc {
+pub struct Smc<T: Real = f64> {
     gains: SmcGains,
-    model: NominalModel,
-    out: Output,
+    c: Vec3Of<T>,
+    eta: Vec3Of<T>,
+    model: NominalModel<T>,
+    out: Output<T>,
+}
+
+impl<T: Real> Smc<T> {
+    /// The law with `gains` (validated) on the nominal model of `inertia`,
+    /// computing in `T` ([`Law::new`] for `f64`).
+    pub fn with_gains(gains: SmcGains, inertia: &Inertia) -> Result<Self, Error> {
+        gains.validate()?;
+        inertia.validate()?;
+        let (c, eta) = (gains.c.cast(), gains.eta.cast());
+        Ok(Smc { gains, c, eta, model: NominalModel::new(*inertia), out: Output::default() })
+    }
 }
 
 impl Law for Smc {
     const NAME: &'static str = "smc";
     type Gains = SmcGains;
     fn new(gains: SmcGains, inertia: &Inertia) -> Result<Self, Error> {
-        gains.validate()?;
-        inertia.validate()?;
-        Ok(Smc { gains, model: NominalModel::new(*inertia), out: Output::START })
+        Self::with_gains(gains, inertia)
     }
     fn gains(&self) -> &SmcGains {
         &self.gains
     }
 }
 
-impl Controller for Smc {
+impl<T: Real> Controller<T> for Smc<T> {
     #[inline]
-    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
-        let sf = Surface::new(&self.model, &self.gains.c, y, r);
-        let u = self.model.tensor() * (sf.v_eq - self.gains.eta.component_mul(&sgn3(&sf.s)));
-        let status = Status { sliding: sf.s, ..Status::EMPTY };
+    fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
+        let sf = Surface::new(&self.model, &self.c, y, r);
+        let u = self.model.tensor() * (sf.v_eq - self.eta.component_mul(&sgn3(&sf.s)));
+        let status = Status { sliding: sf.s, ..Status::default() };
         self.out.commit(inputs_ok(y, r, h), u, status).0
     }
     fn reset(&mut self) {
-        self.out = Output::START;
+        self.out = Output::default();
     }
-    fn status(&self) -> Status {
+    fn status(&self) -> Status<T> {
         self.out.status
     }
     fn name(&self) -> &'static str {
-        Self::NAME
+        <Smc as Law>::NAME
     }
 }

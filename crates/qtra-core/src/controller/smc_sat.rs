@@ -12,7 +12,7 @@ use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::scenario::RefSample;
-use crate::{State, Vec3};
+use crate::{Real, StateOf, Vec3, Vec3Of};
 crate::gains! {
     /// Gains of [`SmcSat`].
     pub struct SmcSatGains for SmcSat {
@@ -42,44 +42,56 @@ impl Default for SmcSatGains {
         SmcSatGains { c, eta, phi: Vec3::repeat(0.02) }
     }
 }
-/// SMC with a boundary layer: sgn(s) replaced by sat(s/φ_b).
+/// SMC with a boundary layer: sgn(s) replaced by sat(s/φ_b), computing in `T`.
 #[derive(Debug, Clone)]
-pub struct SmcSat {
+pub struct SmcSat<T: Real = f64> {
     gains: SmcSatGains,
-    model: NominalModel,
-    out: Output,
+    /// c, η, φ_b in `T`.
+    c: Vec3Of<T>,
+    eta: Vec3Of<T>,
+    phi: Vec3Of<T>,
+    model: NominalModel<T>,
+    out: Output<T>,
+}
+
+impl<T: Real> SmcSat<T> {
+    /// The law with `gains` (validated) on the nominal model of `inertia`,
+    /// computing in `T` ([`Law::new`] for `f64`).
+    pub fn with_gains(gains: SmcSatGains, inertia: &Inertia) -> Result<Self, Error> {
+        gains.validate()?;
+        inertia.validate()?;
+        let (c, eta, phi) = (gains.c.cast(), gains.eta.cast(), gains.phi.cast());
+        Ok(SmcSat { gains, c, eta, phi, model: NominalModel::new(*inertia), out: Output::default() })
+    }
 }
 
 impl Law for SmcSat {
     const NAME: &'static str = "smc_sat";
     type Gains = SmcSatGains;
     fn new(gains: SmcSatGains, inertia: &Inertia) -> Result<Self, Error> {
-        gains.validate()?;
-        inertia.validate()?;
-        Ok(SmcSat { gains, model: NominalModel::new(*inertia), out: Output::START })
+        Self::with_gains(gains, inertia)
     }
     fn gains(&self) -> &SmcSatGains {
         &self.gains
     }
 }
 
-impl Controller for SmcSat {
+impl<T: Real> Controller<T> for SmcSat<T> {
     #[inline]
-    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
-        let g = &self.gains;
-        let sf = Surface::new(&self.model, &g.c, y, r);
-        let sat = sf.s.component_div(&g.phi).map(|z| z.clamp(-1.0, 1.0));
-        let u = self.model.tensor() * (sf.v_eq - g.eta.component_mul(&sat));
-        let status = Status { sliding: sf.s, ..Status::EMPTY };
+    fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
+        let sf = Surface::new(&self.model, &self.c, y, r);
+        let sat = sf.s.component_div(&self.phi).map(|z| z.clamp(-T::one(), T::one()));
+        let u = self.model.tensor() * (sf.v_eq - self.eta.component_mul(&sat));
+        let status = Status { sliding: sf.s, ..Status::default() };
         self.out.commit(inputs_ok(y, r, h), u, status).0
     }
     fn reset(&mut self) {
-        self.out = Output::START;
+        self.out = Output::default();
     }
-    fn status(&self) -> Status {
+    fn status(&self) -> Status<T> {
         self.out.status
     }
     fn name(&self) -> &'static str {
-        Self::NAME
+        <SmcSat as Law>::NAME
     }
 }

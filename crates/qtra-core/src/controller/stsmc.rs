@@ -17,7 +17,8 @@ use crate::error::Error;
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::scenario::RefSample;
-use crate::{State, Vec3};
+use crate::real::sqrt;
+use crate::{Real, StateOf, Vec3, Vec3Of};
 
 crate::gains! {
     /// Gains of [`Stsmc`].
@@ -64,56 +65,71 @@ impl Default for StsmcGains {
     }
 }
 
-/// Super-twisting SMC.
+/// Super-twisting SMC, computing in `T`.
 #[derive(Debug, Clone)]
-pub struct Stsmc {
+pub struct Stsmc<T: Real = f64> {
     gains: StsmcGains,
-    model: NominalModel,
+    /// c, k₁, k₂ in `T`.
+    c: Vec3Of<T>,
+    k1: Vec3Of<T>,
+    k2: Vec3Of<T>,
+    model: NominalModel<T>,
     /// The integral term v, rad/s².
-    v: Vec3,
+    v: Vec3Of<T>,
     /// The last [`Controller::set_saturation`]: (upper, lower) per channel.
     saturation: ([bool; 3], [bool; 3]),
-    out: Output,
+    out: Output<T>,
+}
+
+impl<T: Real> Stsmc<T> {
+    /// The law with `gains` (validated) on the nominal model of `inertia`,
+    /// computing in `T` ([`Law::new`] for `f64`).
+    pub fn with_gains(gains: StsmcGains, inertia: &Inertia) -> Result<Self, Error> {
+        gains.validate()?;
+        inertia.validate()?;
+        Ok(Stsmc {
+            gains,
+            c: gains.c.cast(),
+            k1: gains.k1.cast(),
+            k2: gains.k2.cast(),
+            model: NominalModel::new(*inertia),
+            v: Vec3Of::zeros(),
+            saturation: ([false; 3], [false; 3]),
+            out: Output::default(),
+        })
+    }
 }
 
 impl Law for Stsmc {
     const NAME: &'static str = "stsmc";
     type Gains = StsmcGains;
     fn new(gains: StsmcGains, inertia: &Inertia) -> Result<Self, Error> {
-        gains.validate()?;
-        inertia.validate()?;
-        Ok(Stsmc {
-            gains,
-            model: NominalModel::new(*inertia),
-            v: Vec3::zeros(),
-            saturation: ([false; 3], [false; 3]),
-            out: Output::START,
-        })
+        Self::with_gains(gains, inertia)
     }
     fn gains(&self) -> &StsmcGains {
         &self.gains
     }
 }
 
-impl Controller for Stsmc {
+impl<T: Real> Controller<T> for Stsmc<T> {
     #[inline]
-    fn update(&mut self, y: &State, r: &RefSample, h: f64) -> Vec3 {
-        let g = &self.gains;
-        let sf = Surface::new(&self.model, &g.c, y, r);
+    fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
+        let zero = T::zero();
+        let sf = Surface::new(&self.model, &self.c, y, r);
         let sign = sgn3(&sf.s);
-        let root = sf.s.map(|s| libm::sqrt(s.abs()));
-        let u = self.model.tensor() * (sf.v_eq - g.k1.component_mul(&root).component_mul(&sign) + self.v);
+        let root = sf.s.map(|s| sqrt(s.abs()));
+        let u = self.model.tensor() * (sf.v_eq - self.k1.component_mul(&root).component_mul(&sign) + self.v);
         let (upper, lower) = self.saturation;
-        let dv = Vec3::from_fn(|k, _| {
-            let dv = -g.k2[k] * sign[k] * h;
-            if (upper[k] && dv > 0.0) || (lower[k] && dv < 0.0) {
-                0.0
+        let dv = Vec3Of::from_fn(|k, _| {
+            let dv = -self.k2[k] * sign[k] * h;
+            if (upper[k] && dv > zero) || (lower[k] && dv < zero) {
+                zero
             } else {
                 dv
             }
         });
         let v_next = self.v + dv;
-        let status = Status { sliding: sf.s, integrator: self.v, ..Status::EMPTY };
+        let status = Status { sliding: sf.s, integrator: self.v, ..Status::default() };
         let (u, committed) = self.out.commit(inputs_ok(y, r, h) && finite3(&v_next), u, status);
         if committed {
             self.v = v_next;
@@ -121,17 +137,17 @@ impl Controller for Stsmc {
         u
     }
     fn reset(&mut self) {
-        self.v = Vec3::zeros();
+        self.v = Vec3Of::zeros();
         self.saturation = ([false; 3], [false; 3]);
-        self.out = Output::START;
+        self.out = Output::default();
     }
-    fn status(&self) -> Status {
+    fn status(&self) -> Status<T> {
         self.out.status
     }
     fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
         self.saturation = (upper, lower);
     }
     fn name(&self) -> &'static str {
-        Self::NAME
+        <Stsmc as Law>::NAME
     }
 }

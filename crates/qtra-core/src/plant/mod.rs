@@ -19,7 +19,7 @@ use crate::allocation::{AllocStatus, Allocator, FastAllocator, ROTORS};
 use crate::error::Error;
 use crate::params::Params;
 use crate::scenario::{Scenario, Stages};
-use crate::{State, Vec3};
+use crate::{Real, State, StateOf, Vec3, Vec3Of};
 
 /// What a plant with actuators reports for one step: the actuator states at
 /// the step's start, the commands held over it, and how the allocation of
@@ -43,17 +43,17 @@ pub struct Actuators {
 }
 
 /// A simulated aircraft: takes a torque command held over a step, reports
-/// its true attitude state.
-pub trait Plant {
+/// its true attitude state, in the scalar `T` (`f64` unless said otherwise).
+pub trait Plant<T: Real = f64> {
     /// True `[φ, φ̇, θ, θ̇, ψ, ψ̇]` (rad, rad/s; Euler rates).
-    fn attitude(&self) -> State;
+    fn attitude(&self) -> StateOf<T>;
     /// Advances from `t` by `h` with torque command `u` (N·m) held and the
     /// external disturbance ℜ (rad/s²) at the RK4 stage times t, t + h/2,
     /// t + h (`docs/MODEL.md` §4; [`crate::scenario::Disturbance::stages`]
     /// gives a scenario's).
-    fn step(&mut self, t: f64, u: &Vec3, h: f64, disturbance: &Stages);
+    fn step(&mut self, t: f64, u: &Vec3Of<T>, h: f64, disturbance: &Stages<T>);
     /// Restarts from attitude state `x0`.
-    fn reset(&mut self, x0: &State);
+    fn reset(&mut self, x0: &StateOf<T>);
     /// The largest step (s) with which RK4 and the discrete controllers stay
     /// inside their stability region on this plant.
     fn max_dt(&self) -> f64;
@@ -95,7 +95,7 @@ impl PlantKind {
 /// of `stages` nearest `s` (the integrator asks at t, t + h/2 twice, t + h;
 /// nearest, not equal, so no float comparison decides).
 #[inline]
-pub(crate) fn stage_picker(t: f64, h: f64, stages: &Stages) -> impl Fn(f64) -> Vec3 + '_ {
+pub(crate) fn stage_picker<T: Real>(t: f64, h: f64, stages: &Stages<T>) -> impl Fn(f64) -> Vec3Of<T> + '_ {
     let (first, second) = (t + 0.25 * h, t + 0.75 * h);
     move |s| {
         if s < first {

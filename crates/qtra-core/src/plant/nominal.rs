@@ -8,18 +8,18 @@ use crate::params::Params;
 use crate::scenario::{Scenario, Stages};
 
 use super::{stage_picker, Plant};
-use crate::{State, Vec3};
+use crate::{Real, StateOf, Vec3Of};
 
 /// The nominal model of eq (12) as the truth: angles and rates integrated by
 /// RK4, driven by u and ℜ at the stage times (the scenario's, passed in by
-/// the loop).
+/// the loop), in the scalar `T`.
 #[derive(Debug, Clone)]
-pub struct NominalPlant {
-    model: NominalModel,
-    x: State,
+pub struct NominalPlant<T: Real = f64> {
+    model: NominalModel<T>,
+    x: StateOf<T>,
 }
 
-impl NominalPlant {
+impl<T: Real> NominalPlant<T> {
     /// The plant a scenario describes: the aircraft of `params` with the
     /// scenario's inertia scaling and initial state (its disturbance comes
     /// with each [`Plant::step`]).
@@ -36,28 +36,28 @@ impl NominalPlant {
         }
         let inertia = params.inertia.scaled_diagonal(scenario.plant_inertia_scale);
         inertia.validate()?;
-        Ok(NominalPlant { model: NominalModel::new(inertia), x: scenario.x0 })
+        Ok(NominalPlant { model: NominalModel::new(inertia), x: scenario.x0.cast() })
     }
 
     /// The plant's own model (with any mismatch applied).
-    pub fn model(&self) -> &NominalModel {
+    pub fn model(&self) -> &NominalModel<T> {
         &self.model
     }
 }
 
-impl Plant for NominalPlant {
+impl<T: Real> Plant<T> for NominalPlant<T> {
     #[inline]
-    fn attitude(&self) -> State {
+    fn attitude(&self) -> StateOf<T> {
         self.x
     }
 
     #[inline]
-    fn step(&mut self, t: f64, u: &Vec3, h: f64, disturbance: &Stages) {
+    fn step(&mut self, t: f64, u: &Vec3Of<T>, h: f64, disturbance: &Stages<T>) {
         let dynamics = AttitudeDynamics { model: &self.model, disturbance: stage_picker(t, h, disturbance) };
         self.x = rk4_step(&dynamics, t, &self.x, u, h);
     }
 
-    fn reset(&mut self, x0: &State) {
+    fn reset(&mut self, x0: &StateOf<T>) {
         self.x = *x0;
     }
 

@@ -15,12 +15,12 @@ use core::f64::consts::{FRAC_PI_2, TAU};
 
 use crate::error::{finite, finite_all, non_negative, non_negative_all, positive, Error};
 use crate::rng::Rng;
-use crate::Vec3;
+use crate::{Vec3, Vec3Of};
 
 use super::reference::Field;
 
 /// ℜ at the stage times t, t + h/2, t + h of one RK4 step.
-pub type Stages = [Vec3; 3];
+pub type Stages<T = f64> = [Vec3Of<T>; 3];
 
 /// No disturbance at any stage (a plant stepped outside a scenario).
 pub const CALM: Stages = [Vec3::new(0.0, 0.0, 0.0); 3];

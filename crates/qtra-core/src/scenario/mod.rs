@@ -22,7 +22,7 @@ pub use reference::{Field, RefSample, RefTable, Reference, MULTISINE_MAX};
 use crate::closed_loop::SimConfig;
 use crate::error::{finite_all, non_negative, positive, Error};
 use crate::rng::Rng;
-use crate::{State, Vec3};
+use crate::{Real, State, StateOf, Vec3};
 
 /// The four cases of Section 4, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -104,11 +104,12 @@ pub struct SensorFault {
 impl SensorFault {
     /// The measurement `y` as the faulty sensor delivers it at `t`.
     #[inline]
-    pub fn apply(&self, t: f64, y: &mut State) {
+    pub fn apply<T: Real>(&self, t: f64, y: &mut StateOf<T>) {
         if t >= self.start && t < self.end {
+            let nan = T::of(f64::NAN);
             match self.kind {
-                SensorFaultKind::Nan { component } => y[component] = f64::NAN,
-                SensorFaultKind::Dropout => y.fill(f64::NAN),
+                SensorFaultKind::Nan { component } => y[component] = nan,
+                SensorFaultKind::Dropout => y.fill(nan),
             }
         }
     }

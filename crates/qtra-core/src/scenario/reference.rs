@@ -10,7 +10,7 @@
 use core::f64::consts::TAU;
 
 use crate::error::{finite, finite_all, non_negative, non_negative_all, positive, Error};
-use crate::Vec3;
+use crate::{Real, Vec3, Vec3Of};
 
 /// Most sine components of a [`Reference::Multisine`] (fixed, so the shape
 /// needs no heap).
@@ -18,13 +18,21 @@ pub const MULTISINE_MAX: usize = 8;
 
 /// r, ṙ, r̈ at one instant, per channel (rad, rad/s, rad/s²).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RefSample {
+pub struct RefSample<T: Real = f64> {
     /// r.
-    pub r: Vec3,
+    pub r: Vec3Of<T>,
     /// ṙ.
-    pub rd: Vec3,
+    pub rd: Vec3Of<T>,
     /// r̈.
-    pub rdd: Vec3,
+    pub rdd: Vec3Of<T>,
+}
+
+impl RefSample {
+    /// The sample in the scalar `T`, rounded to nearest (the identity for `f64`).
+    #[inline]
+    pub fn cast<T: Real>(&self) -> RefSample<T> {
+        RefSample { r: self.r.cast(), rd: self.rd.cast(), rdd: self.rdd.cast() }
+    }
 }
 
 /// A reference given as data: `samples[k]` is r, ṙ, r̈ at the control step

@@ -1,5 +1,5 @@
-//! The host reference: the firmware's run (`qtra_firmware::annsmc_run`) on
-//! this machine, printed in the same format to stdout, after checking that
+//! The host reference: the firmware's runs (`qtra_firmware::annsmc_run`, in
+//! `f64` then `f32`) on this machine, printed in the same format to stdout, after checking that
 //! the firmware's generated gains are qtra-shipped's bit for bit.
 use std::io::Write;
 
@@ -25,26 +25,33 @@ fn gains_differ() -> Option<String> {
     None
 }
 
-fn main() {
-    if let Some(why) = gains_differ() {
-        eprintln!("{why}");
-        std::process::exit(2);
-    }
-    let mut sim = match qtra_firmware::annsmc_run() {
+/// Prints every sample of the firmware's annsmc run in `T`; exits on error.
+fn print_run<T: qtra_core::Real>(out: &mut impl Write) {
+    let mut sim = match qtra_firmware::annsmc_run::<T>() {
         Ok(sim) => sim,
         Err(e) => {
             eprintln!("the firmware case does not validate: {e}");
             std::process::exit(2);
         }
     };
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
     while let Some(sample) = sim.step() {
         if let Err(e) = out.write_all(qtra_firmware::line(&sample).as_str().as_bytes()) {
             eprintln!("stdout: {e}");
             std::process::exit(1);
         }
     }
+}
+
+fn main() {
+    if let Some(why) = gains_differ() {
+        eprintln!("{why}");
+        std::process::exit(2);
+    }
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    // The same order as the firmware: the f64 run, then the f32 run.
+    print_run::<f64>(&mut out);
+    print_run::<f32>(&mut out);
     if let Err(e) = out.flush() {
         eprintln!("stdout: {e}");
         std::process::exit(1);

@@ -181,3 +181,87 @@ def test_finished_episodes_are_logged_to_mcap_with_the_simulate_topics(tmp_path)
     np.testing.assert_allclose(log.control, 0.2 * np.array(env.batch.u_max)[None, :].repeat(50, 0))
     with pytest.raises(qtra.QtraError, match="log_dir"):
         AttitudeEnv(log_dir=tmp_path / "missing")
+
+
+def test_the_dict_observation_holds_the_flat_fields_and_passes_check_env() -> None:
+    env = gymnasium.make("qtra/Attitude-v0", observation="dict", scenario="noise", **SHORT)
+    check_env(env.unwrapped, skip_render_check=True)
+    flat, fields = AttitudeEnv(scenario="noise", **SHORT), AttitudeEnv(observation="dict", scenario="noise", **SHORT)
+    a, b = flat.reset(seed=7)[0], fields.reset(seed=7)[0]
+    action = np.array([0.3, -0.2, 0.1], np.float32)
+    for _ in range(3):
+        assert set(b) == {name for name, _ in qtra.gym.OBS_FIELDS}
+        for name, sl in qtra.gym.OBS_FIELDS:
+            assert b[name].dtype == np.float32
+            np.testing.assert_array_equal(b[name], a[sl])
+        a, b = flat.step(action)[0], fields.step(action)[0]
+    # The vector env: the same fields with a leading env axis.
+    vec = AttitudeVectorEnv(5, observation="dict", **SHORT)
+    obs, _ = vec.reset(seed=1)
+    assert vec.observation_space.contains(obs)
+    flat_vec = AttitudeVectorEnv(5, **SHORT).reset(seed=1)[0]
+    for name, sl in qtra.gym.OBS_FIELDS:
+        np.testing.assert_array_equal(obs[name], flat_vec[:, sl])
+
+
+def test_the_vector_env_renders_its_first_envs_each_from_its_current_episode() -> None:
+    # Episodes of 5 control steps: the 8th step is the 2nd of the next episode.
+    env = AttitudeVectorEnv(6, render_mode="rgb_array", render_envs=2, duration=0.05, control_dt=0.01)
+    env.reset(seed=0)
+    for _ in range(8):
+        env.step(np.zeros((6, 3), np.float32))
+    frames = env.render()
+    assert frames is not None and len(frames) == 2
+    for img in frames:
+        assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
+        assert img.min() < 128 < img.max(), "something is drawn"
+    # Each drawn history restarted at the autoreset: first observation + 2 steps.
+    assert [len(h) for h in env._histories] == [3, 3]
+    assert AttitudeVectorEnv(2).render() is None
+    with pytest.raises(qtra.QtraError, match="render_envs"):
+        AttitudeVectorEnv(2, render_mode="rgb_array", render_envs=0)
+    with pytest.raises(qtra.QtraError, match="observation"):
+        AttitudeEnv(observation="tree")
+
+
+def test_actuator_actions_fly_the_rigid_body_without_the_allocator(tmp_path) -> None:
+    opts = {"plant": "rigid_body", "action": "actuators", "duration": 0.05, "control_dt": 0.01, "sim_substeps": 10}
+    env = gymnasium.make("qtra/Attitude-v0", **{**opts, "duration": 0.5})
+    assert env.action_space.shape == (8,)
+    check_env(env.unwrapped, skip_render_check=True)
+    air = qtra.Aircraft()
+    env = AttitudeEnv(scenario="step", log_dir=tmp_path, **opts)
+    env.reset(seed=0)
+    # Speeds at 60 % of the range, tilts at ±0.5 γ_max (out-of-range and
+    # NaN entries: clipped, and the previous command held).
+    action = np.array([0.2, 0.2, 0.2, 0.2, 0.5, -0.5, 0.5, -0.5], np.float32)
+    speed = air.rotor_speed_min + 0.6 * (air.rotor_speed_max - air.rotor_speed_min)
+    env.step(action)
+    done = False
+    while not done:
+        nudged = action.copy()
+        nudged[0], nudged[5] = 3.0, np.nan
+        _, r, te, tr, _ = env.step(nudged)
+        assert np.isfinite(r)
+        done = te or tr
+    log = qtra.read_log(tmp_path / "env0_episode1.mcap")
+    assert len(log.t) == 50
+    np.testing.assert_allclose(log.rotor_speed_cmd[:10], speed, rtol=1e-6)
+    tilts = 0.5 * air.tilt_max * np.array([1.0, -1.0, 1.0, -1.0])
+    np.testing.assert_allclose(log.tilt_cmd[:10], np.broadcast_to(tilts, (10, 4)), rtol=1e-6)
+    later = log.rotor_speed_cmd[10:]
+    np.testing.assert_allclose(later[:, 0], air.rotor_speed_max)  # 3.0 clipped to 1
+    np.testing.assert_allclose(log.tilt_cmd[10:, 1], -0.5 * air.tilt_max, rtol=1e-6)  # NaN holds
+    # The rotors' lag acts: the speeds move toward the command, not onto it.
+    assert np.all(np.diff(log.rotor_speed[:10, 1]) != 0.0)
+    assert np.all(np.abs(log.rotor_speed[:10, 1] - speed) > 0.0)
+    # Only the rigid body has actuators; a bad name is named.
+    with pytest.raises(qtra.QtraError, match="action"):
+        AttitudeEnv(action="actuators")
+    with pytest.raises(qtra.QtraError, match="action"):
+        AttitudeEnv(plant="rigid_body", action="motors")
+    vec = AttitudeVectorEnv(3, **opts)
+    vec.reset(seed=0)
+    with pytest.raises(qtra.QtraError, match=r"actions must have shape \(3, 8\)"):
+        vec.step(np.zeros((3, 3), np.float32))
+    assert vec.step(np.zeros((3, 8), np.float32))[0].shape == (3, 21)

@@ -240,6 +240,13 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
         &self.plant
     }
 
+    /// The plant, to set what it flies from outside between
+    /// [`Simulation::observe`] and [`Simulation::act`] (a learner's actuator
+    /// commands).
+    pub fn plant_mut(&mut self) -> &mut P {
+        &mut self.plant
+    }
+
     /// The run's configuration.
     pub fn config(&self) -> &SimConfig {
         &self.config

@@ -6,7 +6,11 @@
 //! action is the torque command, and the loop is [`Simulation::observe`]
 //! then [`Simulation::act`] (`docs/MODEL.md` §4 steps 1–2, then 3–5), the
 //! same loop `simulate` flies. One control step holds the action for
-//! `sim_substeps` steps of h = `control_dt / sim_substeps`.
+//! `sim_substeps` steps of h = `control_dt / sim_substeps`. With
+//! `action="actuators"` (rigid body only) the action is instead the four
+//! rotor speeds and four tilts, flown through
+//! [`RigidBodyPlant::step_commands`](qtra_core::plant::RigidBodyPlant::step_commands)
+//! (the env's [`EnvPlant`]), the allocator bypassed.
 //!
 //! `step` writes into buffers allocated once here (numpy arrays owned by
 //! the batch, returned every call, overwritten by the next one), with the
@@ -29,12 +33,14 @@ use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use qtra_alloc::{AllocatorKind, AnyAllocator};
+use qtra_core::allocation::ROTORS;
 use qtra_core::closed_loop::{SimConfig, Simulation};
 use qtra_core::controller::{Controller, Status};
 use qtra_core::model::angles;
 use qtra_core::params::Params;
-use qtra_core::plant::{AnyPlant, PlantKind};
+use qtra_core::plant::{Actuators, AnyPlant, Plant, PlantKind};
 use qtra_core::rng::Rng;
+use qtra_core::scenario::Stages;
 use qtra_core::scenario::{RefSample, Scenario};
 use qtra_core::{State, Vec3};
 use qtra_sim::ScenarioSampler;
@@ -45,6 +51,9 @@ use crate::error::{guard, Error};
 /// Observation width: y (6), r, ṙ, r̈ (3 each), e = y_angle − r (3),
 /// ė = y_rate − ṙ (3).
 pub const OBS_DIM: usize = 21;
+
+/// Widest action: `action="actuators"`, four rotor speeds and four tilts.
+const ACTION_MAX: usize = 2 * ROTORS;
 
 /// Most envs of one batch.
 pub const MAX_ENVS: usize = 1 << 20;
@@ -68,7 +77,36 @@ impl Controller for External {
     }
 }
 
-type Sim = Simulation<'static, External, AnyPlant<AnyAllocator>>;
+/// An env's plant: any plant flying the torque command, or, once
+/// `commands` is set (`action="actuators"`), the rigid body flying those
+/// rotor speeds (rad/s) and tilts (rad) directly.
+pub struct EnvPlant {
+    plant: AnyPlant<AnyAllocator>,
+    commands: Option<([f64; ROTORS], [f64; ROTORS])>,
+}
+
+impl Plant for EnvPlant {
+    fn attitude(&self) -> State {
+        self.plant.attitude()
+    }
+    fn step(&mut self, t: f64, u: &Vec3, h: f64, disturbance: &Stages) {
+        match (&mut self.plant, &self.commands) {
+            (AnyPlant::RigidBody(p), Some((speeds, tilts))) => p.step_commands(t, speeds, tilts, h, disturbance),
+            (p, _) => p.step(t, u, h, disturbance),
+        }
+    }
+    fn reset(&mut self, x0: &State) {
+        self.plant.reset(x0);
+    }
+    fn max_dt(&self) -> f64 {
+        self.plant.max_dt()
+    }
+    fn actuators(&self) -> Option<Actuators> {
+        self.plant.actuators()
+    }
+}
+
+type Sim = Simulation<'static, External, EnvPlant>;
 
 /// What the episodes fly.
 enum World {
@@ -98,6 +136,8 @@ struct Setup {
     max_angle: f64,
     max_rate: f64,
     weights: Weights,
+    /// The action commands the actuators (rigid body) instead of torques.
+    actuators: bool,
     /// Where each finished episode goes as an MCAP log (the topics of
     /// `simulate(log=...)`), if anywhere.
     log_dir: Option<std::path::PathBuf>,
@@ -110,7 +150,7 @@ struct Env {
     sim: Option<Sim>,
     rng: Rng,
     /// Previous action (the chattering term), zero at an episode's start.
-    prev: [f64; 3],
+    prev: [f64; ACTION_MAX],
     /// Control steps taken in this episode.
     step: usize,
     /// The last step ended the episode: the next step resets (NEXT_STEP).
@@ -151,12 +191,13 @@ impl Setup {
         // observation after the last control step is that sample's.
         let samples = self.horizon * self.substeps + 1;
         let config = SimConfig { dt: self.h, duration: samples as f64 * self.h, seed };
+        let plant = EnvPlant { plant, commands: None };
         let mut sim = Simulation::new(External, plant, scenario, &self.params, config).map_err(|e| e.to_string())?;
         let o = *sim.observe().ok_or("an empty episode")?;
         write_obs(obs, &o.y, &o.reference);
         *t = o.t;
         env.sim = Some(sim);
-        env.prev = [0.0; 3];
+        env.prev = [0.0; ACTION_MAX];
         env.step = 0;
         env.done = false;
         env.episode += 1;
@@ -188,7 +229,17 @@ impl Setup {
         Ok(())
     }
 
-    /// One control step of `env` with `action` (in [-1, 1], × u_max).
+    /// Action components: 3 torques, or 4 rotor speeds and 4 tilts.
+    fn action_dim(&self) -> usize {
+        if self.actuators {
+            ACTION_MAX
+        } else {
+            3
+        }
+    }
+
+    /// One control step of `env` with `action` in [-1, 1]: torques × u_max,
+    /// or (`actuators`) rotor speeds over [ω_min, ω_max] and tilts × γ_max.
     #[allow(clippy::too_many_arguments)]
     fn advance(
         &self,
@@ -208,9 +259,23 @@ impl Setup {
         }
         let sim = env.sim.as_mut().ok_or("no episode")?;
         // Box(-1, 1): a learner's out-of-range action is clipped here (the
-        // loop would clamp the torque anyway); NaN becomes 0 in `act`.
-        let a = [0, 1, 2].map(|c| (action[c] as f64).clamp(-1.0, 1.0));
-        let u = Vec3::new(a[0] * self.params.u_max[0], a[1] * self.params.u_max[1], a[2] * self.params.u_max[2]);
+        // loop would clamp the torque anyway); a NaN torque becomes 0 in
+        // `act`, a NaN actuator command holds that actuator's last one.
+        let dim = self.action_dim();
+        let mut a = [0.0; ACTION_MAX];
+        for (a, v) in a.iter_mut().zip(&action[..dim]) {
+            *a = (*v as f64).clamp(-1.0, 1.0);
+        }
+        let p = &self.params;
+        let u = if self.actuators {
+            let speeds =
+                [0, 1, 2, 3].map(|i| p.rotor_speed_min + 0.5 * (a[i] + 1.0) * (p.rotor_speed_max - p.rotor_speed_min));
+            let tilts = [0, 1, 2, 3].map(|i| a[ROTORS + i] * p.tilt_max);
+            sim.plant_mut().commands = Some((speeds, tilts));
+            Vec3::zeros()
+        } else {
+            Vec3::new(a[0] * p.u_max[0], a[1] * p.u_max[1], a[2] * p.u_max[2])
+        };
         for _ in 0..self.substeps {
             let Some(sample) = sim.act(&u) else { break };
             if let Some(log) = env.log.as_mut() {
@@ -223,13 +288,11 @@ impl Setup {
         *t = o.t;
         let e = angles(&o.x) - o.reference.r;
         let x = o.x;
-        let mut cost = 0.0;
-        for c in 0..3 {
-            let a_c = if a[c].is_finite() { a[c] } else { 0.0 };
-            cost += self.weights.error * e[c].abs()
-                + self.weights.effort * a_c * a_c
-                + self.weights.chattering * (a_c - env.prev[c]).abs();
-            env.prev[c] = a_c;
+        let mut cost = (0..3).map(|c| self.weights.error * e[c].abs()).sum::<f64>();
+        for (a_c, prev) in a[..dim].iter().zip(&mut env.prev) {
+            let a_c = if a_c.is_finite() { *a_c } else { 0.0 };
+            cost += self.weights.effort * a_c * a_c + self.weights.chattering * (a_c - *prev).abs();
+            *prev = a_c;
         }
         let outside = !x.iter().all(|v| v.is_finite())
             || [x[0], x[2], x[4]].iter().any(|v| v.abs() > self.max_angle)
@@ -334,7 +397,7 @@ impl AttitudeBatch {
 #[pymethods]
 impl AttitudeBatch {
     #[new]
-    #[pyo3(signature = (num_envs, *, plant, aircraft, scenario, control_dt, sim_substeps, duration, max_angle, max_rate, reward_weights, allocator=None, threads=None, log_dir=None))]
+    #[pyo3(signature = (num_envs, *, plant, aircraft, scenario, control_dt, sim_substeps, duration, max_angle, max_rate, reward_weights, allocator=None, threads=None, log_dir=None, action=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -351,6 +414,7 @@ impl AttitudeBatch {
         allocator: Option<&Bound<'_, PyAny>>,
         threads: Option<&Bound<'_, PyAny>>,
         log_dir: Option<&Bound<'_, PyAny>>,
+        action: Option<&Bound<'_, PyAny>>,
     ) -> Result<AttitudeBatch, Error> {
         guard(|| {
             let bad_n =
@@ -364,6 +428,26 @@ impl AttitudeBatch {
             }
             let plant = crate::sim::plant_kind(plant)?;
             let allocator = crate::sim::allocator_kind(allocator, plant)?;
+            let action = action.filter(|a| !a.is_none());
+            let name = match action {
+                None => Some("torque".to_string()),
+                Some(a) => a.extract::<String>().ok(),
+            };
+            let actuators = match name.as_deref() {
+                Some("torque") => false,
+                Some("actuators") if plant == PlantKind::RigidBody => true,
+                Some("actuators") => {
+                    return Err(Error::Arg(
+                        "action must be 'torque' on the nominal plant (it has no actuators), got 'actuators'".into(),
+                    ))
+                }
+                _ => {
+                    return Err(Error::Arg(format!(
+                        "action must be 'torque' or 'actuators', got {}",
+                        action.map_or("None".into(), args::repr)
+                    )))
+                }
+            };
             let params = crate::aircraft::aircraft_arg("aircraft", Some(aircraft), Params::default())?;
             let control_dt = positive("control_dt", control_dt)?;
             let bad_sub = || {
@@ -452,11 +536,19 @@ impl AttitudeBatch {
                 max_angle,
                 max_rate,
                 weights,
+                actuators,
             };
             // Everything an episode checks, once here (seed 0's draw), so a
             // bad option fails at construction naming itself.
-            let mut probe =
-                Env { sim: None, rng: Rng::new(0), prev: [0.0; 3], step: 0, done: true, episode: 0, log: None };
+            let mut probe = Env {
+                sim: None,
+                rng: Rng::new(0),
+                prev: [0.0; ACTION_MAX],
+                step: 0,
+                done: true,
+                episode: 0,
+                log: None,
+            };
             let mut row = [0.0f32; OBS_DIM];
             setup.start(&mut probe, &mut row, &mut 0.0).map_err(Error::Arg)?;
             let size = qtra_sim::pool_size(threads).min(n);
@@ -473,7 +565,7 @@ impl AttitudeBatch {
                 .map(|i| Env {
                     sim: None,
                     rng: Rng::new(i as u64),
-                    prev: [0.0; 3],
+                    prev: [0.0; ACTION_MAX],
                     step: 0,
                     done: true,
                     episode: 0,
@@ -545,9 +637,9 @@ impl AttitudeBatch {
         })
     }
 
-    /// One control step of every env with `actions` (N, 3) float32 in
-    /// [-1, 1] (× the torque limits); returns the buffers (obs, reward,
-    /// terminated, truncated), overwritten by the next call.
+    /// One control step of every env with `actions` (N, `action_dim`)
+    /// float32 in [-1, 1] (see [`Setup::advance`]); returns the buffers
+    /// (obs, reward, terminated, truncated), overwritten by the next call.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
@@ -558,10 +650,10 @@ impl AttitudeBatch {
         Error,
     > {
         guard(|| {
-            let n = self.envs.len();
+            let (n, dim) = (self.envs.len(), self.setup.action_dim());
             let shape = actions.as_array().shape().to_vec();
-            if shape != [n, 3] {
-                return Err(Error::Arg(format!("actions must have shape ({n}, 3), got {shape:?}")));
+            if shape != [n, dim] {
+                return Err(Error::Arg(format!("actions must have shape ({n}, {dim}), got {shape:?}")));
             }
             let owned;
             let a: &[f32] = match actions.as_slice() {
@@ -572,7 +664,7 @@ impl AttitudeBatch {
                 }
             };
             self.each(py, None, |setup, i, env, o, r, te, tr, t| {
-                setup.advance(i, env, &a[3 * i..3 * i + 3], o, r, te, tr, t)
+                setup.advance(i, env, &a[dim * i..dim * (i + 1)], o, r, te, tr, t)
             })?;
             Ok((
                 self.obs.bind(py).clone(),
@@ -612,6 +704,22 @@ impl AttitudeBatch {
     fn u_max(&self) -> (f64, f64, f64) {
         let u = self.setup.params.u_max;
         (u[0], u[1], u[2])
+    }
+
+    /// What an action commands: `"torque"` or `"actuators"`.
+    #[getter]
+    fn action(&self) -> &'static str {
+        if self.setup.actuators {
+            "actuators"
+        } else {
+            "torque"
+        }
+    }
+
+    /// Components of one env's action: 3, or 8 with `"actuators"`.
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.setup.action_dim()
     }
 
     /// The scenario's name (a sampler's template's).

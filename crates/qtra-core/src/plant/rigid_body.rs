@@ -57,7 +57,7 @@
 use nalgebra::SVector;
 
 use crate::allocation::{
-    actuator_commands, Allocator, Effectiveness, FastAllocator, Limits, Vars, Wrench, ROTORS, SPIN,
+    actuator_commands, AllocStatus, Allocator, Effectiveness, FastAllocator, Limits, Vars, Wrench, ROTORS, SPIN,
 };
 use crate::error::Error;
 use crate::integrate::{rk4_step, Dynamics};
@@ -383,6 +383,64 @@ impl<A: Allocator> RigidBodyPlant<A> {
     }
 }
 
+impl<A: Allocator> RigidBodyPlant<A> {
+    /// Advances from `t` by `h` with the actuator commands `speeds` (rad/s)
+    /// and `tilts` (rad) held, bypassing the allocation (a learner flying the
+    /// actuators directly, `qtra.gym`'s `action="actuators"`). Commands are
+    /// clamped to the rotor-speed and tilt limits; a non-finite one holds
+    /// that actuator's previous command. The lags, the servo rate limit and
+    /// a scheduled rotor fault act as in [`Plant::step`]. The step's record
+    /// has the wrench the commands produce once reached as `wrench`, nothing
+    /// undelivered and status `Solved`: nothing was asked that they do not
+    /// give.
+    pub fn step_commands(
+        &mut self,
+        t: f64,
+        speeds: &[f64; ROTORS],
+        tilts: &[f64; ROTORS],
+        h: f64,
+        disturbance: &Stages,
+    ) {
+        self.strike(t);
+        let p = &self.params;
+        for i in 0..ROTORS {
+            if speeds[i].is_finite() {
+                self.cmd[i] = speeds[i].clamp(p.rotor_speed_min, p.rotor_speed_max);
+            }
+            if tilts[i].is_finite() {
+                self.cmd[ROTORS + i] = tilts[i].clamp(-p.tilt_max, p.tilt_max);
+            }
+        }
+        let mut reached = self.x;
+        for i in 0..ROTORS {
+            reached[SPEED + i] = self.cmd[i];
+            reached[TILT + i] = self.cmd[ROTORS + i];
+        }
+        let wrench = self.eff.wrench(&self.dynamics(t, h, disturbance).thrust_components(&reached));
+        self.last = Some(Actuators {
+            rotor_speed: self.rotor_speeds(),
+            tilt: self.tilts(),
+            rotor_speed_cmd: core::array::from_fn(|i| self.cmd[i]),
+            tilt_cmd: core::array::from_fn(|i| self.cmd[ROTORS + i]),
+            wrench: wrench.into(),
+            undelivered: [0.0; 4],
+            status: AllocStatus::Solved,
+        });
+        self.fly(t, h, disturbance);
+    }
+
+    /// RK4 over the step with the held commands (a stuck rotor keeps its own).
+    fn fly(&mut self, t: f64, h: f64, disturbance: &Stages) {
+        if let Some((i, speed, tilt)) = self.stuck {
+            // The motor ignores its command (the record keeps what was asked).
+            self.cmd[i] = speed;
+            self.cmd[ROTORS + i] = tilt;
+        }
+        let x = rk4_step(&self.dynamics(t, h, disturbance), t, &self.x, &self.cmd, h);
+        self.x = x;
+    }
+}
+
 impl<A: Allocator> Plant for RigidBodyPlant<A> {
     #[inline]
     fn attitude(&self) -> State {
@@ -394,13 +452,7 @@ impl<A: Allocator> Plant for RigidBodyPlant<A> {
     fn step(&mut self, t: f64, u: &Vec3, h: f64, disturbance: &Stages) {
         self.strike(t);
         self.last = self.allocate(u).or(self.last);
-        if let Some((i, speed, tilt)) = self.stuck {
-            // The motor ignores its command (the record keeps what was asked).
-            self.cmd[i] = speed;
-            self.cmd[ROTORS + i] = tilt;
-        }
-        let x = rk4_step(&self.dynamics(t, h, disturbance), t, &self.x, &self.cmd, h);
-        self.x = x;
+        self.fly(t, h, disturbance);
     }
 
     /// Attitude from `x0` (Euler rates turned into body rates), actuators at

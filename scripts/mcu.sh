@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The core on MCU targets (issue 21), run by .ci/run after the host no_std build:
-#  1. qtra-core --no-default-features built for thumbv7em-none-eabihf
-#     (Cortex-M4F/M7) and riscv32imac-unknown-none-elf;
+#  1. qtra-core --no-default-features built for riscv32imac-unknown-none-elf,
+#     and for thumbv7em-none-eabihf (Cortex-M4F/M7) as the firmware's
+#     dependency in step 2;
 #  2. examples/firmware flown on QEMU mps2-an386 (Cortex-M4F, semihosting):
 #     its trajectory must equal the host reference's bit for bit;
 #     the same on mps2-an500 (Cortex-M7) built for its double-precision FPU;
@@ -38,7 +39,9 @@ CARGO=/usr/bin/cargo
 # Away from the host build's target/ so it never rebuilds or clobbers it.
 export CARGO_TARGET_DIR="$ROOT/target/mcu"
 
-for target in thumbv7em-none-eabihf riscv32imac-unknown-none-elf; do
+# thumbv7em-none-eabihf: the firmware builds below compile all of qtra-core
+# (--no-default-features) for it, twice; riscv32imac has no firmware here.
+for target in riscv32imac-unknown-none-elf; do
     echo "== qtra-core --no-default-features for $target"
     start=$SECONDS
     "$CARGO" build --quiet -p qtra-core --no-default-features --target "$target" -Z build-std=core

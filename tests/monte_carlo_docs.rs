@@ -1,11 +1,13 @@
 //! docs/monte_carlo.md's and README.md's Monte-Carlo tables are the output of
-//! a fresh study (`qtra::monte_carlo`): this test reruns the published study
-//! (1 000 runs per controller and plant, both gain sets: 24 000 runs of 10 s,
-//! about 70 s on 2 threads in the optimised test profile) and fails on any
-//! difference. Fix a failure with
-//! `cargo run --release --example monte_carlo -- --update-docs`.
-//! The CI-size table (10 runs, shipped gains) is also what
-//! `python/tests/test_monte_carlo_docs.py` regenerates through `qtra`.
+//! a fresh study (`qtra::monte_carlo`). The published study (1 000 runs per
+//! controller and plant, both gain sets: 24 000 runs of 10 s, ≈ 140 s on two
+//! cores, two thirds of it the rigid body's) is rerun by the ignored test
+//! below, `cargo test --release --test monte_carlo_docs -- --ignored`, which
+//! fails on any difference; the README's test command instead regenerates the
+//! CI-size table (10 runs per cell: the first ten of the same runs, shipped
+//! gains), here and in `python/tests/test_monte_carlo_docs.py`, so that a
+//! change of the numerics, the gains or the study shows there in seconds. Fix
+//! a failure with `cargo run --release --example monte_carlo -- --update-docs`.
 
 use qtra::monte_carlo::{markers, update_docs, PUBLISHED_RUNS};
 
@@ -25,6 +27,7 @@ fn diff(name: &str, committed: &str, fresh: &str) -> Option<String> {
 }
 
 #[test]
+#[ignore = "the full 24 000-run study, ≈ 140 s: cargo test --release --test monte_carlo_docs -- --ignored"]
 fn the_monte_carlo_tables_are_what_a_fresh_study_gives() {
     for name in ["monte-carlo-shipped", "monte-carlo-default", "monte-carlo-ci"] {
         let (open, close) = markers(name);
@@ -43,9 +46,10 @@ fn the_monte_carlo_tables_are_what_a_fresh_study_gives() {
     );
 }
 
+/// The CI-size table is a fresh study's, and the check can fail: one digit
+/// of one cell is enough.
 #[test]
 fn a_changed_cell_is_caught() {
-    // The check above can fail: one digit of one cell is enough.
     let (open, _) = markers("monte-carlo-ci");
     let at = DOC.find(&open).unwrap();
     let cell = DOC[at..].find("| nominal | annsmc | ").unwrap() + at + "| nominal | annsmc | ".len();

@@ -122,14 +122,34 @@ fn units_point<const H: usize>(reps: usize) -> Vec<Value> {
     ]
 }
 
-/// The primitives the RBF units are made of, ns per call (throughput, 1024
-/// independent inputs): `libm::exp` (what the no_std core uses), std's
-/// `f64::exp` (the platform libm), one division.
+/// The primitives the RBF units and the sensor noise are made of, ns per
+/// call (throughput: 1024 independent inputs; latency: each call's input is
+/// the last one's output): the core's `math::exp` (what the Gaussian units
+/// use), `libm::exp`, std's `f64::exp` (the platform libm), one division,
+/// and a pair of Gaussian draws (`Rng::normal_pair`, what the sensor noise
+/// draws, against two `Rng::normal`, libm's Box–Muller).
 fn primitives(reps: usize) -> Value {
     let xs: Vec<f64> = (0..1024).map(|i| -0.02 * i as f64).collect();
     let n = xs.len();
+    let core_exp = per_call(reps, 100_000, |i| {
+        black_box(qtra::core::math::exp(black_box(xs[i % n])));
+    });
     let libm_exp = per_call(reps, 100_000, |i| {
         black_box(libm::exp(black_box(xs[i % n])));
+    });
+    let chain = |f: fn(f64) -> f64| {
+        let mut a = -0.5;
+        per_call(reps, 100_000, move |_| {
+            a = -0.5 * f(black_box(a));
+        })
+    };
+    let (core_exp_latency, libm_exp_latency) = (chain(qtra::core::math::exp), chain(libm::exp));
+    let mut rng = qtra::core::rng::Rng::new(1);
+    let pair = per_call(reps, 100_000, |_| {
+        black_box(rng.normal_pair());
+    });
+    let two_normals = per_call(reps, 100_000, |_| {
+        black_box((rng.normal(), rng.normal()));
     });
     let std_exp = per_call(reps, 100_000, |i| {
         black_box(black_box(xs[i % n]).exp());
@@ -140,8 +160,14 @@ fn primitives(reps: usize) -> Value {
     let empty = per_call(reps, 100_000, |i| {
         black_box(black_box(xs[i % n]));
     });
-    println!("libm::exp {libm_exp:.1} ns, f64::exp {std_exp:.1} ns, division {div:.1} ns, empty loop {empty:.1} ns");
-    json!({ "libm_exp_ns": libm_exp, "std_exp_ns": std_exp, "div_ns": div, "empty_ns": empty })
+    println!(
+        "math::exp {core_exp:.1} ns (latency {core_exp_latency:.1}), libm::exp {libm_exp:.1} ns (latency \
+         {libm_exp_latency:.1}), f64::exp {std_exp:.1} ns, division {div:.1} ns, empty loop {empty:.1} ns; \
+         normal_pair {pair:.1} ns, two normal() {two_normals:.1} ns"
+    );
+    json!({ "core_exp_ns": core_exp, "core_exp_latency_ns": core_exp_latency, "libm_exp_ns": libm_exp,
+            "libm_exp_latency_ns": libm_exp_latency, "std_exp_ns": std_exp, "div_ns": div, "empty_ns": empty,
+            "normal_pair_ns": pair, "two_normals_ns": two_normals })
 }
 
 /// The forward pass of three H = 4 networks as the core computes it, and

@@ -31,8 +31,8 @@ use crate::error::{positive, Error};
 use crate::params::Params;
 use crate::plant::{Actuators, Plant};
 use crate::rng::Rng;
-use crate::scenario::{RefSample, Scenario};
-use crate::{Real, StateOf, Vec3Of};
+use crate::scenario::{DisturbancePart, RefSample, Scenario};
+use crate::{Real, StateOf, Vec3, Vec3Of};
 
 /// Step, duration and seed of one run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,6 +128,7 @@ pub struct Observation<T: Real = f64> {
 /// its |I| ≤ I_max clamp there), so that an independent implementation of
 /// the spec reproduces it to rounding. Real actuators are where integrators
 /// wind up, and that is what this reports.
+#[inline]
 pub fn saturation(actuators: Option<&Actuators>) -> ([bool; 3], [bool; 3]) {
     let (mut upper, mut lower) = ([false; 3], [false; 3]);
     if let Some(a) = actuators {
@@ -175,6 +176,13 @@ pub struct Simulation<'a, C: Controller<T>, P: Plant<T>, T: Real = f64> {
     k: usize,
     /// Steps 1–2 of step k, once observed and until acted on.
     pending: Option<Observation<T>>,
+    /// ℜ at t_k + h from step k's integration, with that time: step k + 1's
+    /// first stage when t_k + h = t_{k+1} bit for bit (⅔ of steps at 1 ms).
+    carry: Option<(f64, Vec3)>,
+    /// Whether carrying saves anything: a disturbance, and no table in it.
+    carries: bool,
+    /// No disturbance at all (ℜ = 0 without asking the scenario each step).
+    calm: bool,
 }
 
 impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
@@ -201,6 +209,8 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
             return Err(Error::invalid("rotor_fault.start", "in [0, duration)", f.start));
         }
         plant.reset(&scenario.x0.cast());
+        let calm = scenario.disturbance.is_none();
+        let carries = !calm && scenario.disturbance.parts().all(|p| !matches!(p, DisturbancePart::Table(_)));
         Ok(Simulation {
             controller,
             plant,
@@ -211,6 +221,9 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
             steps: config.steps(),
             k: 0,
             pending: None,
+            carry: None,
+            carries,
+            calm,
         })
     }
 
@@ -317,7 +330,16 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
         let saturated = [raw[0] != u[0], raw[1] != u[1], raw[2] != u[2]];
         let status = self.controller.status();
         // 5. integrate
-        let disturbance = self.scenario.disturbance.stages(k, t, h).map(|d| d.cast());
+        let d = &self.scenario.disturbance;
+        let stages = match self.carry {
+            Some((at, first)) if at == t => d.stages_from(first, k, t, h),
+            _ if self.calm => [Vec3::zeros(); 3],
+            _ => d.stages(k, t, h),
+        };
+        if self.carries {
+            self.carry = Some((t + h, stages[2]));
+        }
+        let disturbance = stages.map(|d| d.cast());
         self.plant.step(t, &u, h, &disturbance);
         let actuators = self.plant.actuators();
         let (upper, lower) = saturation(actuators.as_ref());

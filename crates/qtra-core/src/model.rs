@@ -49,27 +49,49 @@ impl<T: Real> NominalModel<T> {
         &self.gamma
     }
 
+    /// I·v: a torque from an angular acceleration (the controllers' last step).
+    #[inline]
+    pub fn inertia_times(&self, v: &Vec3Of<T>) -> Vec3Of<T> {
+        xz_times(&self.tensor, v)
+    }
+
+    /// Γ·v = I⁻¹v: an angular acceleration from a torque.
+    #[inline]
+    pub fn gamma_times(&self, v: &Vec3Of<T>) -> Vec3Of<T> {
+        xz_times(&self.gamma, v)
+    }
+
     /// f(ω) = −I⁻¹(ω × Iω), the gyroscopic coupling of eq (9)–(11), rad/s².
     #[inline]
     pub fn f(&self, omega: &Vec3Of<T>) -> Vec3Of<T> {
-        -(self.gamma * omega.cross(&(self.tensor * omega)))
+        -self.gamma_times(&omega.cross(&self.inertia_times(omega)))
     }
 
     /// Angular acceleration f(ω) + Γu + ℜ, eq (12).
     #[inline]
     pub fn angular_acceleration(&self, omega: &Vec3Of<T>, u: &Vec3Of<T>, disturbance: &Vec3Of<T>) -> Vec3Of<T> {
-        self.f(omega) + self.gamma * u + disturbance
+        self.f(omega) + self.gamma_times(u) + disturbance
     }
 
     /// Kinetic energy ½ωᵀIω, J.
     pub fn kinetic_energy(&self, omega: &Vec3Of<T>) -> T {
-        T::of(0.5) * omega.dot(&(self.tensor * omega))
+        T::of(0.5) * omega.dot(&self.inertia_times(omega))
     }
 
     /// Angular momentum Iω, N·m·s.
     pub fn angular_momentum(&self, omega: &Vec3Of<T>) -> Vec3Of<T> {
-        self.tensor * omega
+        self.inertia_times(omega)
     }
+}
+
+/// m·v for a matrix with the inertia tensor's pattern (`docs/MODEL.md` §1:
+/// only the xz product off the diagonal, so I and I⁻¹ have 5 non-zeros of 9).
+/// The dense product's value in the same order of operations: the skipped
+/// terms are exact zeros (x + 0 = x), so only the sign of an all-zero row
+/// can differ. Half the flops of the dense product, which was most of RK4's.
+#[inline(always)]
+fn xz_times<T: Real>(m: &Mat3Of<T>, v: &Vec3Of<T>) -> Vec3Of<T> {
+    Vec3Of::new(m[(0, 0)] * v[0] + m[(0, 2)] * v[2], m[(1, 1)] * v[1], m[(2, 0)] * v[0] + m[(2, 2)] * v[2])
 }
 
 impl NominalModel {
@@ -124,7 +146,9 @@ pub struct AttitudeDynamics<'a, F: Fn(f64) -> Vec3Of<T>, T: Real = f64> {
 impl<T: Real, F: Fn(f64) -> Vec3Of<T>> Dynamics<6, T> for AttitudeDynamics<'_, F, T> {
     type Input = Vec3Of<T>;
 
-    #[inline]
+    // Inlined into RK4's four stages, so that Γu (the same in all four) is
+    // computed once and the stages' independent work interleaves.
+    #[inline(always)]
     fn derivative(&self, t: f64, x: &StateOf<T>, u: &Vec3Of<T>) -> StateOf<T> {
         let acc = self.model.angular_acceleration(&rates(x), u, &(self.disturbance)(t));
         StateOf::from([x[1], acc[0], x[3], acc[1], x[5], acc[2]])

@@ -9,10 +9,11 @@
 //! the identity and every operation the one the `f64`-only core did, so the
 //! results are unchanged bit for bit.
 //!
-//! Transcendental functions go through [`exp`] and [`sqrt`], which call the
-//! `libm` crate for both widths: nalgebra's own `exp` switches between `std`
-//! and `libm` with the features the workspace enables, and the MCU build
-//! must compute what the host computes.
+//! Transcendental functions go through [`exp`] and [`sqrt`], never
+//! nalgebra's own (which switches between `std` and `libm` with the features
+//! the workspace enables): the MCU build must compute what the host
+//! computes. [`sqrt`] is `libm`'s (correctly rounded) in both widths; [`exp`]
+//! is [`math::exp`](crate::math::exp) in `f64` and `libm`'s `expf` in `f32`.
 //!
 //! ```
 //! use qtra_core::prelude::*;
@@ -40,8 +41,8 @@ pub trait Real: RealField + Copy + Default + core::iter::Sum + 'static {
     fn of(x: f64) -> Self;
     /// The value as `f64` (exact).
     fn to_f64(self) -> f64;
-    /// eˣ by `libm` (use [`exp`]).
-    fn libm_exp(self) -> Self;
+    /// eˣ as the core computes it (use [`exp`]).
+    fn core_exp(self) -> Self;
     /// √x by `libm`, correctly rounded (use [`sqrt`]).
     fn libm_sqrt(self) -> Self;
 }
@@ -56,8 +57,8 @@ impl Real for f64 {
         self
     }
     #[inline]
-    fn libm_exp(self) -> Self {
-        libm::exp(self)
+    fn core_exp(self) -> Self {
+        crate::math::exp(self)
     }
     #[inline]
     fn libm_sqrt(self) -> Self {
@@ -75,7 +76,7 @@ impl Real for f32 {
         self as f64
     }
     #[inline]
-    fn libm_exp(self) -> Self {
+    fn core_exp(self) -> Self {
         libm::expf(self)
     }
     #[inline]
@@ -84,10 +85,10 @@ impl Real for f32 {
     }
 }
 
-/// eˣ (`libm`'s `exp` or `expf`).
+/// eˣ ([`math::exp`](crate::math::exp) in `f64`, `libm`'s `expf` in `f32`).
 #[inline]
 pub fn exp<T: Real>(x: T) -> T {
-    x.libm_exp()
+    x.core_exp()
 }
 
 /// √x (`libm`'s `sqrt` or `sqrtf`).

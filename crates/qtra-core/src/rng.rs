@@ -4,6 +4,8 @@
 //! The same `(seed, stream)` always gives the same sequence on every
 //! platform, which is what makes noisy runs and M-CBDCS reproducible.
 
+use crate::math;
+
 /// xoshiro256++ (Blackman & Vigna), 2²⁵⁶ − 1 period.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rng {
@@ -80,6 +82,22 @@ impl Rng {
         self.spare = Some(r * s);
         r * c
     }
+
+    /// Two independent N(0, 1) draws, the same Box–Muller transform as
+    /// [`Rng::normal`] of the same two uniforms (so the pair is what two
+    /// `normal()` calls return, to 1e-14) but through the hot path's own ln
+    /// and sine and cosine of a turn ([`math`]): no branch, and 1.35× as fast
+    /// as two `normal()` calls (BENCHMARKS.md §13); the sensor noise draws
+    /// three pairs a step.
+    /// Leaves any spare of [`Rng::normal`] alone.
+    #[inline]
+    pub fn normal_pair(&mut self) -> (f64, f64) {
+        let u1 = 1.0 - self.uniform();
+        let u2 = self.uniform();
+        let r = libm::sqrt(-2.0 * math::ln(u1));
+        let (s, c) = math::sincos_turn(u2);
+        (r * c, r * s)
+    }
 }
 
 #[cfg(test)]
@@ -112,6 +130,19 @@ mod tests {
         m2 /= n as f64;
         assert!(m1.abs() < 0.01, "mean {m1}");
         assert!((m2 - 1.0).abs() < 0.01, "variance {m2}");
+    }
+
+    #[test]
+    fn a_normal_pair_is_two_normal_draws_to_1e_14() {
+        let (mut a, mut b) = (Rng::new(5), Rng::new(5));
+        let mut worst: f64 = 0.0;
+        for _ in 0..200_000 {
+            let (z0, z1) = a.normal_pair();
+            let (n0, n1) = (b.normal(), b.normal());
+            worst = worst.max((z0 - n0).abs()).max((z1 - n1).abs());
+        }
+        assert!(worst <= 1e-14, "{worst}");
+        assert_eq!(a.next_u64(), b.next_u64(), "the same uniforms consumed");
     }
 
     #[test]

@@ -71,16 +71,24 @@ fn the_recorded_costs_are_what_the_cost_function_gives_today_and_tuned_beats_def
     let scenarios: Vec<ScenarioKind> =
         f.scenarios.iter().map(|s| ScenarioKind::from_name(s).expect("scenario name")).collect();
     let plants: Vec<PlantKind> = f.plants.iter().map(|p| PlantKind::from_name(p).expect("plant name")).collect();
+    let mut stale = Vec::new();
     for kind in ControllerKind::ALL {
         let cost =
             ClosedLoopCost::new(GainSpace::new(kind).unwrap(), &scenarios).unwrap().with_plants(&plants).unwrap();
         let e = &f.controllers[kind.name()];
         let j = cost.breakdown(&qtra_tune::shipped_gains(kind)).total;
-        assert!((j - e.cost).abs() <= 1e-9 * e.cost, "{}: {j} vs {}", kind.name(), e.cost);
         // Both sides computed, not read: the file's two numbers could agree
         // with each other and with nothing the code does.
         let j0 = cost.breakdown(&AnyGains::default_for(kind)).total;
-        assert!((j0 - e.default_cost).abs() <= 1e-9 * e.default_cost, "{}: {j0} vs {}", kind.name(), e.default_cost);
+        if (j - e.cost).abs() > 1e-9 * e.cost || (j0 - e.default_cost).abs() > 1e-9 * e.default_cost {
+            stale.push(format!(
+                "{}: cost {j:?} (file {:?}), default_cost {j0:?} (file {:?})",
+                kind.name(),
+                e.cost,
+                e.default_cost
+            ));
+        }
         assert!(j <= j0, "{}: tuned {j} vs defaults {j0}", kind.name());
     }
+    assert!(stale.is_empty(), "tuned.json's costs are not what the code gives:\n{}", stale.join("\n"));
 }

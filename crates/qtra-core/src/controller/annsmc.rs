@@ -367,7 +367,7 @@ impl<const H: usize, T: Real> Controller<T> for Annsmc<H, T> {
         }
         next.s_prev = sf.s;
         next.switching_prev = switching;
-        let u = self.model.tensor() * (sf.v_eq - switching);
+        let u = self.model.inertia_times(&(sf.v_eq - switching));
         // ℜ̃ stays out of the integrator slot: under torque saturation it
         // carries the whole unmet demand, which is not a wound-up state.
         let status = Status { sliding: sf.s, sliding_rate: next.s_dot, mu, ..Status::default() };

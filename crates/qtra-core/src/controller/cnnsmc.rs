@@ -210,7 +210,7 @@ impl<const H: usize, T: Real> Controller<T> for Cnnsmc<H, T> {
             }
         }
         let switching = g.eta.zip_map(&sf.s, |eta, s| eta * sgn(s));
-        let u = self.model.tensor() * (sf.v_eq - estimate - switching);
+        let u = self.model.inertia_times(&(sf.v_eq - estimate - switching));
         // The disturbance estimate ℜ̂ is logged in the integrator slot.
         let status = Status { sliding: sf.s, integrator: estimate, ..Status::default() };
         let ok = inputs_ok(y, r, h) && finite3(&estimate) && next.as_flattened().iter().all(|w| w.is_finite());

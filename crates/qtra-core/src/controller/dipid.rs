@@ -136,7 +136,7 @@ impl<T: Real> Controller<T> for Dipid<T> {
             - g.kp.component_mul(&e)
             - g.ki.component_mul(&integral)
             - g.kd.component_mul(&e_dot);
-        let u = self.model.tensor() * v;
+        let u = self.model.inertia_times(&v);
         let status = Status { integrator: integral, ..Status::default() };
         let (u, committed) = self.out.commit(inputs_ok(y, r, h) && finite3(&integral), u, status);
         if committed {

@@ -79,7 +79,7 @@ impl<T: Real> Controller<T> for Smc<T> {
     #[inline]
     fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
         let sf = Surface::new(&self.model, &self.c, y, r);
-        let u = self.model.tensor() * (sf.v_eq - self.eta.component_mul(&sgn3(&sf.s)));
+        let u = self.model.inertia_times(&(sf.v_eq - self.eta.component_mul(&sgn3(&sf.s))));
         let status = Status { sliding: sf.s, ..Status::default() };
         self.out.commit(inputs_ok(y, r, h), u, status).0
     }

@@ -81,7 +81,7 @@ impl<T: Real> Controller<T> for SmcSat<T> {
     fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
         let sf = Surface::new(&self.model, &self.c, y, r);
         let sat = sf.s.component_div(&self.phi).map(|z| z.clamp(-T::one(), T::one()));
-        let u = self.model.tensor() * (sf.v_eq - self.eta.component_mul(&sat));
+        let u = self.model.inertia_times(&(sf.v_eq - self.eta.component_mul(&sat)));
         let status = Status { sliding: sf.s, ..Status::default() };
         self.out.commit(inputs_ok(y, r, h), u, status).0
     }

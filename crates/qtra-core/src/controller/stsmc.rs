@@ -118,7 +118,7 @@ impl<T: Real> Controller<T> for Stsmc<T> {
         let sf = Surface::new(&self.model, &self.c, y, r);
         let sign = sgn3(&sf.s);
         let root = sf.s.map(|s| sqrt(s.abs()));
-        let u = self.model.tensor() * (sf.v_eq - self.k1.component_mul(&root).component_mul(&sign) + self.v);
+        let u = self.model.inertia_times(&(sf.v_eq - self.k1.component_mul(&root).component_mul(&sign) + self.v));
         let (upper, lower) = self.saturation;
         let dv = Vec3Of::from_fn(|k, _| {
             let dv = -self.k2[k] * sign[k] * h;

@@ -417,6 +417,31 @@ impl<'a> Disturbance<'a> {
         out
     }
 
+    /// [`Disturbance::stages`] of step `k` given `first` = ℜ(t) computed
+    /// before: the last stage of step k − 1, when its t + h is this step's t
+    /// bit for bit. The closed loop carries it over, one evaluation of three
+    /// saved (a sine, or 48 cosines of turbulence, per step); a table's rows
+    /// are independent data, so with a table every stage is looked up.
+    #[inline]
+    pub fn stages_from(&self, first: Vec3, k: usize, t: f64, h: f64) -> Stages {
+        if self.parts().any(|p| matches!(p, DisturbancePart::Table(_))) {
+            return self.stages(k, t, h);
+        }
+        let mut out = [first, Vec3::zeros(), Vec3::zeros()];
+        let mut parts = self.parts();
+        match (parts.next(), parts.next()) {
+            (None, _) => {}
+            (Some(p), None) => (out[1], out[2]) = (p.at(t + 0.5 * h), p.at(t + h)),
+            _ => {
+                for p in self.parts() {
+                    out[1] += p.at(t + 0.5 * h);
+                    out[2] += p.at(t + h);
+                }
+            }
+        }
+        out
+    }
+
     /// Every part valid.
     pub fn validate(&self) -> Result<(), Error> {
         self.parts().try_for_each(|p| p.validate())
@@ -472,6 +497,30 @@ mod tests {
         let (t, h) = (4.9995, 1e-3);
         let s = d.stages(0, t, h);
         assert_eq!(s, [Psi::CASE3.at(t), Psi::CASE3.at(t + 0.5 * h), Psi::CASE3.at(t + h)]);
+    }
+
+    #[test]
+    fn stages_from_a_carried_first_stage_equal_stages_bit_for_bit() {
+        let c = DisturbancePart::Constant(Vec3::new(0.1, 0.2, 0.3));
+        let turbulence = DisturbancePart::Turbulence(Turbulence::new(Vec3::new(0.2, 0.1, 0.05), 0.5, 30.0, 7).unwrap());
+        let h = 1e-3;
+        for d in [
+            Disturbance::from(Psi::CASE3),
+            Disturbance::sum(&[c, DisturbancePart::Paper(Psi::CASE3), turbulence]).unwrap(),
+        ] {
+            let mut carried = d.stages(0, 0.0, h);
+            for k in 1..2000 {
+                let t = k as f64 * h;
+                let fresh = d.stages(k, t, h);
+                if (k - 1) as f64 * h + h == t {
+                    assert_eq!(d.stages_from(carried[2], k, t, h), fresh, "step {k}");
+                }
+                carried = fresh;
+            }
+        }
+        let stages = [[Vec3::repeat(1.0), Vec3::repeat(2.0), Vec3::repeat(3.0)]; 2];
+        let table = Disturbance::from(DisturbancePart::Table(DisturbanceTable { dt: 0.1, stages: &stages }));
+        assert_eq!(table.stages_from(Vec3::repeat(9.0), 1, 0.1, 0.1), stages[1], "a table ignores the carry");
     }
 
     #[test]

@@ -71,10 +71,15 @@ impl SensorNoise {
     /// Case 2: σ = 0.01/3 clipped to ±0.01, the paper's "maximum amplitude 0.01".
     pub const CASE2: SensorNoise = SensorNoise { sigma: 0.01 / 3.0, clip: 0.01 };
 
-    /// One noise vector n_k, drawn in component order 0..6.
+    /// One noise vector n_k, drawn in component order 0..6: three
+    /// [`Rng::normal_pair`]s, the values [`Rng::normal`] would give to 1e-14.
     #[inline]
     pub fn draw(&self, rng: &mut Rng) -> State {
-        State::from_fn(|_, _| (self.sigma * rng.normal()).clamp(-self.clip, self.clip))
+        let mut n = State::zeros();
+        for k in 0..3 {
+            (n[2 * k], n[2 * k + 1]) = rng.normal_pair();
+        }
+        n.map(|z| (self.sigma * z).clamp(-self.clip, self.clip))
     }
 }
 

@@ -1,0 +1,260 @@
+//! The elementary functions of the closed loop's hot path, in `f64`: eˣ for
+//! the Gaussian units of eq (27), ln and the sine and cosine of a turn for
+//! the Box–Muller draws of the sensor noise (`docs/MODEL.md` §6).
+//!
+//! `libm`'s versions branch on the argument's range and divide; these are a
+//! range reduction and a polynomial with no branch for the arguments the loop
+//! passes (so that one day they can run lane by lane), each within a stated
+//! bound of `libm`'s, checked over its whole domain by the tests below. Only
+//! IEEE operations in a fixed order (Rust never fuses a multiply and an add),
+//! so every platform computes the same bits: the MCU build equals the host.
+
+/// ln 2 = LN2_HI + LN2_LO (fdlibm's split): LN2_HI has 32 trailing zero
+/// bits, so k·LN2_HI is exact for the |k| < 2¹¹ of a double's exponent.
+const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+
+/// eˣ, within 1 ulp of `libm::exp` (itself within 1 ulp of eˣ), with
+/// 1.5× its throughput and 1.4× shorter latency (BENCHMARKS.md §13): an
+/// annsmc update evaluates twelve Gaussian units.
+///
+/// x = k·ln 2 + r with k = round(x/ln 2) and |r| ≤ ln 2 / 2 (Cody–Waite:
+/// ln 2 split so that k·ln2_hi is exact), eʳ by its Taylor polynomial to
+/// r¹³/13! (truncation ≤ 6e-18 relative) evaluated by Estrin's scheme (a
+/// short dependency chain: the units of a layer overlap), then scaled by 2ᵏ
+/// exactly. No branch on the way for results in the normal range; below
+/// e⁻⁷⁰⁸ (subnormal results), from e⁷⁰⁹ and for NaN it is `libm::exp`.
+/// Only IEEE operations in a fixed order (Rust never fuses them), so every
+/// platform gets the same bits. The bound is checked against `libm::exp`
+/// over the whole range by the tests below.
+#[inline]
+pub fn exp(x: f64) -> f64 {
+    const LOG2_E: f64 = core::f64::consts::LOG2_E;
+    // 1.5·2⁵²: adding it rounds to an integer, kept in the low mantissa bits.
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    // 1/n!, n = 2 … 13.
+    const Q: [f64; 12] = [
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    // Outside (−708.39, 709) eˣ or 2ᵏ leaves the normal range; NaN fails both.
+    if !(x > -708.39 && x < 709.0) {
+        return libm::exp(x);
+    }
+    let shifted = x * LOG2_E + SHIFT;
+    let kf = shifted - SHIFT;
+    let k = shifted.to_bits() as i32 as i64; // k ∈ [−1022, 1023]
+    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    // eʳ = 1 + (r + r²·q(r)), q = Σ Q[i]·rⁱ by Estrin's scheme: the two
+    // roundings at the scale of the result come last.
+    let a = |i: usize| Q[i] + Q[i + 1] * r;
+    let q = ((a(0) + a(2) * r2) + (a(4) + a(6) * r2) * r4) + (a(8) + a(10) * r2) * r8;
+    let p = 1.0 + (r + r2 * q);
+    p * f64::from_bits(((k + 1023) as u64) << 52)
+}
+
+/// ln x for x > 0, within 1 ulp of `libm::log` (itself within 1 ulp of ln x);
+/// `libm::log` for 0, negative, subnormal, infinite and NaN x.
+///
+/// x = m·2ᵉ with m ∈ [√½, √2), f = m − 1 (exact), s = f/(2 + f), and
+/// ln(1 + f) = 2·atanh s = f − (f²/2 − s·(f²/2 + R(s²))) with
+/// R(z) = Σₖ 2zᵏ/(2k + 1), k = 1 … 10 (fdlibm's form, with the Taylor
+/// coefficients: truncated below 1e-19 relative for |s| ≤ 0.172), plus
+/// e·ln 2 in two parts.
+#[inline]
+pub fn ln(x: f64) -> f64 {
+    // 2/(2k + 1), k = 1 … 10.
+    const R: [f64; 10] = [
+        2.0 / 3.0,
+        2.0 / 5.0,
+        2.0 / 7.0,
+        2.0 / 9.0,
+        2.0 / 11.0,
+        2.0 / 13.0,
+        2.0 / 15.0,
+        2.0 / 17.0,
+        2.0 / 19.0,
+        2.0 / 21.0,
+    ];
+    if !(f64::MIN_POSITIVE..=f64::MAX).contains(&x) {
+        return libm::log(x);
+    }
+    let bits = x.to_bits();
+    let mut e = ((bits >> 52) as i64) - 1023;
+    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000); // [1, 2)
+                                                                                        // Into [√½, √2), where f is smallest; a select, not a jump, when compiled.
+    let high = m > core::f64::consts::SQRT_2;
+    m = if high { 0.5 * m } else { m };
+    e += high as i64;
+    let f = m - 1.0;
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let a = |i: usize| R[i] + R[i + 1] * z;
+    let r = z * (((a(0) + a(2) * z2) + (a(4) + a(6) * z2) * z4) + a(8) * (z4 * z4));
+    // ln(1 + f) = f − (f²/2 − s·(f²/2 + R)), summed with e·ln 2 so that
+    // the large terms meet last (fdlibm's order: the error stays < 1 ulp
+    // where e·ln 2 and ln m nearly cancel, x just below √½).
+    let hfsq = 0.5 * f * f;
+    let ef = e as f64;
+    ef * LN2_HI - ((hfsq - (s * (hfsq + r) + ef * LN2_LO)) - f)
+}
+
+/// (sin 2πu, cos 2πu) for u ∈ [0, 1) (what a uniform draw gives), each
+/// within 1e-15 of the exact value (`libm::sincos(2π·u)` is within 9e-16:
+/// rounding 2π·u alone moves the angle by up to half an ulp of 2π).
+///
+/// The turn is reduced without π: v = 8u, q = round(v/2) (the quadrant),
+/// w = v − 2q ∈ [−1, 1] exactly, θ = w·π/4; sin θ and cos θ by their Taylor
+/// polynomials (to θ¹⁵ and θ¹⁶: truncation below 6e-17 for |θ| ≤ π/4), then
+/// rotated by q quarter turns (swaps and signs, exact).
+#[inline]
+pub fn sincos_turn(u: f64) -> (f64, f64) {
+    // (−1)ᵏ/(2k + 1)! and (−1)ᵏ/(2k)!, k = 1 … 7 and 1 … 8.
+    const S: [f64; 7] = [
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362_880.0,
+        -1.0 / 39_916_800.0,
+        1.0 / 6_227_020_800.0,
+        -1.0 / 1_307_674_368_000.0,
+    ];
+    const C: [f64; 8] = [
+        -1.0 / 2.0,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40320.0,
+        -1.0 / 3_628_800.0,
+        1.0 / 479_001_600.0,
+        -1.0 / 87_178_291_200.0,
+        1.0 / 20_922_789_888_000.0,
+    ];
+    let v = 8.0 * u;
+    // round(v/2) by truncation: v ≥ 0 for u ∈ [0, 1).
+    let q = (0.5 * v + 0.5) as i64;
+    let w = v - 2.0 * q as f64;
+    let theta = w * core::f64::consts::FRAC_PI_4;
+    let t2 = theta * theta;
+    let t4 = t2 * t2;
+    let t8 = t4 * t4;
+    let ps = (S[0] + S[1] * t2) + (S[2] + S[3] * t2) * t4 + ((S[4] + S[5] * t2) + S[6] * t4) * t8;
+    let pc = (C[0] + C[1] * t2) + (C[2] + C[3] * t2) * t4 + ((C[4] + C[5] * t2) + (C[6] + C[7] * t2) * t4) * t8;
+    let sin = theta + theta * (t2 * ps);
+    let cos = 1.0 + t2 * pc;
+    // q quarter turns, sin(θ + qπ/2) and cos(θ + qπ/2): an odd q swaps the
+    // two, and the signs follow the quadrant (bit masks, not jumps).
+    let swap = 0u64.wrapping_sub((q & 1) as u64);
+    let (sb, cb) = (sin.to_bits(), cos.to_bits());
+    let (s, c) = ((sb & !swap) | (cb & swap), (cb & !swap) | (sb & swap));
+    let sign = |negative: i64| ((negative & 1) as u64) << 63;
+    (f64::from_bits(s ^ sign(q >> 1)), f64::from_bits(c ^ sign((q + 1) >> 1)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// |a − b| in units of b's last place.
+    fn ulps(a: f64, b: f64) -> f64 {
+        let ulp = f64::from_bits(b.abs().to_bits() + 1) - b.abs();
+        ((a - b) / ulp).abs()
+    }
+
+    #[test]
+    fn exp_is_within_1_ulp_of_libm_everywhere() {
+        let (mut wide, mut near) = (Rng::new(11), Rng::new(12));
+        let mut worst: f64 = 0.0;
+        // Uniform over the whole range, dense over the Gaussian units'
+        // (−40, 0], and the points where k changes.
+        let points = (0..400_000)
+            .map(|_| wide.range(-745.0, 709.7))
+            .chain((0..400_000).map(|_| near.range(-40.0, 0.0)))
+            .chain((-1100..1100).map(|i| i as f64 * core::f64::consts::LN_2 * 0.5))
+            .chain([0.0, -0.0, 1e-300, -1e-300, 708.99, 709.5, -708.0, -708.395]);
+        for x in points {
+            let (a, b) = (exp(x), libm::exp(x));
+            if b.is_normal() {
+                let e = ulps(a, b);
+                worst = worst.max(e);
+                assert!(e <= 1.0, "exp({x:e}) = {a:e}, libm {b:e}: {e} ulp");
+            } else {
+                assert_eq!(a.to_bits(), b.to_bits(), "x = {x:e}");
+            }
+        }
+        assert!(worst > 0.0, "identical to libm everywhere: not the fast path");
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 710.0, -746.0, -708.5] {
+            let (a, b) = (exp(x), libm::exp(x));
+            assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "x = {x}");
+        }
+        assert_eq!(exp(0.0), 1.0);
+    }
+
+    #[test]
+    fn ln_is_within_1_ulp_of_libm_everywhere() {
+        let mut rng = Rng::new(13);
+        let mut worst: f64 = 0.0;
+        // Box–Muller's u ∈ (0, 1], every binade, and around √2 and 1.
+        let points = (0..400_000)
+            .map(|_| 1.0 - rng.uniform())
+            .chain((0..200_000).map(|i| f64::from_bits(0x0010_0000_0000_0000 + i * 0x0000_28f5_c28f_5c28)))
+            .chain((0..2000).map(|i| core::f64::consts::SQRT_2 * (1.0 + (i as f64 - 1000.0) * 1e-16)))
+            .chain((0..2000).map(|i| 1.0 + (i as f64 - 1000.0) * 1e-16))
+            .chain([1.0, 2.0, 0.5, f64::MIN_POSITIVE, f64::MAX, 1.0 / (1u64 << 53) as f64]);
+        for x in points {
+            let (a, b) = (ln(x), libm::log(x));
+            if b == 0.0 {
+                assert_eq!(a, 0.0, "ln({x:e})");
+                continue;
+            }
+            let e = ulps(a, b);
+            worst = worst.max(e);
+            assert!(e <= 1.0, "ln({x:e}) = {a:e}, libm {b:e}: {e} ulp");
+        }
+        assert!(worst > 0.0, "identical to libm everywhere: not the fast path");
+        for x in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-310] {
+            let (a, b) = (ln(x), libm::log(x));
+            assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "x = {x}");
+        }
+    }
+
+    #[test]
+    fn sincos_turn_is_within_1e_15_of_the_exact_values() {
+        let mut rng = Rng::new(14);
+        // The exact angle's sine: sin(2π·u) with 2π·u rounded differs from
+        // it by up to |cos|·ulp(2π)/2; libm's value plus that slack is a
+        // reference good to 1.1e-16 beyond it.
+        let points = (0..400_000)
+            .map(|_| rng.uniform())
+            .chain((0..=64).map(|i| i as f64 / 64.0 - if i == 64 { 1e-17 } else { 0.0 }))
+            .chain([0.0, 0.125 - 1e-17, 0.125, 0.375, 0.625, 0.875, 1.0 - f64::EPSILON / 2.0]);
+        let (mut worst_s, mut worst_c): (f64, f64) = (0.0, 0.0);
+        for u in points {
+            let (s, c) = sincos_turn(u);
+            let (ls, lc) = libm::sincos(core::f64::consts::TAU * u);
+            worst_s = worst_s.max((s - ls).abs());
+            worst_c = worst_c.max((c - lc).abs());
+            assert!((s - ls).abs() <= 1e-15 && (c - lc).abs() <= 1e-15, "u = {u}: ({s}, {c}) against ({ls}, {lc})");
+            assert!((s * s + c * c - 1.0).abs() <= 4.5e-16, "u = {u}: not on the unit circle");
+        }
+        assert!(worst_s > 0.0 && worst_c > 0.0);
+        assert_eq!(sincos_turn(0.0), (0.0, 1.0));
+        assert_eq!(sincos_turn(0.25), (1.0, 0.0));
+        assert_eq!(sincos_turn(0.5).1, -1.0);
+    }
+}

@@ -89,6 +89,12 @@ fn main() {
         println!("clock ≈ {:.2} GHz (dependent-add chain, best of 7)", clock_ghz());
         return;
     }
+    if std::env::args().any(|a| a == "--list") {
+        // For scripts/bench_floor.sh: every registered controller.
+        let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        println!("{}", names.join(" "));
+        return;
+    }
     let name = arg("--controller").unwrap_or_else(|| "smc_sat".into());
     let kind = ControllerKind::from_name(&name).unwrap_or_else(|| panic!("unknown controller {name}"));
     let scenario_name = arg("--scenario").unwrap_or_else(|| "step".into());

@@ -19,8 +19,8 @@ for l in sys.stdin:
     m = json.loads(l)
     if m.get("reason") == "compiler-artifact" and m["target"]["name"] == "floor" and m.get("executable"):
         print(m["executable"])')
-CONTROLLERS=$(python3 -c 'import re; s = open("crates/qtra-core/src/controller/mod.rs").read()
-print(" ".join(re.findall(r"ControllerKind::\w+ => \"(\w+)\"", s)))')
+CONTROLLERS=$("$BIN" --list)
+[ -n "$CONTROLLERS" ] || { echo "no controllers listed by $BIN --list" >&2; exit 1; }
 TMP=$(mktemp -d)
 echo "[" > "$OUT/floor.json"
 first=1

@@ -14,9 +14,9 @@
 const LN2_HI: f64 = 6.931_471_803_691_238e-1;
 const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 
-/// eˣ, within 1 ulp of `libm::exp` (itself within 1 ulp of eˣ), with
-/// 1.5× its throughput and 1.4× shorter latency (BENCHMARKS.md §13): an
-/// annsmc update evaluates twelve Gaussian units.
+/// eˣ, within 1 ulp of `libm::exp` (itself within 1 ulp of eˣ), with a
+/// 1.4× shorter latency and at least its throughput (BENCHMARKS.md §13):
+/// an annsmc update evaluates twelve Gaussian units.
 ///
 /// x = k·ln 2 + r with k = round(x/ln 2) and |r| ≤ ln 2 / 2 (Cody–Waite:
 /// ln 2 split so that k·ln2_hi is exact), eʳ by its Taylor polynomial to

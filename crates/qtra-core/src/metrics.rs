@@ -173,12 +173,15 @@ impl Sink for MetricsAccumulator {
             let a = self.step[ch];
             let ae = e[ch].abs();
             if a != 0.0 {
-                let z = (ang[ch] - self.x0[ch]) / a;
-                if self.t10[ch].is_nan() && z >= 0.1 {
-                    self.t10[ch] = s.t;
-                }
-                if self.t90[ch].is_nan() && z >= 0.9 {
-                    self.t90[ch] = s.t;
+                // Once z has reached 0.9 it has reached 0.1 too: both times known.
+                if self.t90[ch].is_nan() {
+                    let z = (ang[ch] - self.x0[ch]) / a;
+                    if self.t10[ch].is_nan() && z >= 0.1 {
+                        self.t10[ch] = s.t;
+                    }
+                    if z >= 0.9 {
+                        self.t90[ch] = s.t;
+                    }
                 }
                 let in_band = ae <= 0.02 * a.abs();
                 if !in_band {

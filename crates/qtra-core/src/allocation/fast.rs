@@ -467,72 +467,12 @@ fn masked_normal(
 /// B G Δ meets Δ.
 fn pinv(b: &EffMatrix, rows: &[bool; ROWS], active: &[bool; ROTORS], damped: bool) -> Option<SMatrix<f64, VARS, ROWS>> {
     let (bw, m) = masked_normal(b, rows, active, damped);
-    Some(bw * spd_inverse(&m)?)
-}
-
-/// M⁻¹ of a symmetric positive-definite M by Cholesky (M = LLᵀ, then
-/// LLᵀX = I column by column); `None` unless every pivot is positive and
-/// finite. Written out rather than nalgebra's `cholesky`, whose square root
-/// is `std`'s or `libm`'s depending on the features the build enables: the
-/// allocator must compute the same bits in every build (the firmware, a
-/// crate's tests alone, the workspace).
-fn spd_inverse<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
-    let mut l = SMatrix::<f64, N, N>::zeros();
-    for j in 0..N {
-        let mut d = m[(j, j)];
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
-        }
-        if !(d > 0.0 && d.is_finite()) {
-            return None;
-        }
-        let ljj = libm::sqrt(d);
-        l[(j, j)] = ljj;
-        for i in j + 1..N {
-            let mut v = m[(i, j)];
-            for k in 0..j {
-                v -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = v / ljj;
-        }
-    }
-    let mut x = SMatrix::<f64, N, N>::zeros();
-    for c in 0..N {
-        // L y = e_c, then Lᵀ x = y.
-        let mut y = [0.0; N];
-        for i in 0..N {
-            let mut v = if i == c { 1.0 } else { 0.0 };
-            for k in 0..i {
-                v -= l[(i, k)] * y[k];
-            }
-            y[i] = v / l[(i, i)];
-        }
-        for i in (0..N).rev() {
-            let mut v = y[i];
-            for k in i + 1..N {
-                v -= l[(k, i)] * x[(k, c)];
-            }
-            x[(i, c)] = v / l[(i, i)];
-        }
-    }
-    Some(x)
+    Some(bw * m.cholesky()?.inverse())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn spd_inverse_inverts_and_refuses_what_is_not_positive_definite() {
-        let a = SMatrix::<f64, 5, 5>::from_fn(|i, j| 1.0 / (1 + i + j) as f64 + if i == j { 0.5 } else { 0.0 });
-        let inv = spd_inverse(&a).unwrap();
-        assert!((a * inv - SMatrix::<f64, 5, 5>::identity()).amax() < 1e-12);
-        let mut bad = a;
-        bad[(2, 2)] = -1.0;
-        assert!(spd_inverse(&bad).is_none());
-        bad[(2, 2)] = f64::NAN;
-        assert!(spd_inverse(&bad).is_none());
-    }
 
     const HOVER: f64 = 6.25 * 9.81;
 

@@ -119,11 +119,60 @@ pub fn ln(x: f64) -> f64 {
 /// rounding 2π·u alone moves the angle by up to half an ulp of 2π).
 ///
 /// The turn is reduced without π: v = 8u, q = round(v/2) (the quadrant),
-/// w = v − 2q ∈ [−1, 1] exactly, θ = w·π/4; sin θ and cos θ by their Taylor
-/// polynomials (to θ¹⁵ and θ¹⁶: truncation below 6e-17 for |θ| ≤ π/4), then
-/// rotated by q quarter turns (swaps and signs, exact).
+/// w = v − 2q ∈ [−1, 1] exactly, θ = w·π/4, then [`kernel`] and q quarter
+/// turns.
 #[inline]
 pub fn sincos_turn(u: f64) -> (f64, f64) {
+    let v = 8.0 * u;
+    // round(v/2) by truncation: v ≥ 0 for u ∈ [0, 1).
+    let q = (0.5 * v + 0.5) as i64;
+    let w = v - 2.0 * q as f64;
+    quadrant(kernel(w * core::f64::consts::FRAC_PI_4), q)
+}
+
+/// (sin x, cos x), each within 2.3e-16 (2 ulp of a value near 1) of
+/// `libm::sincos(x)` for |x| ≤ 8e5 (the scenarios' ω·t, up to a
+/// turbulence's 250 rad/s over an hour); `libm`'s beyond, and for infinite
+/// and NaN x. sin(−0) is +0.
+///
+/// x = q·π/2 + r by Cody–Waite with π/2 in three 33-bit parts and a tail
+/// (fdlibm's constants: each q·part is exact for |q| < 2²⁰, so r keeps its
+/// accuracy even where x is near a multiple of π/2), then [`kernel`] and q
+/// quarter turns.
+#[inline]
+pub fn sincos(x: f64) -> (f64, f64) {
+    // π/2 = P1 + P2 + P3 + P3T (e_rem_pio2.c's pio2_1, pio2_2, pio2_3, pio2_3t).
+    const P1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000);
+    const P2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000);
+    const P3: f64 = f64::from_bits(0x3BA3_198A_2E00_0000);
+    const P3T: f64 = f64::from_bits(0x397B_839A_2520_49C1);
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    if x.is_nan() || x.abs() > 8e5 {
+        return libm::sincos(x);
+    }
+    let shifted = x * core::f64::consts::FRAC_2_PI + SHIFT;
+    let qf = shifted - SHIFT;
+    let q = shifted.to_bits() as i32 as i64;
+    let r = (((x - qf * P1) - qf * P2) - qf * P3) - qf * P3T;
+    quadrant(kernel(r), q)
+}
+
+/// sin x alone ([`sincos`]'s first value).
+#[inline]
+pub fn sin(x: f64) -> f64 {
+    sincos(x).0
+}
+
+/// cos x alone ([`sincos`]'s second value).
+#[inline]
+pub fn cos(x: f64) -> f64 {
+    sincos(x).1
+}
+
+/// sin θ and cos θ for |θ| ≤ π/4 (a little beyond is fine) by their Taylor
+/// polynomials to θ¹⁵ and θ¹⁶ (truncation below 6e-17), Estrin's scheme.
+#[inline(always)]
+fn kernel(theta: f64) -> (f64, f64) {
     // (−1)ᵏ/(2k + 1)! and (−1)ᵏ/(2k)!, k = 1 … 7 and 1 … 8.
     const S: [f64; 7] = [
         -1.0 / 6.0,
@@ -144,20 +193,18 @@ pub fn sincos_turn(u: f64) -> (f64, f64) {
         -1.0 / 87_178_291_200.0,
         1.0 / 20_922_789_888_000.0,
     ];
-    let v = 8.0 * u;
-    // round(v/2) by truncation: v ≥ 0 for u ∈ [0, 1).
-    let q = (0.5 * v + 0.5) as i64;
-    let w = v - 2.0 * q as f64;
-    let theta = w * core::f64::consts::FRAC_PI_4;
     let t2 = theta * theta;
     let t4 = t2 * t2;
     let t8 = t4 * t4;
     let ps = (S[0] + S[1] * t2) + (S[2] + S[3] * t2) * t4 + ((S[4] + S[5] * t2) + S[6] * t4) * t8;
     let pc = (C[0] + C[1] * t2) + (C[2] + C[3] * t2) * t4 + ((C[4] + C[5] * t2) + (C[6] + C[7] * t2) * t4) * t8;
-    let sin = theta + theta * (t2 * ps);
-    let cos = 1.0 + t2 * pc;
-    // q quarter turns, sin(θ + qπ/2) and cos(θ + qπ/2): an odd q swaps the
-    // two, and the signs follow the quadrant (bit masks, not jumps).
+    (theta + theta * (t2 * ps), 1.0 + t2 * pc)
+}
+
+/// (sin, cos) of θ + q·π/2 from those of θ: an odd q swaps the two, and the
+/// signs follow the quadrant (bit masks, not jumps).
+#[inline(always)]
+fn quadrant((sin, cos): (f64, f64), q: i64) -> (f64, f64) {
     let swap = 0u64.wrapping_sub((q & 1) as u64);
     let (sb, cb) = (sin.to_bits(), cos.to_bits());
     let (s, c) = ((sb & !swap) | (cb & swap), (cb & !swap) | (sb & swap));
@@ -256,5 +303,37 @@ mod tests {
         assert_eq!(sincos_turn(0.0), (0.0, 1.0));
         assert_eq!(sincos_turn(0.25), (1.0, 0.0));
         assert_eq!(sincos_turn(0.5).1, -1.0);
+    }
+
+    #[test]
+    fn sincos_is_within_2_ulp_of_libm_where_the_scenarios_evaluate_it() {
+        let (mut small, mut wide) = (Rng::new(15), Rng::new(16));
+        let mut worst: f64 = 0.0;
+        // A stage grid's ω·t, wide arguments, and the multiples of π/2
+        // (where the reduction cancels most).
+        let points = (0..300_000)
+            .map(|i| core::f64::consts::PI * (i as f64 * 5e-4))
+            .chain((0..300_000).map(|_| small.range(-50.0, 50.0)))
+            .chain((0..300_000).map(|_| wide.range(-8e5, 8e5)))
+            .chain((-2000..2000).map(|q| q as f64 * core::f64::consts::FRAC_PI_2))
+            .chain([0.0, -0.0, 1e-300, 8e5, -8e5, core::f64::consts::FRAC_PI_4]);
+        for x in points {
+            let (s, c) = sincos(x);
+            let (ls, lc) = libm::sincos(x);
+            let e = (s - ls).abs().max((c - lc).abs());
+            worst = worst.max(e);
+            assert!(e <= 2.3e-16, "x = {x:e}: ({s:e}, {c:e}) against libm ({ls:e}, {lc:e})");
+        }
+        assert!(worst > 0.0, "identical to libm everywhere: not the fast path");
+        assert_eq!(sincos(0.0), (0.0, 1.0));
+        assert_eq!((sin(0.0), cos(0.0)), (0.0, 1.0));
+        for x in [9e5, -1e300, f64::INFINITY, f64::NAN] {
+            let (s, c) = sincos(x);
+            let (ls, lc) = libm::sincos(x);
+            assert!(
+                (s.to_bits(), c.to_bits()) == (ls.to_bits(), lc.to_bits()) || (s.is_nan() && ls.is_nan()),
+                "x = {x}"
+            );
+        }
     }
 }

@@ -14,6 +14,7 @@
 use core::f64::consts::{FRAC_PI_2, TAU};
 
 use crate::error::{finite, finite_all, non_negative, non_negative_all, positive, Error};
+use crate::math;
 use crate::rng::Rng;
 use crate::{Vec3, Vec3Of};
 
@@ -57,7 +58,7 @@ impl Psi {
     #[inline]
     pub fn at(&self, t: f64) -> Vec3 {
         let step = if t >= self.t_b { self.b } else { Vec3::zeros() };
-        self.a * libm::sin(self.omega * t) + step
+        self.a * math::sin(self.omega * t) + step
     }
 }
 
@@ -152,7 +153,7 @@ impl Turbulence {
             }
             let mut s = 0.0;
             for i in 0..TURBULENCE_COMPONENTS {
-                s += libm::cos(self.omega[ch][i] * t + self.phase[ch][i]);
+                s += math::cos(self.omega[ch][i] * t + self.phase[ch][i]);
             }
             d[ch] = self.sigma[ch] * norm * s;
         }
@@ -226,11 +227,11 @@ impl DisturbancePart<'_> {
             DisturbancePart::Paper(p) => p.at(t),
             DisturbancePart::Constant(c) => *c,
             DisturbancePart::Sine { amplitude, omega, phase } => {
-                Vec3::from_fn(|ch, _| amplitude[ch] * libm::sin(omega[ch] * t + phase[ch]))
+                Vec3::from_fn(|ch, _| amplitude[ch] * math::sin(omega[ch] * t + phase[ch]))
             }
             DisturbancePart::Gust { start, duration, amplitude } => {
                 if t >= *start && t <= start + duration {
-                    amplitude * (0.5 * (1.0 - libm::cos(TAU * (t - start) / duration)))
+                    amplitude * (0.5 * (1.0 - math::cos(TAU * (t - start) / duration)))
                 } else {
                     Vec3::zeros()
                 }

@@ -10,6 +10,7 @@
 use core::f64::consts::TAU;
 
 use crate::error::{finite, finite_all, non_negative, non_negative_all, positive, Error};
+use crate::math;
 use crate::{Real, Vec3, Vec3Of};
 
 /// Most sine components of a [`Reference::Multisine`] (fixed, so the shape
@@ -139,7 +140,7 @@ pub enum Reference<'a> {
 #[inline]
 fn sin_term(a: &Vec3, w: &Vec3, p: &Vec3, t: f64, out: &mut RefSample) {
     for ch in 0..3 {
-        let (s, c) = libm::sincos(w[ch] * t + p[ch]);
+        let (s, c) = math::sincos(w[ch] * t + p[ch]);
         out.r[ch] += a[ch] * s;
         out.rd[ch] += a[ch] * w[ch] * c;
         out.rdd[ch] -= a[ch] * w[ch] * w[ch] * s;
@@ -200,7 +201,7 @@ impl Reference<'_> {
                 } else {
                     (TAU * (f0 * sweep + 0.5 * k * sweep * sweep + f1 * (t - sweep)), TAU * f1, 0.0)
                 };
-                let (s, c) = libm::sincos(phi);
+                let (s, c) = math::sincos(phi);
                 RefSample {
                     r: offset + amplitude * s,
                     rd: amplitude * (c * phi_d),
@@ -208,9 +209,9 @@ impl Reference<'_> {
                 }
             }
             Reference::Hybrid { a, b, c, w1, w2, tau } => {
-                let ex = libm::exp(-t / tau);
-                let (s1, c1) = libm::sincos(w1 * t);
-                let (s2, c2) = libm::sincos(w2 * t);
+                let ex = math::exp(-t / tau);
+                let (s1, c1) = math::sincos(w1 * t);
+                let (s2, c2) = math::sincos(w2 * t);
                 RefSample {
                     r: a * (1.0 - ex) + b * s1 + c * s2,
                     rd: a * (ex / tau) + b * (w1 * c1) + c * (w2 * c2),

@@ -1,6 +1,7 @@
 //! The elementary functions of the closed loop's hot path, in `f64`: eˣ for
-//! the Gaussian units of eq (27), ln and the sine and cosine of a turn for
-//! the Box–Muller draws of the sensor noise (`docs/MODEL.md` §6).
+//! the Gaussian units of eq (27) (and Case 4's reference), ln and the sine and cosine of a turn for
+//! the Box–Muller draws of the sensor noise, and sine and cosine for the
+//! scenarios' references and disturbances (`docs/MODEL.md` §6).
 //!
 //! `libm`'s versions branch on the argument's range and divide; these are a
 //! range reduction and a polynomial with no branch for the arguments the loop
@@ -15,7 +16,7 @@ const LN2_HI: f64 = 6.931_471_803_691_238e-1;
 const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 
 /// eˣ, within 1 ulp of `libm::exp` (itself within 1 ulp of eˣ), with a
-/// 1.4× shorter latency and at least its throughput (BENCHMARKS.md §13):
+/// 1.4× shorter latency and about the same throughput (BENCHMARKS.md §13):
 /// an annsmc update evaluates twelve Gaussian units.
 ///
 /// x = k·ln 2 + r with k = round(x/ln 2) and |r| ≤ ln 2 / 2 (Cody–Waite:
@@ -24,9 +25,6 @@ const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 /// short dependency chain: the units of a layer overlap), then scaled by 2ᵏ
 /// exactly. No branch on the way for results in the normal range; below
 /// e⁻⁷⁰⁸ (subnormal results), from e⁷⁰⁹ and for NaN it is `libm::exp`.
-/// Only IEEE operations in a fixed order (Rust never fuses them), so every
-/// platform gets the same bits. The bound is checked against `libm::exp`
-/// over the whole range by the tests below.
 #[inline]
 pub fn exp(x: f64) -> f64 {
     const LOG2_E: f64 = core::f64::consts::LOG2_E;
@@ -94,8 +92,8 @@ pub fn ln(x: f64) -> f64 {
     }
     let bits = x.to_bits();
     let mut e = ((bits >> 52) as i64) - 1023;
-    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000); // [1, 2)
-                                                                                        // Into [√½, √2), where f is smallest; a select, not a jump, when compiled.
+    // m ∈ [1, 2), then into [√½, √2), where f is smallest (a select, not a jump).
+    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
     let high = m > core::f64::consts::SQRT_2;
     m = if high { 0.5 * m } else { m };
     e += high as i64;
@@ -119,8 +117,9 @@ pub fn ln(x: f64) -> f64 {
 /// rounding 2π·u alone moves the angle by up to half an ulp of 2π).
 ///
 /// The turn is reduced without π: v = 8u, q = round(v/2) (the quadrant),
-/// w = v − 2q ∈ [−1, 1] exactly, θ = w·π/4, then [`kernel`] and q quarter
-/// turns.
+/// w = v − 2q ∈ [−1, 1] exactly, θ = w·π/4, then sin θ and cos θ by their
+/// Taylor polynomials (to θ¹⁵ and θ¹⁶: truncation below 6e-17 for
+/// |θ| ≤ π/4) and q quarter turns.
 #[inline]
 pub fn sincos_turn(u: f64) -> (f64, f64) {
     let v = 8.0 * u;
@@ -137,8 +136,8 @@ pub fn sincos_turn(u: f64) -> (f64, f64) {
 ///
 /// x = q·π/2 + r by Cody–Waite with π/2 in three 33-bit parts and a tail
 /// (fdlibm's constants: each q·part is exact for |q| < 2²⁰, so r keeps its
-/// accuracy even where x is near a multiple of π/2), then [`kernel`] and q
-/// quarter turns.
+/// accuracy even where x is near a multiple of π/2), then the polynomials of
+/// [`sincos_turn`] and q quarter turns.
 #[inline]
 pub fn sincos(x: f64) -> (f64, f64) {
     // π/2 = P1 + P2 + P3 + P3T (e_rem_pio2.c's pio2_1, pio2_2, pio2_3, pio2_3t).

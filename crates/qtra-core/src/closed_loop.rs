@@ -31,7 +31,7 @@ use crate::error::{positive, Error};
 use crate::params::Params;
 use crate::plant::{Actuators, Plant};
 use crate::rng::Rng;
-use crate::scenario::{DisturbancePart, RefSample, Scenario};
+use crate::scenario::{RefSample, Scenario};
 use crate::{Real, StateOf, Vec3, Vec3Of};
 
 /// Step, duration and seed of one run.
@@ -179,8 +179,6 @@ pub struct Simulation<'a, C: Controller<T>, P: Plant<T>, T: Real = f64> {
     /// ℜ at t_k + h from step k's integration, with that time: step k + 1's
     /// first stage when t_k + h = t_{k+1} bit for bit (⅔ of steps at 1 ms).
     carry: Option<(f64, Vec3)>,
-    /// Whether carrying saves anything: a disturbance, and no table in it.
-    carries: bool,
     /// No disturbance at all (ℜ = 0 without asking the scenario each step).
     calm: bool,
 }
@@ -210,7 +208,6 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
         }
         plant.reset(&scenario.x0.cast());
         let calm = scenario.disturbance.is_none();
-        let carries = !calm && scenario.disturbance.parts().all(|p| !matches!(p, DisturbancePart::Table(_)));
         Ok(Simulation {
             controller,
             plant,
@@ -222,7 +219,6 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
             k: 0,
             pending: None,
             carry: None,
-            carries,
             calm,
         })
     }
@@ -336,7 +332,8 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
             _ if self.calm => [Vec3::zeros(); 3],
             _ => d.stages(k, t, h),
         };
-        if self.carries {
+        // A table's rows are not carried: `stages_from` looks them up.
+        if !self.calm {
             self.carry = Some((t + h, stages[2]));
         }
         let disturbance = stages.map(|d| d.cast());

@@ -130,9 +130,9 @@ pub fn sincos_turn(u: f64) -> (f64, f64) {
 }
 
 /// (sin x, cos x), each within 2.3e-16 (2 ulp of a value near 1) of
-/// `libm::sincos(x)` for |x| ≤ 8e5 (the scenarios' ω·t, up to a
-/// turbulence's 250 rad/s over an hour); `libm`'s beyond, and for infinite
-/// and NaN x. sin(−0) is +0.
+/// `libm::sincos(x)` for |x| ≤ 8e5 (the scenarios' ω·t: a turbulence cut at
+/// its default 100/τ = 250 rad/s for τ = 0.4 s stays below it for 53
+/// minutes); `libm`'s beyond, and for infinite and NaN x. sin(−0) is +0.
 ///
 /// x = q·π/2 + r by Cody–Waite with π/2 in three 33-bit parts and a tail
 /// (fdlibm's constants: each q·part is exact for |q| < 2²⁰, so r keeps its

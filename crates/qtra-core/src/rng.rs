@@ -86,9 +86,9 @@ impl Rng {
     /// Two independent N(0, 1) draws, the same Box–Muller transform as
     /// [`Rng::normal`] of the same two uniforms (so the pair is what two
     /// `normal()` calls return, to 1e-14) but through the hot path's own ln
-    /// and sine and cosine of a turn ([`math`]): no branch, 25 % fewer
-    /// instructions than two `normal()` calls and 1.1–1.35× as fast
-    /// (BENCHMARKS.md §13); the sensor noise draws three pairs a step.
+    /// and sine and cosine of a turn ([`math`]): no branch, and 1.1× as fast
+    /// as two `normal()` calls (BENCHMARKS.md §13); the sensor noise draws
+    /// three pairs a step.
     /// Leaves any spare of [`Rng::normal`] alone.
     #[inline]
     pub fn normal_pair(&mut self) -> (f64, f64) {

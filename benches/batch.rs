@@ -1,19 +1,31 @@
-//! Monte-Carlo throughput of the batch engine (`qtra_sim::run_batch`, what
-//! `qtra.simulate_many` runs): 256 runs × 10 s at 1 kHz of the noise case on
-//! the nominal plant, each with its own seed and inertia scale, on pools of
-//! 1 and 2 threads; closed-loop steps per second, best of 3.
-//! `cargo bench --bench batch`; results in `BENCHMARKS.md`.
+//! Monte-Carlo throughput of the batch engine (`qtra.simulate_many`'s):
+//! 256 runs × 10 s at 1 kHz of the noise case, each with its own seed and
+//! inertia scale, on pools of 1 and 2 threads; closed-loop steps per
+//! second, best of 3. On the nominal plant every engine of
+//! `qtra_sim::lanes` (the scalar loop, lanes on baseline x86-64, lanes on
+//! AVX2 where the CPU has it), with each one's ratio to the scalar loop of
+//! the same run; the rigid body runs the scalar loop (`run_batch`).
+//! `cargo bench --bench batch [-- LAW… PLANT… ENGINE…]`; results in `BENCHMARKS.md`.
 
 use std::time::Instant;
 
 use qtra::core::controller::ControllerKind;
 use qtra::core::plant::{AnyPlant, PlantKind};
 use qtra::core::prelude::*;
+use qtra::sim::lanes::{lane_kernel, run_nominal_batch_with, Engine, Isa};
 use qtra::sim::{run_batch, RunSpec};
 
 const RUNS: usize = 256;
 
 fn main() {
+    // Optional filters: law and plant names.
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let picked = |name: &str, all: &[&str]| {
+        let asked: Vec<&String> = args.iter().filter(|a| all.contains(&a.as_str())).collect();
+        asked.is_empty() || asked.iter().any(|a| *a == name)
+    };
+    let laws: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+    let plants: Vec<&str> = PlantKind::ALL.iter().map(|p| p.name()).collect();
     let params = Params::default();
     let base = Scenario::new(ScenarioKind::Noise);
     let config = SimConfig::default();
@@ -22,31 +34,62 @@ fn main() {
         scenario: Scenario { plant_inertia_scale: 0.8 + 0.4 * (i as f64 / RUNS as f64), ..base },
         config: SimConfig { seed: i as u64, ..config },
     };
-    for plant in PlantKind::ALL {
-        for kind in ControllerKind::ALL {
-            let gains = qtra::shipped::shipped_gains(kind);
-            let mut line = format!("{:>10} {:>8}", plant.name(), kind.name());
-            for threads in [1, 2] {
-                let best = (0..3)
-                    .map(|_| {
-                        let t = Instant::now();
-                        let r = run_batch(
-                            || gains.build(&params.inertia),
-                            &params,
-                            RUNS,
-                            spec,
-                            |p, s| AnyPlant::new(plant, p, s),
-                            3.0,
-                            Some(threads),
-                        )
-                        .expect("batch runs");
-                        std::hint::black_box(r);
-                        t.elapsed().as_secs_f64()
-                    })
-                    .fold(f64::INFINITY, f64::min);
-                line += &format!("  {threads} thread(s): {:6.2} M steps/s", steps / best / 1e6);
+    let best_of_3 = |f: &dyn Fn()| {
+        (0..3)
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut engines = vec![("scalar", Engine::Scalar), ("lanes-sse2", Engine::Lanes(Isa::Baseline))];
+    if Isa::detect() == Isa::Avx2 {
+        engines.push(("lanes-avx2", Engine::Lanes(Isa::Avx2)));
+    }
+    let names: Vec<&str> = engines.iter().map(|e| e.0).collect();
+    // The scalar loop always runs: the ratios are against it.
+    engines.retain(|(name, _)| *name == "scalar" || picked(name, &names));
+    println!("{:>10} {:>8} {:>11}  1 thread              2 threads", "plant", "law", "engine");
+    for kind in ControllerKind::ALL.into_iter().filter(|k| picked(k.name(), &laws)) {
+        let gains = qtra::shipped::shipped_gains(kind);
+        for plant in PlantKind::ALL.into_iter().filter(|p| picked(p.name(), &plants)) {
+            let nominal = plant == PlantKind::Nominal;
+            let mut scalar = [0.0; 2];
+            for (name, engine) in &engines {
+                if *engine != Engine::Scalar && !(nominal && lane_kernel(kind)) {
+                    continue;
+                }
+                let mut line = format!("{:>10} {:>8} {:>11}", plant.name(), kind.name(), name);
+                for (j, threads) in [1, 2].into_iter().enumerate() {
+                    let run = || {
+                        let r = if nominal {
+                            run_nominal_batch_with(
+                                *engine,
+                                &gains,
+                                &params.inertia,
+                                &params,
+                                RUNS,
+                                spec,
+                                3.0,
+                                Some(threads),
+                            )
+                        } else {
+                            let plant = |p: &Params, s: &Scenario| AnyPlant::new(plant, p, s);
+                            run_batch(|| gains.build(&params.inertia), &params, RUNS, spec, plant, 3.0, Some(threads))
+                        };
+                        std::hint::black_box(r.expect("batch runs"));
+                    };
+                    let rate = steps / best_of_3(&run) / 1e6;
+                    if *engine == Engine::Scalar {
+                        scalar[j] = rate;
+                        line += &format!("  {rate:6.2} M steps/s       ");
+                    } else {
+                        line += &format!("  {rate:6.2} M steps/s {:4.1}×", rate / scalar[j]);
+                    }
+                }
+                println!("{line}");
             }
-            println!("{line}");
         }
     }
 }

@@ -31,7 +31,7 @@ use crate::error::{positive, Error};
 use crate::params::Params;
 use crate::plant::{Actuators, Plant};
 use crate::rng::Rng;
-use crate::scenario::{RefSample, Scenario};
+use crate::scenario::{Disturbance, RefSample, Scenario, Stages};
 use crate::{Real, StateOf, Vec3, Vec3Of};
 
 /// Step, duration and seed of one run.
@@ -142,6 +142,40 @@ pub fn saturation(actuators: Option<&Actuators>) -> ([bool; 3], [bool; 3]) {
     (upper, lower)
 }
 
+/// ℜ at the stage times t_k, t_k + h/2, t_k + h of each step, in step
+/// order: the last stage of step k is carried over as step k + 1's first
+/// when t_k + h = t_{k+1} bit for bit (⅔ of steps at 1 ms), one evaluation
+/// of three saved.
+#[derive(Debug, Clone, Copy)]
+pub struct StageCarry {
+    /// ℜ at t_k + h from step k, with that time.
+    carry: Option<(f64, Vec3)>,
+    /// No disturbance at all (ℜ = 0 without asking the scenario each step).
+    calm: bool,
+}
+
+impl StageCarry {
+    /// Before step 0 of a run flying `disturbance`.
+    pub fn new(disturbance: &Disturbance) -> Self {
+        StageCarry { carry: None, calm: disturbance.is_none() }
+    }
+
+    /// [`Disturbance::stages`] of step `k` (t = k·h): call once per step, in order.
+    #[inline]
+    pub fn next(&mut self, d: &Disturbance, k: usize, t: f64, h: f64) -> Stages {
+        let stages = match self.carry {
+            Some((at, first)) if at == t => d.stages_from(first, k, t, h),
+            _ if self.calm => [Vec3::zeros(); 3],
+            _ => d.stages(k, t, h),
+        };
+        // A table's rows are not carried: `stages_from` looks them up.
+        if !self.calm {
+            self.carry = Some((t + h, stages[2]));
+        }
+        stages
+    }
+}
+
 /// Where samples go.
 pub trait Sink<T: Real = f64> {
     /// Called once per step, in order.
@@ -176,11 +210,7 @@ pub struct Simulation<'a, C: Controller<T>, P: Plant<T>, T: Real = f64> {
     k: usize,
     /// Steps 1–2 of step k, once observed and until acted on.
     pending: Option<Observation<T>>,
-    /// ℜ at t_k + h from step k's integration, with that time: step k + 1's
-    /// first stage when t_k + h = t_{k+1} bit for bit (⅔ of steps at 1 ms).
-    carry: Option<(f64, Vec3)>,
-    /// No disturbance at all (ℜ = 0 without asking the scenario each step).
-    calm: bool,
+    stages: StageCarry,
 }
 
 impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
@@ -207,7 +237,6 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
             return Err(Error::invalid("rotor_fault.start", "in [0, duration)", f.start));
         }
         plant.reset(&scenario.x0.cast());
-        let calm = scenario.disturbance.is_none();
         Ok(Simulation {
             controller,
             plant,
@@ -218,8 +247,7 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
             steps: config.steps(),
             k: 0,
             pending: None,
-            carry: None,
-            calm,
+            stages: StageCarry::new(&scenario.disturbance),
         })
     }
 
@@ -326,17 +354,7 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
         let saturated = [raw[0] != u[0], raw[1] != u[1], raw[2] != u[2]];
         let status = self.controller.status();
         // 5. integrate
-        let d = &self.scenario.disturbance;
-        let stages = match self.carry {
-            Some((at, first)) if at == t => d.stages_from(first, k, t, h),
-            _ if self.calm => [Vec3::zeros(); 3],
-            _ => d.stages(k, t, h),
-        };
-        // A table's rows are not carried: `stages_from` looks them up.
-        if !self.calm {
-            self.carry = Some((t + h, stages[2]));
-        }
-        let disturbance = stages.map(|d| d.cast());
+        let disturbance = self.stages.next(&self.scenario.disturbance, k, t, h).map(|d| d.cast());
         self.plant.step(t, &u, h, &disturbance);
         let actuators = self.plant.actuators();
         let (upper, lower) = saturation(actuators.as_ref());

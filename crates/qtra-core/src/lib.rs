@@ -36,6 +36,7 @@ pub mod closed_loop;
 pub mod controller;
 pub mod error;
 pub mod integrate;
+pub mod lanes;
 pub mod math;
 pub mod metrics;
 pub mod model;

@@ -9,9 +9,14 @@
 //! bound of `libm`'s, checked over its whole domain by the tests below. Only
 //! IEEE operations in a fixed order (Rust never fuses a multiply and an add),
 //! so every platform computes the same bits: the MCU build equals the host.
+//! The branch-free ones are generic over [`Simd`] (`f64`, or
+//! [`Lanes`](crate::lanes::Lanes) in the batch engine): one source for the
+//! scalar function and its lane version, lane for lane the same bits.
 
 /// ln 2 = LN2_HI + LN2_LO (fdlibm's split): LN2_HI has 32 trailing zero
 /// bits, so k·LN2_HI is exact for the |k| < 2¹¹ of a double's exponent.
+use crate::lanes::{Bits, Simd};
+
 const LN2_HI: f64 = 6.931_471_803_691_238e-1;
 const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 
@@ -27,9 +32,18 @@ const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 /// e⁻⁷⁰⁸ (subnormal results), from e⁷⁰⁹ and for NaN it is `libm::exp`.
 #[inline]
 pub fn exp(x: f64) -> f64 {
-    const LOG2_E: f64 = core::f64::consts::LOG2_E;
-    // 1.5·2⁵²: adding it rounds to an integer, kept in the low mantissa bits.
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    // Outside (−708.39, 709) eˣ or 2ᵏ leaves the normal range; NaN fails both.
+    if !(x > -708.39 && x < 709.0) {
+        return libm::exp(x);
+    }
+    exp_normal(x)
+}
+
+/// [`exp`] for −708.39 < x < 709 (results in the normal range), with no
+/// branch (`F`: `f64` or [`Lanes`](crate::lanes::Lanes)); for other x the
+/// result is meaningless.
+#[inline(always)]
+pub fn exp_normal<F: Simd>(x: F) -> F {
     // 1/n!, n = 2 … 13.
     const Q: [f64; 12] = [
         1.0 / 2.0,
@@ -45,23 +59,23 @@ pub fn exp(x: f64) -> f64 {
         1.0 / 479_001_600.0,
         1.0 / 6_227_020_800.0,
     ];
-    // Outside (−708.39, 709) eˣ or 2ᵏ leaves the normal range; NaN fails both.
-    if !(x > -708.39 && x < 709.0) {
-        return libm::exp(x);
-    }
-    let shifted = x * LOG2_E + SHIFT;
-    let kf = shifted - SHIFT;
-    let k = shifted.to_bits() as i32 as i64; // k ∈ [−1022, 1023]
-    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+    // 1.5·2⁵²: adding it rounds to an integer k, kept in the low mantissa bits.
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let c = F::splat;
+    let shifted = x * c(core::f64::consts::LOG2_E) + c(SHIFT);
+    let kf = shifted - c(SHIFT);
+    let r = (x - kf * c(LN2_HI)) - kf * c(LN2_LO);
     let r2 = r * r;
     let r4 = r2 * r2;
     let r8 = r4 * r4;
     // eʳ = 1 + (r + r²·q(r)), q = Σ Q[i]·rⁱ by Estrin's scheme: the two
     // roundings at the scale of the result come last.
-    let a = |i: usize| Q[i] + Q[i + 1] * r;
+    let a = |i: usize| c(Q[i]) + c(Q[i + 1]) * r;
     let q = ((a(0) + a(2) * r2) + (a(4) + a(6) * r2) * r4) + (a(8) + a(10) * r2) * r8;
-    let p = 1.0 + (r + r2 * q);
-    p * f64::from_bits(((k + 1023) as u64) << 52)
+    let p = c(1.0) + (r + r2 * q);
+    // 2ᵏ: k + 1023 ∈ [1, 2046] is the biased exponent; the low 12 bits of
+    // the shifted sum plus 1023 are exactly it.
+    p * F::from_bits(shifted.to_bits().wrapping_add(F::Bits::splat(1023)) << 52)
 }
 
 /// ln x for x > 0, within 1 ulp of `libm::log` (itself within 1 ulp of ln x);
@@ -74,6 +88,18 @@ pub fn exp(x: f64) -> f64 {
 /// e·ln 2 in two parts.
 #[inline]
 pub fn ln(x: f64) -> f64 {
+    if !(f64::MIN_POSITIVE..=f64::MAX).contains(&x) {
+        return libm::log(x);
+    }
+    ln_normal(x)
+}
+
+/// [`ln`] for a positive normal finite x, with no branch at all (what a
+/// uniform draw in (0, 1] always is: Box–Muller, also on lanes: `F` is
+/// `f64` or [`Lanes`](crate::lanes::Lanes)); for other x the result is
+/// meaningless.
+#[inline(always)]
+pub fn ln_normal<F: Simd>(x: F) -> F {
     // 2/(2k + 1), k = 1 … 10.
     const R: [f64; 10] = [
         2.0 / 3.0,
@@ -87,46 +113,45 @@ pub fn ln(x: f64) -> f64 {
         2.0 / 19.0,
         2.0 / 21.0,
     ];
-    if !(f64::MIN_POSITIVE..=f64::MAX).contains(&x) {
-        return libm::log(x);
-    }
+    let c = F::splat;
     let bits = x.to_bits();
-    let mut e = ((bits >> 52) as i64) - 1023;
     // m ∈ [1, 2), then into [√½, √2), where f is smallest (a select, not a jump).
-    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-    let high = m > core::f64::consts::SQRT_2;
-    m = if high { 0.5 * m } else { m };
-    e += high as i64;
-    let f = m - 1.0;
-    let s = f / (2.0 + f);
+    let m = F::from_bits((bits & F::Bits::splat(0x000f_ffff_ffff_ffff)) | F::Bits::splat(0x3ff0_0000_0000_0000));
+    let sqrt2 = c(core::f64::consts::SQRT_2);
+    // The exponent e (an integer, exact in either form).
+    let ef = (F::int(bits >> 52) - c(1023.0)) + m.gt_select(sqrt2, c(1.0), c(0.0));
+    let m = m.gt_select(sqrt2, c(0.5) * m, m);
+    let f = m - c(1.0);
+    let s = f / (c(2.0) + f);
     let z = s * s;
     let z2 = z * z;
     let z4 = z2 * z2;
-    let a = |i: usize| R[i] + R[i + 1] * z;
+    let a = |i: usize| c(R[i]) + c(R[i + 1]) * z;
     let r = z * (((a(0) + a(2) * z2) + (a(4) + a(6) * z2) * z4) + a(8) * (z4 * z4));
     // ln(1 + f) = f − (f²/2 − s·(f²/2 + R)), summed with e·ln 2 so that
     // the large terms meet last (fdlibm's order: the error stays < 1 ulp
     // where e·ln 2 and ln m nearly cancel, x just below √½).
-    let hfsq = 0.5 * f * f;
-    let ef = e as f64;
-    ef * LN2_HI - ((hfsq - (s * (hfsq + r) + ef * LN2_LO)) - f)
+    let hfsq = c(0.5) * f * f;
+    ef * c(LN2_HI) - ((hfsq - (s * (hfsq + r) + ef * c(LN2_LO))) - f)
 }
 
 /// (sin 2πu, cos 2πu) for u ∈ [0, 1) (what a uniform draw gives), each
 /// within 1e-15 of the exact value (`libm::sincos(2π·u)` is within 9e-16:
-/// rounding 2π·u alone moves the angle by up to half an ulp of 2π).
+/// rounding 2π·u alone moves the angle by up to half an ulp of 2π); `F` is
+/// `f64` or [`Lanes`](crate::lanes::Lanes).
 ///
 /// The turn is reduced without π: v = 8u, q = round(v/2) (the quadrant),
 /// w = v − 2q ∈ [−1, 1] exactly, θ = w·π/4, then sin θ and cos θ by their
 /// Taylor polynomials (to θ¹⁵ and θ¹⁶: truncation below 6e-17 for
 /// |θ| ≤ π/4) and q quarter turns.
-#[inline]
-pub fn sincos_turn(u: f64) -> (f64, f64) {
-    let v = 8.0 * u;
-    // round(v/2) by truncation: v ≥ 0 for u ∈ [0, 1).
-    let q = (0.5 * v + 0.5) as i64;
-    let w = v - 2.0 * q as f64;
-    quadrant(kernel(w * core::f64::consts::FRAC_PI_4), q)
+#[inline(always)]
+pub fn sincos_turn<F: Simd>(u: F) -> (F, F) {
+    let c = F::splat;
+    let v = c(8.0) * u;
+    // q = round(v/2) by truncation: v ≥ 0 for u ∈ [0, 1).
+    let (qf, q) = (c(0.5) * v + c(0.5)).trunc();
+    let w = v - c(2.0) * qf;
+    quadrant(kernel(w * c(core::f64::consts::FRAC_PI_4)), q)
 }
 
 /// (sin x, cos x), each within 2.3e-16 (2 ulp of a value near 1) of
@@ -151,9 +176,8 @@ pub fn sincos(x: f64) -> (f64, f64) {
     }
     let shifted = x * core::f64::consts::FRAC_2_PI + SHIFT;
     let qf = shifted - SHIFT;
-    let q = shifted.to_bits() as i32 as i64;
     let r = (((x - qf * P1) - qf * P2) - qf * P3) - qf * P3T;
-    quadrant(kernel(r), q)
+    quadrant(kernel(r), shifted.to_bits())
 }
 
 /// sin x alone ([`sincos`]'s first value).
@@ -171,7 +195,7 @@ pub fn cos(x: f64) -> f64 {
 /// sin θ and cos θ for |θ| ≤ π/4 (a little beyond is fine) by their Taylor
 /// polynomials to θ¹⁵ and θ¹⁶ (truncation below 6e-17), Estrin's scheme.
 #[inline(always)]
-fn kernel(theta: f64) -> (f64, f64) {
+fn kernel<F: Simd>(theta: F) -> (F, F) {
     // (−1)ᵏ/(2k + 1)! and (−1)ᵏ/(2k)!, k = 1 … 7 and 1 … 8.
     const S: [f64; 7] = [
         -1.0 / 6.0,
@@ -192,23 +216,27 @@ fn kernel(theta: f64) -> (f64, f64) {
         -1.0 / 87_178_291_200.0,
         1.0 / 20_922_789_888_000.0,
     ];
+    let (s, c) = (|i: usize| F::splat(S[i]), |i: usize| F::splat(C[i]));
     let t2 = theta * theta;
     let t4 = t2 * t2;
     let t8 = t4 * t4;
-    let ps = (S[0] + S[1] * t2) + (S[2] + S[3] * t2) * t4 + ((S[4] + S[5] * t2) + S[6] * t4) * t8;
-    let pc = (C[0] + C[1] * t2) + (C[2] + C[3] * t2) * t4 + ((C[4] + C[5] * t2) + (C[6] + C[7] * t2) * t4) * t8;
-    (theta + theta * (t2 * ps), 1.0 + t2 * pc)
+    let ps = (s(0) + s(1) * t2) + (s(2) + s(3) * t2) * t4 + ((s(4) + s(5) * t2) + s(6) * t4) * t8;
+    let pc = (c(0) + c(1) * t2) + (c(2) + c(3) * t2) * t4 + ((c(4) + c(5) * t2) + (c(6) + c(7) * t2) * t4) * t8;
+    (theta + theta * (t2 * ps), F::splat(1.0) + t2 * pc)
 }
 
-/// (sin, cos) of θ + q·π/2 from those of θ: an odd q swaps the two, and the
-/// signs follow the quadrant (bit masks, not jumps).
+/// (sin, cos) of θ + q·π/2 from those of θ, q in the low bits of `q` (two's
+/// complement): an odd q swaps the two, and the signs follow the quadrant
+/// (bit masks, not jumps): sin's flips with bit 1 of q, cos's with bit 1 of
+/// q + 1, i.e. bit 1 xor bit 0.
 #[inline(always)]
-fn quadrant((sin, cos): (f64, f64), q: i64) -> (f64, f64) {
-    let swap = 0u64.wrapping_sub((q & 1) as u64);
+fn quadrant<F: Simd>((sin, cos): (F, F), q: F::Bits) -> (F, F) {
+    let one = F::Bits::splat(1);
+    let swap = (q & one).wrapping_neg();
     let (sb, cb) = (sin.to_bits(), cos.to_bits());
     let (s, c) = ((sb & !swap) | (cb & swap), (cb & !swap) | (sb & swap));
-    let sign = |negative: i64| ((negative & 1) as u64) << 63;
-    (f64::from_bits(s ^ sign(q >> 1)), f64::from_bits(c ^ sign((q + 1) >> 1)))
+    let sign = |bit: F::Bits| (bit & one) << 63;
+    (F::from_bits(s ^ sign(q >> 1)), F::from_bits(c ^ sign((q >> 1) ^ q)))
 }
 
 #[cfg(test)]
@@ -220,6 +248,30 @@ mod tests {
     fn ulps(a: f64, b: f64) -> f64 {
         let ulp = f64::from_bits(b.abs().to_bits() + 1) - b.abs();
         ((a - b) / ulp).abs()
+    }
+
+    #[test]
+    fn sincos_turns_quadrant_is_the_truncation_of_v_over_2() {
+        let mut rng = Rng::new(17);
+        for _ in 0..200_000 {
+            let bits = rng.next_u64();
+            assert_eq!(crate::rng::unit::<f64>(bits), (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64));
+            // sincos_turn's quadrant: trunc(v/2 + 1/2) for v = 8u.
+            let u = crate::rng::unit::<f64>(bits);
+            let (s, c) = sincos_turn(u);
+            let q = (4.0 * u + 0.5) as i64;
+            let w = 8.0 * u - 2.0 * q as f64;
+            assert_eq!((s.to_bits(), c.to_bits()), {
+                let (s, c) = quadrant(kernel(w * core::f64::consts::FRAC_PI_4), q as u64);
+                (s.to_bits(), c.to_bits())
+            });
+        }
+        for k in 0..=64u64 {
+            let u = k as f64 / 64.0 - if k == 64 { 1e-17 } else { 0.0 };
+            let q = (4.0 * u + 0.5) as i64;
+            let (s, c) = quadrant(kernel((8.0 * u - 2.0 * q as f64) * core::f64::consts::FRAC_PI_4), q as u64);
+            assert_eq!(sincos_turn(u), (s, c), "u = {u}: the ties round as truncation does");
+        }
     }
 
     #[test]

@@ -22,6 +22,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::closed_loop::{Sample, Sink};
+use crate::lanes::{gather3, lane3, splat3, Bits, LaneBits, Lanes, V3};
 use crate::model::angles;
 use crate::scenario::Scenario;
 use crate::Vec3;
@@ -165,10 +166,19 @@ impl MetricsAccumulator {
 impl Sink for MetricsAccumulator {
     #[inline]
     fn record(&mut self, s: &Sample) {
-        let ang = angles(&s.x);
-        let e = ang - s.reference.r;
-        let late = s.t >= self.duration - 1.0 - 0.5 * self.h;
-        let after_1s = s.t >= 1.0 - 0.5 * self.h;
+        self.push(s.k, s.t, &angles(&s.x), &s.reference.r, &s.u, &s.saturated);
+    }
+}
+
+impl MetricsAccumulator {
+    /// The part of sample `k` the metrics read: t_k, the true angles, r_k,
+    /// the applied torque and which channels the clamp saturated (what the
+    /// batch engine's lanes hand over, with no [`Sample`] built).
+    #[inline]
+    pub fn push(&mut self, k: usize, t: f64, ang: &Vec3, r: &Vec3, u: &Vec3, saturated: &[bool; 3]) {
+        let e = ang - r;
+        let late = t >= self.duration - 1.0 - 0.5 * self.h;
+        let after_1s = t >= 1.0 - 0.5 * self.h;
         for ch in 0..3 {
             let a = self.step[ch];
             let ae = e[ch].abs();
@@ -177,15 +187,15 @@ impl Sink for MetricsAccumulator {
                 if self.t90[ch].is_nan() {
                     let z = (ang[ch] - self.x0[ch]) / a;
                     if self.t10[ch].is_nan() && z >= 0.1 {
-                        self.t10[ch] = s.t;
+                        self.t10[ch] = t;
                     }
                     if z >= 0.9 {
-                        self.t90[ch] = s.t;
+                        self.t90[ch] = t;
                     }
                 }
                 let in_band = ae <= 0.02 * a.abs();
                 if !in_band {
-                    self.last_out[ch] = Some(s.k);
+                    self.last_out[ch] = Some(k);
                 }
                 self.last_in_band[ch] = in_band;
                 let lead = e[ch] * a.signum();
@@ -198,20 +208,20 @@ impl Sink for MetricsAccumulator {
             }
             self.abs_sum[ch] += ae;
             self.sq_sum[ch] += e[ch] * e[ch];
-            self.t_abs_sum[ch] += s.t * ae;
+            self.t_abs_sum[ch] += t * ae;
             if after_1s {
                 self.sq_after_1s[ch] += e[ch] * e[ch];
                 if ae > self.max_err_after_1s[ch] {
                     self.max_err_after_1s[ch] = ae;
                 }
             }
-            let ar = s.reference.r[ch].abs();
+            let ar = r[ch].abs();
             if ar > self.max_ref[ch] {
                 self.max_ref[ch] = ar;
             }
-            self.effort[ch] += s.u[ch] * s.u[ch];
+            self.effort[ch] += u[ch] * u[ch];
             if let Some(p) = self.u_prev {
-                self.variation[ch] += (s.u[ch] - p[ch]).abs();
+                self.variation[ch] += (u[ch] - p[ch]).abs();
             }
         }
         if late {
@@ -221,11 +231,165 @@ impl Sink for MetricsAccumulator {
             self.n_after_1s += 1;
         }
         for ch in 0..3 {
-            if s.saturated[ch] {
+            if saturated[ch] {
                 self.saturated[ch] += 1.0;
             }
         }
-        self.u_prev = Some(s.u);
+        self.u_prev = Some(*u);
         self.n += 1;
+    }
+}
+
+/// [`MetricsAccumulator`] on lanes (the batch engine's): `L` runs on the same
+/// grid (h, N), each with its own x₀ and step; every sum is the scalar
+/// accumulator's, in its order, and its branches are per-lane selects, so
+/// [`MetricsLanes::finish`] gives each lane the bits its run alone gives.
+#[derive(Debug, Clone)]
+pub struct MetricsLanes<const L: usize> {
+    /// Lane 0's accumulator as built: h, duration and the shared counters.
+    template: MetricsAccumulator,
+    x0: V3<L>,
+    step: V3<L>,
+    /// Where step ≠ 0 (the step metrics are kept).
+    stepped: [LaneBits<L>; 3],
+    /// 0.02·|step| and sgn(step).
+    band: V3<L>,
+    sign: V3<L>,
+    t10: V3<L>,
+    t90: V3<L>,
+    /// k of the last sample out of the band, NaN for none.
+    last_out: V3<L>,
+    last_in_band: [LaneBits<L>; 3],
+    max_lead: V3<L>,
+    sse_sum: V3<L>,
+    abs_sum: V3<L>,
+    sq_sum: V3<L>,
+    t_abs_sum: V3<L>,
+    sq_after_1s: V3<L>,
+    max_err_after_1s: V3<L>,
+    max_ref: V3<L>,
+    effort: V3<L>,
+    variation: V3<L>,
+    saturated: V3<L>,
+    u_prev: V3<L>,
+    started: bool,
+}
+
+impl<const L: usize> MetricsLanes<L> {
+    /// The accumulators of `L` runs, as [`MetricsAccumulator::new`] built
+    /// them (the same h and number of steps in every lane).
+    pub fn gather(runs: &[MetricsAccumulator; L]) -> Self {
+        let v = |f: &dyn Fn(&MetricsAccumulator) -> Vec3| -> V3<L> { gather3(|l| f(&runs[l]).into()) };
+        let step = v(&|m| m.step);
+        let (zero, nan) = (splat3([0.0; 3]), splat3([f64::NAN; 3]));
+        MetricsLanes {
+            template: runs[0].clone(),
+            x0: v(&|m| m.x0),
+            stepped: step.map(|a| a.ne(Lanes::splat(0.0))),
+            band: step.map(|a| a.map(|a| 0.02 * a.abs())),
+            sign: step.map(|a| a.map(f64::signum)),
+            step,
+            t10: nan,
+            t90: nan,
+            last_out: nan,
+            last_in_band: [LaneBits::splat(!0); 3],
+            max_lead: zero,
+            sse_sum: zero,
+            abs_sum: zero,
+            sq_sum: zero,
+            t_abs_sum: zero,
+            sq_after_1s: zero,
+            max_err_after_1s: zero,
+            max_ref: zero,
+            effort: zero,
+            variation: zero,
+            saturated: zero,
+            u_prev: zero,
+            started: false,
+        }
+    }
+
+    /// [`MetricsAccumulator::push`] in every lane; `saturated` per channel
+    /// the mask of the lanes whose command the clamp cut.
+    #[inline(always)]
+    pub fn push(&mut self, k: usize, t: f64, ang: &V3<L>, r: &V3<L>, u: &V3<L>, saturated: &[LaneBits<L>; 3]) {
+        let m = &self.template;
+        let late = t >= m.duration - 1.0 - 0.5 * m.h;
+        let after_1s = t >= 1.0 - 0.5 * m.h;
+        let (tl, kl) = (Lanes::splat(t), Lanes::splat(k as f64));
+        for ch in 0..3 {
+            let e = ang[ch] - r[ch];
+            let ae = e.abs();
+            let stepped = self.stepped[ch];
+            // Once z has reached 0.9 it has reached 0.1 too: both times known.
+            let z = (ang[ch] - self.x0[ch]) / self.step[ch];
+            let open = stepped & self.t90[ch].is_nan();
+            let hit10 = open & self.t10[ch].is_nan() & z.ge(Lanes::splat(0.1));
+            let hit90 = open & z.ge(Lanes::splat(0.9));
+            self.t10[ch] = hit10.select(tl, self.t10[ch]);
+            self.t90[ch] = hit90.select(tl, self.t90[ch]);
+            let in_band = ae.le(self.band[ch]);
+            self.last_out[ch] = (stepped & !in_band).select(kl, self.last_out[ch]);
+            self.last_in_band[ch] = (stepped & in_band) | (!stepped & self.last_in_band[ch]);
+            let lead = e * self.sign[ch];
+            self.max_lead[ch] = (stepped & lead.gt(self.max_lead[ch])).select(lead, self.max_lead[ch]);
+            if late {
+                self.sse_sum[ch] = self.sse_sum[ch] + ae;
+            }
+            self.abs_sum[ch] = self.abs_sum[ch] + ae;
+            self.sq_sum[ch] = self.sq_sum[ch] + e * e;
+            self.t_abs_sum[ch] = self.t_abs_sum[ch] + tl * ae;
+            if after_1s {
+                self.sq_after_1s[ch] = self.sq_after_1s[ch] + e * e;
+                self.max_err_after_1s[ch] = ae.gt(self.max_err_after_1s[ch]).select(ae, self.max_err_after_1s[ch]);
+            }
+            let ar = r[ch].abs();
+            self.max_ref[ch] = ar.gt(self.max_ref[ch]).select(ar, self.max_ref[ch]);
+            self.effort[ch] = self.effort[ch] + u[ch] * u[ch];
+            if self.started {
+                self.variation[ch] = self.variation[ch] + (u[ch] - self.u_prev[ch]).abs();
+            }
+            self.saturated[ch] = saturated[ch].select(self.saturated[ch] + Lanes::splat(1.0), self.saturated[ch]);
+        }
+        let m = &mut self.template;
+        if late {
+            m.sse_n += 1;
+        }
+        if after_1s {
+            m.n_after_1s += 1;
+        }
+        m.n += 1;
+        self.u_prev = *u;
+        self.started = true;
+    }
+
+    /// The metrics of each lane's samples so far ([`MetricsAccumulator::finish`]).
+    pub fn finish(&self) -> [Metrics; L] {
+        core::array::from_fn(|l| {
+            let v = |x: &V3<L>| Vec3::from(lane3(x, l));
+            let last_out = self.last_out.map(|k| (!k.0[l].is_nan()).then_some(k.0[l] as usize));
+            MetricsAccumulator {
+                x0: v(&self.x0),
+                step: v(&self.step),
+                t10: lane3(&self.t10, l),
+                t90: lane3(&self.t90, l),
+                last_out,
+                last_in_band: self.last_in_band.map(|b| b.lane(l)),
+                max_lead: v(&self.max_lead),
+                sse_sum: v(&self.sse_sum),
+                abs_sum: v(&self.abs_sum),
+                sq_sum: v(&self.sq_sum),
+                t_abs_sum: v(&self.t_abs_sum),
+                sq_after_1s: v(&self.sq_after_1s),
+                max_err_after_1s: v(&self.max_err_after_1s),
+                max_ref: v(&self.max_ref),
+                effort: v(&self.effort),
+                variation: v(&self.variation),
+                saturated: v(&self.saturated),
+                u_prev: self.started.then(|| v(&self.u_prev)),
+                ..self.template.clone()
+            }
+            .finish()
+        })
     }
 }

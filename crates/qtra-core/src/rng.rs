@@ -4,6 +4,7 @@
 //! The same `(seed, stream)` always gives the same sequence on every
 //! platform, which is what makes noisy runs and M-CBDCS reproducible.
 
+use crate::lanes::{Bits, Simd};
 use crate::math;
 
 /// xoshiro256++ (Blackman & Vigna), 2²⁵⁶ − 1 period.
@@ -39,22 +40,19 @@ impl Rng {
     /// The next 64 random bits.
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
-        let s = &mut self.s;
-        let result = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        result
+        xoshiro256pp(&mut self.s)
+    }
+
+    /// The generator's state (what the batch engine's lanes step, one
+    /// generator per lane, with [`xoshiro256pp`]).
+    pub fn state(&self) -> [u64; 4] {
+        self.s
     }
 
     /// Uniform in [0, 1), 53 bits.
     #[inline]
     pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        unit::<f64>(self.next_u64())
     }
 
     /// Uniform in [lo, hi).
@@ -94,10 +92,38 @@ impl Rng {
     pub fn normal_pair(&mut self) -> (f64, f64) {
         let u1 = 1.0 - self.uniform();
         let u2 = self.uniform();
-        let r = libm::sqrt(-2.0 * math::ln(u1));
-        let (s, c) = math::sincos_turn(u2);
-        (r * c, r * s)
+        box_muller(u1, u2, libm::sqrt)
     }
+}
+
+/// One step of xoshiro256++ on state `s`: the next 64 bits (`u64`, or
+/// one generator per lane: [`LaneBits`](crate::lanes::LaneBits)).
+#[inline(always)]
+pub fn xoshiro256pp<B: Bits>(s: &mut [B; 4]) -> B {
+    let result = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+    let t = s[1] << 17;
+    s[2] = s[2] ^ s[0];
+    s[3] = s[3] ^ s[1];
+    s[1] = s[1] ^ s[2];
+    s[0] = s[0] ^ s[3];
+    s[2] = s[2] ^ t;
+    s[3] = s[3].rotate_left(45);
+    result
+}
+
+/// 64 random bits as a uniform in [0, 1), 53 bits: (bits >> 11)·2⁻⁵³.
+#[inline(always)]
+pub fn unit<F: Simd>(bits: F::Bits) -> F {
+    F::int(bits >> 11) * F::splat(1.0 / (1u64 << 53) as f64)
+}
+
+/// The Box–Muller pair of [`Rng::normal_pair`] for u1 ∈ (0, 1] and u2 ∈ [0, 1),
+/// with `sqrt` a correctly rounded square root (libm's, or the CPU's on lanes).
+#[inline(always)]
+pub fn box_muller<F: Simd>(u1: F, u2: F, sqrt: impl Fn(F) -> F) -> (F, F) {
+    let r = sqrt(F::splat(-2.0) * math::ln_normal(u1));
+    let (s, c) = math::sincos_turn(u2);
+    (r * c, r * s)
 }
 
 #[cfg(test)]

@@ -11,9 +11,9 @@ use pyo3::types::{PyDict, PyString};
 
 use qtra_core::metrics::{COUNT, NAMES};
 use qtra_core::params::Params;
-use qtra_core::plant::{AnyPlant, Plant};
+use qtra_core::plant::{AnyPlant, Plant, PlantKind};
 use qtra_core::scenario::{Scenario, ScenarioKind};
-use qtra_sim::{run_batch, BatchError, OwnedScenario, RunSpec, RunSummary, ScenarioSampler};
+use qtra_sim::{run_batch, run_nominal_batch, BatchError, OwnedScenario, RunSpec, RunSummary, ScenarioSampler};
 
 use crate::args;
 use crate::error::{guard, Error};
@@ -185,8 +185,10 @@ pub fn simulate_many<'py>(
             }
         };
         let results: Vec<RunSummary> = py
-            .detach(|| {
-                run_batch(
+            .detach(|| match (plant, allocator) {
+                // The batch engine's lanes (the scalar loop's bits, run for run).
+                (PlantKind::Nominal, None) => run_nominal_batch(&gains, &model, &params, m, spec, after, threads),
+                _ => run_batch(
                     || gains.build(&model),
                     &params,
                     m,
@@ -194,7 +196,7 @@ pub fn simulate_many<'py>(
                     |p, s| qtra_alloc::plant(plant, allocator, p, s),
                     after,
                     threads,
-                )
+                ),
             })
             .map_err(|e| match e {
                 BatchError::Input(e) => Error::Core(e),

@@ -40,15 +40,18 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod lanes;
 pub mod owned;
 pub mod sampler;
 pub mod spline;
 
+pub use lanes::{run_nominal_batch, run_nominal_batch_with, Engine, Isa};
 pub use owned::OwnedScenario;
 pub use sampler::{Dist, Draw, ScenarioSampler, Target};
 
 use qtra_core::closed_loop::{Sample, SimConfig, Simulation, Sink};
 use qtra_core::controller::Controller;
+use qtra_core::lanes::Lanes;
 use qtra_core::metrics::{Metrics, MetricsAccumulator};
 use qtra_core::model::angles;
 use qtra_core::params::Params;
@@ -82,13 +85,56 @@ impl MaxErrorAfter {
 impl Sink for MaxErrorAfter {
     #[inline]
     fn record(&mut self, s: &Sample) {
-        if s.t >= self.after - 0.5 * self.h {
-            let e = angles(&s.x) - s.reference.r;
+        self.push(s.t, &angles(&s.x), &s.reference.r);
+    }
+}
+
+impl MaxErrorAfter {
+    /// The sample at t with true angles `ang` and reference `r`.
+    #[inline]
+    pub fn push(&mut self, t: f64, ang: &qtra_core::Vec3, r: &qtra_core::Vec3) {
+        if t >= self.after - 0.5 * self.h {
+            let e = ang - r;
             for (m, v) in self.max.iter_mut().zip(e.iter()) {
                 // NaN-propagating max: a diverged run must not look settled.
                 *m = if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v.abs()) };
             }
         }
+    }
+}
+
+/// [`MaxErrorAfter`] of `L` runs on the same grid, on lanes (the batch
+/// engine's); each lane the bits of its run's own.
+#[derive(Debug, Clone, Copy)]
+pub struct MaxErrorLanes<const L: usize> {
+    after: f64,
+    h: f64,
+    max: qtra_core::lanes::V3<L>,
+}
+
+impl<const L: usize> MaxErrorLanes<L> {
+    /// [`MaxErrorAfter::new`] in every lane.
+    pub fn new(after: f64, h: f64) -> Self {
+        MaxErrorLanes { after, h, max: [Lanes::splat(0.0); 3] }
+    }
+
+    /// [`MaxErrorAfter::push`] in every lane.
+    #[inline(always)]
+    pub fn push(&mut self, t: f64, ang: &qtra_core::lanes::V3<L>, r: &qtra_core::lanes::V3<L>) {
+        if t >= self.after - 0.5 * self.h {
+            for c in 0..3 {
+                // MaxErrorAfter's NaN-propagating max; |v| ≥ +0 and m ≥ +0,
+                // so `>` picks what f64::max picks.
+                let (v, m) = ((ang[c] - r[c]).abs(), self.max[c]);
+                let nan = v.is_nan() | m.is_nan();
+                self.max[c] = nan.select(Lanes::splat(f64::NAN), v.gt(m).select(v, m));
+            }
+        }
+    }
+
+    /// Each lane's maxima so far, rad.
+    pub fn max(&self) -> [[f64; 3]; L] {
+        core::array::from_fn(|l| qtra_core::lanes::lane3(&self.max, l))
     }
 }
 

@@ -81,6 +81,7 @@
 
 use super::{inputs_ok, sgn, Assumptions, Condition, Controller, Law, Output, ParamSet, Status, Surface};
 use crate::error::Error;
+use crate::lanes::{self, gather_gains, Bits, LaneBits, LaneLaw, Lanes, ModelLanes, OutputLanes, RefLanes, SurfaceLanes, S6, V3};
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::rbf::{Rbf, INPUTS};
@@ -397,6 +398,119 @@ impl<const H: usize, T: Real> Controller<T> for Annsmc<H, T> {
     }
     fn name(&self) -> &'static str {
         <Annsmc as Law>::NAME
+    }
+}
+
+/// [`Annsmc`] on `L` lanes (the batch engine's), each lane its own gains,
+/// networks and memory. On the nominal plant no actuator saturation is fed
+/// back, so the anti-windup hold of the weights never acts here.
+#[derive(Debug, Clone)]
+pub struct AnnsmcLanes<const L: usize, const H: usize = 4> {
+    k: [V3<L>; 10],
+    model: ModelLanes<L>,
+    /// Per channel and unit: centre (s, ṡ), width and weight.
+    centers: [[[Lanes<L>; INPUTS]; H]; 3],
+    widths: [[Lanes<L>; H]; 3],
+    weights: [[Lanes<L>; H]; 3],
+    /// s_{k−1}, the last correction, ṡ̂ and ℜ̃ (the scalar law's `Memory`).
+    memory: [V3<L>; 4],
+    out: OutputLanes<L>,
+}
+
+impl<const L: usize, const H: usize> LaneLaw<L> for AnnsmcLanes<L, H> {
+    type Scalar = Annsmc<H>;
+    fn gather(laws: &[&Annsmc<H>; L]) -> Self {
+        let net = |k: usize, f: &dyn Fn(&Rbf<H>, usize) -> f64| -> [Lanes<L>; H] {
+            core::array::from_fn(|j| Lanes::gather(|l| f(&laws[l].nets[k], j)))
+        };
+        let memory = |f: &dyn Fn(&Memory<f64>) -> Vec3| gather_gains(laws, |a| f(&a.memory));
+        AnnsmcLanes {
+            k: [
+                gather_gains(laws, |a| a.k.c),
+                gather_gains(laws, |a| a.k.eta),
+                gather_gains(laws, |a| a.k.gamma),
+                gather_gains(laws, |a| a.k.kappa),
+                gather_gains(laws, |a| a.k.margin),
+                gather_gains(laws, |a| a.k.lambda),
+                gather_gains(laws, |a| a.k.w_max),
+                gather_gains(laws, |a| a.k.mu_max),
+                gather_gains(laws, |a| a.k.tau_s),
+                gather_gains(laws, |a| a.k.rho),
+            ],
+            model: ModelLanes::gather(|l| laws[l].model),
+            centers: core::array::from_fn(|k| {
+                core::array::from_fn(|j| core::array::from_fn(|i| Lanes::gather(|l| laws[l].nets[k].centers[j][i])))
+            }),
+            widths: core::array::from_fn(|k| net(k, &|n, j| n.widths[j])),
+            weights: core::array::from_fn(|k| net(k, &|n, j| n.weights[j])),
+            memory: [
+                memory(&|m| m.s_prev),
+                memory(&|m| m.switching_prev),
+                memory(&|m| m.s_dot),
+                memory(&|m| m.residual),
+            ],
+            out: OutputLanes::default(),
+        }
+    }
+
+    /// [`Annsmc::update`]'s operations in its order, its branches as
+    /// per-lane selects.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // channel and unit index several arrays
+    fn update(&mut self, y: &S6<L>, r: &RefLanes<L>, h: f64) -> V3<L> {
+        let [c, eta, gamma, kappa, margin, lambda, w_max, mu_max, tau_s, rho] = self.k;
+        let [s_prev, switching_prev, s_dot, residual] = self.memory;
+        let (zero, one, hl) = (Lanes::splat(0.0), Lanes::splat(1.0), Lanes::splat(h));
+        let sf = SurfaceLanes::new(&self.model, &c, y, r);
+        let (mut next_s_dot, mut next_residual) = (s_dot, residual);
+        let mut weights = self.weights;
+        let mut switching = [zero; 3];
+        let mut finite = LaneBits::splat(!0);
+        let fresh = self.out.fresh();
+        for k in 0..3 {
+            let s = sf.s[k];
+            let filter = fresh & s_prev[k].finite();
+            let alpha = hl / (tau_s[k] + hl);
+            let ds = (s - s_prev[k]) / hl;
+            next_s_dot[k] = filter.select(s_dot[k] + alpha * (ds - s_dot[k]), s_dot[k]);
+            next_residual[k] =
+                filter.select(residual[k] + alpha * (ds + switching_prev[k] - residual[k]), residual[k]);
+            // The Gaussian units of eq (27) (rbf::gaussian) and Wᵀh, summed
+            // from −0 as `Sum` does.
+            let x = [s, next_s_dot[k]];
+            let mut hid = [zero; H];
+            let mut raw = Lanes::splat(-0.0);
+            for j in 0..H {
+                let b = self.widths[k][j];
+                let z0 = (x[0] - self.centers[k][j][0]) / b;
+                let z1 = (x[1] - self.centers[k][j][1]) / b;
+                hid[j] = lanes::exp(Lanes::splat(-0.5) * (z0 * z0 + z1 * z1));
+                raw = raw + self.weights[k][j] * hid[j];
+            }
+            let mu = raw.clamp(zero, mu_max[k]);
+            let feed = rho[k] * next_residual[k];
+            switching[k] = feed + mu * eta[k] * lanes::sgn(s);
+            let left = (one - rho[k]) * next_residual[k].abs();
+            let ideal = ((left + lambda[k] * s.abs()) / eta[k] + margin[k]).zip(mu_max[k], f64::min);
+            let err = ideal - mu;
+            let leak = kappa[k] * err.abs();
+            for j in 0..H {
+                let w = self.weights[k][j];
+                weights[k][j] = (w + hl * gamma[k] * (err * hid[j] - leak * w)).clamp(zero, w_max[k]);
+                finite = finite & weights[k][j].finite();
+            }
+            finite = finite & next_s_dot[k].finite() & next_residual[k].finite() & switching[k].finite();
+        }
+        let u = self.model.inertia_times(&lanes::sub3(&sf.v_eq, &switching));
+        let (u, committed) = self.out.commit(lanes::inputs_ok(y, r, h) & finite, u);
+        let keep = |new: &V3<L>, old: &V3<L>| -> V3<L> { core::array::from_fn(|k| committed.select(new[k], old[k])) };
+        self.memory = [keep(&sf.s, &s_prev), keep(&switching, &switching_prev), keep(&next_s_dot, &s_dot), keep(&next_residual, &residual)];
+        for k in 0..3 {
+            for j in 0..H {
+                self.weights[k][j] = committed.select(weights[k][j], self.weights[k][j]);
+            }
+        }
+        u
     }
 }
 

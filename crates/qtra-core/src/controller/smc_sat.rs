@@ -9,6 +9,7 @@
 
 use super::{inputs_ok, Assumptions, Condition, Controller, Law, Output, ParamSet, SmcGains, Status, Surface};
 use crate::error::Error;
+use crate::lanes::{gather_gains, inputs_ok as lanes_ok, mul3, sub3, LaneLaw, Lanes, ModelLanes, OutputLanes, RefLanes, SurfaceLanes, S6, V3};
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::scenario::RefSample;
@@ -93,5 +94,38 @@ impl<T: Real> Controller<T> for SmcSat<T> {
     }
     fn name(&self) -> &'static str {
         <SmcSat as Law>::NAME
+    }
+}
+
+/// [`SmcSat`] on `L` lanes (the batch engine's), each lane its own gains and
+/// model.
+#[derive(Debug, Clone)]
+pub struct SmcSatLanes<const L: usize> {
+    c: V3<L>,
+    eta: V3<L>,
+    phi: V3<L>,
+    model: ModelLanes<L>,
+    out: OutputLanes<L>,
+}
+
+impl<const L: usize> LaneLaw<L> for SmcSatLanes<L> {
+    type Scalar = SmcSat;
+    fn gather(laws: &[&SmcSat; L]) -> Self {
+        SmcSatLanes {
+            c: gather_gains(laws, |s| s.c),
+            eta: gather_gains(laws, |s| s.eta),
+            phi: gather_gains(laws, |s| s.phi),
+            model: ModelLanes::gather(|l| laws[l].model),
+            out: OutputLanes::default(),
+        }
+    }
+
+    #[inline(always)]
+    fn update(&mut self, y: &S6<L>, r: &RefLanes<L>, h: f64) -> V3<L> {
+        let sf = SurfaceLanes::new(&self.model, &self.c, y, r);
+        let one = Lanes::splat(1.0);
+        let sat: V3<L> = core::array::from_fn(|i| (sf.s[i] / self.phi[i]).clamp(-one, one));
+        let u = self.model.inertia_times(&sub3(&sf.v_eq, &mul3(&self.eta, &sat)));
+        self.out.commit(lanes_ok(y, r, h), u).0
     }
 }

@@ -1,0 +1,515 @@
+//! The batch engine on lanes: Monte-Carlo runs on the nominal plant stepped
+//! [`WIDTH`] at a time as structure-of-arrays lanes ([`qtra_core::lanes`]),
+//! one run per lane, each keeping its own seed, noise stream, inertia
+//! scale, initial state, gains and controller state; rayon splits the lane
+//! groups across cores.
+//!
+//! Every run's result is the same bits as [`run_one`] of it alone: each lane
+//! does the scalar loop's IEEE operations in the scalar loop's order (the
+//! law's half is checked step for step in its file, the whole run here and
+//! in `tests/lanes.rs`). What differs between runs of one scenario family
+//! (the sensor noise draws, faults, references or disturbances that are not
+//! the same in every lane) is computed per lane by the scalar code itself;
+//! what is the same in every lane (the reference and ℜ of a fixed case) is
+//! computed once per group.
+//!
+//! The law, the plant and the clamp are the vector part. The group loop is
+//! compiled twice — for baseline x86-64 (SSE2: two lanes an instruction)
+//! and with AVX2 + FMA (four) — and [`Isa::detect`] picks once, at run time,
+//! so the wheel still runs on any x86-64. The two give the same bits: no
+//! operation changes (Rust never contracts a multiply and an add into an
+//! FMA), only the width.
+//!
+//! A law without a lane kernel ([`lane_kernel`]) and a group whose runs
+//! differ in step or duration run through the scalar [`run_one`].
+
+// Lane loops index several arrays at once; an index reads clearest.
+#![allow(clippy::needless_range_loop)]
+use qtra_core::closed_loop::{SimConfig, Simulation, StageCarry};
+use qtra_core::controller::{AnnsmcLanes, AnyController, AnyGains, ControllerKind, SmcSatLanes, H};
+use qtra_core::lanes::{
+    angles, gather3, lane3, splat3, LaneBits, LaneLaw, Lanes, ModelLanes, NominalLanes, RefLanes, V3,
+};
+use qtra_core::metrics::{MetricsAccumulator, MetricsLanes};
+use qtra_core::params::{Inertia, Params};
+use qtra_core::plant::{AnyPlant, NominalPlant, Plant, PlantKind};
+use qtra_core::rng::{box_muller, unit, xoshiro256pp, Rng};
+use qtra_core::scenario::{RefSample, SensorNoise};
+use qtra_core::{State, Vec3};
+use rayon::prelude::*;
+
+use crate::{pool_size, run_batch, run_one, BatchError, MaxErrorLanes, RunSpec, RunSummary};
+
+/// Runs per lane group: one AVX2 register of `f64`.
+pub const WIDTH: usize = 4;
+
+/// The instruction set a lane group is compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    /// Baseline x86-64 (SSE2), or whatever the target has elsewhere.
+    Baseline,
+    /// x86-64 with AVX2 and FMA.
+    Avx2,
+}
+
+impl Isa {
+    /// The widest this CPU runs (checked once per call, a few ns).
+    pub fn detect() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            return Isa::Avx2;
+        }
+        Isa::Baseline
+    }
+}
+
+/// How [`run_nominal_batch_with`] steps the runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Engine {
+    /// One [`Simulation`] per run ([`run_batch`]).
+    Scalar,
+    /// [`WIDTH`] runs per lane group, compiled for `Isa`.
+    Lanes(Isa),
+}
+
+impl Engine {
+    /// Lanes on the widest instruction set this CPU has.
+    pub fn best() -> Engine {
+        Engine::Lanes(Isa::detect())
+    }
+}
+
+/// Whether `kind` has a lane kernel (others run through the scalar loop).
+pub fn lane_kernel(kind: ControllerKind) -> bool {
+    matches!(kind, ControllerKind::SmcSat | ControllerKind::Annsmc)
+}
+
+/// [`run_batch`] on the nominal plant for the law `gains` built on the
+/// controller model `model`, on the best [`Engine`]: the same results, bit
+/// for bit, as the scalar loop.
+pub fn run_nominal_batch<'a, S>(
+    gains: &AnyGains,
+    model: &Inertia,
+    params: &Params,
+    runs: usize,
+    spec: S,
+    after: f64,
+    threads: Option<usize>,
+) -> Result<Vec<RunSummary>, BatchError>
+where
+    S: Fn(usize) -> RunSpec<'a> + Sync,
+{
+    run_nominal_batch_with(Engine::best(), gains, model, params, runs, spec, after, threads)
+}
+
+/// [`run_nominal_batch`] on a chosen engine (the benches and the tests
+/// compare them).
+#[allow(clippy::too_many_arguments)]
+pub fn run_nominal_batch_with<'a, S>(
+    engine: Engine,
+    gains: &AnyGains,
+    model: &Inertia,
+    params: &Params,
+    runs: usize,
+    spec: S,
+    after: f64,
+    threads: Option<usize>,
+) -> Result<Vec<RunSummary>, BatchError>
+where
+    S: Fn(usize) -> RunSpec<'a> + Sync,
+{
+    let nominal = |p: &Params, s: &qtra_core::scenario::Scenario<'a>| AnyPlant::new(PlantKind::Nominal, p, s);
+    let isa = match engine {
+        Engine::Lanes(isa) if lane_kernel(gains.kind()) => isa,
+        _ => return run_batch(|| gains.build(model), params, runs, spec, nominal, after, threads),
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(pool_size(threads))
+        .build()
+        .map_err(|e| BatchError::ThreadPool(e.to_string()))?;
+    let groups = runs.div_ceil(WIDTH);
+    let group = |g: usize| -> Result<Vec<RunSummary>, qtra_core::Error> {
+        let first = g * WIDTH;
+        let count = WIDTH.min(runs - first);
+        // A short last group is padded with copies of its last run.
+        let specs: [RunSpec<'a>; WIDTH] = core::array::from_fn(|j| spec(first + j.min(count - 1)));
+        let mut out = match gains.kind() {
+            ControllerKind::SmcSat => fly::<SmcSatLanes<WIDTH>>(isa, gains, model, params, &specs, after)?,
+            ControllerKind::Annsmc => fly::<AnnsmcLanes<WIDTH, H>>(isa, gains, model, params, &specs, after)?,
+            _ => unreachable!("lane_kernel lists the laws flown here"),
+        };
+        out.truncate(count);
+        Ok(out)
+    };
+    let out = pool.install(|| (0..groups).into_par_iter().map(group).collect::<Result<Vec<_>, _>>())?;
+    Ok(out.into_iter().flatten().collect())
+}
+
+/// The scalar law of a lane kernel, out of the registry's enum.
+trait FromAny: Sized {
+    fn from_any(c: AnyController) -> Option<Self>;
+}
+
+macro_rules! from_any {
+    ($($variant:ident($law:ty)),*) => {$(
+        impl FromAny for $law {
+            fn from_any(c: AnyController) -> Option<Self> {
+                match c {
+                    AnyController::$variant(c) => Some(c),
+                    _ => None,
+                }
+            }
+        }
+    )*};
+}
+from_any!(SmcSat(qtra_core::controller::SmcSat), Annsmc(qtra_core::controller::Annsmc<H>));
+
+/// One lane group: validated run by run exactly as [`run_one`] validates
+/// (a [`Simulation`] is built for each, and read from), then flown on
+/// lanes, or alone when the runs' grids differ.
+fn fly<'a, K>(
+    isa: Isa,
+    gains: &AnyGains,
+    model: &Inertia,
+    params: &Params,
+    specs: &[RunSpec<'a>; WIDTH],
+    after: f64,
+) -> Result<Vec<RunSummary>, qtra_core::Error>
+where
+    K: LaneLaw<WIDTH>,
+    K::Scalar: FromAny,
+{
+    let mut sims = Vec::with_capacity(WIDTH);
+    for s in specs {
+        if !(after >= 0.0 && after < s.config.duration) {
+            return Err(qtra_core::Error::invalid("after", "in [0, duration)", after));
+        }
+        let law = K::Scalar::from_any(gains.build(model)?).expect("the kind was matched");
+        let plant = NominalPlant::new(params, &s.scenario)?;
+        sims.push(Simulation::new(law, plant, s.scenario, params, s.config)?);
+    }
+    let same_grid =
+        specs.iter().all(|s| s.config.dt == specs[0].config.dt && s.config.steps() == specs[0].config.steps());
+    if !same_grid {
+        return specs
+            .iter()
+            .map(|s| {
+                let law = gains.build(model)?;
+                run_one(law, AnyPlant::new(PlantKind::Nominal, params, &s.scenario)?, params, s, after)
+            })
+            .collect();
+    }
+    let sims: [Simulation<'a, K::Scalar, NominalPlant>; WIDTH] = match sims.try_into() {
+        Ok(s) => s,
+        Err(_) => unreachable!("one simulation per lane"),
+    };
+    let group = Group::<K>::new(&sims, params, after);
+    Ok(match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Isa::Avx2` is only ever detected on a CPU with AVX2 and FMA.
+        Isa::Avx2 => unsafe { group.run_avx2(&sims) },
+        _ => group.run(&sims),
+    }
+    .to_vec())
+}
+
+/// The state of one lane group: the vector part (law, plant) and each
+/// lane's scalar part (noise stream, ℜ carry, metrics).
+struct Group<K: LaneLaw<WIDTH>> {
+    law: K,
+    plant: NominalLanes<WIDTH>,
+    u_max: V3<WIDTH>,
+    noise: NoiseLanes,
+    stages: [StageCarry; WIDTH],
+    metrics: MetricsLanes<WIDTH>,
+    max_error: MaxErrorLanes<WIDTH>,
+    config: SimConfig,
+}
+
+impl<K: LaneLaw<WIDTH>> Group<K> {
+    fn new(sims: &[Simulation<'_, K::Scalar, NominalPlant>; WIDTH], params: &Params, after: f64) -> Self {
+        let laws: [&K::Scalar; WIDTH] = core::array::from_fn(|l| sims[l].controller());
+        let x0: [State; WIDTH] = core::array::from_fn(|l| sims[l].plant().attitude());
+        let config = *sims[0].config();
+        Group {
+            law: K::gather(&laws),
+            plant: NominalLanes {
+                model: ModelLanes::gather(|l| *sims[l].plant().model()),
+                x: core::array::from_fn(|i| Lanes::gather(|l| x0[l][i])),
+            },
+            u_max: gather3(|_| params.u_max.into()),
+            noise: NoiseLanes::new(sims),
+            stages: core::array::from_fn(|l| StageCarry::new(&sims[l].scenario().disturbance)),
+            metrics: MetricsLanes::gather(&core::array::from_fn(|l| {
+                MetricsAccumulator::new(sims[l].scenario(), config.dt, sims[l].steps())
+            })),
+            max_error: MaxErrorLanes::new(after, config.dt),
+            config,
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn run_avx2(self, sims: &[Simulation<'_, K::Scalar, NominalPlant>; WIDTH]) -> [RunSummary; WIDTH] {
+        self.run(sims)
+    }
+
+    /// Every step of the runs, `docs/MODEL.md` §4 in each lane.
+    #[inline(always)]
+    fn run(mut self, sims: &[Simulation<'_, K::Scalar, NominalPlant>; WIDTH]) -> [RunSummary; WIDTH] {
+        let scenarios: [&qtra_core::scenario::Scenario; WIDTH] = core::array::from_fn(|l| sims[l].scenario());
+        let shared_reference = scenarios.iter().all(|s| s.reference == scenarios[0].reference);
+        let shared_disturbance = scenarios.iter().all(|s| s.disturbance == scenarios[0].disturbance);
+        let noisy = scenarios.map(|s| s.noise.is_some());
+        let faults = scenarios.map(|s| s.sensor_fault);
+        let h = self.config.dt;
+        for k in 0..sims[0].steps() {
+            let t = k as f64 * h;
+            // 1. measurement
+            let x = self.plant.x;
+            let mut y = x;
+            if noisy == [true; WIDTH] {
+                let n = self.noise.draw();
+                for i in 0..6 {
+                    y[i] = x[i] + n[i];
+                }
+            } else if noisy != [false; WIDTH] {
+                let n = self.noise.draw();
+                for (l, _) in noisy.iter().enumerate().filter(|(_, n)| **n) {
+                    for i in 0..6 {
+                        y[i].0[l] = x[i].0[l] + n[i].0[l];
+                    }
+                }
+            }
+            for (l, f) in faults.iter().enumerate() {
+                if let Some(f) = f {
+                    let mut yl = State::from_fn(|i, _| y[i].0[l]);
+                    f.apply(t, &mut yl);
+                    for i in 0..6 {
+                        y[i].0[l] = yl[i];
+                    }
+                }
+            }
+            // 2. reference
+            let r = if shared_reference {
+                splat_ref(&scenarios[0].reference.sample_at(k, t))
+            } else {
+                let rs: [RefSample; WIDTH] = core::array::from_fn(|l| scenarios[l].reference.sample_at(k, t));
+                RefLanes {
+                    r: gather3(|l| rs[l].r.into()),
+                    rd: gather3(|l| rs[l].rd.into()),
+                    rdd: gather3(|l| rs[l].rdd.into()),
+                }
+            };
+            // 3. control, the clamp to ±u_max (a non-finite command is zero)
+            let mut raw = self.law.update(&y, &r, h);
+            if !qtra_core::lanes::all_finite(&raw) {
+                for l in 0..WIDTH {
+                    if !lane3(&raw, l).iter().all(|v| v.is_finite()) {
+                        raw.iter_mut().for_each(|c| c.0[l] = 0.0);
+                    }
+                }
+            }
+            let mut u = raw;
+            for c in 0..3 {
+                u[c] = raw[c].clamp(-self.u_max[c], self.u_max[c]);
+            }
+            // 5. integrate
+            let stages: [V3<WIDTH>; 3] = if shared_disturbance {
+                // The same ℜ in every lane: lane 0's carry serves all.
+                let st = self.stages[0].next(&scenarios[0].disturbance, k, t, h);
+                [splat3(st[0].into()), splat3(st[1].into()), splat3(st[2].into())]
+            } else {
+                let st: [[Vec3; 3]; WIDTH] =
+                    core::array::from_fn(|l| self.stages[l].next(&scenarios[l].disturbance, k, t, h));
+                [gather3(|l| st[l][0].into()), gather3(|l| st[l][1].into()), gather3(|l| st[l][2].into())]
+            };
+            self.plant.step(&u, h, &stages);
+            // 4. record
+            let saturated = [raw[0].ne(u[0]), raw[1].ne(u[1]), raw[2].ne(u[2])];
+            self.metrics.push(k, t, &angles(&x), &r.r, &u, &saturated);
+            self.max_error.push(t, &angles(&x), &r.r);
+        }
+        let (metrics, max_error) = (self.metrics.finish(), self.max_error.max());
+        core::array::from_fn(|l| RunSummary { metrics: metrics[l], max_error_after: max_error[l] })
+    }
+}
+
+/// The sensor noise of every lane ([`SensorNoise::draw`]): one xoshiro256++
+/// per lane, seeded as the scalar loop seeds it, stepped side by side.
+struct NoiseLanes {
+    s: [LaneBits<WIDTH>; 4],
+    sigma: Lanes<WIDTH>,
+    clip: Lanes<WIDTH>,
+}
+
+impl NoiseLanes {
+    fn new<C: qtra_core::controller::Controller>(sims: &[Simulation<'_, C, NominalPlant>; WIDTH]) -> Self {
+        let states = sims.each_ref().map(|s| Rng::new(s.config().seed).state());
+        // A lane without noise draws too (its values are not used).
+        let noise = sims.each_ref().map(|s| s.scenario().noise.unwrap_or(SensorNoise { sigma: 0.0, clip: 0.0 }));
+        NoiseLanes {
+            s: core::array::from_fn(|j| LaneBits(states.map(|s| s[j]))),
+            sigma: Lanes::gather(|l| noise[l].sigma),
+            clip: Lanes::gather(|l| noise[l].clip),
+        }
+    }
+
+    /// Uniform in [0, 1) per lane ([`Rng::uniform`]).
+    #[inline(always)]
+    fn uniform(&mut self) -> Lanes<WIDTH> {
+        unit(xoshiro256pp(&mut self.s))
+    }
+
+    /// n_k per lane, drawn in component order as [`SensorNoise::draw`].
+    #[inline(always)]
+    fn draw(&mut self) -> [Lanes<WIDTH>; 6] {
+        let mut n = [Lanes::splat(0.0); 6];
+        for k in 0..3 {
+            let u1 = Lanes::splat(1.0) - self.uniform();
+            let u2 = self.uniform();
+            (n[2 * k], n[2 * k + 1]) = box_muller(u1, u2, |x: Lanes<WIDTH>| x.map(f64::sqrt));
+        }
+        for z in n.iter_mut() {
+            *z = (self.sigma * *z).clamp(-self.clip, self.clip);
+        }
+        n
+    }
+}
+
+/// A reference sample in every lane.
+#[inline(always)]
+fn splat_ref(r: &RefSample) -> RefLanes<WIDTH> {
+    RefLanes { r: splat3(r.r.into()), rd: splat3(r.rd.into()), rdd: splat3(r.rdd.into()) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use qtra_testkit::{allocations_in, CountingAllocator};
+
+    #[global_allocator]
+    static GLOBAL: CountingAllocator = CountingAllocator;
+    use qtra_core::scenario::{Scenario, ScenarioKind, SensorFault, SensorFaultKind};
+
+    fn bits(r: &RunSummary) -> Vec<u64> {
+        r.metrics.values.as_flattened().iter().chain(&r.max_error_after).map(|v| v.to_bits()).collect()
+    }
+
+    /// Every engine, the same bits as the scalar loop, run for run.
+    fn agree<'a>(kind: ControllerKind, runs: usize, spec: impl Fn(usize) -> RunSpec<'a> + Sync) {
+        let params = Params::default();
+        let gains = AnyGains::default_for(kind);
+        let scalar =
+            run_nominal_batch_with(Engine::Scalar, &gains, &params.inertia, &params, runs, &spec, 0.5, Some(1));
+        let scalar = scalar.unwrap();
+        let mut engines = vec![Engine::Lanes(Isa::Baseline)];
+        if Isa::detect() == Isa::Avx2 {
+            engines.push(Engine::Lanes(Isa::Avx2));
+        }
+        for engine in engines {
+            for threads in [1, 2] {
+                let lanes =
+                    run_nominal_batch_with(engine, &gains, &params.inertia, &params, runs, &spec, 0.5, Some(threads));
+                for (i, (a, b)) in scalar.iter().zip(&lanes.unwrap()).enumerate() {
+                    assert_eq!(bits(a), bits(b), "{kind:?} run {i} on {engine:?}, {threads} threads");
+                }
+            }
+        }
+    }
+
+    fn case(kind: ScenarioKind, i: usize) -> RunSpec<'static> {
+        RunSpec {
+            scenario: Scenario { plant_inertia_scale: 0.8 + 0.07 * i as f64, ..Scenario::new(kind) },
+            config: SimConfig { duration: 1.5, seed: 11 + i as u64, ..SimConfig::default() },
+        }
+    }
+
+    #[test]
+    fn lanes_give_the_scalar_loops_bits_in_every_paper_case() {
+        for kind in ControllerKind::ALL.into_iter().filter(|k| lane_kernel(*k)) {
+            for sk in ScenarioKind::ALL {
+                // 7 runs: a full group and a padded one.
+                agree(kind, 7, |i| case(sk, i));
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_that_differ_in_reference_disturbance_and_faults_still_agree() {
+        let fault = SensorFault { kind: SensorFaultKind::Nan { component: 3 }, start: 0.3, end: 0.4 };
+        let dropout = SensorFault { kind: SensorFaultKind::Dropout, start: 0.2, end: 0.26 };
+        for kind in ControllerKind::ALL.into_iter().filter(|k| lane_kernel(*k)) {
+            agree(kind, 9, |i| {
+                let mut s = case(ScenarioKind::ALL[i % 4], i);
+                s.scenario.sensor_fault = [None, Some(fault), Some(dropout)][i % 3];
+                s.scenario.x0[2 * (i % 3)] = 0.01 * i as f64;
+                s
+            });
+        }
+    }
+
+    #[test]
+    fn a_group_whose_runs_differ_in_duration_runs_alone_and_agrees() {
+        agree(ControllerKind::SmcSat, 5, |i| {
+            let mut s = case(ScenarioKind::Noise, i);
+            s.config.duration = 1.0 + 0.25 * i as f64;
+            s
+        });
+    }
+
+    #[test]
+    fn a_lane_group_allocates_at_start_up_only() {
+        // Twice the steps, the same allocations: none in the step loop.
+        let params = Params::default();
+        for kind in ControllerKind::ALL.into_iter().filter(|k| lane_kernel(*k)) {
+            let gains = AnyGains::default_for(kind);
+            let count = |duration: f64| {
+                let specs = core::array::from_fn(|i| {
+                    let mut s = case(ScenarioKind::ALL[i % 4], i);
+                    s.config.duration = duration;
+                    s
+                });
+                let fly = |isa| match kind {
+                    ControllerKind::SmcSat => {
+                        fly::<SmcSatLanes<WIDTH>>(isa, &gains, &params.inertia, &params, &specs, 0.5)
+                    }
+                    _ => fly::<AnnsmcLanes<WIDTH, H>>(isa, &gains, &params.inertia, &params, &specs, 0.5),
+                };
+                let (r, n) = allocations_in(|| fly(Isa::detect()));
+                assert!(r.is_ok());
+                n
+            };
+            qtra_testkit::assert_counting();
+            assert_eq!(count(1.0), count(2.0), "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn a_refused_run_fails_the_batch_with_the_scalar_error() {
+        let params = Params::default();
+        let gains = AnyGains::default_for(ControllerKind::SmcSat);
+        let spec = |i: usize| {
+            let mut s = case(ScenarioKind::Step, i);
+            if i == 5 {
+                s.scenario.plant_inertia_scale = -1.0;
+            }
+            s
+        };
+        for engine in [Engine::Scalar, Engine::best()] {
+            let e = run_nominal_batch_with(engine, &gains, &params.inertia, &params, 6, spec, 0.5, Some(2));
+            assert_eq!(e.unwrap_err().to_string(), "plant_inertia_scale must be finite and > 0, got -1", "{engine:?}");
+            let e = run_nominal_batch_with(
+                engine,
+                &gains,
+                &params.inertia,
+                &params,
+                6,
+                |i| case(ScenarioKind::Step, i),
+                1.5,
+                Some(2),
+            );
+            assert_eq!(e.unwrap_err().to_string(), "after must be in [0, duration), got 1.5", "{engine:?}");
+        }
+    }
+}

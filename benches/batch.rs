@@ -5,15 +5,23 @@
 //! `qtra_sim::lanes` (the scalar loop, lanes on baseline x86-64, lanes on
 //! AVX2 where the CPU has it), with each one's ratio to the scalar loop of
 //! the same run; the rigid body runs the scalar loop (`run_batch`).
-//! `cargo bench --bench batch [-- LAW… PLANT… ENGINE…]`; results in `BENCHMARKS.md`.
+//! Then the scaling sweep (unless filtered): smc_sat and annsmc, 4 … 1024
+//! runs × 2 s, 1 and 2 threads, the scalar loop against the best lane
+//! engine, written to `target/qtra-bench/batch.json` (plotted by
+//! `scripts/bench_plot.py`).
+//! `cargo bench --bench batch [-- LAW… PLANT… ENGINE…] [--quick]`; results in `BENCHMARKS.md`.
 
 use std::time::Instant;
+
+use serde_json::json;
 
 use qtra::core::controller::ControllerKind;
 use qtra::core::plant::{AnyPlant, PlantKind};
 use qtra::core::prelude::*;
 use qtra::sim::lanes::{lane_kernel, run_nominal_batch_with, Engine, Isa};
 use qtra::sim::{run_batch, RunSpec};
+
+mod common;
 
 const RUNS: usize = 256;
 
@@ -92,4 +100,51 @@ fn main() {
             }
         }
     }
+    if !args.is_empty() {
+        return;
+    }
+    // How the throughput grows with runs and threads.
+    let mut sweep = Vec::new();
+    let runs: &[usize] = if common::quick() { &[4, 64] } else { &[4, 16, 64, 256, 1024] };
+    for kind in [ControllerKind::SmcSat, ControllerKind::Annsmc] {
+        let gains = qtra::shipped::shipped_gains(kind);
+        for &n in runs {
+            let config = SimConfig { duration: 2.0, ..config };
+            let spec = |i: usize| RunSpec {
+                scenario: Scenario { plant_inertia_scale: 0.8 + 0.4 * (i as f64 / n as f64), ..base },
+                config: SimConfig { seed: i as u64, ..config },
+            };
+            for (name, engine) in [("scalar", Engine::Scalar), ("lanes", Engine::best())] {
+                for threads in [1, 2] {
+                    let run = || {
+                        let r = run_nominal_batch_with(
+                            engine,
+                            &gains,
+                            &params.inertia,
+                            &params,
+                            n,
+                            spec,
+                            1.0,
+                            Some(threads),
+                        );
+                        std::hint::black_box(r.expect("batch runs"));
+                    };
+                    let rate = (n * config.steps()) as f64 / best_of_3(&run);
+                    println!(
+                        "sweep {:>8} {n:>5} runs {name:>7} {threads} thread(s): {:6.2} M steps/s",
+                        kind.name(),
+                        rate / 1e6
+                    );
+                    sweep.push(
+                        json!({ "controller": kind.name(), "runs": n, "engine": name, "isa": format!("{engine:?}"),
+                        "threads": threads, "steps_per_s": rate }),
+                    );
+                }
+            }
+        }
+    }
+    common::write_json(
+        "batch.json",
+        &json!({ "bench": "batch", "machine": common::machine(), "duration_s": 2.0, "sweep": sweep }),
+    );
 }

@@ -2,7 +2,7 @@
 """Plots of the bench results (PNG, small) for BENCHMARKS.md.
 
 Reads the JSON the harness-less benches write (latency_*.json, scaling.json,
-tune_scaling.json, python_compare.json, floor.json) from the input directory
+tune_scaling.json, python_compare.json, floor.json, batch.json) from the input directory
 and writes docs/bench/*.png. Missing inputs are skipped.
 
     python3 scripts/bench_plot.py [--in target/qtra-bench] [--out docs/bench]
@@ -144,6 +144,29 @@ def python_compare(d, out):
     save(fig, out, "python_compare.png")
 
 
+def batch(d, out):
+    data = load(d, "batch.json")
+    if not data:
+        return
+    fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.6), dpi=110, sharey=True)
+    for ax, law in zip(axes, ["smc_sat", "annsmc"]):
+        rows = [r for r in data["sweep"] if r["controller"] == law]
+        for (engine, threads), style in zip(
+            [("lanes", 2), ("lanes", 1), ("scalar", 2), ("scalar", 1)], ["o-", "o--", "s-", "s--"]
+        ):
+            pts = sorted((r["runs"], r["steps_per_s"]) for r in rows if r["engine"] == engine and r["threads"] == threads)
+            if pts:
+                ax.plot([p[0] for p in pts], [p[1] / 1e6 for p in pts], style, label=f"{engine}, {threads} thread(s)")
+        ax.set_xscale("log", base=2)
+        ax.set_title(f"{law}, nominal plant, noise case, {data['duration_s']:g} s runs", fontsize=8)
+        ax.set_xlabel("runs in the batch")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("closed-loop steps per second, millions")
+    axes[0].set_ylim(bottom=0)
+    axes[1].legend(fontsize=7)
+    save(fig, out, "batch_scaling.png")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--in", dest="inp", default=os.environ.get("QTRA_BENCH_OUT", os.path.join(ROOT, "target", "qtra-bench")))
@@ -154,6 +177,7 @@ def main():
     scaling(a.inp, a.out)
     tune(a.inp, a.out)
     python_compare(a.inp, a.out)
+    batch(a.inp, a.out)
 
 
 if __name__ == "__main__":

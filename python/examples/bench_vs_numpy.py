@@ -12,10 +12,15 @@ RK4 with the command held, h = 1 ms, 10 s — run three ways:
 3. a straightforward numpy loop of the same equations (numpy 3-vectors and
    3×3 matrices per step), checked against qtra's trajectory.
 
+With ``--many``, also ``qtra.simulate_many`` (256 seeded runs of the same
+case, every core) for smc_sat and annsmc: its wall time per closed-loop step
+against the numpy loop's per step (issue 15's bar: ≥ 5000× for smc_sat,
+≥ 3000× for annsmc, both against this smc_sat numpy loop).
+
 Best-of-R wall times (the minimum is the least noisy estimate on a shared
 machine).
 
-    python python/examples/bench_vs_numpy.py [--reps 20] [--rust] [--quick]
+    python python/examples/bench_vs_numpy.py [--reps 20] [--rust] [--many] [--quick]
 """
 
 import argparse
@@ -89,7 +94,8 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=20)
     ap.add_argument("--numpy-reps", type=int, default=2)
     ap.add_argument("--rust", action="store_true", help="also time runner::run inside Rust (needs cargo)")
-    ap.add_argument("--quick", action="store_true", help="1 s runs, few repetitions (a smoke test)")
+    ap.add_argument("--many", action="store_true", help="also simulate_many's per-step time (256 runs)")
+    ap.add_argument("--quick", action="store_true", help="1 s runs, few repetitions, every part (a smoke test)")
     args = ap.parse_args()
     duration = 1.0 if args.quick else 10.0
     reps, nreps = (3, 1) if args.quick else (args.reps, args.numpy_reps)
@@ -104,6 +110,18 @@ def main() -> None:
     print(f"  qtra.simulate : best {q_best * 1e3:8.3f} ms  median {q_med * 1e3:8.3f} ms  ({reps} reps)")
     print(f"  numpy loop    : best {n_best * 1e3:8.1f} ms  median {n_med * 1e3:8.1f} ms  ({nreps} reps)")
     print(f"  speed-up      : {n_best / q_best:8.0f}x   (same trajectory: max |Δx| = {err:.2e})")
+    if args.many or args.quick:
+        per_numpy = n_best / len(res)
+        runs = 16 if args.quick else 256
+        for law in ("smc_sat", "annsmc"):
+            def many(law=law):
+                return qtra.simulate_many(law, "step", duration=duration, seeds=range(runs), after=0.0)
+
+            many()
+            m_best, m_med, _ = best_of(many, 3 if args.quick else 5)
+            per = m_best / (runs * len(res))
+            print(f"  simulate_many : {law:8s} {runs} runs, best {per * 1e9:6.1f} ns/step  median "
+                  f"{m_med / (runs * len(res)) * 1e9:6.1f} ns/step: {per_numpy / per:8.0f}x the numpy loop per step")
     if args.rust:
         r = rust_time(max(reps, 20))
         if r is not None and not args.quick:

@@ -27,7 +27,7 @@ use qtra_core::params::Params;
 use qtra_core::plant::{AnyPlant, PlantKind};
 use qtra_core::scenario::{Psi, Scenario, ScenarioKind, SensorNoise};
 use qtra_sim::sampler::{Dist, Draw, ScenarioSampler, Target};
-use qtra_sim::{run_batch, BatchError, RunSpec};
+use qtra_sim::{run_batch, run_nominal_batch, BatchError, RunSpec};
 
 /// Start of the success window, s.
 pub const AFTER: f64 = 3.0;
@@ -144,15 +144,19 @@ pub fn runs_of(
     let sampler = sampler();
     let spec = |i: usize| spec(&sampler, i as u64);
     let gains = gains.of(controller);
-    let summaries = run_batch(
-        || gains.build(&params.inertia),
-        &params,
-        runs as usize,
-        spec,
-        |p, s| AnyPlant::new(plant, p, s),
-        AFTER,
-        threads,
-    )?;
+    let summaries = match plant {
+        // The batch engine's lanes (the scalar loop's bits, run for run).
+        PlantKind::Nominal => run_nominal_batch(&gains, &params.inertia, &params, runs as usize, spec, AFTER, threads)?,
+        PlantKind::RigidBody => run_batch(
+            || gains.build(&params.inertia),
+            &params,
+            runs as usize,
+            spec,
+            |p, s| AnyPlant::new(plant, p, s),
+            AFTER,
+            threads,
+        )?,
+    };
     Ok(summaries
         .into_iter()
         .enumerate()

@@ -23,6 +23,7 @@
 //! activations in [0, 1].
 
 use crate::error::{finite_all, positive_all, Error};
+use crate::lanes::{self, Lanes};
 use crate::real::{exp, Real};
 
 /// Input dimension of the network (X = [s, ṡ]).
@@ -142,6 +143,52 @@ impl<const H: usize, T: Real> Rbf<H, T> {
             g.widths[j] = wh * (z[0] * z[0] + z[1] * z[1]) / b;
         }
         (y, g)
+    }
+}
+
+/// `L` networks side by side (the batch engine's lanes), lane `l` the
+/// network of run `l`: [`Rbf::hidden`] and [`Rbf::output_of`] with the same
+/// operations in the same order.
+#[derive(Debug, Clone, Copy)]
+pub struct RbfLanes<const L: usize, const H: usize> {
+    centers: [[Lanes<L>; INPUTS]; H],
+    widths: [Lanes<L>; H],
+    /// The weights W, per unit.
+    pub weights: [Lanes<L>; H],
+}
+
+impl<const L: usize, const H: usize> RbfLanes<L, H> {
+    /// Lane `l` is `net(l)`.
+    pub fn gather(net: impl Fn(usize) -> Rbf<H>) -> Self {
+        let nets: [Rbf<H>; L] = core::array::from_fn(net);
+        RbfLanes {
+            centers: core::array::from_fn(|j| core::array::from_fn(|i| Lanes::gather(|l| nets[l].centers[j][i]))),
+            widths: core::array::from_fn(|j| Lanes::gather(|l| nets[l].widths[j])),
+            weights: core::array::from_fn(|j| Lanes::gather(|l| nets[l].weights[j])),
+        }
+    }
+
+    /// The hidden layer h(X) per lane ([`gaussian`], its exp on lanes).
+    #[inline(always)]
+    pub fn hidden(&self, x: &[Lanes<L>; INPUTS]) -> [Lanes<L>; H] {
+        let mut h = [Lanes::splat(0.0); H];
+        for (j, hj) in h.iter_mut().enumerate() {
+            let b = self.widths[j];
+            let z0 = (x[0] - self.centers[j][0]) / b;
+            let z1 = (x[1] - self.centers[j][1]) / b;
+            *hj = lanes::exp(Lanes::splat(-0.5) * (z0 * z0 + z1 * z1));
+        }
+        h
+    }
+
+    /// Wᵀh per lane, summed from −0 as `Sum` does.
+    #[inline(always)]
+    pub fn output_of(&self, h: &[Lanes<L>; H]) -> Lanes<L> {
+        let mut y = Lanes::splat(-0.0);
+        for (w, h) in self.weights.iter().zip(h) {
+            y = y + *w * *h;
+        }
+        y
     }
 }
 

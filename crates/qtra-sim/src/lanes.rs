@@ -26,11 +26,13 @@
 // Lane loops index several arrays at once; an index reads clearest.
 #![allow(clippy::needless_range_loop)]
 use qtra_core::closed_loop::{SimConfig, Simulation, StageCarry};
-use qtra_core::controller::{AnnsmcLanes, AnyController, AnyGains, ControllerKind, SmcSatLanes, H};
+use qtra_core::controller::{
+    AnnsmcLanes, AnyController, AnyGains, CnnsmcLanes, ControllerKind, DipidLanes, SmcLanes, SmcSatLanes, StsmcLanes, H,
+};
 use qtra_core::lanes::{
     angles, gather3, lane3, splat3, LaneBits, LaneLaw, Lanes, ModelLanes, NominalLanes, RefLanes, V3,
 };
-use qtra_core::metrics::{MetricsAccumulator, MetricsLanes};
+use qtra_core::metrics::{Metrics, MetricsAccumulator, MetricsLanes};
 use qtra_core::params::{Inertia, Params};
 use qtra_core::plant::{AnyPlant, NominalPlant, Plant, PlantKind};
 use qtra_core::rng::{box_muller, unit, xoshiro256pp, Rng};
@@ -81,7 +83,14 @@ impl Engine {
 
 /// Whether `kind` has a lane kernel (others run through the scalar loop).
 pub fn lane_kernel(kind: ControllerKind) -> bool {
-    matches!(kind, ControllerKind::SmcSat | ControllerKind::Annsmc)
+    matches!(
+        kind,
+        ControllerKind::SmcSat
+            | ControllerKind::Annsmc
+            | ControllerKind::Smc
+            | ControllerKind::Dipid
+            | ControllerKind::Stsmc
+    )
 }
 
 /// [`run_batch`] on the nominal plant for the law `gains` built on the
@@ -133,16 +142,79 @@ where
         let count = WIDTH.min(runs - first);
         // A short last group is padded with copies of its last run.
         let specs: [RunSpec<'a>; WIDTH] = core::array::from_fn(|j| spec(first + j.min(count - 1)));
-        let mut out = match gains.kind() {
-            ControllerKind::SmcSat => fly::<SmcSatLanes<WIDTH>>(isa, gains, model, params, &specs, after)?,
-            ControllerKind::Annsmc => fly::<AnnsmcLanes<WIDTH, H>>(isa, gains, model, params, &specs, after)?,
-            _ => unreachable!("lane_kernel lists the laws flown here"),
+        let mut out = match fly_group(isa, gains, model, params, &specs, after) {
+            Some(r) => r?,
+            None => scalar_runs(gains, model, params, &specs, after)?,
         };
         out.truncate(count);
         Ok(out)
     };
     let out = pool.install(|| (0..groups).into_par_iter().map(group).collect::<Result<Vec<_>, _>>())?;
     Ok(out.into_iter().flatten().collect())
+}
+
+/// The metrics of `specs`, flown on this thread by the law `gains` (built on
+/// `model`) on the nominal plant in lane groups — the tuner's closed-loop
+/// cost, one candidate's scenarios side by side —, the scalar loop's bits;
+/// `None` for a law without a lane kernel.
+pub fn nominal_metrics(
+    gains: &AnyGains,
+    model: &Inertia,
+    params: &Params,
+    specs: &[RunSpec<'_>],
+) -> Option<Result<Vec<Metrics>, qtra_core::Error>> {
+    if !lane_kernel(gains.kind()) {
+        return None;
+    }
+    let isa = Isa::detect();
+    let mut out = Vec::with_capacity(specs.len());
+    for chunk in specs.chunks(WIDTH) {
+        let group: [RunSpec<'_>; WIDTH] = core::array::from_fn(|j| chunk[j.min(chunk.len() - 1)]);
+        match fly_group(isa, gains, model, params, &group, 0.0)? {
+            Ok(r) => out.extend(r.into_iter().take(chunk.len()).map(|r| r.metrics)),
+            Err(e) => return Some(Err(e)),
+        }
+    }
+    Some(Ok(out))
+}
+
+/// One lane group of the law `gains`; `None` for a law without a lane
+/// kernel ([`lane_kernel`] lists the ones here).
+fn fly_group(
+    isa: Isa,
+    gains: &AnyGains,
+    model: &Inertia,
+    params: &Params,
+    specs: &[RunSpec<'_>; WIDTH],
+    after: f64,
+) -> Option<Result<Vec<RunSummary>, qtra_core::Error>> {
+    Some(match gains.kind() {
+        ControllerKind::SmcSat => fly::<SmcSatLanes<WIDTH>>(isa, gains, model, params, specs, after),
+        ControllerKind::Annsmc => fly::<AnnsmcLanes<WIDTH, H>>(isa, gains, model, params, specs, after),
+        ControllerKind::Cnnsmc => fly::<CnnsmcLanes<WIDTH, H>>(isa, gains, model, params, specs, after),
+        ControllerKind::Smc => fly::<SmcLanes<WIDTH>>(isa, gains, model, params, specs, after),
+        ControllerKind::Dipid => fly::<DipidLanes<WIDTH>>(isa, gains, model, params, specs, after),
+        ControllerKind::Stsmc => fly::<StsmcLanes<WIDTH>>(isa, gains, model, params, specs, after),
+        // A law registered without a lane kernel runs the scalar loop.
+        #[allow(unreachable_patterns)]
+        _ => return None,
+    })
+}
+
+/// The runs of `specs` one by one through the scalar loop ([`run_one`]).
+fn scalar_runs(
+    gains: &AnyGains,
+    model: &Inertia,
+    params: &Params,
+    specs: &[RunSpec<'_>],
+    after: f64,
+) -> Result<Vec<RunSummary>, qtra_core::Error> {
+    specs
+        .iter()
+        .map(|s| {
+            run_one(gains.build(model)?, AnyPlant::new(PlantKind::Nominal, params, &s.scenario)?, params, s, after)
+        })
+        .collect()
 }
 
 /// The scalar law of a lane kernel, out of the registry's enum.
@@ -162,7 +234,14 @@ macro_rules! from_any {
         }
     )*};
 }
-from_any!(SmcSat(qtra_core::controller::SmcSat), Annsmc(qtra_core::controller::Annsmc<H>));
+from_any!(
+    SmcSat(qtra_core::controller::SmcSat),
+    Annsmc(qtra_core::controller::Annsmc<H>),
+    Cnnsmc(qtra_core::controller::Cnnsmc<H>),
+    Smc(qtra_core::controller::Smc),
+    Dipid(qtra_core::controller::Dipid),
+    Stsmc(qtra_core::controller::Stsmc)
+);
 
 /// One lane group: validated run by run exactly as [`run_one`] validates
 /// (a [`Simulation`] is built for each, and read from), then flown on
@@ -191,13 +270,7 @@ where
     let same_grid =
         specs.iter().all(|s| s.config.dt == specs[0].config.dt && s.config.steps() == specs[0].config.steps());
     if !same_grid {
-        return specs
-            .iter()
-            .map(|s| {
-                let law = gains.build(model)?;
-                run_one(law, AnyPlant::new(PlantKind::Nominal, params, &s.scenario)?, params, s, after)
-            })
-            .collect();
+        return scalar_runs(gains, model, params, specs, after);
     }
     let sims: [Simulation<'a, K::Scalar, NominalPlant>; WIDTH] = match sims.try_into() {
         Ok(s) => s,
@@ -459,6 +532,25 @@ mod tests {
     }
 
     #[test]
+    fn nominal_metrics_are_the_scalar_runs_metrics() {
+        let params = Params::default();
+        for kind in ControllerKind::ALL {
+            let gains = AnyGains::default_for(kind);
+            // Five scenarios: a full group and a padded one.
+            let specs: Vec<RunSpec> = (0..5).map(|i| case(ScenarioKind::ALL[i % 4], i)).collect();
+            let Some(lanes) = nominal_metrics(&gains, &params.inertia, &params, &specs) else {
+                assert!(!lane_kernel(kind), "{kind:?}");
+                continue;
+            };
+            let scalar = scalar_runs(&gains, &params.inertia, &params, &specs, 0.0).unwrap();
+            for (a, b) in lanes.unwrap().iter().zip(&scalar) {
+                let bits = |m: &Metrics| m.values.as_flattened().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(a), bits(&b.metrics), "{kind:?}");
+            }
+        }
+    }
+
+    #[test]
     fn a_lane_group_allocates_at_start_up_only() {
         // Twice the steps, the same allocations: none in the step loop.
         let params = Params::default();
@@ -470,14 +562,8 @@ mod tests {
                     s.config.duration = duration;
                     s
                 });
-                let fly = |isa| match kind {
-                    ControllerKind::SmcSat => {
-                        fly::<SmcSatLanes<WIDTH>>(isa, &gains, &params.inertia, &params, &specs, 0.5)
-                    }
-                    _ => fly::<AnnsmcLanes<WIDTH, H>>(isa, &gains, &params.inertia, &params, &specs, 0.5),
-                };
-                let (r, n) = allocations_in(|| fly(Isa::detect()));
-                assert!(r.is_ok());
+                let (r, n) = allocations_in(|| fly_group(Isa::detect(), &gains, &params.inertia, &params, &specs, 0.5));
+                assert!(matches!(r, Some(Ok(_))));
                 n
             };
             qtra_testkit::assert_counting();

@@ -56,6 +56,7 @@ use qtra_core::params::Params;
 use qtra_core::plant::{NominalPlant, Plant, PlantKind, RigidBodyPlant};
 use qtra_core::scenario::{Scenario, ScenarioKind};
 use qtra_core::Error;
+use qtra_sim::RunSpec;
 
 use crate::problem::{Bounds, Problem};
 use crate::solver::{Budget, Observer, OptResult};
@@ -394,6 +395,17 @@ impl<G: GainSet> ClosedLoopCost<G> {
     pub fn metrics(&self, gains: &G) -> Result<Vec<Metrics>, Error> {
         let mut all = Vec::with_capacity(self.plants.len() * self.scenarios.len());
         for plant in &self.plants {
+            // A registered law with a lane kernel flies its nominal runs side
+            // by side in the batch engine's lanes (the same bits as one by one).
+            let any = (gains as &dyn core::any::Any).downcast_ref::<AnyGains>();
+            if let (PlantKind::Nominal, Some(any)) = (plant, any) {
+                let specs: Vec<RunSpec> =
+                    self.scenarios.iter().map(|s| RunSpec { scenario: *s, config: self.config }).collect();
+                if let Some(m) = qtra_sim::lanes::nominal_metrics(any, &self.params.inertia, &self.params, &specs) {
+                    all.extend(m?);
+                    continue;
+                }
+            }
             for sc in &self.scenarios {
                 all.push(match plant {
                     PlantKind::Nominal => self.run(gains, NominalPlant::new(&self.params, sc)?, sc)?,

@@ -84,7 +84,7 @@ use crate::error::Error;
 use crate::lanes::{self, gather_gains, Bits, LaneBits, LaneLaw, Lanes, ModelLanes, OutputLanes, RefLanes, SurfaceLanes, S6, V3};
 use crate::model::NominalModel;
 use crate::params::Inertia;
-use crate::rbf::{Rbf, INPUTS};
+use crate::rbf::{Rbf, RbfLanes, INPUTS};
 use crate::scenario::RefSample;
 use crate::{Real, StateOf, Vec3, Vec3Of};
 
@@ -408,10 +408,8 @@ impl<const H: usize, T: Real> Controller<T> for Annsmc<H, T> {
 pub struct AnnsmcLanes<const L: usize, const H: usize = 4> {
     k: [V3<L>; 10],
     model: ModelLanes<L>,
-    /// Per channel and unit: centre (s, ṡ), width and weight.
-    centers: [[[Lanes<L>; INPUTS]; H]; 3],
-    widths: [[Lanes<L>; H]; 3],
-    weights: [[Lanes<L>; H]; 3],
+    /// One network per channel; its weights are the adaptive state.
+    nets: [RbfLanes<L, H>; 3],
     /// s_{k−1}, the last correction, ṡ̂ and ℜ̃ (the scalar law's `Memory`).
     memory: [V3<L>; 4],
     out: OutputLanes<L>,
@@ -420,9 +418,6 @@ pub struct AnnsmcLanes<const L: usize, const H: usize = 4> {
 impl<const L: usize, const H: usize> LaneLaw<L> for AnnsmcLanes<L, H> {
     type Scalar = Annsmc<H>;
     fn gather(laws: &[&Annsmc<H>; L]) -> Self {
-        let net = |k: usize, f: &dyn Fn(&Rbf<H>, usize) -> f64| -> [Lanes<L>; H] {
-            core::array::from_fn(|j| Lanes::gather(|l| f(&laws[l].nets[k], j)))
-        };
         let memory = |f: &dyn Fn(&Memory<f64>) -> Vec3| gather_gains(laws, |a| f(&a.memory));
         AnnsmcLanes {
             k: [
@@ -438,11 +433,7 @@ impl<const L: usize, const H: usize> LaneLaw<L> for AnnsmcLanes<L, H> {
                 gather_gains(laws, |a| a.k.rho),
             ],
             model: ModelLanes::gather(|l| laws[l].model),
-            centers: core::array::from_fn(|k| {
-                core::array::from_fn(|j| core::array::from_fn(|i| Lanes::gather(|l| laws[l].nets[k].centers[j][i])))
-            }),
-            widths: core::array::from_fn(|k| net(k, &|n, j| n.widths[j])),
-            weights: core::array::from_fn(|k| net(k, &|n, j| n.weights[j])),
+            nets: core::array::from_fn(|k| RbfLanes::gather(|l| laws[l].nets[k])),
             memory: [
                 memory(&|m| m.s_prev),
                 memory(&|m| m.switching_prev),
@@ -463,7 +454,7 @@ impl<const L: usize, const H: usize> LaneLaw<L> for AnnsmcLanes<L, H> {
         let (zero, one, hl) = (Lanes::splat(0.0), Lanes::splat(1.0), Lanes::splat(h));
         let sf = SurfaceLanes::new(&self.model, &c, y, r);
         let (mut next_s_dot, mut next_residual) = (s_dot, residual);
-        let mut weights = self.weights;
+        let mut weights = self.nets.map(|n| n.weights);
         let mut switching = [zero; 3];
         let mut finite = LaneBits::splat(!0);
         let fresh = self.out.fresh();
@@ -475,18 +466,9 @@ impl<const L: usize, const H: usize> LaneLaw<L> for AnnsmcLanes<L, H> {
             next_s_dot[k] = filter.select(s_dot[k] + alpha * (ds - s_dot[k]), s_dot[k]);
             next_residual[k] =
                 filter.select(residual[k] + alpha * (ds + switching_prev[k] - residual[k]), residual[k]);
-            // The Gaussian units of eq (27) (rbf::gaussian) and Wᵀh, summed
-            // from −0 as `Sum` does.
-            let x = [s, next_s_dot[k]];
-            let mut hid = [zero; H];
-            let mut raw = Lanes::splat(-0.0);
-            for j in 0..H {
-                let b = self.widths[k][j];
-                let z0 = (x[0] - self.centers[k][j][0]) / b;
-                let z1 = (x[1] - self.centers[k][j][1]) / b;
-                hid[j] = lanes::exp(Lanes::splat(-0.5) * (z0 * z0 + z1 * z1));
-                raw = raw + self.weights[k][j] * hid[j];
-            }
+            let net = &self.nets[k];
+            let hid = net.hidden(&[s, next_s_dot[k]]);
+            let raw = net.output_of(&hid);
             let mu = raw.clamp(zero, mu_max[k]);
             let feed = rho[k] * next_residual[k];
             switching[k] = feed + mu * eta[k] * lanes::sgn(s);
@@ -495,7 +477,7 @@ impl<const L: usize, const H: usize> LaneLaw<L> for AnnsmcLanes<L, H> {
             let err = ideal - mu;
             let leak = kappa[k] * err.abs();
             for j in 0..H {
-                let w = self.weights[k][j];
+                let w = net.weights[j];
                 weights[k][j] = (w + hl * gamma[k] * (err * hid[j] - leak * w)).clamp(zero, w_max[k]);
                 finite = finite & weights[k][j].finite();
             }
@@ -505,9 +487,9 @@ impl<const L: usize, const H: usize> LaneLaw<L> for AnnsmcLanes<L, H> {
         let (u, committed) = self.out.commit(lanes::inputs_ok(y, r, h) & finite, u);
         let keep = |new: &V3<L>, old: &V3<L>| -> V3<L> { core::array::from_fn(|k| committed.select(new[k], old[k])) };
         self.memory = [keep(&sf.s, &s_prev), keep(&switching, &switching_prev), keep(&next_s_dot, &s_dot), keep(&next_residual, &residual)];
-        for k in 0..3 {
-            for j in 0..H {
-                self.weights[k][j] = committed.select(weights[k][j], self.weights[k][j]);
+        for (net, new) in self.nets.iter_mut().zip(&weights) {
+            for (w, n) in net.weights.iter_mut().zip(new) {
+                *w = committed.select(*n, *w);
             }
         }
         u

@@ -30,9 +30,10 @@
 
 use super::{finite3, inputs_ok, sgn, Assumptions, Condition, Controller, Law, Output, ParamSet, Status, Surface};
 use crate::error::Error;
+use crate::lanes::{self, gather_gains, Bits, LaneBits, LaneLaw, Lanes, ModelLanes, OutputLanes, RefLanes, SurfaceLanes, S6, V3};
 use crate::model::NominalModel;
 use crate::params::Inertia;
-use crate::rbf::{Rbf, INPUTS};
+use crate::rbf::{Rbf, RbfLanes, INPUTS};
 use crate::scenario::RefSample;
 use crate::{Real, StateOf, Vec3, Vec3Of};
 
@@ -235,6 +236,65 @@ impl<const H: usize, T: Real> Controller<T> for Cnnsmc<H, T> {
     }
     fn name(&self) -> &'static str {
         <Cnnsmc as Law>::NAME
+    }
+}
+
+/// [`Cnnsmc`] on `L` lanes (the batch engine's), each lane its own gains,
+/// model and networks. On the nominal plant no actuator saturation is fed
+/// back, so the weights' anti-windup hold never acts here.
+#[derive(Debug, Clone)]
+pub struct CnnsmcLanes<const L: usize, const H: usize = 4> {
+    c: V3<L>,
+    eta: V3<L>,
+    gamma: V3<L>,
+    w_max: V3<L>,
+    model: ModelLanes<L>,
+    nets: [RbfLanes<L, H>; 3],
+    out: OutputLanes<L>,
+}
+
+impl<const L: usize, const H: usize> LaneLaw<L> for CnnsmcLanes<L, H> {
+    type Scalar = Cnnsmc<H>;
+    fn gather(laws: &[&Cnnsmc<H>; L]) -> Self {
+        CnnsmcLanes {
+            c: gather_gains(laws, |n| n.k.c),
+            eta: gather_gains(laws, |n| n.k.eta),
+            gamma: gather_gains(laws, |n| n.k.gamma),
+            w_max: gather_gains(laws, |n| n.k.w_max),
+            model: ModelLanes::gather(|l| laws[l].model),
+            nets: core::array::from_fn(|k| RbfLanes::gather(|l| laws[l].nets[k])),
+            out: OutputLanes::default(),
+        }
+    }
+
+    /// [`Cnnsmc::update`]'s operations in its order.
+    #[inline(always)]
+    fn update(&mut self, y: &S6<L>, r: &RefLanes<L>, h: f64) -> V3<L> {
+        let sf = SurfaceLanes::new(&self.model, &self.c, y, r);
+        let mut estimate = [Lanes::splat(0.0); 3];
+        let mut switching = estimate;
+        let mut next = self.nets.map(|n| n.weights);
+        let mut finite = LaneBits::splat(!0);
+        for k in 0..3 {
+            let net = &self.nets[k];
+            let hid = net.hidden(&[sf.e[k], sf.e_dot[k]]);
+            estimate[k] = net.output_of(&hid);
+            let step = self.gamma[k] * sf.s[k] * Lanes::splat(h);
+            for (j, w) in next[k].iter_mut().enumerate() {
+                *w = (net.weights[j] + step * hid[j]).clamp(-self.w_max[k], self.w_max[k]);
+                finite = finite & w.finite();
+            }
+            switching[k] = self.eta[k] * lanes::sgn(sf.s[k]);
+            finite = finite & estimate[k].finite();
+        }
+        let u = self.model.inertia_times(&lanes::sub3(&lanes::sub3(&sf.v_eq, &estimate), &switching));
+        let (u, committed) = self.out.commit(lanes::inputs_ok(y, r, h) & finite, u);
+        for (net, new) in self.nets.iter_mut().zip(&next) {
+            for (w, n) in net.weights.iter_mut().zip(new) {
+                *w = committed.select(*n, *w);
+            }
+        }
+        u
     }
 }
 

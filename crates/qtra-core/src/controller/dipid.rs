@@ -17,6 +17,7 @@
 
 use super::{finite3, inputs_ok, Assumptions, Condition, Controller, Law, Output, ParamSet, Status};
 use crate::error::Error;
+use crate::lanes::{self, gather_gains, LaneLaw, Lanes, ModelLanes, OutputLanes, RefLanes, S6, V3};
 use crate::model::{angles, rates, NominalModel};
 use crate::params::Inertia;
 use crate::scenario::RefSample;
@@ -157,5 +158,55 @@ impl<T: Real> Controller<T> for Dipid<T> {
     }
     fn set_saturation(&mut self, upper: [bool; 3], lower: [bool; 3]) {
         self.saturation = (upper, lower);
+    }
+}
+/// [`Dipid`] on `L` lanes (the batch engine's), each lane its own gains,
+/// model and integrator. On the nominal plant no actuator saturation is fed
+/// back, so the integrator's anti-windup hold never acts here.
+#[derive(Debug, Clone)]
+pub struct DipidLanes<const L: usize> {
+    kp: V3<L>,
+    ki: V3<L>,
+    kd: V3<L>,
+    i_max: V3<L>,
+    model: ModelLanes<L>,
+    integral: V3<L>,
+    out: OutputLanes<L>,
+}
+
+impl<const L: usize> LaneLaw<L> for DipidLanes<L> {
+    type Scalar = Dipid;
+    fn gather(laws: &[&Dipid; L]) -> Self {
+        DipidLanes {
+            kp: gather_gains(laws, |d| d.k.kp),
+            ki: gather_gains(laws, |d| d.k.ki),
+            kd: gather_gains(laws, |d| d.k.kd),
+            i_max: gather_gains(laws, |d| d.k.i_max),
+            model: ModelLanes::gather(|l| laws[l].model),
+            integral: gather_gains(laws, |d| d.integral),
+            out: OutputLanes::default(),
+        }
+    }
+
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // a channel index into several arrays
+    fn update(&mut self, y: &S6<L>, r: &RefLanes<L>, h: f64) -> V3<L> {
+        let rate = lanes::rates(y);
+        let e = lanes::sub3(&lanes::angles(y), &r.r);
+        let e_dot = lanes::sub3(&rate, &r.rd);
+        let f = self.model.f(&rate);
+        let mut integral = self.integral;
+        let mut v = integral;
+        for k in 0..3 {
+            integral[k] = (self.integral[k] + e[k] * Lanes::splat(h)).clamp(-self.i_max[k], self.i_max[k]);
+            v[k] = r.rdd[k] - f[k] - self.kp[k] * e[k] - self.ki[k] * integral[k] - self.kd[k] * e_dot[k];
+        }
+        let u = self.model.inertia_times(&v);
+        let finite = integral[0].finite() & integral[1].finite() & integral[2].finite();
+        let (u, committed) = self.out.commit(lanes::inputs_ok(y, r, h) & finite, u);
+        for k in 0..3 {
+            self.integral[k] = committed.select(integral[k], self.integral[k]);
+        }
+        u
     }
 }

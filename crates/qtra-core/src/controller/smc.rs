@@ -9,6 +9,7 @@
 
 use super::{inputs_ok, sgn3, Assumptions, Condition, Controller, Law, Output, ParamSet, Status, Surface};
 use crate::error::Error;
+use crate::lanes::{self, gather_gains, LaneLaw, ModelLanes, OutputLanes, RefLanes, SurfaceLanes, S6, V3};
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::scenario::RefSample;
@@ -91,5 +92,33 @@ impl<T: Real> Controller<T> for Smc<T> {
     }
     fn name(&self) -> &'static str {
         <Smc as Law>::NAME
+    }
+}
+/// [`Smc`] on `L` lanes (the batch engine's), each lane its own gains and model.
+#[derive(Debug, Clone)]
+pub struct SmcLanes<const L: usize> {
+    c: V3<L>,
+    eta: V3<L>,
+    model: ModelLanes<L>,
+    out: OutputLanes<L>,
+}
+
+impl<const L: usize> LaneLaw<L> for SmcLanes<L> {
+    type Scalar = Smc;
+    fn gather(laws: &[&Smc; L]) -> Self {
+        SmcLanes {
+            c: gather_gains(laws, |s| s.c),
+            eta: gather_gains(laws, |s| s.eta),
+            model: ModelLanes::gather(|l| laws[l].model),
+            out: OutputLanes::default(),
+        }
+    }
+
+    #[inline(always)]
+    fn update(&mut self, y: &S6<L>, r: &RefLanes<L>, h: f64) -> V3<L> {
+        let sf = SurfaceLanes::new(&self.model, &self.c, y, r);
+        let sign = sf.s.map(lanes::sgn);
+        let u = self.model.inertia_times(&lanes::sub3(&sf.v_eq, &lanes::mul3(&self.eta, &sign)));
+        self.out.commit(lanes::inputs_ok(y, r, h), u).0
     }
 }

@@ -14,6 +14,7 @@
 
 use super::{finite3, inputs_ok, sgn3, Assumptions, Condition, Controller, Law, Output, ParamSet, Status, Surface};
 use crate::error::Error;
+use crate::lanes::{self, gather_gains, LaneLaw, Lanes, ModelLanes, OutputLanes, RefLanes, SurfaceLanes, S6, V3};
 use crate::model::NominalModel;
 use crate::params::Inertia;
 use crate::scenario::RefSample;
@@ -149,5 +150,53 @@ impl<T: Real> Controller<T> for Stsmc<T> {
     }
     fn name(&self) -> &'static str {
         <Stsmc as Law>::NAME
+    }
+}
+/// [`Stsmc`] on `L` lanes (the batch engine's), each lane its own gains,
+/// model and integral term. On the nominal plant no actuator saturation is
+/// fed back, so the anti-windup hold of v never acts here.
+#[derive(Debug, Clone)]
+pub struct StsmcLanes<const L: usize> {
+    c: V3<L>,
+    k1: V3<L>,
+    k2: V3<L>,
+    model: ModelLanes<L>,
+    v: V3<L>,
+    out: OutputLanes<L>,
+}
+
+impl<const L: usize> LaneLaw<L> for StsmcLanes<L> {
+    type Scalar = Stsmc;
+    fn gather(laws: &[&Stsmc; L]) -> Self {
+        StsmcLanes {
+            c: gather_gains(laws, |s| s.c),
+            k1: gather_gains(laws, |s| s.k1),
+            k2: gather_gains(laws, |s| s.k2),
+            model: ModelLanes::gather(|l| laws[l].model),
+            v: gather_gains(laws, |s| s.v),
+            out: OutputLanes::default(),
+        }
+    }
+
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // a channel index into several arrays
+    fn update(&mut self, y: &S6<L>, r: &RefLanes<L>, h: f64) -> V3<L> {
+        let sf = SurfaceLanes::new(&self.model, &self.c, y, r);
+        let mut w = self.v;
+        let mut v_next = self.v;
+        for k in 0..3 {
+            let sign = lanes::sgn(sf.s[k]);
+            // √|s| by libm, as the scalar law's (correctly rounded, lane by lane).
+            let root = sf.s[k].abs().map(libm::sqrt);
+            w[k] = sf.v_eq[k] - self.k1[k] * root * sign + self.v[k];
+            v_next[k] = self.v[k] + -self.k2[k] * sign * Lanes::splat(h);
+        }
+        let u = self.model.inertia_times(&w);
+        let finite = v_next[0].finite() & v_next[1].finite() & v_next[2].finite();
+        let (u, committed) = self.out.commit(lanes::inputs_ok(y, r, h) & finite, u);
+        for k in 0..3 {
+            self.v[k] = committed.select(v_next[k], self.v[k]);
+        }
+        u
     }
 }

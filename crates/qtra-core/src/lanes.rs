@@ -364,6 +364,34 @@ impl<const L: usize> Lanes<L> {
         self.map(f64::abs)
     }
 
+    /// √x per lane, correctly rounded (IEEE: `libm::sqrt`'s bits) by the
+    /// CPU's instruction, inlined: a call out to libm from the AVX2 group
+    /// loop spills every live register around it and ran 2.5× slower.
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        let mut out = self.0;
+        // Pairs by SSE2 on x86-64; the rest (all lanes elsewhere) by libm.
+        #[cfg(target_arch = "x86_64")]
+        let l = {
+            use core::arch::x86_64::{_mm_cvtsd_f64, _mm_set_pd, _mm_sqrt_pd, _mm_unpackhi_pd};
+            let mut l = 0;
+            while l + 1 < L {
+                // SAFETY: SSE2 is part of the x86-64 baseline: every CPU this
+                // code runs on has these instructions.
+                let r = unsafe { _mm_sqrt_pd(_mm_set_pd(out[l + 1], out[l])) };
+                (out[l], out[l + 1]) = unsafe { (_mm_cvtsd_f64(r), _mm_cvtsd_f64(_mm_unpackhi_pd(r, r))) };
+                l += 2;
+            }
+            l
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let l = 0;
+        for v in &mut out[l..] {
+            *v = libm::sqrt(*v);
+        }
+        Lanes(out)
+    }
+
     /// `f64::clamp` per lane (NaN stays NaN), bounds `lo ≤ hi` lane by lane.
     #[inline(always)]
     pub fn clamp(self, lo: Self, hi: Self) -> Self {
@@ -749,6 +777,12 @@ mod tests {
 
     const L: usize = 4;
 
+    fn each5(v: Lanes<5>, f: impl Fn(usize, f64)) {
+        for (l, x) in v.0.iter().enumerate() {
+            f(l, *x);
+        }
+    }
+
     fn each(v: Lanes<L>, f: impl Fn(usize, f64)) {
         for (l, x) in v.0.iter().enumerate() {
             f(l, *x);
@@ -808,5 +842,11 @@ mod tests {
             assert!(v.to_bits() == want.to_bits() || (v.is_nan() && want.is_nan()));
         });
         assert!(!all_finite(&[a]) && all_finite(&[b]));
+        let mut rng = Rng::new(22);
+        for _ in 0..10_000 {
+            let x = Lanes::<5>(core::array::from_fn(|_| rng.range(0.0, 1e3) * rng.uniform()));
+            each5(x.sqrt(), |l, v| assert_eq!(v.to_bits(), libm::sqrt(x.0[l]).to_bits()));
+        }
+        assert!(Lanes::<2>([-1.0, f64::NAN]).sqrt().0.iter().all(|v| v.is_nan()));
     }
 }

@@ -27,7 +27,8 @@
 #![allow(clippy::needless_range_loop)]
 use qtra_core::closed_loop::{SimConfig, Simulation, StageCarry};
 use qtra_core::controller::{
-    AnnsmcLanes, AnyController, AnyGains, CnnsmcLanes, ControllerKind, DipidLanes, SmcLanes, SmcSatLanes, StsmcLanes, H,
+    Annsmc, AnnsmcLanes, AnyController, AnyGains, Cnnsmc, CnnsmcLanes, ControllerKind, Dipid, DipidLanes, Smc,
+    SmcLanes, SmcSat, SmcSatLanes, Stsmc, StsmcLanes, H,
 };
 use qtra_core::lanes::{
     angles, gather3, lane3, splat3, LaneBits, LaneLaw, Lanes, ModelLanes, NominalLanes, RefLanes, V3,
@@ -79,18 +80,6 @@ impl Engine {
     pub fn best() -> Engine {
         Engine::Lanes(Isa::detect())
     }
-}
-
-/// Whether `kind` has a lane kernel (others run through the scalar loop).
-pub fn lane_kernel(kind: ControllerKind) -> bool {
-    matches!(
-        kind,
-        ControllerKind::SmcSat
-            | ControllerKind::Annsmc
-            | ControllerKind::Smc
-            | ControllerKind::Dipid
-            | ControllerKind::Stsmc
-    )
 }
 
 /// [`run_batch`] on the nominal plant for the law `gains` built on the
@@ -178,29 +167,6 @@ pub fn nominal_metrics(
     Some(Ok(out))
 }
 
-/// One lane group of the law `gains`; `None` for a law without a lane
-/// kernel ([`lane_kernel`] lists the ones here).
-fn fly_group(
-    isa: Isa,
-    gains: &AnyGains,
-    model: &Inertia,
-    params: &Params,
-    specs: &[RunSpec<'_>; WIDTH],
-    after: f64,
-) -> Option<Result<Vec<RunSummary>, qtra_core::Error>> {
-    Some(match gains.kind() {
-        ControllerKind::SmcSat => fly::<SmcSatLanes<WIDTH>>(isa, gains, model, params, specs, after),
-        ControllerKind::Annsmc => fly::<AnnsmcLanes<WIDTH, H>>(isa, gains, model, params, specs, after),
-        ControllerKind::Cnnsmc => fly::<CnnsmcLanes<WIDTH, H>>(isa, gains, model, params, specs, after),
-        ControllerKind::Smc => fly::<SmcLanes<WIDTH>>(isa, gains, model, params, specs, after),
-        ControllerKind::Dipid => fly::<DipidLanes<WIDTH>>(isa, gains, model, params, specs, after),
-        ControllerKind::Stsmc => fly::<StsmcLanes<WIDTH>>(isa, gains, model, params, specs, after),
-        // A law registered without a lane kernel runs the scalar loop.
-        #[allow(unreachable_patterns)]
-        _ => return None,
-    })
-}
-
 /// The runs of `specs` one by one through the scalar loop ([`run_one`]).
 fn scalar_runs(
     gains: &AnyGains,
@@ -222,25 +188,57 @@ trait FromAny: Sized {
     fn from_any(c: AnyController) -> Option<Self>;
 }
 
-macro_rules! from_any {
-    ($($variant:ident($law:ty)),*) => {$(
-        impl FromAny for $law {
+/// The lane kernels, one line each (`Variant(scalar law, its lanes)`):
+/// [`lane_kernel`], the engine's dispatch and the scalar law's extraction
+/// follow from this list.
+macro_rules! lane_kernels {
+    ($($variant:ident($law:ty, $lanes:ty)),* $(,)?) => {
+        /// Whether `kind` has a lane kernel (a law without one runs the
+        /// scalar loop).
+        pub fn lane_kernel(kind: ControllerKind) -> bool {
+            // A law registered without a lane kernel falls through.
+            #[allow(unreachable_patterns)]
+            match kind {
+                $(ControllerKind::$variant => true,)*
+                _ => false,
+            }
+        }
+
+        /// One lane group of the law `gains`; `None` for a law without a
+        /// lane kernel.
+        fn fly_group(
+            isa: Isa,
+            gains: &AnyGains,
+            model: &Inertia,
+            params: &Params,
+            specs: &[RunSpec<'_>; WIDTH],
+            after: f64,
+        ) -> Option<Result<Vec<RunSummary>, qtra_core::Error>> {
+            #[allow(unreachable_patterns)]
+            Some(match gains.kind() {
+                $(ControllerKind::$variant => fly::<$lanes>(isa, gains, model, params, specs, after),)*
+                _ => return None,
+            })
+        }
+
+        $(impl FromAny for $law {
             fn from_any(c: AnyController) -> Option<Self> {
                 match c {
                     AnyController::$variant(c) => Some(c),
                     _ => None,
                 }
             }
-        }
-    )*};
+        })*
+    };
 }
-from_any!(
-    SmcSat(qtra_core::controller::SmcSat),
-    Annsmc(qtra_core::controller::Annsmc<H>),
-    Cnnsmc(qtra_core::controller::Cnnsmc<H>),
-    Smc(qtra_core::controller::Smc),
-    Dipid(qtra_core::controller::Dipid),
-    Stsmc(qtra_core::controller::Stsmc)
+
+lane_kernels!(
+    Annsmc(Annsmc<H>, AnnsmcLanes<WIDTH, H>),
+    Cnnsmc(Cnnsmc<H>, CnnsmcLanes<WIDTH, H>),
+    Dipid(Dipid, DipidLanes<WIDTH>),
+    Smc(Smc, SmcLanes<WIDTH>),
+    SmcSat(SmcSat, SmcSatLanes<WIDTH>),
+    Stsmc(Stsmc, StsmcLanes<WIDTH>),
 );
 
 /// One lane group: validated run by run exactly as [`run_one`] validates
@@ -441,7 +439,7 @@ impl NoiseLanes {
         for k in 0..3 {
             let u1 = Lanes::splat(1.0) - self.uniform();
             let u2 = self.uniform();
-            (n[2 * k], n[2 * k + 1]) = box_muller(u1, u2, |x: Lanes<WIDTH>| x.map(f64::sqrt));
+            (n[2 * k], n[2 * k + 1]) = box_muller(u1, u2, Lanes::sqrt);
         }
         for z in n.iter_mut() {
             *z = (self.sigma * *z).clamp(-self.clip, self.clip);

@@ -186,8 +186,8 @@ impl<const L: usize> LaneLaw<L> for StsmcLanes<L> {
         let mut v_next = self.v;
         for k in 0..3 {
             let sign = lanes::sgn(sf.s[k]);
-            // √|s| by libm, as the scalar law's (correctly rounded, lane by lane).
-            let root = sf.s[k].abs().map(libm::sqrt);
+            // √|s|, correctly rounded as the scalar law's libm::sqrt.
+            let root = sf.s[k].abs().sqrt();
             w[k] = sf.v_eq[k] - self.k1[k] * root * sign + self.v[k];
             v_next[k] = self.v[k] + -self.k2[k] * sign * Lanes::splat(h);
         }

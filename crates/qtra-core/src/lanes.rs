@@ -9,7 +9,9 @@
 //! never fuses a multiply and an add, with FMA available or not) — so a
 //! run's result is the same bits in a lane as alone. A law that flies in
 //! lanes implements [`LaneLaw`] in its own file, beside its scalar
-//! [`Controller`] impl, and a test there checks the two step for step.
+//! [`Controller`] impl; the batch engine's tests (`qtra_sim::lanes`) check
+//! every run of every paper case against the scalar loop's, bit for bit, and
+//! the tests below the kernels of `math` and `rng` lane by lane.
 //!
 //! [`Simd`] and [`Bits`] are what the branch-free kernels of [`crate::math`]
 //! and [`crate::rng`] need of a number: `f64`/`u64` and [`Lanes`]/[`LaneBits`]
@@ -749,8 +751,8 @@ impl<const L: usize> SurfaceLanes<L> {
 }
 
 /// A control law flying `L` runs side by side, lane `l` computing exactly
-/// what its scalar law `Self::Scalar` computes for run `l` (a test in the
-/// law's file checks it step for step), on the nominal plant: no actuator
+/// what its scalar law `Self::Scalar` computes for run `l` (the batch
+/// engine's tests compare whole runs bit for bit), on the nominal plant: no actuator
 /// saturation is fed back ([`Controller::set_saturation`] is never called
 /// there).
 pub trait LaneLaw<const L: usize>: Sized {

@@ -6,8 +6,8 @@
 //!
 //! Every run's result is the same bits as [`run_one`] of it alone: each lane
 //! does the scalar loop's IEEE operations in the scalar loop's order (the
-//! law's half is checked step for step in its file, the whole run here and
-//! in `tests/lanes.rs`). What differs between runs of one scenario family
+//! tests below compare every run's metrics bit for bit; those of
+//! `qtra_core::lanes` the math and noise kernels lane by lane). What differs between runs of one scenario family
 //! (the sensor noise draws, faults, references or disturbances that are not
 //! the same in every lane) is computed per lane by the scalar code itself;
 //! what is the same in every lane (the reference and ℜ of a fixed case) is

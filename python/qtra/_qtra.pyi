@@ -166,6 +166,7 @@ class AttitudeBatch:
         threads: int | None = None,
         log_dir: str | os.PathLike[str] | None = None,
         action: str | None = None,
+        engine: str | None = None,
     ) -> AttitudeBatch: ...
     def reset(
         self, seeds: Sequence[int] | None = None, mask: Sequence[bool] | npt.NDArray[np.bool_] | None = None
@@ -193,6 +194,8 @@ class AttitudeBatch:
     def scenario(self) -> str: ...
     @property
     def plant(self) -> str: ...
+    @property
+    def engine(self) -> str: ...
 
 def simulate(
     controller: str | object,

@@ -9,10 +9,11 @@ not need it)::
 
 Both run on :class:`qtra._qtra.AttitudeBatch`, the closed loop of
 ``docs/MODEL.md`` §4 driven from outside (``Simulation::observe`` then
-``Simulation::act``): the single env is a batch of one, the vector env
-steps all N aircraft in one call into Rust (GIL released, rayon over the
-envs), so env i of a vector env seeded ``s`` is, bit for bit, the single env
-seeded ``s + i``.
+``Simulation::act``; on the nominal plant four envs to a SIMD lane group,
+the same bits): the single env is a batch of one, the vector env steps all
+N aircraft in one call into Rust (GIL released, from 256 envs on split
+between the calling thread and ``threads − 1`` others), so env i of a
+vector env seeded ``s`` is, bit for bit, the single env seeded ``s + i``.
 
 **Action** ``Box(-1, 1, (3,), float32)``: the torque command (roll, pitch,
 yaw) as a fraction of the aircraft's torque limits u_max, held for
@@ -64,7 +65,11 @@ reference drawn per episode), ``control_dt``, ``sim_substeps``,
 (an existing directory: every finished episode, terminated or truncated, is
 written there as ``env{i}_episode{n}.mcap`` with the topics of
 ``qtra.simulate(log=...)``, controller "python" as for a Python controller; ``qtra.read_log`` reads
-it). A bad option raises :class:`qtra.QtraError` naming it.
+it), ``engine`` (``"auto"``: the nominal plant's torque loops fly four
+to a SIMD lane group, everything else one closed loop per env; ``"lanes"``
+insists on the lane groups, ``"scalar"`` refuses them — the same bits
+either way, ``BENCHMARKS.md`` §12 has the speeds). A bad option raises
+:class:`qtra.QtraError` naming it.
 
 **Seeding**: ``reset(seed=s)`` seeds the env's generator; each episode then
 draws its own seed from it (the scenario draw and the sensor noise), so the
@@ -124,6 +129,7 @@ _DEFAULTS: dict[str, Any] = {
     "reward_weights": (1.0, 1e-3, 1e-3),
     "action": "torque",
     "log_dir": None,
+    "engine": "auto",
 }
 
 Obs = npt.NDArray[np.float32]

@@ -108,6 +108,34 @@ def test_the_vector_env_is_n_single_envs_bit_for_bit() -> None:
         assert np.array(single).tobytes() == vec_arr[:, i].tobytes(), f"env {i}"
 
 
+def test_the_lane_engine_is_the_scalar_loop_bit_for_bit() -> None:
+    # Seven envs (a padded lane group), envs that leave the envelope and
+    # restart while the others fly on, noise drawn through held substeps,
+    # sampled inertia, a disturbance and a tracking reference.
+    sampler = qtra.ScenarioSampler("noise", {"inertia_scale": qtra.draw.uniform(0.7, 1.3)})
+    n, steps = 7, 60
+    actions = np.random.default_rng(3).uniform(-1, 1, (steps, n, 3)).astype(np.float32)
+    actions[:, 2] *= 30.0  # clipped to ±1: full torque, env 2 leaves the envelope
+    for scenario in (sampler, "disturbance", "tracking"):
+        for substeps in (1, 3):
+            runs = {}
+            for engine, threads in (("scalar", 1), ("lanes", 1), ("lanes", 2)):
+                env = AttitudeVectorEnv(
+                    n, threads=threads, scenario=scenario, engine=engine, control_dt=0.01 * substeps,
+                    sim_substeps=substeps, duration=0.3 * substeps, max_angle=0.05, copy=True,
+                )
+                assert env.batch.engine == engine
+                out = [env.reset(seed=4)[0].tobytes()]
+                for a in actions:
+                    o, r, te, tr, info = env.step(a)
+                    out += [o.tobytes(), r.tobytes(), te.tobytes(), tr.tobytes(), info["t"].tobytes()]
+                runs[engine, threads] = out
+            assert runs["lanes", 1] == runs["scalar", 1], (scenario, substeps)
+            assert runs["lanes", 2] == runs["scalar", 1], (scenario, substeps)
+    assert AttitudeVectorEnv(3).batch.engine == "lanes"
+    assert AttitudeVectorEnv(3, plant="rigid_body").batch.engine == "scalar"
+
+
 def test_bad_options_raise_qtra_error_naming_them() -> None:
     cases = {
         "plant": {"plant": "rocket"},
@@ -121,6 +149,7 @@ def test_bad_options_raise_qtra_error_naming_them() -> None:
         "windy": {"windy": True},
         "allocator": {"allocator": "fast"},
         "render_mode": {"render_mode": "human"},
+        "engine": {"engine": "warp"},
     }
     for name, opts in cases.items():
         with pytest.raises(qtra.QtraError, match=name):
@@ -128,6 +157,8 @@ def test_bad_options_raise_qtra_error_naming_them() -> None:
     # h above the plant's RK4 limit, named by the core.
     with pytest.raises(qtra.QtraError, match="dt"):
         AttitudeEnv(control_dt=1.0, sim_substeps=1)
+    with pytest.raises(qtra.QtraError, match="engine 'lanes' needs the nominal plant"):
+        AttitudeEnv(plant="rigid_body", engine="lanes")
     env = AttitudeVectorEnv(3)
     with pytest.raises(qtra.QtraError, match="actions"):
         env.step(np.zeros((2, 3), np.float32))
@@ -147,15 +178,17 @@ def test_render_draws_an_rgb_array() -> None:
 
 def test_the_vector_env_is_the_same_for_any_thread_count_and_a_mask_resets_only_its_envs() -> None:
     sampler = qtra.ScenarioSampler("noise", {"inertia_scale": qtra.draw.uniform(0.7, 1.3)})
+    # 301 envs: stepped by more than the calling thread (from 256), in
+    # blocks of uneven size, the last lane group padded.
     runs = []
-    for threads in (1, 2):
-        env = AttitudeVectorEnv(64, threads=threads, scenario=sampler, duration=0.1)
+    for threads, engine in ((1, "lanes"), (2, "lanes"), (3, "lanes"), (2, "scalar")):
+        env = AttitudeVectorEnv(301, threads=threads, scenario=sampler, duration=0.1, engine=engine)
         obs = [env.reset(seed=5)[0]]
-        a = np.random.default_rng(2).uniform(-1, 1, (64, 3)).astype(np.float32)
+        a = np.random.default_rng(2).uniform(-1, 1, (301, 3)).astype(np.float32)
         for _ in range(15):
             obs.append(env.step(a)[0])
         runs.append(np.array(obs))
-    assert runs[0].tobytes() == runs[1].tobytes()
+    assert all(r.tobytes() == runs[0].tobytes() for r in runs[1:])
     env = AttitudeVectorEnv(4, scenario="noise")
     env.reset(seed=0)
     before = env.step(np.zeros((4, 3), np.float32))[0]

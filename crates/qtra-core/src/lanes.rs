@@ -559,6 +559,13 @@ impl<const L: usize> XzLanes<L> {
         XzLanes([at((0, 0)), at((0, 2)), at((1, 1)), at((2, 0)), at((2, 2))])
     }
 
+    /// Lane `l` becomes `m`.
+    fn set(&mut self, l: usize, m: &crate::Mat3) {
+        for (v, (i, j)) in self.0.iter_mut().zip([(0, 0), (0, 2), (1, 1), (2, 0), (2, 2)]) {
+            v.0[l] = m[(i, j)];
+        }
+    }
+
     /// m·v in `model::xz_times`'s order.
     #[inline(always)]
     fn times(&self, v: &V3<L>) -> V3<L> {
@@ -578,6 +585,12 @@ impl<const L: usize> ModelLanes<L> {
     /// Lane `l` is `model(l)`.
     pub fn gather(model: impl Fn(usize) -> NominalModel) -> Self {
         ModelLanes { tensor: XzLanes::gather(|l| *model(l).tensor()), gamma: XzLanes::gather(|l| *model(l).gamma()) }
+    }
+
+    /// Lane `l` becomes `model` (a lane's new episode).
+    pub fn set(&mut self, l: usize, model: &NominalModel) {
+        self.tensor.set(l, model.tensor());
+        self.gamma.set(l, model.gamma());
     }
 
     /// I·v ([`NominalModel::inertia_times`]).

@@ -5,7 +5,10 @@
 //! Each env is a [`Simulation`] whose controller is [`External`]: the
 //! action is the torque command, and the loop is [`Simulation::observe`]
 //! then [`Simulation::act`] (`docs/MODEL.md` §4 steps 1–2, then 3–5), the
-//! same loop `simulate` flies. One control step holds the action for
+//! same loop `simulate` flies. On the nominal plant (torque actions, no
+//! logs) the envs fly four to a lane group instead
+//! ([`qtra_sim::DrivenLanes`]: the same bits, env by env, at a fraction of
+//! the cost); `engine="scalar"` keeps one `Simulation` per env. One control step holds the action for
 //! `sim_substeps` steps of h = `control_dt / sim_substeps`. With
 //! `action="actuators"` (rigid body only) the action is instead the four
 //! rotor speeds and four tilts, flown through
@@ -30,20 +33,22 @@
 use numpy::ndarray::{Array1, Array2};
 use numpy::{PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
-use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use qtra_alloc::{AllocatorKind, AnyAllocator};
 use qtra_core::allocation::ROTORS;
-use qtra_core::closed_loop::{SimConfig, Simulation};
+use qtra_core::closed_loop::{Observation, SimConfig, Simulation};
 use qtra_core::controller::{Controller, Status};
-use qtra_core::model::angles;
+use qtra_core::lanes::{angles, rates, sub3, Bits, LaneBits, Lanes, RefLanes, S6};
 use qtra_core::params::Params;
-use qtra_core::plant::{Actuators, AnyPlant, Plant, PlantKind};
+use qtra_core::plant::{Actuators, AnyPlant, NominalPlant, Plant, PlantKind};
 use qtra_core::rng::Rng;
 use qtra_core::scenario::Stages;
 use qtra_core::scenario::{RefSample, Scenario};
 use qtra_core::{State, Vec3};
-use qtra_sim::ScenarioSampler;
+use qtra_sim::lanes::{Isa, WIDTH};
+use qtra_sim::{DrivenLanes, ScenarioSampler};
 
 use crate::args;
 use crate::error::{guard, Error};
@@ -143,11 +148,19 @@ struct Setup {
     log_dir: Option<std::path::PathBuf>,
     /// The scenario's name, for the logs.
     name: String,
+    /// The envs fly in lane groups ([`DrivenLanes`]), not one
+    /// [`Simulation`] each.
+    lanes: bool,
 }
 
 /// One env: its episode and its generator of episode seeds.
 struct Env {
-    sim: Option<Sim>,
+    /// The episode's loop (the scalar engine; with lanes, the env's lane
+    /// of its group holds it), boxed: it takes kilobytes, and the lane
+    /// engine's step reads the few words beside it.
+    sim: Option<Box<Sim>>,
+    /// An episode was started (the next step advances it unless `done`).
+    started: bool,
     rng: Rng,
     /// Previous action (the chattering term), zero at an episode's start.
     prev: [f64; ACTION_MAX],
@@ -158,26 +171,130 @@ struct Env {
     /// Episodes started.
     episode: u64,
     /// The episode's samples and metrics (`docs/MODEL.md` §7), when logging.
-    log: Option<(qtra_core::runner::Trajectory, qtra_core::metrics::MetricsAccumulator)>,
+    log: Option<Box<(qtra_core::runner::Trajectory, qtra_core::metrics::MetricsAccumulator)>>,
 }
 
-/// The observation of `o` into `out` (float32, [`OBS_DIM`] wide).
-fn write_obs(out: &mut [f32], y: &State, r: &RefSample) {
-    for (j, v) in y.iter().enumerate() {
-        out[j] = *v as f32;
+/// The output buffers of a chunk of envs (env j's rows at index j).
+struct Rows<'b> {
+    obs: &'b mut [f32],
+    reward: &'b mut [f32],
+    terminated: &'b mut [bool],
+    truncated: &'b mut [bool],
+    t: &'b mut [f64],
+}
+
+impl Rows<'_> {
+    /// The rows of the chunk's env `j` alone.
+    fn one(&mut self, j: usize) -> Rows<'_> {
+        Rows {
+            obs: &mut self.obs[OBS_DIM * j..OBS_DIM * (j + 1)],
+            reward: &mut self.reward[j..j + 1],
+            terminated: &mut self.terminated[j..j + 1],
+            truncated: &mut self.truncated[j..j + 1],
+            t: &mut self.t[j..j + 1],
+        }
     }
-    for c in 0..3 {
-        out[6 + c] = r.r[c] as f32;
-        out[9 + c] = r.rd[c] as f32;
-        out[12 + c] = r.rdd[c] as f32;
-        out[15 + c] = (y[2 * c] - r.r[c]) as f32;
-        out[18 + c] = (y[2 * c + 1] - r.rd[c]) as f32;
+}
+
+/// `L` envs' states side by side (one lane each; `L = 1` for the scalar
+/// engine): what a control step's observation, reward and flags come from.
+struct Outcome<'o, const L: usize> {
+    /// True states x_k.
+    x: &'o S6<L>,
+    /// Measurements y_k.
+    y: &'o S6<L>,
+    /// References at t_k.
+    r: &'o RefLanes<L>,
+    /// t_k, s.
+    t: [f64; L],
+}
+
+impl<const L: usize> Outcome<'_, L> {
+    /// The observation rows (float32, [`OBS_DIM`] wide) of the lanes in
+    /// `which` into `obs`, lane l's at row l.
+    #[inline(always)]
+    fn write_obs(&self, obs: &mut [f32], which: [bool; L]) {
+        let (y, r) = (self.y, self.r);
+        let e = sub3(&angles(y), &r.r);
+        let ed = sub3(&rates(y), &r.rd);
+        let fields = [
+            y[0], y[1], y[2], y[3], y[4], y[5], r.r[0], r.r[1], r.r[2], r.rd[0], r.rd[1], r.rd[2], r.rdd[0], r.rdd[1],
+            r.rdd[2], e[0], e[1], e[2], ed[0], ed[1], ed[2],
+        ];
+        // Each field's lanes to float32 at once, then into their rows (loops,
+        // not `map`: a call left out of line would run without AVX2).
+        let mut f32s = [[0.0f32; L]; OBS_DIM];
+        for (o, v) in f32s.iter_mut().zip(&fields) {
+            for (o, v) in o.iter_mut().zip(v.0) {
+                *o = v as f32;
+            }
+        }
+        let fields = f32s;
+        for (l, row) in obs.chunks_exact_mut(OBS_DIM).enumerate().take(L).filter(|(l, _)| which[*l]) {
+            for (o, v) in row.iter_mut().zip(&fields) {
+                *o = v[l];
+            }
+        }
+    }
+
+    /// The reward's cost (see `qtra.gym`) of the actions `a` (clipped to
+    /// [-1, 1]; a NaN component counts as 0) after the previous ones
+    /// `prev`, which become these.
+    #[inline(always)]
+    fn cost(&self, w: &Weights, a: &[Lanes<L>], prev: &mut [Lanes<L>]) -> Lanes<L> {
+        let e = sub3(&angles(self.x), &self.r.r);
+        let we = Lanes::splat(w.error);
+        let mut cost = we * e[0].abs() + we * e[1].abs() + we * e[2].abs();
+        let (wu, wc) = (Lanes::splat(w.effort), Lanes::splat(w.chattering));
+        for (a, p) in a.iter().zip(prev) {
+            let a = a.finite().select(*a, Lanes::splat(0.0));
+            cost = cost + (wu * a * a + wc * (a - *p).abs());
+            *p = a;
+        }
+        cost
+    }
+
+    /// Outside the envelope: a non-finite state, |angle| > `max_angle` or
+    /// |rate| > `max_rate`.
+    #[inline(always)]
+    fn outside(&self, max_angle: f64, max_rate: f64) -> LaneBits<L> {
+        let x = self.x;
+        let finite = x.iter().fold(LaneBits::splat(!0), |m, v| m & v.finite());
+        let (angle, rate) = (Lanes::splat(max_angle), Lanes::splat(max_rate));
+        let mut out = !finite;
+        for c in 0..3 {
+            out = out | x[2 * c].abs().gt(angle) | x[2 * c + 1].abs().gt(rate);
+        }
+        out
+    }
+}
+
+/// One env's observation as lanes of one.
+struct One {
+    x: S6<1>,
+    y: S6<1>,
+    r: RefLanes<1>,
+}
+
+impl One {
+    fn new(o: &Observation) -> One {
+        let v3 = |v: &Vec3| [0, 1, 2].map(|c| Lanes([v[c]]));
+        One {
+            x: core::array::from_fn(|i| Lanes([o.x[i]])),
+            y: core::array::from_fn(|i| Lanes([o.y[i]])),
+            r: RefLanes { r: v3(&o.reference.r), rd: v3(&o.reference.rd), rdd: v3(&o.reference.rdd) },
+        }
+    }
+
+    fn outcome(&self, t: f64) -> Outcome<'_, 1> {
+        Outcome { x: &self.x, y: &self.y, r: &self.r, t: [t] }
     }
 }
 
 impl Setup {
-    /// A new episode for `env` (its next seed), its first observation into `obs`.
-    fn start(&self, env: &mut Env, obs: &mut [f32], t: &mut f64) -> Result<(), String> {
+    /// The next episode of `env`: its scenario (a sampler's draw of the
+    /// episode's seed) and configuration.
+    fn episode(&self, env: &mut Env) -> Result<(Scenario<'static>, SimConfig), String> {
         let seed = env.rng.next_u64();
         let scenario = match &self.world {
             World::Fixed(s) => *s,
@@ -185,38 +302,68 @@ impl Setup {
                 sampler.sample(seed).map_err(|e| format!("scenario: the draw of episode seed {seed}: {e}"))?
             }
         };
-        let plant =
-            qtra_alloc::plant(self.plant, self.allocator, &self.params, &scenario).map_err(|e| e.to_string())?;
         // One sample more than the episode's control steps × substeps: the
         // observation after the last control step is that sample's.
         let samples = self.horizon * self.substeps + 1;
-        let config = SimConfig { dt: self.h, duration: samples as f64 * self.h, seed };
-        let plant = EnvPlant { plant, commands: None };
-        let mut sim = Simulation::new(External, plant, scenario, &self.params, config).map_err(|e| e.to_string())?;
-        let o = *sim.observe().ok_or("an empty episode")?;
-        write_obs(obs, &o.y, &o.reference);
-        *t = o.t;
-        env.sim = Some(sim);
+        Ok((scenario, SimConfig { dt: self.h, duration: samples as f64 * self.h, seed }))
+    }
+
+    /// A new episode for `env` flying in lane `lane` of `group` (the lane
+    /// engine) or in a `Simulation` of its own; its first observation into `row`.
+    fn start(
+        &self,
+        env: &mut Env,
+        group: Option<(&mut DrivenLanes<'static>, usize)>,
+        row: Rows<'_>,
+    ) -> Result<(), String> {
+        let (scenario, config) = self.episode(env)?;
+        let o = match group {
+            Some((group, lane)) => {
+                let plant = NominalPlant::new(&self.params, &scenario).map_err(|e| e.to_string())?;
+                let sim =
+                    Simulation::new(External, plant, scenario, &self.params, config).map_err(|e| e.to_string())?;
+                group.start(lane, &sim).map_err(|e| e.to_string())?;
+                group.observation(lane).ok_or("an empty episode")?
+            }
+            None => {
+                let plant = qtra_alloc::plant(self.plant, self.allocator, &self.params, &scenario)
+                    .map_err(|e| e.to_string())?;
+                let plant = EnvPlant { plant, commands: None };
+                let mut sim =
+                    Simulation::new(External, plant, scenario, &self.params, config).map_err(|e| e.to_string())?;
+                let o = *sim.observe().ok_or("an empty episode")?;
+                // The box of the env's first episode serves all the others.
+                match env.sim.as_mut() {
+                    Some(b) => **b = sim,
+                    None => env.sim = Some(Box::new(sim)),
+                }
+                o
+            }
+        };
+        One::new(&o).outcome(o.t).write_obs(row.obs, [true]);
+        (row.t[0], row.reward[0], row.terminated[0], row.truncated[0]) = (o.t, 0.0, false, false);
         env.prev = [0.0; ACTION_MAX];
         env.step = 0;
+        env.started = true;
         env.done = false;
         env.episode += 1;
         // Room for the whole episode now, so recording never grows.
+        let samples = self.horizon * self.substeps;
         env.log = self.log_dir.as_ref().map(|_| {
-            (
-                qtra_core::runner::Trajectory::with_capacity(samples - 1),
-                qtra_core::metrics::MetricsAccumulator::new(&scenario, self.h, samples - 1),
-            )
+            Box::new((
+                qtra_core::runner::Trajectory::with_capacity(samples),
+                qtra_core::metrics::MetricsAccumulator::new(&scenario, self.h, samples),
+            ))
         });
         Ok(())
     }
 
     /// Writes env `i`'s finished episode to `log_dir/env{i}_episode{n}.mcap`.
     fn write_log(&self, i: usize, env: &mut Env) -> Result<(), String> {
-        let (Some(dir), Some((mut traj, metrics)), Some(sim)) = (&self.log_dir, env.log.take(), env.sim.as_ref())
-        else {
+        let (Some(dir), Some(log), Some(sim)) = (&self.log_dir, env.log.take(), env.sim.as_ref()) else {
             return Ok(());
         };
+        let (mut traj, metrics) = *log;
         traj.metrics = Some(metrics.finish());
         let path = dir.join(format!("env{i}_episode{}.mcap", env.episode));
         let config = SimConfig { duration: traj.len() as f64 * self.h, ..*sim.config() };
@@ -238,73 +385,156 @@ impl Setup {
         }
     }
 
-    /// One control step of `env` with `action` in [-1, 1]: torques × u_max,
-    /// or (`actuators`) rotor speeds over [ω_min, ω_max] and tilts × γ_max.
-    #[allow(clippy::too_many_arguments)]
-    fn advance(
-        &self,
-        i: usize,
-        env: &mut Env,
-        action: &[f32],
-        obs: &mut [f32],
-        reward: &mut f32,
-        terminated: &mut bool,
-        truncated: &mut bool,
-        t: &mut f64,
-    ) -> Result<(), String> {
-        if env.done || env.sim.is_none() {
-            self.start(env, obs, t)?;
-            (*reward, *terminated, *truncated) = (0.0, false, false);
-            return Ok(());
-        }
-        let sim = env.sim.as_mut().ok_or("no episode")?;
-        // Box(-1, 1): a learner's out-of-range action is clipped here (the
-        // loop would clamp the torque anyway); a NaN torque becomes 0 in
-        // `act`, a NaN actuator command holds that actuator's last one.
-        let dim = self.action_dim();
+    /// `action` clipped to Box(-1, 1) (a learner's out-of-range action is
+    /// clipped here; the loop would clamp the torque anyway), and the torque
+    /// it commands, a × u_max (a NaN torque becomes 0 in the loop).
+    fn command(&self, action: &[f32]) -> ([f64; ACTION_MAX], Vec3) {
         let mut a = [0.0; ACTION_MAX];
-        for (a, v) in a.iter_mut().zip(&action[..dim]) {
+        for (a, v) in a.iter_mut().zip(&action[..self.action_dim()]) {
             *a = (*v as f64).clamp(-1.0, 1.0);
         }
+        let u = self.params.u_max;
+        (a, Vec3::new(a[0] * u[0], a[1] * u[1], a[2] * u[2]))
+    }
+
+    /// The end of a control step of the chunk's envs `first..` in
+    /// `active` (one per lane, `L` = 1 for the scalar engine), with actions
+    /// `a` (clipped, [`Setup::action_dim`] of them), at `outcome`: the
+    /// observations, rewards and flags into `rows`. A failure names the
+    /// lane whose episode log could not be written.
+    #[inline(always)]
+    fn finish<const L: usize>(
+        &self,
+        first: usize,
+        envs: &mut [Env],
+        active: [bool; L],
+        a: &[Lanes<L>; ACTION_MAX],
+        outcome: &Outcome<'_, L>,
+        rows: &mut Rows<'_>,
+    ) -> Result<(), (usize, String)> {
+        let dim = self.action_dim();
+        outcome.write_obs(rows.obs, active);
+        let mut prev = [Lanes::splat(0.0); ACTION_MAX];
+        for (c, p) in prev.iter_mut().enumerate().take(dim) {
+            *p = Lanes::gather(|l| envs.get(l).map_or(0.0, |e| e.prev[c]));
+        }
+        let cost = outcome.cost(&self.weights, &a[..dim], &mut prev[..dim]);
+        let outside = outcome.outside(self.max_angle, self.max_rate);
+        for (l, env) in envs.iter_mut().enumerate().take(L).filter(|(l, _)| active[*l]) {
+            env.step += 1;
+            for (p, v) in env.prev[..dim].iter_mut().zip(&prev) {
+                *p = v.0[l];
+            }
+            rows.t[l] = outcome.t[l];
+            rows.reward[l] = -cost.0[l] as f32;
+            rows.terminated[l] = outside.lane(l);
+            rows.truncated[l] = !outside.lane(l) && env.step >= self.horizon;
+            env.done = rows.terminated[l] || rows.truncated[l];
+            if env.done {
+                self.write_log(first + l, env).map_err(|e| (l, e))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// One control step of env `i` alone (the scalar engine) with `action`
+    /// in [-1, 1]: torques × u_max, or (`actuators`) rotor speeds over
+    /// [ω_min, ω_max] and tilts × γ_max; after an episode's end, its next
+    /// episode (NEXT_STEP).
+    fn advance(&self, i: usize, env: &mut Env, action: &[f32], mut row: Rows<'_>) -> Result<(), String> {
+        if env.done || !env.started {
+            return self.start(env, None, row);
+        }
+        let sim = env.sim.as_mut().ok_or("no episode")?;
+        let (a, mut u) = self.command(action);
         let p = &self.params;
-        let u = if self.actuators {
+        if self.actuators {
+            // A NaN actuator command holds that actuator's last one.
             let speeds =
                 [0, 1, 2, 3].map(|i| p.rotor_speed_min + 0.5 * (a[i] + 1.0) * (p.rotor_speed_max - p.rotor_speed_min));
             let tilts = [0, 1, 2, 3].map(|i| a[ROTORS + i] * p.tilt_max);
             sim.plant_mut().commands = Some((speeds, tilts));
-            Vec3::zeros()
-        } else {
-            Vec3::new(a[0] * p.u_max[0], a[1] * p.u_max[1], a[2] * p.u_max[2])
-        };
+            u = Vec3::zeros();
+        }
         for _ in 0..self.substeps {
             let Some(sample) = sim.act(&u) else { break };
             if let Some(log) = env.log.as_mut() {
-                qtra_core::closed_loop::Sink::record(log, &sample);
+                qtra_core::closed_loop::Sink::record(&mut **log, &sample);
             }
         }
-        env.step += 1;
         let o = *sim.observe().ok_or("the episode ran out of samples")?;
-        write_obs(obs, &o.y, &o.reference);
-        *t = o.t;
-        let e = angles(&o.x) - o.reference.r;
-        let x = o.x;
-        let mut cost = (0..3).map(|c| self.weights.error * e[c].abs()).sum::<f64>();
-        for (a_c, prev) in a[..dim].iter().zip(&mut env.prev) {
-            let a_c = if a_c.is_finite() { *a_c } else { 0.0 };
-            cost += self.weights.effort * a_c * a_c + self.weights.chattering * (a_c - *prev).abs();
-            *prev = a_c;
+        let a = a.map(|v| Lanes([v]));
+        self.finish(i, core::slice::from_mut(env), [true], &a, &One::new(&o).outcome(o.t), &mut row).map_err(|(_, e)| e)
+    }
+
+    /// One control step of the envs `first..` of a lane group, as
+    /// [`Setup::advance`] each: the envs whose episode ended start their
+    /// next one, the others fly their actions side by side.
+    fn advance_group(
+        &self,
+        first: usize,
+        envs: &mut [Env],
+        group: &mut DrivenLanes<'static>,
+        actions: &[f32],
+        rows: Rows<'_>,
+    ) -> Result<(), String> {
+        match group.isa() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::Avx2` is only ever detected on a CPU with AVX2 and FMA.
+            Isa::Avx2 => unsafe { self.fly_group_avx2(first, envs, group, actions, rows) },
+            _ => self.fly_group(first, envs, group, actions, rows),
         }
-        let outside = !x.iter().all(|v| v.is_finite())
-            || [x[0], x[2], x[4]].iter().any(|v| v.abs() > self.max_angle)
-            || [x[1], x[3], x[5]].iter().any(|v| v.abs() > self.max_rate);
-        *reward = -cost as f32;
-        *terminated = outside;
-        *truncated = !outside && env.step >= self.horizon;
-        env.done = *terminated || *truncated;
-        if env.done {
-            self.write_log(i, env)?;
+    }
+
+    /// [`Setup::fly_group`] compiled for AVX2 + FMA (the reward, the
+    /// envelope and the observation's conversion on whole lanes).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn fly_group_avx2(
+        &self,
+        first: usize,
+        envs: &mut [Env],
+        group: &mut DrivenLanes<'static>,
+        actions: &[f32],
+        rows: Rows<'_>,
+    ) -> Result<(), String> {
+        self.fly_group(first, envs, group, actions, rows)
+    }
+
+    /// [`Setup::advance_group`] on the instruction set it is compiled for.
+    #[inline(always)]
+    fn fly_group(
+        &self,
+        first: usize,
+        envs: &mut [Env],
+        group: &mut DrivenLanes<'static>,
+        actions: &[f32],
+        mut rows: Rows<'_>,
+    ) -> Result<(), String> {
+        let mut active = [false; WIDTH];
+        for (j, env) in envs.iter_mut().enumerate() {
+            if env.done || !env.started {
+                self.start(env, Some((group, j)), rows.one(j)).map_err(|e| format!("env {}: {e}", first + j))?;
+            } else {
+                active[j] = true;
+            }
         }
-        Ok(())
+        if active == [false; WIDTH] {
+            return Ok(());
+        }
+        // Box(-1, 1) (as `Setup::command`), then the torque a × u_max.
+        let (lo, hi) = (Lanes::splat(-1.0), Lanes::splat(1.0));
+        let mut a = [Lanes::splat(0.0); ACTION_MAX];
+        for (c, a) in a.iter_mut().enumerate().take(3) {
+            *a = Lanes::gather(|l| actions.get(3 * l + c).map_or(0.0, |v| *v as f64)).clamp(lo, hi);
+        }
+        let u: [Lanes<WIDTH>; 3] = core::array::from_fn(|c| a[c] * Lanes::splat(self.params.u_max[c]));
+        group
+            .advance(&u, active, self.substeps)
+            .map_err(|j| format!("env {}: the episode ran out of samples", first + j))?;
+        let outcome =
+            Outcome { x: group.x(), y: group.y(), r: group.reference(), t: core::array::from_fn(|l| group.t(l)) };
+        self.finish(first, envs, active, &a, &outcome, &mut rows).map_err(|(l, e)| format!("env {}: {e}", first + l))
     }
 }
 
@@ -327,6 +557,9 @@ fn positive(arg: &str, obj: &Bound<'_, PyAny>) -> Result<f64, Error> {
 pub struct AttitudeBatch {
     setup: Setup,
     envs: Vec<Env>,
+    /// One per chunk of [`WIDTH`] envs: its lane group (the lane engine),
+    /// or None (the scalar engine, one `Simulation` per env).
+    groups: Vec<Option<DrivenLanes<'static>>>,
     /// None: one env or one thread, stepped on the calling thread.
     pool: Option<rayon::ThreadPool>,
     obs: Py<PyArray2<f32>>,
@@ -337,14 +570,36 @@ pub struct AttitudeBatch {
     scenario_name: String,
 }
 
+/// The blocks one call cuts the envs into (several per thread, so a thread
+/// that wakes late still finds work).
+const BLOCKS: usize = 32;
+
+/// Fewest envs stepped on more than the calling thread: below this a step
+/// takes less than waking a pool thread does (see `AttitudeBatch::each`).
+const PARALLEL_ENVS: usize = 256;
+
+/// A run of whole chunks of envs and their buffers.
+struct Block<'b> {
+    /// Its first env's index.
+    first: usize,
+    envs: &'b mut [Env],
+    groups: &'b mut [Option<DrivenLanes<'static>>],
+    rows: Rows<'b>,
+}
+
 impl AttitudeBatch {
-    /// Runs `f(setup, env i, its rows)` over every env `i` with `mask[i]`, in
-    /// parallel, GIL released; the first failure is the answer.
-    #[allow(clippy::type_complexity)]
-    fn each<F>(&mut self, py: Python<'_>, mask: Option<&[bool]>, f: F) -> Result<(), Error>
+    /// Runs `f(setup, i, envs i.., their lane group, their rows)` over the
+    /// chunks of [`WIDTH`] envs, GIL released; the failure of the lowest
+    /// env is the answer.
+    ///
+    /// In parallel the calling thread works too, taking blocks of chunks
+    /// beside the pool's threads: a pool thread asleep takes tens of µs to
+    /// wake on this VM, as long as 1024 envs take to step, and a call that
+    /// waited for it (`ThreadPool::install`) ran no faster on two threads
+    /// than on one.
+    fn each<F>(&mut self, py: Python<'_>, f: F) -> Result<(), Error>
     where
-        F: Fn(&Setup, usize, &mut Env, &mut [f32], &mut f32, &mut bool, &mut bool, &mut f64) -> Result<(), String>
-            + Sync,
+        F: Fn(&Setup, usize, &mut [Env], Option<&mut DrivenLanes<'static>>, Rows<'_>) -> Result<(), String> + Sync,
     {
         let mut obs = self.obs.bind(py).try_readwrite().map_err(|e| Error::Internal(e.to_string()))?;
         let mut reward = self.reward.bind(py).try_readwrite().map_err(|e| Error::Internal(e.to_string()))?;
@@ -353,51 +608,117 @@ impl AttitudeBatch {
         let mut time = self.time.bind(py).try_readwrite().map_err(|e| Error::Internal(e.to_string()))?;
         let slices =
             (obs.as_slice_mut(), reward.as_slice_mut(), term.as_slice_mut(), trunc.as_slice_mut(), time.as_slice_mut());
-        let (Ok(obs), Ok(reward), Ok(term), Ok(trunc), Ok(time)) = slices else {
+        let (Ok(obs), Ok(reward), Ok(terminated), Ok(truncated), Ok(t)) = slices else {
             return Err(Error::Internal("a buffer is not contiguous".into()));
         };
-        let (setup, envs, pool) = (&self.setup, &mut self.envs, &self.pool);
-        let one = |(i, (((((env, o), r), te), tr), t)): (
-            usize,
-            (((((&mut Env, &mut [f32]), &mut f32), &mut bool), &mut bool), &mut f64),
-        )| {
-            if mask.is_some_and(|m| !m[i]) {
-                return Ok(());
+        let (setup, pool) = (&self.setup, &self.pool);
+        let chunks = self.groups.len();
+        let count = if pool.is_some() { BLOCKS.min(chunks) } else { 1 };
+        let per = chunks.div_ceil(count);
+        // Cut every buffer at the same chunk boundaries.
+        let blocks: [Mutex<Option<Block<'_>>>; BLOCKS] = core::array::from_fn(|_| Mutex::new(None));
+        let mut rest = Block {
+            first: 0,
+            envs: &mut self.envs,
+            groups: &mut self.groups,
+            rows: Rows { obs, reward, terminated, truncated, t },
+        };
+        for slot in blocks.iter().take(count) {
+            let (envs, groups) = ((per * WIDTH).min(rest.envs.len()), per.min(rest.groups.len()));
+            let (envs, envs_rest) = core::mem::take(&mut rest.envs).split_at_mut(envs);
+            let (groups, groups_rest) = core::mem::take(&mut rest.groups).split_at_mut(groups);
+            let r = &mut rest.rows;
+            let (obs, obs_rest) = core::mem::take(&mut r.obs).split_at_mut(envs.len() * OBS_DIM);
+            let (reward, reward_rest) = core::mem::take(&mut r.reward).split_at_mut(envs.len());
+            let (terminated, term_rest) = core::mem::take(&mut r.terminated).split_at_mut(envs.len());
+            let (truncated, trunc_rest) = core::mem::take(&mut r.truncated).split_at_mut(envs.len());
+            let (t, t_rest) = core::mem::take(&mut r.t).split_at_mut(envs.len());
+            let first = rest.first;
+            rest = Block {
+                first: first + envs.len(),
+                envs: envs_rest,
+                groups: groups_rest,
+                rows: Rows {
+                    obs: obs_rest,
+                    reward: reward_rest,
+                    terminated: term_rest,
+                    truncated: trunc_rest,
+                    t: t_rest,
+                },
+            };
+            let block = Block { first, envs, groups, rows: Rows { obs, reward, terminated, truncated, t } };
+            *slot.lock().map_err(|_| Error::Internal("a block's lock".into()))? = Some(block);
+        }
+        let failed: Mutex<Option<(usize, String)>> = Mutex::new(None);
+        let run = |block: Block<'_>| -> Result<(), (usize, String)> {
+            let Block { first, envs, groups, rows } = block;
+            let chunks = envs.chunks_mut(WIDTH).zip(groups.iter_mut()).enumerate();
+            for (c, (envs, group)) in chunks {
+                let (lo, hi) = (c * WIDTH, c * WIDTH + envs.len());
+                let rows = Rows {
+                    obs: &mut rows.obs[lo * OBS_DIM..hi * OBS_DIM],
+                    reward: &mut rows.reward[lo..hi],
+                    terminated: &mut rows.terminated[lo..hi],
+                    truncated: &mut rows.truncated[lo..hi],
+                    t: &mut rows.t[lo..hi],
+                };
+                f(setup, first + lo, envs, group.as_mut(), rows).map_err(|e| (first + lo, e))?;
             }
-            f(setup, i, env, o, r, te, tr, t).map_err(|e| format!("env {i}: {e}"))
+            Ok(())
+        };
+        // Every thread scans the blocks from its own start and steps those
+        // no other thread has taken.
+        // Blocks finished, counted even if one unwinds (no waiting forever).
+        let done = AtomicUsize::new(0);
+        struct Count<'c>(&'c AtomicUsize);
+        impl Drop for Count<'_> {
+            fn drop(&mut self) {
+                self.0.fetch_add(1, Ordering::Release);
+            }
+        }
+        let scan = |start: usize| {
+            for b in (0..count).map(|i| (start + i) % count) {
+                let Some(block) = blocks[b].try_lock().ok().and_then(|mut slot| slot.take()) else { continue };
+                let _count = Count(&done);
+                if let Err((i, e)) = run(block) {
+                    if let Ok(mut failed) = failed.lock() {
+                        if failed.as_ref().is_none_or(|(j, _)| i < *j) {
+                            *failed = Some((i, e));
+                        }
+                    }
+                }
+            }
         };
         py.detach(|| match pool {
-            // One env or one thread: here, on the calling thread — a
-            // hand-off to a pool thread costs more than a step.
-            None => envs
-                .iter_mut()
-                .zip(obs.chunks_mut(OBS_DIM))
-                .zip(reward.iter_mut())
-                .zip(term.iter_mut())
-                .zip(trunc.iter_mut())
-                .zip(time.iter_mut())
-                .enumerate()
-                .try_for_each(one),
-            Some(pool) => pool.install(|| {
-                envs.par_iter_mut()
-                    .zip(obs.par_chunks_mut(OBS_DIM))
-                    .zip(reward.par_iter_mut())
-                    .zip(term.par_iter_mut())
-                    .zip(trunc.par_iter_mut())
-                    .zip(time.par_iter_mut())
-                    .enumerate()
-                    .with_min_len(16)
-                    .try_for_each(one)
-            }),
-        })
-        .map_err(Error::Arg)
+            None => scan(0),
+            Some(pool) => {
+                let size = pool.current_num_threads() + 1;
+                pool.in_place_scope(|s| {
+                    for w in 1..size {
+                        let scan = &scan;
+                        s.spawn(move |_| scan(w * count / size));
+                    }
+                    scan(0);
+                    // Wait awake for the last blocks (a µs or two): asleep,
+                    // being woken when they end takes ten times that.
+                    while done.load(Ordering::Acquire) < count {
+                        std::hint::spin_loop();
+                    }
+                });
+            }
+        });
+        match failed.into_inner() {
+            Ok(None) => Ok(()),
+            Ok(Some((_, e))) => Err(Error::Arg(e)),
+            Err(_) => Err(Error::Internal("a step's error lock".into())),
+        }
     }
 }
 
 #[pymethods]
 impl AttitudeBatch {
     #[new]
-    #[pyo3(signature = (num_envs, *, plant, aircraft, scenario, control_dt, sim_substeps, duration, max_angle, max_rate, reward_weights, allocator=None, threads=None, log_dir=None, action=None))]
+    #[pyo3(signature = (num_envs, *, plant, aircraft, scenario, control_dt, sim_substeps, duration, max_angle, max_rate, reward_weights, allocator=None, threads=None, log_dir=None, action=None, engine=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -415,6 +736,7 @@ impl AttitudeBatch {
         threads: Option<&Bound<'_, PyAny>>,
         log_dir: Option<&Bound<'_, PyAny>>,
         action: Option<&Bound<'_, PyAny>>,
+        engine: Option<&Bound<'_, PyAny>>,
     ) -> Result<AttitudeBatch, Error> {
         guard(|| {
             let bad_n =
@@ -523,7 +845,33 @@ impl AttitudeBatch {
                     Some(path)
                 }
             };
+            // The lane engine flies the nominal plant's torque loops; the
+            // rigid body, actuator actions and episode logs need the
+            // scalar loop's `Simulation` (its plant, its samples).
+            let possible = plant == PlantKind::Nominal && !actuators && log_dir.is_none();
+            let lanes = match engine.filter(|e| !e.is_none()).map(|e| (e.extract::<String>().ok(), e)) {
+                None => possible,
+                Some((Some(name), _)) if name == "auto" => possible,
+                Some((Some(name), _)) if name == "scalar" => false,
+                Some((Some(name), e)) if name == "lanes" => {
+                    if !possible {
+                        return Err(Error::Arg(format!(
+                            "engine {} needs the nominal plant, action='torque' and no log_dir; use 'auto' or \
+                             'scalar'",
+                            args::repr(e)
+                        )));
+                    }
+                    true
+                }
+                Some((_, e)) => {
+                    return Err(Error::Arg(format!(
+                        "engine must be 'auto', 'lanes' or 'scalar', got {}",
+                        args::repr(e)
+                    )))
+                }
+            };
             let setup = Setup {
+                lanes,
                 log_dir,
                 name: scenario_name.clone(),
                 world,
@@ -540,41 +888,46 @@ impl AttitudeBatch {
             };
             // Everything an episode checks, once here (seed 0's draw), so a
             // bad option fails at construction naming itself.
-            let mut probe = Env {
+            let env = |seed: u64| Env {
                 sim: None,
-                rng: Rng::new(0),
+                started: false,
+                rng: Rng::new(seed),
                 prev: [0.0; ACTION_MAX],
                 step: 0,
                 done: true,
                 episode: 0,
                 log: None,
             };
-            let mut row = [0.0f32; OBS_DIM];
-            setup.start(&mut probe, &mut row, &mut 0.0).map_err(Error::Arg)?;
-            let size = qtra_sim::pool_size(threads).min(n);
-            let pool = if size <= 1 {
+            let group = || DrivenLanes::new(&setup.params, h, Isa::detect()).map_err(|e| Error::Arg(e.to_string()));
+            let (mut probe, mut obs) = (env(0), [0.0f32; OBS_DIM]);
+            let row = Rows {
+                obs: &mut obs,
+                reward: &mut [0.0],
+                terminated: &mut [false],
+                truncated: &mut [false],
+                t: &mut [0.0],
+            };
+            let mut probe_group = if lanes { Some(group()?) } else { None };
+            setup.start(&mut probe, probe_group.as_mut().map(|g| (g, 0)), row).map_err(Error::Arg)?;
+            let chunks = n.div_ceil(WIDTH);
+            let groups =
+                (0..chunks).map(|_| if lanes { group().map(Some) } else { Ok(None) }).collect::<Result<_, _>>()?;
+            // The calling thread is one of the `threads`: the pool has the others.
+            let size = qtra_sim::pool_size(threads).min(chunks);
+            let pool = if size <= 1 || n < PARALLEL_ENVS {
                 None
             } else {
                 let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(size)
+                    .num_threads(size - 1)
                     .build()
                     .map_err(|e| Error::Internal(format!("thread pool: {e}")))?;
                 Some(pool)
             };
-            let envs = (0..n)
-                .map(|i| Env {
-                    sim: None,
-                    rng: Rng::new(i as u64),
-                    prev: [0.0; ACTION_MAX],
-                    step: 0,
-                    done: true,
-                    episode: 0,
-                    log: None,
-                })
-                .collect();
+            let envs = (0..n).map(|i| env(i as u64)).collect();
             Ok(AttitudeBatch {
                 setup,
                 envs,
+                groups,
                 pool,
                 obs: PyArray::from_owned_array(py, Array2::zeros((n, OBS_DIM))).unbind(),
                 reward: PyArray::from_owned_array(py, Array1::zeros(n)).unbind(),
@@ -628,9 +981,14 @@ impl AttitudeBatch {
                     }
                 }
             }
-            self.each(py, mask.as_deref(), |setup, _, env, o, r, te, tr, t| {
-                setup.start(env, o, t)?;
-                (*r, *te, *tr) = (0.0, false, false);
+            self.each(py, |setup, first, envs, mut group, mut rows| {
+                for (j, env) in envs.iter_mut().enumerate() {
+                    if mask.as_ref().is_none_or(|m| m[first + j]) {
+                        setup
+                            .start(env, group.as_deref_mut().map(|g| (g, j)), rows.one(j))
+                            .map_err(|e| format!("env {}: {e}", first + j))?;
+                    }
+                }
                 Ok(())
             })?;
             Ok(self.obs.bind(py).clone())
@@ -663,8 +1021,16 @@ impl AttitudeBatch {
                     &owned
                 }
             };
-            self.each(py, None, |setup, i, env, o, r, te, tr, t| {
-                setup.advance(i, env, &a[dim * i..dim * (i + 1)], o, r, te, tr, t)
+            self.each(py, |setup, first, envs, group, mut rows| {
+                let actions = &a[dim * first..dim * (first + envs.len())];
+                match group {
+                    Some(group) => setup.advance_group(first, envs, group, actions, rows),
+                    None => envs.iter_mut().enumerate().try_for_each(|(j, env)| {
+                        setup
+                            .advance(first + j, env, &actions[dim * j..dim * (j + 1)], rows.one(j))
+                            .map_err(|e| format!("env {}: {e}", first + j))
+                    }),
+                }
             })?;
             Ok((
                 self.obs.bind(py).clone(),
@@ -732,6 +1098,17 @@ impl AttitudeBatch {
     #[getter]
     fn plant(&self) -> &'static str {
         self.setup.plant.name()
+    }
+
+    /// How the envs fly: `"lanes"` (four to a lane group, the nominal
+    /// plant's torque loops) or `"scalar"` (one `Simulation` each).
+    #[getter]
+    fn engine(&self) -> &'static str {
+        if self.setup.lanes {
+            "lanes"
+        } else {
+            "scalar"
+        }
     }
 
     fn __repr__(&self) -> String {

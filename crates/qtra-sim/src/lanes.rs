@@ -408,7 +408,8 @@ impl<K: LaneLaw<WIDTH>> Group<K> {
 
 /// The sensor noise of every lane ([`SensorNoise::draw`]): one xoshiro256++
 /// per lane, seeded as the scalar loop seeds it, stepped side by side.
-struct NoiseLanes {
+#[derive(Debug, Clone)]
+pub(crate) struct NoiseLanes {
     s: [LaneBits<WIDTH>; 4],
     sigma: Lanes<WIDTH>,
     clip: Lanes<WIDTH>,
@@ -418,11 +419,55 @@ impl NoiseLanes {
     fn new<C: qtra_core::controller::Controller>(sims: &[Simulation<'_, C, NominalPlant>; WIDTH]) -> Self {
         let states = sims.each_ref().map(|s| Rng::new(s.config().seed).state());
         // A lane without noise draws too (its values are not used).
-        let noise = sims.each_ref().map(|s| s.scenario().noise.unwrap_or(SensorNoise { sigma: 0.0, clip: 0.0 }));
+        NoiseLanes::from_lanes(states, sims.each_ref().map(|s| s.scenario().noise))
+    }
+
+    /// Lane `l` starts from the generator state `states[l]` and draws `noise[l]`.
+    pub(crate) fn from_lanes(states: [[u64; 4]; WIDTH], noise: [Option<SensorNoise>; WIDTH]) -> Self {
+        let noise = noise.map(|n| n.unwrap_or(SensorNoise { sigma: 0.0, clip: 0.0 }));
         NoiseLanes {
             s: core::array::from_fn(|j| LaneBits(states.map(|s| s[j]))),
             sigma: Lanes::gather(|l| noise[l].sigma),
             clip: Lanes::gather(|l| noise[l].clip),
+        }
+    }
+
+    /// Lane `l` restarts from the generator state `state`, drawing `noise`.
+    pub(crate) fn set(&mut self, l: usize, state: [u64; 4], noise: Option<SensorNoise>) {
+        let noise = noise.unwrap_or(SensorNoise { sigma: 0.0, clip: 0.0 });
+        for (s, v) in self.s.iter_mut().zip(state) {
+            s.0[l] = v;
+        }
+        self.sigma.0[l] = noise.sigma;
+        self.clip.0[l] = noise.clip;
+    }
+
+    /// [`NoiseLanes::draw`], the generators of the lanes outside `mask` left as they were.
+    #[inline(always)]
+    pub(crate) fn draw_for(&mut self, mask: LaneBits<WIDTH>) -> [Lanes<WIDTH>; 6] {
+        let before = self.s;
+        let n = self.draw();
+        self.keep(mask, &before);
+        n
+    }
+
+    /// The generators of the lanes in `mask` step past one draw (a
+    /// measurement whose values are not used: the six uniforms of its three
+    /// Box–Muller pairs).
+    #[inline(always)]
+    pub(crate) fn skip(&mut self, mask: LaneBits<WIDTH>) {
+        let before = self.s;
+        for _ in 0..6 {
+            xoshiro256pp(&mut self.s);
+        }
+        self.keep(mask, &before);
+    }
+
+    /// Outside `mask`, the generator state back to `before`.
+    #[inline(always)]
+    fn keep(&mut self, mask: LaneBits<WIDTH>, before: &[LaneBits<WIDTH>; 4]) {
+        for (s, b) in self.s.iter_mut().zip(before) {
+            *s = (mask & *s) | (!mask & *b);
         }
     }
 
@@ -434,7 +479,7 @@ impl NoiseLanes {
 
     /// n_k per lane, drawn in component order as [`SensorNoise::draw`].
     #[inline(always)]
-    fn draw(&mut self) -> [Lanes<WIDTH>; 6] {
+    pub(crate) fn draw(&mut self) -> [Lanes<WIDTH>; 6] {
         let mut n = [Lanes::splat(0.0); 6];
         for k in 0..3 {
             let u1 = Lanes::splat(1.0) - self.uniform();
@@ -450,7 +495,7 @@ impl NoiseLanes {
 
 /// A reference sample in every lane.
 #[inline(always)]
-fn splat_ref(r: &RefSample) -> RefLanes<WIDTH> {
+pub(crate) fn splat_ref(r: &RefSample) -> RefLanes<WIDTH> {
     RefLanes { r: splat3(r.r.into()), rd: splat3(r.rd.into()), rdd: splat3(r.rdd.into()) }
 }
 

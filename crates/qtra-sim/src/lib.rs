@@ -11,6 +11,9 @@
 //!   core's [`MetricsAccumulator`] and a [`MaxErrorAfter`] sink, no arrays
 //!   recorded; results in run order, identical for any number of threads.
 //! - [`MaxErrorAfter`]: max |angle − r| per channel over t ≥ `after`.
+//! - [`lanes`]: the batch engine on SIMD lanes (four runs at a time);
+//!   [`driven`]: nominal loops driven from outside on the same lanes, the
+//!   engine of the vector env.
 //! - [`sampler`]: scenarios drawn per run ([`ScenarioSampler`]), what the
 //!   Monte-Carlo study flies.
 //! - [`owned`]: a scenario that owns its user tables ([`OwnedScenario`]).
@@ -40,11 +43,13 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod driven;
 pub mod lanes;
 pub mod owned;
 pub mod sampler;
 pub mod spline;
 
+pub use driven::DrivenLanes;
 pub use lanes::{run_nominal_batch, run_nominal_batch_with, Engine, Isa};
 pub use owned::OwnedScenario;
 pub use sampler::{Dist, Draw, ScenarioSampler, Target};

@@ -1,0 +1,471 @@
+//! Nominal loops driven from outside, [`WIDTH`] on lanes: the engine of the
+//! vector env (`qtra.gym`), where a learner's action is the torque command
+//! and every env is its own episode.
+//!
+//! Each lane is what a [`Simulation`] of the nominal plant with an external
+//! controller computes — [`Simulation::observe`] then [`Simulation::act`]
+//! (`docs/MODEL.md` §4 steps 1–2, then 3–5) — the same IEEE operations in the
+//! same order, so every observation is the scalar loop's bits (the tests
+//! below compare them step by step, through restarts). Lanes are
+//! independent: each has its own episode, step index, noise stream, inertia
+//! scale and disturbance carry; a lane can be (re)started while the others
+//! fly on, and a step can leave lanes out (the env's NEXT_STEP autoreset).
+//! What all lanes share (the reference and ℜ of one fixed scenario, at the
+//! same step) is computed once.
+//!
+//! The plant, the clamp and the noise draws are the vector part, compiled
+//! for baseline x86-64 and for AVX2 + FMA and chosen by [`Isa`] as in
+//! [`crate::lanes`].
+
+// Lane loops index several arrays at once; an index reads clearest.
+#![allow(clippy::needless_range_loop)]
+use qtra_core::closed_loop::{Observation, Simulation, StageCarry};
+use qtra_core::controller::Controller;
+use qtra_core::lanes::{gather3, splat3, LaneBits, Lanes, ModelLanes, NominalLanes, RefLanes, S6, V3};
+use qtra_core::params::Params;
+use qtra_core::plant::{NominalPlant, Plant};
+use qtra_core::rng::Rng;
+use qtra_core::scenario::{RefSample, Scenario};
+use qtra_core::{Error, State, Vec3};
+
+use crate::lanes::{splat_ref, Isa, NoiseLanes, WIDTH};
+
+/// One lane's episode: where it is, and its ℜ carry.
+#[derive(Debug, Clone, Copy)]
+struct Lane {
+    stages: StageCarry,
+    /// The step of the current observation.
+    k: usize,
+    /// Samples in the episode (the last one is only observed).
+    steps: usize,
+    /// An episode was started here (else the lane holds a placeholder).
+    live: bool,
+}
+
+/// [`WIDTH`] externally driven nominal loops side by side, each lane the
+/// bits of its own [`Simulation`].
+#[derive(Debug, Clone)]
+pub struct DrivenLanes<'a> {
+    plant: NominalLanes<WIDTH>,
+    u_max: V3<WIDTH>,
+    noise: NoiseLanes,
+    /// The measurement y_k of each lane's current step.
+    y: S6<WIDTH>,
+    /// The reference at each lane's current step.
+    r: RefLanes<WIDTH>,
+    lanes: [Lane; WIDTH],
+    /// Each lane's scenario (apart: a disturbance's parts take kilobytes,
+    /// and the step reads the few fields it needs).
+    scenarios: Box<[Scenario<'a>; WIDTH]>,
+    h: f64,
+    /// Every live lane's scenario has the same reference (so does ℜ).
+    shared_reference: bool,
+    shared_disturbance: bool,
+    /// No live lane has a disturbance (ℜ = 0 without asking).
+    calm: bool,
+    /// The lanes whose scenario has sensor noise.
+    noisy: LaneBits<WIDTH>,
+    /// Some live lane has a sensor fault.
+    faulty: bool,
+    isa: Isa,
+}
+
+impl<'a> DrivenLanes<'a> {
+    /// Lanes of step `h` for the aircraft `params`, none started (each holds
+    /// a placeholder that is never advanced until [`DrivenLanes::start`]).
+    pub fn new(params: &Params, h: f64, isa: Isa) -> Result<Self, Error> {
+        let placeholder = Scenario::new(qtra_core::scenario::ScenarioKind::Step);
+        let plant = NominalPlant::new(params, &placeholder)?;
+        let lane = Lane { stages: StageCarry::new(&placeholder.disturbance), k: 0, steps: 0, live: false };
+        Ok(DrivenLanes {
+            plant: NominalLanes { model: ModelLanes::gather(|_| *plant.model()), x: [Lanes::splat(0.0); 6] },
+            u_max: gather3(|_| params.u_max.into()),
+            noise: NoiseLanes::from_lanes([Rng::new(0).state(); WIDTH], [None; WIDTH]),
+            y: [Lanes::splat(0.0); 6],
+            r: splat_ref(&placeholder.reference.sample(0.0)),
+            lanes: [lane; WIDTH],
+            scenarios: Box::new([placeholder; WIDTH]),
+            h,
+            shared_reference: true,
+            shared_disturbance: true,
+            calm: true,
+            noisy: LaneBits([0; WIDTH]),
+            faulty: false,
+            isa,
+        })
+    }
+
+    /// Starts the episode of `sim` (freshly built, not yet stepped, on this
+    /// step h) in lane `l`; its first observation is then
+    /// [`DrivenLanes::observation`]`(l)`.
+    pub fn start<C: Controller>(&mut self, l: usize, sim: &Simulation<'a, C, NominalPlant>) -> Result<(), Error> {
+        if sim.config().dt != self.h {
+            return Err(Error::invalid("dt", "the lanes' step h", sim.config().dt));
+        }
+        let scenario = *sim.scenario();
+        let x0 = sim.plant().attitude();
+        let model = *sim.plant().model();
+        self.plant.model.set(l, &model);
+        for i in 0..6 {
+            self.plant.x[i].0[l] = x0[i];
+        }
+        self.noise.set(l, Rng::new(sim.config().seed).state(), scenario.noise);
+        self.lanes[l] = Lane { stages: StageCarry::new(&scenario.disturbance), k: 0, steps: sim.steps(), live: true };
+        self.scenarios[l] = scenario;
+        let live = || self.lanes.iter().zip(self.scenarios.iter()).filter(|(l, _)| l.live).map(|(_, s)| s);
+        self.shared_reference = live().all(|s| s.reference == scenario.reference);
+        self.shared_disturbance = live().all(|s| s.disturbance == scenario.disturbance);
+        self.calm = live().all(|s| s.disturbance.is_none());
+        self.faulty = live().any(|s| s.sensor_fault.is_some());
+        self.noisy = LaneBits::gather(|j| self.lanes[j].live && self.scenarios[j].noise.is_some());
+        let mut mask = [false; WIDTH];
+        mask[l] = true;
+        self.measure(mask);
+        Ok(())
+    }
+
+    /// The true states x_k of the lanes' current steps.
+    pub fn x(&self) -> &S6<WIDTH> {
+        &self.plant.x
+    }
+
+    /// The measurements y_k of the lanes' current steps.
+    pub fn y(&self) -> &S6<WIDTH> {
+        &self.y
+    }
+
+    /// The references at the lanes' current steps.
+    pub fn reference(&self) -> &RefLanes<WIDTH> {
+        &self.r
+    }
+
+    /// The instruction set the lanes step on.
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// t_k = k·h of lane `l`'s current step, s.
+    pub fn t(&self, l: usize) -> f64 {
+        self.lanes[l].k as f64 * self.h
+    }
+
+    /// Lane `l`'s current observation (`None` before its first start).
+    pub fn observation(&self, l: usize) -> Option<Observation> {
+        let lane = &self.lanes[l];
+        if !lane.live {
+            return None;
+        }
+        let of = |v: &V3<WIDTH>| Vec3::new(v[0].0[l], v[1].0[l], v[2].0[l]);
+        Some(Observation {
+            k: lane.k,
+            t: lane.k as f64 * self.h,
+            x: State::from_fn(|i, _| self.plant.x[i].0[l]),
+            y: State::from_fn(|i, _| self.y[i].0[l]),
+            reference: RefSample { r: of(&self.r.r), rd: of(&self.r.rd), rdd: of(&self.r.rdd) },
+        })
+    }
+
+    /// `substeps` loop steps of the lanes in `active`, each holding its
+    /// torque command, lane `l` of `raw` (N·m, clamped to ±u_max; a
+    /// command with a non-finite component is zero), then each one's next observation; the other lanes
+    /// are left as they are. Refuses (naming the first such lane) a lane
+    /// that is not started or whose episode has fewer than `substeps`
+    /// steps left.
+    pub fn advance(&mut self, raw: &V3<WIDTH>, active: [bool; WIDTH], substeps: usize) -> Result<(), usize> {
+        for l in 0..WIDTH {
+            if active[l] && !(self.lanes[l].live && self.lanes[l].k + substeps < self.lanes[l].steps) {
+                return Err(l);
+            }
+        }
+        match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::Avx2` is only ever detected on a CPU with AVX2 and FMA.
+            Isa::Avx2 => unsafe { self.advance_avx2(raw, active, substeps) },
+            _ => self.fly(raw, active, substeps),
+        }
+        Ok(())
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn advance_avx2(&mut self, raw: &V3<WIDTH>, active: [bool; WIDTH], substeps: usize) {
+        self.fly(raw, active, substeps)
+    }
+
+    /// [`DrivenLanes::advance`] after its checks.
+    #[inline(always)]
+    fn fly(&mut self, raw: &V3<WIDTH>, active: [bool; WIDTH], substeps: usize) {
+        let h = self.h;
+        let all = active == [true; WIDTH];
+        let mask = LaneBits::gather(|l| active[l]);
+        // 3. the clamp to ±u_max (a non-finite command is zero, as
+        // `Simulation::act` has it)
+        let ok = raw[0].finite() & raw[1].finite() & raw[2].finite();
+        let u: V3<WIDTH> =
+            core::array::from_fn(|c| ok.select(raw[c], Lanes::splat(0.0)).clamp(-self.u_max[c], self.u_max[c]));
+        let noisy = mask & self.noisy;
+        let draws = noisy.0.iter().any(|m| *m != 0);
+        for s in 0..substeps {
+            if s > 0 && draws {
+                // Step 1 of this step: the measurement no one sees (the
+                // action is held) still takes its draws.
+                self.noise.skip(noisy);
+            }
+            // 5. integrate
+            let lockstep = all && self.lanes.iter().all(|s| s.k == self.lanes[0].k);
+            let stages: [V3<WIDTH>; 3] = if self.calm {
+                [[Lanes::splat(0.0); 3]; 3]
+            } else if lockstep && self.shared_disturbance {
+                let lane = &mut self.lanes[0];
+                let st = lane.stages.next(&self.scenarios[0].disturbance, lane.k, lane.k as f64 * h, h);
+                let carry = lane.stages;
+                for lane in &mut self.lanes[1..] {
+                    lane.stages = carry;
+                }
+                [splat3(st[0].into()), splat3(st[1].into()), splat3(st[2].into())]
+            } else {
+                let st: [[Vec3; 3]; WIDTH] = core::array::from_fn(|l| {
+                    let lane = &mut self.lanes[l];
+                    if active[l] {
+                        lane.stages.next(&self.scenarios[l].disturbance, lane.k, lane.k as f64 * h, h)
+                    } else {
+                        [Vec3::zeros(); 3]
+                    }
+                });
+                [gather3(|l| st[l][0].into()), gather3(|l| st[l][1].into()), gather3(|l| st[l][2].into())]
+            };
+            let before = self.plant.x;
+            self.plant.step(&u, h, &stages);
+            if !all {
+                for i in 0..6 {
+                    self.plant.x[i] = mask.select(self.plant.x[i], before[i]);
+                }
+            }
+            for l in 0..WIDTH {
+                self.lanes[l].k += active[l] as usize;
+            }
+        }
+        self.measure(active);
+    }
+
+    /// Steps 1–2 (measurement, reference) at the current step of the lanes
+    /// in `mask`, as [`Simulation::observe`] computes them.
+    #[inline(always)]
+    fn measure(&mut self, mask: [bool; WIDTH]) {
+        let h = self.h;
+        let bits = LaneBits::gather(|l| mask[l]);
+        // 1. measurement
+        let x = self.plant.x;
+        let mut y = x;
+        let noisy = bits & self.noisy;
+        if noisy.0.iter().any(|m| *m != 0) {
+            let n = self.noise.draw_for(noisy);
+            for i in 0..6 {
+                y[i] = noisy.select(x[i] + n[i], x[i]);
+            }
+        }
+        for l in (0..WIDTH).filter(|l| self.faulty && mask[*l]) {
+            if let Some(f) = &self.scenarios[l].sensor_fault {
+                let mut yl = State::from_fn(|i, _| y[i].0[l]);
+                f.apply(self.lanes[l].k as f64 * h, &mut yl);
+                for i in 0..6 {
+                    y[i].0[l] = yl[i];
+                }
+            }
+        }
+        for i in 0..6 {
+            self.y[i] = bits.select(y[i], self.y[i]);
+        }
+        // 2. reference
+        let first = (0..WIDTH).find(|l| mask[*l]);
+        let Some(first) = first else { return };
+        let k0 = self.lanes[first].k;
+        let lockstep = (0..WIDTH).all(|l| !mask[l] || self.lanes[l].k == k0);
+        if lockstep && self.shared_reference && mask == [true; WIDTH] {
+            self.r = splat_ref(&self.scenarios[first].reference.sample_at(k0, k0 as f64 * h));
+            return;
+        }
+        for l in (0..WIDTH).filter(|l| mask[*l]) {
+            let lane = &self.lanes[l];
+            let s = self.scenarios[l].reference.sample_at(lane.k, lane.k as f64 * h);
+            for c in 0..3 {
+                self.r.r[c].0[l] = s.r[c];
+                self.r.rd[c].0[l] = s.rd[c];
+                self.r.rdd[c].0[l] = s.rdd[c];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use qtra_core::closed_loop::SimConfig;
+    use qtra_core::controller::Status;
+    use qtra_core::scenario::{ScenarioKind, SensorFault, SensorFaultKind};
+
+    /// No controller: the torque comes from outside.
+    struct External;
+
+    impl Controller for External {
+        fn update(&mut self, _y: &State, _r: &RefSample, _h: f64) -> Vec3 {
+            Vec3::zeros()
+        }
+        fn reset(&mut self) {}
+        fn status(&self) -> Status {
+            Status::EMPTY
+        }
+        fn name(&self) -> &'static str {
+            "external"
+        }
+    }
+
+    fn bits(o: &Observation) -> Vec<u64> {
+        let r = &o.reference;
+        o.x.iter()
+            .chain(o.y.iter())
+            .chain(r.r.iter())
+            .chain(r.rd.iter())
+            .chain(r.rdd.iter())
+            .map(|v| v.to_bits())
+            .collect()
+    }
+
+    /// Episode `e` of lane `l`: a scenario of every paper case, faults and
+    /// inertia scales that differ.
+    fn episode(l: usize, e: usize, h: f64, steps: usize) -> Simulation<'static, External, NominalPlant> {
+        let params = Params::default();
+        let i = l + 3 * e;
+        let mut scenario = Scenario::new(ScenarioKind::ALL[i % 4]);
+        scenario.plant_inertia_scale = 0.85 + 0.05 * (i % 5) as f64;
+        scenario.x0[2 * (i % 3)] = 0.01 * (i % 7) as f64;
+        scenario.sensor_fault = [
+            None,
+            Some(SensorFault { kind: SensorFaultKind::Nan { component: 1 }, start: 0.01, end: 0.02 }),
+            Some(SensorFault { kind: SensorFaultKind::Dropout, start: 0.005, end: 0.007 }),
+        ][i % 3];
+        let config = SimConfig { dt: h, duration: steps as f64 * h, seed: 100 + i as u64 };
+        let plant = NominalPlant::new(&params, &scenario).unwrap();
+        Simulation::new(External, plant, scenario, &params, config).unwrap()
+    }
+
+    /// Lanes and their own simulations, episodes restarted at different
+    /// steps, lanes left out and uneven torques: every observation the same bits.
+    fn agree(isa: Isa, substeps: usize) {
+        let (h, steps) = (1e-3, 40 * substeps + 1);
+        let params = Params::default();
+        let mut lanes = DrivenLanes::new(&params, h, isa).unwrap();
+        let mut sims: Vec<Simulation<External, NominalPlant>> = (0..WIDTH).map(|l| episode(l, 0, h, steps)).collect();
+        let mut episodes = [0; WIDTH];
+        for (l, sim) in sims.iter_mut().enumerate() {
+            lanes.start(l, sim).unwrap();
+            assert_eq!(bits(&lanes.observation(l).unwrap()), bits(sim.observe().unwrap()), "lane {l} at start");
+        }
+        for step in 0..120 {
+            // Lane 3 sits out every third step; lane l restarts every 9 + 5l steps.
+            let active = core::array::from_fn(|l| !(l == 3 && step % 3 == 0));
+            let raw: [Vec3; WIDTH] = core::array::from_fn(|l| {
+                let a = (step as f64 * 0.37 + l as f64).sin();
+                match (step + l) % 11 {
+                    0 => Vec3::new(f64::NAN, 1.0, 0.0),
+                    1 => Vec3::new(40.0, -40.0, 9.0),
+                    _ => Vec3::new(3.0 * a, -2.0 * a, a),
+                }
+            });
+            lanes.advance(&gather3(|l| raw[l].into()), active, substeps).unwrap();
+            for l in 0..WIDTH {
+                if active[l] {
+                    for _ in 0..substeps {
+                        sims[l].act(&raw[l]).unwrap();
+                    }
+                }
+                let o = sims[l].observe().unwrap();
+                assert_eq!(bits(&lanes.observation(l).unwrap()), bits(o), "{isa:?} lane {l} step {step}");
+                assert_eq!(lanes.observation(l).unwrap().k, o.k);
+                if step % (9 + 5 * l) == 8 {
+                    episodes[l] += 1;
+                    sims[l] = episode(l, episodes[l], h, steps);
+                    lanes.start(l, &sims[l]).unwrap();
+                    assert_eq!(bits(&lanes.observation(l).unwrap()), bits(sims[l].observe().unwrap()));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_lane_is_its_own_simulation_bit_for_bit() {
+        let mut isas = vec![Isa::Baseline];
+        if Isa::detect() == Isa::Avx2 {
+            isas.push(Isa::Avx2);
+        }
+        for isa in isas {
+            for substeps in [1, 3] {
+                agree(isa, substeps);
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_in_lockstep_on_one_scenario_share_its_reference_and_disturbance() {
+        // Case 3 (ℜ a sine) and Case 4 (a hybrid reference), all lanes the
+        // same scenario: the shared path, still each simulation's bits.
+        for kind in [ScenarioKind::Disturbance, ScenarioKind::Tracking, ScenarioKind::Noise] {
+            let params = Params::default();
+            let h = 1e-3;
+            let mut lanes = DrivenLanes::new(&params, h, Isa::detect()).unwrap();
+            let mut sims: Vec<_> = (0..WIDTH)
+                .map(|l| {
+                    let scenario = Scenario::new(kind);
+                    let config = SimConfig { dt: h, duration: 0.5, seed: l as u64 };
+                    Simulation::new(External, NominalPlant::new(&params, &scenario).unwrap(), scenario, &params, config)
+                        .unwrap()
+                })
+                .collect();
+            for (l, s) in sims.iter().enumerate() {
+                lanes.start(l, s).unwrap();
+            }
+            let raw = [Vec3::new(1.0, -0.5, 0.2); WIDTH];
+            for _ in 0..100 {
+                lanes.advance(&gather3(|l| raw[l].into()), [true; WIDTH], 2).unwrap();
+                for (l, s) in sims.iter_mut().enumerate() {
+                    s.act(&raw[l]).unwrap();
+                    s.act(&raw[l]).unwrap();
+                    assert_eq!(bits(&lanes.observation(l).unwrap()), bits(s.observe().unwrap()), "{kind:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_step_allocates_nothing() {
+        // The counting allocator is the test binary's (`crate::lanes`' tests).
+        let params = Params::default();
+        let h = 1e-3;
+        let mut lanes = DrivenLanes::new(&params, h, Isa::detect()).unwrap();
+        for l in 0..WIDTH {
+            lanes.start(l, &episode(l, 0, h, 400)).unwrap();
+        }
+        let raw = [Lanes::splat(0.5), Lanes::splat(-0.5), Lanes::splat(0.1)];
+        qtra_testkit::assert_counting();
+        let (r, n) = qtra_testkit::allocations_in(|| {
+            (0..100).try_for_each(|i| lanes.advance(&raw, core::array::from_fn(|l| (i + l) % 3 != 0), 2))
+        });
+        assert_eq!((r, n), (Ok(()), 0));
+    }
+
+    #[test]
+    fn a_lane_not_started_or_out_of_steps_is_refused() {
+        let params = Params::default();
+        let h = 1e-3;
+        let mut lanes = DrivenLanes::new(&params, h, Isa::detect()).unwrap();
+        assert!(lanes.observation(1).is_none());
+        let raw = [Lanes::splat(0.0); 3];
+        assert_eq!(lanes.advance(&raw, [true, false, false, false], 1), Err(0));
+        let sim = episode(0, 0, h, 3);
+        lanes.start(0, &sim).unwrap();
+        lanes.advance(&raw, [true, false, false, false], 2).unwrap();
+        assert_eq!(lanes.advance(&raw, [true, false, false, false], 1), Err(0));
+        let other = episode(0, 0, 2e-3, 3);
+        assert!(lanes.start(1, &other).is_err());
+    }
+}

@@ -368,7 +368,9 @@ impl<const L: usize> Lanes<L> {
 
     /// √x per lane, correctly rounded (IEEE: `libm::sqrt`'s bits) by the
     /// CPU's instruction, inlined: a call out to libm from the AVX2 group
-    /// loop spills every live register around it and ran 2.5× slower.
+    /// loop spills every live register around it (stsmc's lane kernel ran
+    /// 2.86 M steps/s a thread under AVX2 with it, 13.50 without:
+    /// BENCHMARKS.md §14).
     #[inline(always)]
     pub fn sqrt(self) -> Self {
         let mut out = self.0;

@@ -39,14 +39,14 @@ use std::sync::Mutex;
 use qtra_alloc::{AllocatorKind, AnyAllocator};
 use qtra_core::allocation::ROTORS;
 use qtra_core::closed_loop::{Observation, SimConfig, Simulation};
-use qtra_core::controller::{Controller, Status};
 use qtra_core::lanes::{angles, rates, sub3, Bits, LaneBits, Lanes, RefLanes, S6};
 use qtra_core::params::Params;
 use qtra_core::plant::{Actuators, AnyPlant, NominalPlant, Plant, PlantKind};
 use qtra_core::rng::Rng;
+use qtra_core::scenario::Scenario;
 use qtra_core::scenario::Stages;
-use qtra_core::scenario::{RefSample, Scenario};
 use qtra_core::{State, Vec3};
+use qtra_sim::driven::External;
 use qtra_sim::lanes::{Isa, WIDTH};
 use qtra_sim::{DrivenLanes, ScenarioSampler};
 
@@ -62,25 +62,6 @@ const ACTION_MAX: usize = 2 * ROTORS;
 
 /// Most envs of one batch.
 pub const MAX_ENVS: usize = 1 << 20;
-
-/// The "controller" of an externally driven loop: it never computes a
-/// command (the action is given to [`Simulation::act`]), has no state and
-/// ignores the saturation feedback, so a learner sees exactly the plant.
-#[derive(Debug, Clone, Copy)]
-pub struct External;
-
-impl Controller for External {
-    fn update(&mut self, _y: &State, _r: &RefSample, _h: f64) -> Vec3 {
-        Vec3::zeros()
-    }
-    fn reset(&mut self) {}
-    fn status(&self) -> Status {
-        Status::EMPTY
-    }
-    fn name(&self) -> &'static str {
-        "external"
-    }
-}
 
 /// An env's plant: any plant flying the torque command, or, once
 /// `commands` is set (`action="actuators"`), the rigid body flying those

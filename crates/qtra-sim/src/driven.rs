@@ -20,7 +20,7 @@
 // Lane loops index several arrays at once; an index reads clearest.
 #![allow(clippy::needless_range_loop)]
 use qtra_core::closed_loop::{Observation, Simulation, StageCarry};
-use qtra_core::controller::Controller;
+use qtra_core::controller::{Controller, Status};
 use qtra_core::lanes::{gather3, splat3, LaneBits, Lanes, ModelLanes, NominalLanes, RefLanes, S6, V3};
 use qtra_core::params::Params;
 use qtra_core::plant::{NominalPlant, Plant};
@@ -29,6 +29,25 @@ use qtra_core::scenario::{RefSample, Scenario};
 use qtra_core::{Error, State, Vec3};
 
 use crate::lanes::{splat_ref, Isa, NoiseLanes, WIDTH};
+
+/// The "controller" of an externally driven loop: it never computes a
+/// command (the action is given to [`Simulation::act`]), has no state and
+/// ignores the saturation feedback, so a learner sees exactly the plant.
+#[derive(Debug, Clone, Copy)]
+pub struct External;
+
+impl Controller for External {
+    fn update(&mut self, _y: &State, _r: &RefSample, _h: f64) -> Vec3 {
+        Vec3::zeros()
+    }
+    fn reset(&mut self) {}
+    fn status(&self) -> Status {
+        Status::EMPTY
+    }
+    fn name(&self) -> &'static str {
+        "external"
+    }
+}
 
 /// One lane's episode: where it is, and its ℜ carry.
 #[derive(Debug, Clone, Copy)]
@@ -301,24 +320,7 @@ impl<'a> DrivenLanes<'a> {
 mod tests {
     use super::*;
     use qtra_core::closed_loop::SimConfig;
-    use qtra_core::controller::Status;
     use qtra_core::scenario::{ScenarioKind, SensorFault, SensorFaultKind};
-
-    /// No controller: the torque comes from outside.
-    struct External;
-
-    impl Controller for External {
-        fn update(&mut self, _y: &State, _r: &RefSample, _h: f64) -> Vec3 {
-            Vec3::zeros()
-        }
-        fn reset(&mut self) {}
-        fn status(&self) -> Status {
-            Status::EMPTY
-        }
-        fn name(&self) -> &'static str {
-            "external"
-        }
-    }
 
     fn bits(o: &Observation) -> Vec<u64> {
         let r = &o.reference;

@@ -17,8 +17,8 @@
 //!
 //! `step` writes into buffers allocated once here (numpy arrays owned by
 //! the batch, returned every call, overwritten by the next one), with the
-//! GIL released and the envs spread over a rayon pool of the batch's own
-//! (see `qtra_sim::run_batch` on why not rayon's global pool).
+//! GIL released and, from [`PARALLEL_ENVS`] envs on, the envs spread over
+//! the calling thread and the batch's own helper threads ([`Crew`]).
 //!
 //! Autoreset is gymnasium's `NEXT_STEP` mode: the step after one that ended
 //! an episode (terminated or truncated) ignores that env's action, starts
@@ -33,7 +33,6 @@
 use numpy::ndarray::{Array1, Array2};
 use numpy::{PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use qtra_alloc::{AllocatorKind, AnyAllocator};
@@ -46,6 +45,7 @@ use qtra_core::rng::Rng;
 use qtra_core::scenario::Scenario;
 use qtra_core::scenario::Stages;
 use qtra_core::{State, Vec3};
+use qtra_sim::crew::Crew;
 use qtra_sim::driven::External;
 use qtra_sim::lanes::{Isa, WIDTH};
 use qtra_sim::{DrivenLanes, ScenarioSampler};
@@ -366,16 +366,21 @@ impl Setup {
         }
     }
 
-    /// `action` clipped to Box(-1, 1) (a learner's out-of-range action is
+    /// The actions of `L` envs side by side (env l's components from
+    /// `actions[dim·l..]`, [`Setup::action_dim`] of them; zeros past the
+    /// slice) clipped to Box(-1, 1) (a learner's out-of-range action is
     /// clipped here; the loop would clamp the torque anyway), and the torque
-    /// it commands, a × u_max (a NaN torque becomes 0 in the loop).
-    fn command(&self, action: &[f32]) -> ([f64; ACTION_MAX], Vec3) {
-        let mut a = [0.0; ACTION_MAX];
-        for (a, v) in a.iter_mut().zip(&action[..self.action_dim()]) {
-            *a = (*v as f64).clamp(-1.0, 1.0);
+    /// they command, a × u_max (a NaN torque becomes 0 in the loop).
+    #[inline(always)]
+    fn command<const L: usize>(&self, actions: &[f32]) -> ([Lanes<L>; ACTION_MAX], [Lanes<L>; 3]) {
+        let dim = self.action_dim();
+        let (lo, hi) = (Lanes::splat(-1.0), Lanes::splat(1.0));
+        let mut a = [Lanes::splat(0.0); ACTION_MAX];
+        for (c, a) in a.iter_mut().enumerate().take(dim) {
+            *a = Lanes::gather(|l| actions.get(dim * l + c).map_or(0.0, |v| *v as f64)).clamp(lo, hi);
         }
         let u = self.params.u_max;
-        (a, Vec3::new(a[0] * u[0], a[1] * u[1], a[2] * u[2]))
+        (a, [a[0] * Lanes::splat(u[0]), a[1] * Lanes::splat(u[1]), a[2] * Lanes::splat(u[2])])
     }
 
     /// The end of a control step of the chunk's envs `first..` in
@@ -427,10 +432,12 @@ impl Setup {
             return self.start(env, None, row);
         }
         let sim = env.sim.as_mut().ok_or("no episode")?;
-        let (a, mut u) = self.command(action);
+        let (a, u) = self.command::<1>(action);
+        let mut u = Vec3::new(u[0].0[0], u[1].0[0], u[2].0[0]);
         let p = &self.params;
         if self.actuators {
             // A NaN actuator command holds that actuator's last one.
+            let a = a.map(|v| v.0[0]);
             let speeds =
                 [0, 1, 2, 3].map(|i| p.rotor_speed_min + 0.5 * (a[i] + 1.0) * (p.rotor_speed_max - p.rotor_speed_min));
             let tilts = [0, 1, 2, 3].map(|i| a[ROTORS + i] * p.tilt_max);
@@ -444,13 +451,14 @@ impl Setup {
             }
         }
         let o = *sim.observe().ok_or("the episode ran out of samples")?;
-        let a = a.map(|v| Lanes([v]));
         self.finish(i, core::slice::from_mut(env), [true], &a, &One::new(&o).outcome(o.t), &mut row).map_err(|(_, e)| e)
     }
 
     /// One control step of the envs `first..` of a lane group, as
     /// [`Setup::advance`] each: the envs whose episode ended start their
-    /// next one, the others fly their actions side by side.
+    /// next one, the others fly their actions side by side (the reward,
+    /// the envelope and the observation's conversion on whole lanes, on
+    /// the group's instruction set).
     fn advance_group(
         &self,
         first: usize,
@@ -459,16 +467,17 @@ impl Setup {
         actions: &[f32],
         rows: Rows<'_>,
     ) -> Result<(), String> {
+        // Not `Isa::run`: through its closure this step measured 15 % slower
+        // (1024 envs, one thread: 63–65 against 53–56 µs a call).
         match group.isa() {
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: `Isa::Avx2` is only ever detected on a CPU with AVX2 and FMA.
+            // SAFETY: every group is made with `Isa::detect()` (`AttitudeBatch::new`).
             Isa::Avx2 => unsafe { self.fly_group_avx2(first, envs, group, actions, rows) },
             _ => self.fly_group(first, envs, group, actions, rows),
         }
     }
 
-    /// [`Setup::fly_group`] compiled for AVX2 + FMA (the reward, the
-    /// envelope and the observation's conversion on whole lanes).
+    /// [`Setup::fly_group`] compiled for AVX2 + FMA.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn fly_group_avx2(
@@ -503,13 +512,7 @@ impl Setup {
         if active == [false; WIDTH] {
             return Ok(());
         }
-        // Box(-1, 1) (as `Setup::command`), then the torque a × u_max.
-        let (lo, hi) = (Lanes::splat(-1.0), Lanes::splat(1.0));
-        let mut a = [Lanes::splat(0.0); ACTION_MAX];
-        for (c, a) in a.iter_mut().enumerate().take(3) {
-            *a = Lanes::gather(|l| actions.get(3 * l + c).map_or(0.0, |v| *v as f64)).clamp(lo, hi);
-        }
-        let u: [Lanes<WIDTH>; 3] = core::array::from_fn(|c| a[c] * Lanes::splat(self.params.u_max[c]));
+        let (a, u) = self.command::<WIDTH>(actions);
         group
             .advance(&u, active, self.substeps)
             .map_err(|j| format!("env {}: the episode ran out of samples", first + j))?;
@@ -541,8 +544,9 @@ pub struct AttitudeBatch {
     /// One per chunk of [`WIDTH`] envs: its lane group (the lane engine),
     /// or None (the scalar engine, one `Simulation` per env).
     groups: Vec<Option<DrivenLanes<'static>>>,
-    /// None: one env or one thread, stepped on the calling thread.
-    pool: Option<rayon::ThreadPool>,
+    /// The helper threads; None (below [`PARALLEL_ENVS`] envs or with one
+    /// thread): every env stepped on the calling thread.
+    crew: Option<Crew>,
     obs: Py<PyArray2<f32>>,
     reward: Py<PyArray1<f32>>,
     terminated: Py<PyArray1<bool>>,
@@ -555,9 +559,10 @@ pub struct AttitudeBatch {
 /// that wakes late still finds work).
 const BLOCKS: usize = 32;
 
-/// Fewest envs stepped on more than the calling thread: below this a step
-/// takes less than waking a pool thread does (see `AttitudeBatch::each`).
-const PARALLEL_ENVS: usize = 256;
+/// Fewest envs stepped on more than the calling thread: with fewer, two
+/// threads gained nothing (32 envs 1.00–1.06×, 64 envs 1.07–1.08× one
+/// thread; BENCHMARKS §12).
+const PARALLEL_ENVS: usize = 64;
 
 /// A run of whole chunks of envs and their buffers.
 struct Block<'b> {
@@ -574,10 +579,8 @@ impl AttitudeBatch {
     /// env is the answer.
     ///
     /// In parallel the calling thread works too, taking blocks of chunks
-    /// beside the pool's threads: a pool thread asleep takes tens of µs to
-    /// wake on this VM, as long as 1024 envs take to step, and a call that
-    /// waited for it (`ThreadPool::install`) ran no faster on two threads
-    /// than on one.
+    /// beside the [`Crew`]'s helpers, and waits only for the helpers inside
+    /// the call (one asleep takes longer to wake than 1024 envs to step).
     fn each<F>(&mut self, py: Python<'_>, f: F) -> Result<(), Error>
     where
         F: Fn(&Setup, usize, &mut [Env], Option<&mut DrivenLanes<'static>>, Rows<'_>) -> Result<(), String> + Sync,
@@ -592,9 +595,9 @@ impl AttitudeBatch {
         let (Ok(obs), Ok(reward), Ok(terminated), Ok(truncated), Ok(t)) = slices else {
             return Err(Error::Internal("a buffer is not contiguous".into()));
         };
-        let (setup, pool) = (&self.setup, &self.pool);
+        let (setup, crew) = (&self.setup, &mut self.crew);
         let chunks = self.groups.len();
-        let count = if pool.is_some() { BLOCKS.min(chunks) } else { 1 };
+        let count = if crew.is_some() { BLOCKS.min(chunks) } else { 1 };
         let per = chunks.div_ceil(count);
         // Cut every buffer at the same chunk boundaries.
         let blocks: [Mutex<Option<Block<'_>>>; BLOCKS] = core::array::from_fn(|_| Mutex::new(None));
@@ -649,18 +652,9 @@ impl AttitudeBatch {
         };
         // Every thread scans the blocks from its own start and steps those
         // no other thread has taken.
-        // Blocks finished, counted even if one unwinds (no waiting forever).
-        let done = AtomicUsize::new(0);
-        struct Count<'c>(&'c AtomicUsize);
-        impl Drop for Count<'_> {
-            fn drop(&mut self) {
-                self.0.fetch_add(1, Ordering::Release);
-            }
-        }
         let scan = |start: usize| {
             for b in (0..count).map(|i| (start + i) % count) {
                 let Some(block) = blocks[b].try_lock().ok().and_then(|mut slot| slot.take()) else { continue };
-                let _count = Count(&done);
                 if let Err((i, e)) = run(block) {
                     if let Ok(mut failed) = failed.lock() {
                         if failed.as_ref().is_none_or(|(j, _)| i < *j) {
@@ -670,24 +664,17 @@ impl AttitudeBatch {
                 }
             }
         };
-        py.detach(|| match pool {
-            None => scan(0),
-            Some(pool) => {
-                let size = pool.current_num_threads() + 1;
-                pool.in_place_scope(|s| {
-                    for w in 1..size {
-                        let scan = &scan;
-                        s.spawn(move |_| scan(w * count / size));
-                    }
-                    scan(0);
-                    // Wait awake for the last blocks (a µs or two): asleep,
-                    // being woken when they end takes ten times that.
-                    while done.load(Ordering::Acquire) < count {
-                        std::hint::spin_loop();
-                    }
-                });
+        py.detach(|| match crew {
+            None => {
+                scan(0);
+                Ok(())
             }
-        });
+            Some(crew) => {
+                let size = crew.size();
+                crew.run(&|w| scan(w * count / size))
+            }
+        })
+        .map_err(|e| Error::Internal(e.into()))?;
         match failed.into_inner() {
             Ok(None) => Ok(()),
             Ok(Some((_, e))) => Err(Error::Arg(e)),
@@ -893,23 +880,19 @@ impl AttitudeBatch {
             let chunks = n.div_ceil(WIDTH);
             let groups =
                 (0..chunks).map(|_| if lanes { group().map(Some) } else { Ok(None) }).collect::<Result<_, _>>()?;
-            // The calling thread is one of the `threads`: the pool has the others.
+            // The calling thread is one of the `threads`: the crew has the others.
             let size = qtra_sim::pool_size(threads).min(chunks);
-            let pool = if size <= 1 || n < PARALLEL_ENVS {
+            let crew = if size <= 1 || n < PARALLEL_ENVS {
                 None
             } else {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(size - 1)
-                    .build()
-                    .map_err(|e| Error::Internal(format!("thread pool: {e}")))?;
-                Some(pool)
+                Some(Crew::new(size - 1).map_err(|e| Error::Internal(format!("helper threads: {e}")))?)
             };
             let envs = (0..n).map(|i| env(i as u64)).collect();
             Ok(AttitudeBatch {
                 setup,
                 envs,
                 groups,
-                pool,
+                crew,
                 obs: PyArray::from_owned_array(py, Array2::zeros((n, OBS_DIM))).unbind(),
                 reward: PyArray::from_owned_array(py, Array1::zeros(n)).unbind(),
                 terminated: PyArray::from_owned_array(py, Array1::from_elem(n, false)).unbind(),

@@ -196,19 +196,11 @@ impl<'a> DrivenLanes<'a> {
                 return Err(l);
             }
         }
-        match self.isa {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: `Isa::Avx2` is only ever detected on a CPU with AVX2 and FMA.
-            Isa::Avx2 => unsafe { self.advance_avx2(raw, active, substeps) },
-            _ => self.fly(raw, active, substeps),
-        }
+        self.isa.run(
+            #[inline(always)]
+            || self.fly(raw, active, substeps),
+        );
         Ok(())
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn advance_avx2(&mut self, raw: &V3<WIDTH>, active: [bool; WIDTH], substeps: usize) {
-        self.fly(raw, active, substeps)
     }
 
     /// [`DrivenLanes::advance`] after its checks.
@@ -224,6 +216,8 @@ impl<'a> DrivenLanes<'a> {
             core::array::from_fn(|c| ok.select(raw[c], Lanes::splat(0.0)).clamp(-self.u_max[c], self.u_max[c]));
         let noisy = mask & self.noisy;
         let draws = noisy.0.iter().any(|m| *m != 0);
+        // All lanes at one step stay so: every one advances each substep.
+        let lockstep = all && self.lanes.iter().all(|s| s.k == self.lanes[0].k);
         for s in 0..substeps {
             if s > 0 && draws {
                 // Step 1 of this step: the measurement no one sees (the
@@ -231,7 +225,6 @@ impl<'a> DrivenLanes<'a> {
                 self.noise.skip(noisy);
             }
             // 5. integrate
-            let lockstep = all && self.lanes.iter().all(|s| s.k == self.lanes[0].k);
             let stages: [V3<WIDTH>; 3] = if self.calm {
                 [[Lanes::splat(0.0); 3]; 3]
             } else if lockstep && self.shared_disturbance {

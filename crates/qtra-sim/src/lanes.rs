@@ -64,6 +64,28 @@ impl Isa {
         }
         Isa::Baseline
     }
+
+    /// `f()` compiled for this instruction set: with `Avx2` the closure is
+    /// inlined into a function built with AVX2 + FMA, so its vector code
+    /// uses them (mark the closure `#[inline(always)]`, and what it calls:
+    /// a part left out of line runs on the baseline). Both give the same
+    /// bits, so `Avx2` on a CPU without it runs the baseline instead.
+    #[inline(always)]
+    pub fn run<R>(self, f: impl FnOnce() -> R) -> R {
+        #[cfg(target_arch = "x86_64")]
+        if self == Isa::Avx2 && Isa::detect() == Isa::Avx2 {
+            // SAFETY: the CPU has AVX2 and FMA (just checked; std caches it).
+            return unsafe { avx2(f) };
+        }
+        f()
+    }
+}
+
+/// [`Isa::run`]'s AVX2 + FMA body.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
+    f()
 }
 
 /// How [`run_nominal_batch_with`] steps the runs.
@@ -275,13 +297,12 @@ where
         Err(_) => unreachable!("one simulation per lane"),
     };
     let group = Group::<K>::new(&sims, params, after);
-    Ok(match isa {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `Isa::Avx2` is only ever detected on a CPU with AVX2 and FMA.
-        Isa::Avx2 => unsafe { group.run_avx2(&sims) },
-        _ => group.run(&sims),
-    }
-    .to_vec())
+    Ok(isa
+        .run(
+            #[inline(always)]
+            || group.run(&sims),
+        )
+        .to_vec())
 }
 
 /// The state of one lane group: the vector part (law, plant) and each
@@ -317,12 +338,6 @@ impl<K: LaneLaw<WIDTH>> Group<K> {
             max_error: MaxErrorLanes::new(after, config.dt),
             config,
         }
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn run_avx2(self, sims: &[Simulation<'_, K::Scalar, NominalPlant>; WIDTH]) -> [RunSummary; WIDTH] {
-        self.run(sims)
     }
 
     /// Every step of the runs, `docs/MODEL.md` §4 in each lane.

@@ -13,7 +13,7 @@
 //! - [`MaxErrorAfter`]: max |angle − r| per channel over t ≥ `after`.
 //! - [`lanes`]: the batch engine on SIMD lanes (four runs at a time);
 //!   [`driven`]: nominal loops driven from outside on the same lanes, the
-//!   engine of the vector env.
+//!   engine of the vector env; [`crew`]: the vector env's helper threads.
 //! - [`sampler`]: scenarios drawn per run ([`ScenarioSampler`]), what the
 //!   Monte-Carlo study flies.
 //! - [`owned`]: a scenario that owns its user tables ([`OwnedScenario`]).
@@ -43,6 +43,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod crew;
 pub mod driven;
 pub mod lanes;
 pub mod owned;

@@ -26,7 +26,6 @@ import time
 
 import gymnasium
 import numpy as np
-
 import qtra  # noqa: F401  (registers qtra/Attitude-v0)
 from qtra.gym import AttitudeEnv, AttitudeVectorEnv
 
@@ -128,7 +127,7 @@ def main() -> None:
         [lambda: AttitudeEnv(control_dt=1e-3, sim_substeps=1, duration=10.0) for _ in range(n)]
     )
     rows.append(("SyncVectorEnv of single envs, 1 ms, 1 substep", run(sync, n, a.seconds, 1)))
-    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     print(f"N = {n}, {now}, load average {os.getloadavg()[0]:.1f} (1 min) on {os.cpu_count()} cores\n")
     print("| what | env-steps/s | × numpy batch | × hand-tuned numpy |")
     print("|---|---:|---:|---:|")

@@ -178,7 +178,7 @@ def test_render_draws_an_rgb_array() -> None:
 
 def test_the_vector_env_is_the_same_for_any_thread_count_and_a_mask_resets_only_its_envs() -> None:
     sampler = qtra.ScenarioSampler("noise", {"inertia_scale": qtra.draw.uniform(0.7, 1.3)})
-    # 301 envs: stepped by more than the calling thread (from 64), in
+    # 301 envs: stepped by more than the calling thread (from 128), in
     # blocks of uneven size, the last lane group padded.
     runs = []
     for threads, engine in ((1, "lanes"), (2, "lanes"), (3, "lanes"), (2, "scalar")):

@@ -560,9 +560,10 @@ pub struct AttitudeBatch {
 const BLOCKS: usize = 32;
 
 /// Fewest envs stepped on more than the calling thread: with fewer, two
-/// threads gained nothing (32 envs 1.00–1.06×, 64 envs 1.07–1.08× one
-/// thread; BENCHMARKS §12).
-const PARALLEL_ENVS: usize = 64;
+/// threads gained little or nothing (64 envs 1.07–1.08× one thread on a
+/// quiet machine, 0.83–1.07× on a busier one; 128 envs 1.17–1.24×;
+/// BENCHMARKS §12).
+const PARALLEL_ENVS: usize = 128;
 
 /// A run of whole chunks of envs and their buffers.
 struct Block<'b> {

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import select
+import signal
+
 import numpy as np
 import pytest
 import qtra
@@ -174,6 +178,36 @@ def test_render_draws_an_rgb_array() -> None:
     img = env.render()
     assert img is not None and img.dtype == np.uint8 and img.shape[2] == 3
     assert img.min() < 128 < img.max(), "something is drawn"
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
+def test_a_vector_env_made_before_a_fork_steps_in_the_child_as_in_the_parent() -> None:
+    # Its helper threads do not survive the fork: the child steps every env
+    # on its one thread, and gets the parent's bits.
+    env = AttitudeVectorEnv(301, threads=2, scenario="noise", duration=0.1)
+    env.reset(seed=3)
+    a = np.random.default_rng(1).uniform(-1, 1, (301, 3)).astype(np.float32)
+    env.step(a)
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        try:
+            os.write(write, env.step(a)[0].tobytes())
+        finally:
+            os._exit(0)
+    os.close(write)
+    chunks = []
+    while select.select([read], [], [], 30.0)[0]:
+        chunk = os.read(read, 1 << 16)
+        if not chunk:
+            break
+        chunks.append(chunk)
+    else:
+        os.kill(pid, signal.SIGKILL)
+    os.close(read)
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0, "the child hung or failed"
+    assert b"".join(chunks) == env.step(a)[0].tobytes()
 
 
 def test_the_vector_env_is_the_same_for_any_thread_count_and_a_mask_resets_only_its_envs() -> None:

@@ -11,9 +11,9 @@ Both run on :class:`qtra._qtra.AttitudeBatch`, the closed loop of
 ``docs/MODEL.md`` §4 driven from outside (``Simulation::observe`` then
 ``Simulation::act``; on the nominal plant four envs to a SIMD lane group,
 the same bits): the single env is a batch of one, the vector env steps all
-N aircraft in one call into Rust (GIL released, from 128 envs on split
-between the calling thread and ``threads − 1`` helper threads, which stay
-awake 200 µs after each step for the next one), so env i of a
+N aircraft in one call into Rust (GIL released; on many envs split between
+the calling thread and ``threads − 1`` helper threads, as ``docs/API.md``
+says), so env i of a
 vector env seeded ``s`` is, bit for bit, the single env seeded ``s + i``.
 
 **Action** ``Box(-1, 1, (3,), float32)``: the torque command (roll, pitch,

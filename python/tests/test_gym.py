@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import pathlib
+import re
 import select
 import signal
 
@@ -15,6 +17,21 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 from qtra.gym import AttitudeEnv, AttitudeVectorEnv  # noqa: E402
 
 SHORT = {"duration": 0.5}
+
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def test_docs_give_the_vector_env_s_thread_constants_of_the_source() -> None:
+    # docs/API.md repeats two constants of the Rust source; this keeps them one.
+    env_rs = (ROOT / "crates/qtra-py/src/env.rs").read_text()
+    crew_rs = (ROOT / "crates/qtra-sim/src/crew.rs").read_text()
+    parallel = re.search(r"const PARALLEL_ENVS: usize = (\d+);", env_rs)
+    awake = re.search(r"const AWAKE: Duration = Duration::from_micros\((\d+)\);", crew_rs)
+    assert parallel and awake
+    api = " ".join((ROOT / "docs/API.md").read_text().split())
+    assert f"from {parallel[1]} envs on, the calling thread" in api
+    assert f"the helpers spinning {awake[1]} µs after each step" in api
 
 
 def test_check_env_passes_on_make() -> None:

@@ -562,7 +562,7 @@ const BLOCKS: usize = 32;
 /// Fewest envs stepped on more than the calling thread: with fewer, two
 /// threads gained little or nothing (64 envs 1.07–1.08× one thread on a
 /// quiet machine, 0.83–1.07× on a busier one; 128 envs 1.17–1.24×;
-/// BENCHMARKS §12).
+/// BENCHMARKS §12). `docs/API.md` says it (`python/tests/test_gym.py` checks).
 const PARALLEL_ENVS: usize = 128;
 
 /// A run of whole chunks of envs and their buffers.
@@ -581,7 +581,7 @@ impl AttitudeBatch {
     ///
     /// In parallel the calling thread works too, taking blocks of chunks
     /// beside the [`Crew`]'s helpers, and waits only for the helpers inside
-    /// the call (one asleep takes longer to wake than 1024 envs to step).
+    /// the call (`qtra_sim::crew`: not for a pool thread that may be asleep).
     fn each<F>(&mut self, py: Python<'_>, f: F) -> Result<(), Error>
     where
         F: Fn(&Setup, usize, &mut [Env], Option<&mut DrivenLanes<'static>>, Rows<'_>) -> Result<(), String> + Sync,

@@ -3,13 +3,14 @@
 //! the vector env's (`qtra.gym`), stepping one control step of N envs per
 //! call, tens of µs each.
 //!
-//! Why not a rayon pool: a scope returns only when every job it spawned has
-//! run, and a pool thread asleep takes 10–20 µs to wake on this VM — as long
-//! as 256–512 envs take to step —, so with a pool two threads stepped 256
-//! and 512 envs slower than one (BENCHMARKS §12). Here the calling thread
-//! works too and, at the end, waits only for the helpers that are inside
-//! the call; a helper that arrives after the call closed never touches its
-//! data. A call allocates nothing.
+//! Why not a rayon pool: with a pool two threads stepped 256 and 512 envs
+//! slower than one (BENCHMARKS §12). Measured on this VM (`examples/wake.rs`):
+//! a pool thread joins a short call 2–5 µs after it opens while calls follow
+//! within 50 µs, and seldom once the caller was away 200 µs; a helper here
+//! joins within 1 µs. Here the calling thread works too and, at the end,
+//! waits only for the helpers that are inside the call; a helper that
+//! arrives after the call closed never touches its data. A call allocates
+//! nothing.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering::SeqCst};
@@ -18,8 +19,9 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// How long a helper stays awake after a step for the next one: a learner's
-/// policy between two steps takes tens of µs, and a helper parked then needs
-/// 10–20 µs to wake.
+/// policy between two steps takes tens of µs, and a parked helper joined a
+/// call 13 µs after it opened (`examples/wake.rs`, 1 ms away). `docs/API.md`
+/// says it (`python/tests/test_gym.py` checks).
 const AWAKE: Duration = Duration::from_micros(200);
 
 /// A call's job: `job(w)` is run once by the caller (w = 0) and by every

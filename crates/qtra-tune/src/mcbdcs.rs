@@ -45,7 +45,11 @@
 //!   Drive elite → MC (issue 16; the local search of DMS-L-PSO, Liang &
 //!   Suganthan 2006): a CMA-ES run ([`crate::cmaes`], Hansen's defaults)
 //!   centred on the global best with σ₀ = 0.3 of the box and λ = 4 + ⌊3 ln n⌋
-//!   doubled for every new run (IPOP's rule), on the coordinator's side of
+//!   doubled for every new run (IPOP's rule) and, at the first restart,
+//!   doubled `local_search_jump` (default 1) more times: the first run alone
+//!   solves a unimodal cost, and a restart says the cost is multimodal, where
+//!   runs of a small λ end in the nearest local minimum (the sequence 10, 40,
+//!   80, 160, … at 10-D). On the coordinator's side of
 //!   the synchronisation, on its own stream `Rng::stream(seed, q + 1)`; each
 //!   of its generations is one iteration and one `bulk_cost`, at most K per
 //!   turn. Its best replaces the worst personal best of the best MC, so the
@@ -72,9 +76,9 @@
 //!   sizes), stagnation (checked at synchronisations), target.
 //! - **The local search's defaults** were chosen on the CEC-style shifted
 //!   and rotated functions only (`qtra-tune compare --suite shifted`,
-//!   20 000 evaluations, 10-D on seed sets 0–20 and 100–120, 30-D on 0–20;
-//!   docs/optimizers.md gives the variants tried and the tables on the
-//!   plain functions).
+//!   20 000 evaluations, 10-D on seed sets 0–20 and 100–120 (and 200–220
+//!   for the jump), 30-D on 0–20; docs/optimizers.md gives the variants
+//!   tried and the tables on the plain functions).
 //! - **Defaults of the swarm, and how they were chosen** (before the local
 //!   search; measured with it off). Measured with
 //!   `qtra-tune compare` (20 000 evaluations, 10-D, medians over seed sets
@@ -145,6 +149,9 @@ pub struct McbdcsSettings {
     /// Share it may take while the swarm's last window did not better the
     /// global best, in [local_search, 1) (default 0.9).
     pub local_search_max: f64,
+    /// Extra doublings of the local search's λ at its first restart, 0–10
+    /// (default 1; 0: IPOP's doubling alone).
+    pub local_search_jump: u32,
 }
 
 impl Default for McbdcsSettings {
@@ -164,6 +171,7 @@ impl Default for McbdcsSettings {
             reseed: true,
             local_search: 0.5,
             local_search_max: 0.9,
+            local_search_jump: 1,
         }
     }
 }
@@ -171,7 +179,8 @@ impl Default for McbdcsSettings {
 impl McbdcsSettings {
     /// particles ≥ 1, 1 ≤ communities ≤ particles, sync_interval ≥ 1,
     /// decision_threshold in (0, 1], learning_factor in [0, 1], inertias
-    /// finite, c1, c2 ≥ 0, vmax_fraction > 0.
+    /// finite, c1, c2 ≥ 0, vmax_fraction > 0, the local search's shares
+    /// and jump in range.
     pub fn validate(&self) -> Result<(), Error> {
         if self.particles == 0 {
             return Err(Error::OutOfRange { arg: "particles", rule: ">= 1", value: 0 });
@@ -204,6 +213,13 @@ impl McbdcsSettings {
         let lm = self.local_search_max;
         if !(lm.is_finite() && lm >= ls && lm < 1.0) {
             return Err(Error::invalid("local_search_max", "in [local_search, 1)", lm));
+        }
+        if self.local_search_jump > 10 {
+            return Err(Error::OutOfRange {
+                arg: "local_search_jump",
+                rule: "<= 10",
+                value: self.local_search_jump as i64,
+            });
         }
         qtra_core::error::positive("vmax_fraction", self.vmax_fraction)
     }
@@ -304,7 +320,7 @@ pub struct Mcbdcs {
     communities: Vec<Community>,
     coordinator: Rng,
     /// The elite local search: its CMA-ES run, its stream, what it spent,
-    /// and how many runs it finished (run r has λ = 2^r λ_def, IPOP's rule).
+    /// and how many runs it finished (run r ≥ 1 has λ = 2^(r + jump) λ_def).
     ls: Option<Run>,
     ls_rng: Rng,
     ls_spent: usize,
@@ -459,13 +475,15 @@ impl Mcbdcs {
         let bounds = problem.bounds();
         let n = bounds.dim();
         if self.ls.is_none() {
-            // Centred on the elite (unit-cube coordinates), CMA-ES's own σ₀ = 0.3 and λ doubled per run.
+            // Centred on the elite (unit-cube coordinates), CMA-ES's own σ₀ = 0.3 and λ doubled per
+            // run, `local_search_jump` times more from the first restart on.
             let (lo, hi) = (bounds.lo(), bounds.hi());
             let mean = nalgebra::DVector::from_iterator(
                 n,
                 (0..n).map(|i| if hi[i] > lo[i] { (state.best_x[i] - lo[i]) / (hi[i] - lo[i]) } else { 0.5 }),
             );
-            let lambda = CmaesSettings::default_population(n) << self.ls_runs.min(20);
+            let doublings = self.ls_runs + if self.ls_runs > 0 { self.settings.local_search_jump } else { 0 };
+            let lambda = CmaesSettings::default_population(n) << doublings.min(20);
             self.ls = Some(Run::new(n, lambda, mean, CmaesSettings::default().sigma0, 0));
         }
         let run = self.ls.as_mut().expect("started above");
@@ -601,5 +619,35 @@ impl Solver for Mcbdcs {
         self.swarm_stalled = !better(state.best_f, before);
         // Step 5's MC → CC drive for the next window.
         self.share_exemplars();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::functions::TestFunction;
+    use crate::solver::Budget;
+
+    /// The local search's runs have λ = λ_def, then 2^(r + jump) λ_def
+    /// (IPOP's doubling, `local_search_jump` more at the first restart).
+    #[test]
+    fn the_local_search_population_jumps_at_the_first_restart_then_doubles() {
+        let p = TestFunction::Rastrigin.problem(10).unwrap();
+        let base = CmaesSettings::default_population(10);
+        for jump in [0, 1, 3] {
+            let mut m = Mcbdcs::new(McbdcsSettings { local_search_jump: jump, ..McbdcsSettings::default() });
+            let mut state = State::new(Budget::evaluations(200_000), 3);
+            m.init(&p, &mut state).unwrap();
+            let mut seen = Vec::new();
+            while m.ls_runs < 3 && state.remaining_evaluations() > 0 {
+                m.next_iter(&p, &mut state);
+                if let Some(run) = &m.ls {
+                    if seen.last() != Some(&run.lambda()) {
+                        seen.push(run.lambda());
+                    }
+                }
+            }
+            assert_eq!(seen, [base, base << (1 + jump), base << (2 + jump)], "jump {jump}");
+        }
     }
 }

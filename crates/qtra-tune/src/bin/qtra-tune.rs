@@ -180,7 +180,7 @@ fn test_function(name: &str) -> std::result::Result<TestFunction, String> {
 }
 
 /// The McbdcsSettings fields `--set` may override.
-const SETTINGS: [&str; 14] = [
+const SETTINGS: [&str; 15] = [
     "particles",
     "communities",
     "sync_interval",
@@ -195,6 +195,7 @@ const SETTINGS: [&str; 14] = [
     "reseed",
     "local_search",
     "local_search_max",
+    "local_search_jump",
 ];
 
 fn setting(kv: &str) -> std::result::Result<(String, f64), String> {
@@ -222,6 +223,7 @@ fn apply(settings: &mut McbdcsSettings, key: &str, x: f64) {
         "reseed" => settings.reseed = x != 0.0,
         "local_search" => settings.local_search = x,
         "local_search_max" => settings.local_search_max = x,
+        "local_search_jump" => settings.local_search_jump = x as u32,
         _ => unreachable!("`setting` admits only the SETTINGS keys"),
     }
 }

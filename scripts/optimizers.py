@@ -175,6 +175,7 @@ def plot(curves: Curves, evals: int) -> None:
     fig, axes = plt.subplots(1, len(curves), figsize=(5.5 * len(curves), 4), squeeze=False)
     grid = np.arange(1, evals + 1)
     for ax, (c, by_method) in zip(axes[0], curves.items(), strict=True):
+        tail = []
         for name, runs in by_method.items():
             ys = []
             for h in runs:
@@ -182,7 +183,17 @@ def plot(curves: Curves, evals: int) -> None:
                 b = np.array([y for _, y in h], dtype=float)
                 idx = np.searchsorted(e, grid, side="right") - 1
                 ys.append(np.where(idx >= 0, b[np.clip(idx, 0, None)], np.nan))
-            ax.plot(grid, np.nanmedian(np.array(ys), axis=0), label=name)
+            # From the first evaluation count every run has reached (before it, no median).
+            ys_a = np.array(ys)
+            have = np.isfinite(ys_a).all(axis=0)
+            med = np.median(ys_a[:, have], axis=0)
+            ax.plot(grid[have], med, label=name)
+            tail.extend(med[grid[have] >= evals // 5])
+        # The first evaluations' costs include the stability conditions' penalty
+        # (1e6, qtra_tune::tuning::INFEASIBLE): the axis shows the range of the
+        # last 80 % of the budget.
+        if tail:
+            ax.set_ylim(0.8 * min(tail), 1.25 * max(tail))
         ax.set_yscale("log")
         ax.set_xlabel("cost evaluations")
         ax.set_ylabel("best cost so far (median over seeds)")
@@ -221,9 +232,14 @@ def main() -> None:
     ap.add_argument("--controllers", nargs="+", default=["smc_sat", "annsmc"])
     a = ap.parse_args()
     command = "python scripts/optimizers.py " + " ".join(
-        x for x in [f"--part {a.part}", f"--seeds {a.seeds}" if a.part != "tuning" else "",
-                    f"--tuning-seeds {a.tuning_seeds}" if a.part != "bench" else "",
-                    "--controllers " + " ".join(a.controllers) if a.part != "bench" else ""] if x
+        x
+        for x in [
+            f"--part {a.part}",
+            f"--seeds {a.seeds}" if a.part != "tuning" else "",
+            f"--tuning-seeds {a.tuning_seeds}" if a.part != "bench" else "",
+            "--controllers " + " ".join(a.controllers) if a.part != "bench" else "",
+        ]
+        if x
     )
     t0 = time.perf_counter()
     parts = {}

@@ -46,10 +46,11 @@
 //!   Suganthan 2006): a CMA-ES run ([`crate::cmaes`], Hansen's defaults)
 //!   centred on the global best with σ₀ = 0.3 of the box and λ = 4 + ⌊3 ln n⌋
 //!   doubled for every new run (IPOP's rule) and, at the first restart,
-//!   doubled `local_search_jump` (default 1) more times: the first run alone
-//!   solves a unimodal cost, and a restart says the cost is multimodal, where
-//!   runs of a small λ end in the nearest local minimum (the sequence 10, 40,
-//!   80, 160, … at 10-D). On the coordinator's side of
+//!   doubled `local_search_jump` (default 1) more times (10, 40, 80, 160, …
+//!   at 10-D; chosen by measurement, below). The reading behind it: the
+//!   first run alone solves a unimodal cost, a restart says the cost is
+//!   multimodal, and there the small early populations spend budget for
+//!   little. On the coordinator's side of
 //!   the synchronisation, on its own stream `Rng::stream(seed, q + 1)`; each
 //!   of its generations is one iteration and one `bulk_cost`, at most K per
 //!   turn. Its best replaces the worst personal best of the best MC, so the

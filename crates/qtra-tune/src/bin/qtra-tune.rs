@@ -180,7 +180,7 @@ fn test_function(name: &str) -> std::result::Result<TestFunction, String> {
 }
 
 /// The McbdcsSettings fields `--set` may override.
-const SETTINGS: [&str; 15] = [
+const SETTINGS: &[&str] = &[
     "particles",
     "communities",
     "sync_interval",

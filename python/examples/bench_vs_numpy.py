@@ -18,7 +18,7 @@ against the numpy loop's per step (issue 15's bar: ≥ 5000× for smc_sat,
 ≥ 3000× for annsmc, both against this smc_sat numpy loop).
 
 Best-of-R wall times (the minimum is the least noisy estimate on a shared
-machine).
+machine), qtra's repetitions interleaved with the numpy loops.
 
     python python/examples/bench_vs_numpy.py [--reps 20] [--rust] [--many] [--quick]
 """
@@ -103,8 +103,19 @@ def main() -> None:
     g = qtra.default_gains("smc_sat")
     c, eta, phi = (np.asarray(g[k], float) for k in ("c", "eta", "phi"))
     qtra.simulate("smc_sat", "step", duration=duration)  # warm-up (page faults, imports)
-    q_best, q_med, res = best_of(lambda: qtra.simulate("smc_sat", "step", duration=duration), reps)
-    n_best, n_med, states = best_of(lambda: numpy_loop(c, eta, phi, duration), nreps)
+    # Interleaved, qtra's repetitions spread between the numpy loops: this
+    # VM's speed drifts by tens of percent over seconds, and both sides of a
+    # ratio should sample the same moments.
+    q_times, n_times = [], []
+    for i in range(nreps):
+        for _ in range(reps // nreps + (i < reps % nreps)):
+            t0 = time.perf_counter()
+            res = qtra.simulate("smc_sat", "step", duration=duration)
+            q_times.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        states = numpy_loop(c, eta, phi, duration)
+        n_times.append(time.perf_counter() - t0)
+    q_best, q_med, n_best, n_med = min(q_times), np.median(q_times), min(n_times), np.median(n_times)
     err = float(np.abs(states - res.state).max())
     print(f"closed loop smc_sat/step, {duration:g} s at 1 kHz ({len(res)} steps):")
     print(f"  qtra.simulate : best {q_best * 1e3:8.3f} ms  median {q_med * 1e3:8.3f} ms  ({reps} reps)")

@@ -1,11 +1,14 @@
 """The public surface of docs/API.md: names, shapes, dtypes, zero-copy arrays."""
 
 import inspect
+import pathlib
+import re
 
 import numpy as np
 import pytest
 import qtra
 
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 API_CONTROLLERS = ("annsmc", "cnnsmc", "dipid", "smc", "smc_sat", "stsmc")
 
 
@@ -68,11 +71,63 @@ def test_arrays_are_views_of_rust_buffers_not_copies():
     res = qtra.simulate("smc_sat", "step", duration=1.0)
     for name in ("t", "state", "control", "sliding", "mu"):
         arr = getattr(res, name)
-        # numpy does not own the memory: the base object is Rust's Vec.
+        # numpy does not own the memory: the base object holds Rust's Vec
+        # (and returns it to the recording pool when the array is freed).
         assert not arr.flags.owndata, name
-        assert type(arr.base).__name__ == "PySliceContainer", name
+        assert type(arr.base).__name__ == "ResultBuffer", name
     # The attribute returns the same array each time (no per-access copy).
     assert res.state is res.state
+
+
+def _columns(res):
+    return {n: getattr(res, n).__array_interface__["data"][0] for n in ("state", "measured", "reference")}
+
+
+def test_a_freed_result_s_buffers_record_the_next_run():
+    """A 10 s run records 2.7 MB: freed to the C allocator, the next run
+    faulted those pages in again (≈ 30 % of its time, BENCHMARKS.md §4), so
+    the buffers of a freed result are recycled instead."""
+    duration = 7.3137  # a length no other test records: no other freed buffer fits better
+    res = qtra.simulate("smc_sat", "step", duration=duration)
+    freed = set(_columns(res).values())
+    del res
+    again = qtra.simulate("annsmc", "noise", duration=duration)
+    assert set(_columns(again).values()) == freed
+    ref = qtra.simulate("annsmc", "noise", duration=duration, gains=qtra.default_gains("annsmc"))
+    assert np.array_equal(again.state, ref.state) and np.array_equal(again.mu, ref.mu)
+
+
+def test_a_live_result_is_never_recorded_over():
+    keep = qtra.simulate("smc_sat", "disturbance", duration=2.0)
+    state, mu, t = keep.state.copy(), keep.mu.copy(), keep.t.copy()
+    view = keep.state[::7]  # a view alone keeps the buffer too
+    del keep
+    for controller in ("annsmc", "dipid", "stsmc"):
+        res = qtra.simulate(controller, "noise", duration=2.0)
+        assert not np.shares_memory(res.state, view)
+        del res
+    np.testing.assert_array_equal(view, state[::7])
+    assert mu.shape == (2000, 3) and t[-1] == pytest.approx(1.999)
+
+
+def test_docs_give_the_recording_pool_s_bound_of_the_source():
+    pool_rs = (ROOT / "crates/qtra-py/src/pool.rs").read_text()
+    keep = re.search(r"const KEEP_BYTES: usize = (\d+) << 20;", pool_rs)
+    assert keep
+    assert f"(up to {keep[1]} MiB in all)" in " ".join((ROOT / "docs/API.md").read_text().split())
+
+
+def test_repeated_runs_fault_no_fresh_pages_in():
+    resource = pytest.importorskip("resource")
+    qtra.simulate("smc_sat", "step")
+    faults = []
+    for _ in range(5):
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        res = qtra.simulate("smc_sat", "step")  # the last result is alive meanwhile
+        faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+    assert len(res) == 10_000
+    # 2.7 MB of columns are ≈ 660 pages; ≈ 320 of them faulted in before the pool.
+    assert sorted(faults)[2] < 50, faults
 
 
 def _arrays(obj):

@@ -60,16 +60,30 @@ pub struct Trajectory {
 impl Trajectory {
     /// Room for `n` samples, allocated now so that recording never grows.
     pub fn with_capacity(n: usize) -> Self {
+        Self::with_buffers(n, Vec::with_capacity)
+    }
+
+    /// [`Trajectory::with_capacity`] with the f64 columns from `buffer(len)`
+    /// (emptied here, then given room for `len` values): a caller that
+    /// recycles the buffers of earlier runs records into memory already
+    /// mapped instead of faulting fresh pages in on every sample.
+    pub fn with_buffers(n: usize, mut buffer: impl FnMut(usize) -> Vec<f64>) -> Self {
+        let mut column = |len: usize| {
+            let mut v = buffer(len);
+            v.clear();
+            v.reserve(len);
+            v
+        };
         Trajectory {
-            t: Vec::with_capacity(n),
-            state: Vec::with_capacity(6 * n),
-            measured: Vec::with_capacity(6 * n),
-            reference: Vec::with_capacity(6 * n),
-            control: Vec::with_capacity(3 * n),
-            sliding: Vec::with_capacity(3 * n),
-            sliding_rate: Vec::with_capacity(3 * n),
-            mu: Vec::with_capacity(3 * n),
-            integrator: Vec::with_capacity(3 * n),
+            t: column(n),
+            state: column(6 * n),
+            measured: column(6 * n),
+            reference: column(6 * n),
+            control: column(3 * n),
+            sliding: column(3 * n),
+            sliding_rate: column(3 * n),
+            mu: column(3 * n),
+            integrator: column(3 * n),
             fault: Vec::with_capacity(n),
             saturated: Vec::with_capacity(3 * n),
             // Reserved at the first sample that has them.
@@ -142,9 +156,22 @@ pub fn run<C: Controller, P: Plant>(
     params: &Params,
     config: SimConfig,
 ) -> Result<Trajectory, Error> {
+    run_into(controller, plant, scenario, params, config, Trajectory::with_capacity)
+}
+
+/// [`run`], recording into `empty(n)` for the run's n samples (e.g.
+/// [`Trajectory::with_buffers`] over recycled buffers).
+pub fn run_into<C: Controller, P: Plant>(
+    controller: C,
+    plant: P,
+    scenario: &Scenario,
+    params: &Params,
+    config: SimConfig,
+    empty: impl FnOnce(usize) -> Trajectory,
+) -> Result<Trajectory, Error> {
     let mut sim = Simulation::new(controller, plant, *scenario, params, config)?;
     let n = sim.steps();
-    let mut sink = (Trajectory::with_capacity(n), MetricsAccumulator::new(scenario, config.dt, n));
+    let mut sink = (empty(n), MetricsAccumulator::new(scenario, config.dt, n));
     sim.run(&mut sink);
     let (mut traj, metrics) = sink;
     traj.metrics = Some(metrics.finish());
@@ -163,4 +190,35 @@ pub fn run_metrics<C: Controller, P: Plant>(
     let mut acc = MetricsAccumulator::new(scenario, config.dt, sim.steps());
     sim.run(&mut acc);
     Ok(acc.finish())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::{Annsmc, AnnsmcGains, Law};
+    use crate::plant::NominalPlant;
+    use crate::scenario::ScenarioKind;
+    use std::vec;
+
+    #[test]
+    fn a_run_into_recycled_buffers_records_what_a_fresh_run_does_in_them() {
+        let (params, config) = (Params::default(), SimConfig { duration: 0.5, ..SimConfig::default() });
+        let scenario = Scenario::new(ScenarioKind::Noise);
+        let law = || Annsmc::new(AnnsmcGains::<4>::default(), &params.inertia).unwrap();
+        let plant = || NominalPlant::new(&params, &scenario).unwrap();
+        let fresh = run(law(), plant(), &scenario, &params, config).unwrap();
+        // Leftovers of an earlier run, all larger than needed.
+        let mut old: Vec<Vec<f64>> = (0..9).map(|i| vec![f64::NAN; 1000 + i * 10_000]).collect();
+        let ptrs: Vec<*const f64> = old.iter().map(|v| v.as_ptr()).collect();
+        let recycled =
+            run_into(law(), plant(), &scenario, &params, config, |n| Trajectory::with_buffers(n, |_| old.remove(0)))
+                .unwrap();
+        // Debug prints each f64 exactly (shortest round trip) and NaN as NaN,
+        // which `==` would call unequal (the metrics hold some).
+        assert_eq!(std::format!("{recycled:?}"), std::format!("{fresh:?}"));
+        let cols = [&recycled.t, &recycled.state, &recycled.measured, &recycled.reference, &recycled.control];
+        for (col, ptr) in cols.iter().zip(&ptrs) {
+            assert_eq!(col.as_ptr(), *ptr);
+        }
+    }
 }

@@ -1,9 +1,10 @@
-//! The Rust side of the "Python costs at most 1.2× Rust" bar: the exact run
-//! that `qtra.simulate(controller, scenario)` performs — shipped (tuned) gains,
-//! nominal plant, 10 s at 1 kHz, every sample recorded plus the metrics —
-//! timed with `Instant`, best of R repetitions (the minimum is the least
-//! noisy estimate on a shared machine). `python/examples/bench_simulate.py`
-//! is its mirror.
+//! The Rust side of issue 15's "`qtra.simulate` ≤ 1.1× the Rust run" goal:
+//! the run that `qtra.simulate(controller, scenario)` performs — shipped
+//! (tuned) gains, nominal plant, 10 s at 1 kHz, every sample recorded plus
+//! the metrics — timed with `Instant`, best of R repetitions (the minimum is
+//! the least noisy estimate on a shared machine). Each repetition records
+//! into the buffers of the one before, as `qtra.simulate` does through its
+//! pool. `python/examples/bench_vs_numpy.py --rust` runs it beside the binding.
 //!
 //! ```text
 //! cargo run --release -p qtra-py --example time_run -- [controller] [scenario] [repetitions]
@@ -12,7 +13,7 @@
 use std::time::Instant;
 
 use qtra_core::prelude::*;
-use qtra_core::runner::run;
+use qtra_core::runner::{run_into, Trajectory};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -25,14 +26,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let config = SimConfig::default();
     let mut times = Vec::with_capacity(reps);
     let mut checksum = 0.0;
+    let mut spare: Vec<Vec<f64>> = Vec::new();
     for _ in 0..reps {
+        let recycled = |len: usize| match spare.iter().position(|v| v.capacity() == len) {
+            Some(i) => spare.swap_remove(i),
+            None => Vec::with_capacity(len),
+        };
         let t0 = Instant::now();
         let gains = qtra_tune::shipped_gains(kind);
-        let traj =
-            run(gains.build(&params.inertia)?, NominalPlant::new(&params, &scenario)?, &scenario, &params, config)?;
+        let empty = |n| Trajectory::with_buffers(n, recycled);
+        let traj = run_into(
+            gains.build(&params.inertia)?,
+            NominalPlant::new(&params, &scenario)?,
+            &scenario,
+            &params,
+            config,
+            empty,
+        )?;
         times.push(t0.elapsed().as_secs_f64());
         checksum += traj.state[traj.state.len() - 6];
-        drop(traj);
+        let t = traj;
+        spare = vec![t.t, t.state, t.measured, t.reference, t.control, t.sliding, t.sliding_rate, t.mu, t.integrator];
     }
     times.sort_by(f64::total_cmp);
     println!(

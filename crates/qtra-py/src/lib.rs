@@ -30,6 +30,7 @@ mod error;
 mod faults;
 mod optim;
 mod pickle;
+mod pool;
 mod problem;
 mod pyctl;
 mod remote;

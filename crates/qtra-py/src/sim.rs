@@ -13,13 +13,14 @@ use qtra_core::controller::{AnyGains, ControllerKind, ParamSet};
 use qtra_core::metrics::MetricsAccumulator;
 use qtra_core::params::{Inertia, Params};
 use qtra_core::plant::{AnyPlant, Plant, PlantKind};
-use qtra_core::runner::{run, Trajectory};
+use qtra_core::runner::{run_into, Trajectory};
 use qtra_core::scenario::{Scenario, ScenarioKind};
 use qtra_sim::OwnedScenario;
 
 use crate::args;
 use crate::error::{guard, Error};
 use crate::pickle;
+use crate::pool;
 
 /// The longest recorded run, in samples: a recorded sample costs about 300
 /// bytes, so this caps one `simulate` at ~3 GB instead of letting a long
@@ -412,7 +413,12 @@ fn run_job(job: &Job) -> Result<Trajectory, qtra_core::Error> {
     let controller = gains.build(&job.model)?;
     let scenario = job.scenario.get();
     let plant = qtra_alloc::plant(job.plant, job.allocator, &job.params, &scenario)?;
-    run(controller, plant, &scenario, &job.params, job.config)
+    run_into(controller, plant, &scenario, &job.params, job.config, recording)
+}
+
+/// An empty trajectory of `n` samples over recycled buffers ([`pool`]).
+fn recording(n: usize) -> Trajectory {
+    Trajectory::with_buffers(n, pool::take)
 }
 
 /// The run of a Python controller, GIL held; stops at the first step whose
@@ -428,7 +434,7 @@ fn run_python<'py>(
     let plant = qtra_alloc::plant(job.plant, job.allocator, &job.params, &scenario)?;
     let mut sim = Simulation::new(controller, plant, scenario, &job.params, job.config)?;
     let n = sim.steps();
-    let mut sink = (Trajectory::with_capacity(n), MetricsAccumulator::new(&scenario, job.config.dt, n));
+    let mut sink = (recording(n), MetricsAccumulator::new(&scenario, job.config.dt, n));
     while let Some(sample) = sim.step() {
         if let Some(e) = sim.controller().take_error() {
             return Err(e);
@@ -639,7 +645,7 @@ impl SimResult {
         let has_actuators = !traj.allocation_status.is_empty();
         let quad = |v: Vec<f64>| -> Result<Option<Py<PyArray<f64, numpy::Ix2>>>, Error> {
             if has_actuators {
-                rows(py, v, 4).map(Some)
+                pool::rows(py, v, 4).map(Some)
             } else {
                 Ok(None)
             }
@@ -651,15 +657,15 @@ impl SimResult {
             .collect();
         let metrics = traj.metrics.ok_or_else(|| Error::Internal("run returned no metrics".into()))?;
         Ok(SimResult {
-            t: col(py, traj.t)?,
-            state: rows(py, traj.state, 6)?,
-            measured: rows(py, traj.measured, 6)?,
-            reference: rows(py, traj.reference, 6)?,
-            control: rows(py, traj.control, 3)?,
-            sliding: rows(py, traj.sliding, 3)?,
-            sliding_rate: rows(py, traj.sliding_rate, 3)?,
-            mu: rows(py, traj.mu, 3)?,
-            integrator: rows(py, traj.integrator, 3)?,
+            t: pool::col(py, traj.t)?,
+            state: pool::rows(py, traj.state, 6)?,
+            measured: pool::rows(py, traj.measured, 6)?,
+            reference: pool::rows(py, traj.reference, 6)?,
+            control: pool::rows(py, traj.control, 3)?,
+            sliding: pool::rows(py, traj.sliding, 3)?,
+            sliding_rate: pool::rows(py, traj.sliding_rate, 3)?,
+            mu: pool::rows(py, traj.mu, 3)?,
+            integrator: pool::rows(py, traj.integrator, 3)?,
             fault: col(py, traj.fault)?,
             saturated: rows(py, traj.saturated, 3)?,
             rotor_speed: quad(traj.rotor_speed)?,

@@ -84,7 +84,6 @@ def rust_time(reps: int) -> float | None:
     except (OSError, subprocess.CalledProcessError) as e:
         print(f"(rust timing unavailable: {e})")
         return None
-    print("  " + out.strip())
     m = re.search(r"best ([0-9.]+) ms", out)
     return float(m.group(1)) * 1e-3 if m else None
 
@@ -93,7 +92,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--reps", type=int, default=20)
     ap.add_argument("--numpy-reps", type=int, default=2)
-    ap.add_argument("--rust", action="store_true", help="also time runner::run inside Rust (needs cargo)")
+    ap.add_argument("--rust", action="store_true", help="also time runner::run inside Rust, interleaved (needs cargo)")
     ap.add_argument("--many", action="store_true", help="also simulate_many's per-step time (256 runs)")
     ap.add_argument("--quick", action="store_true", help="1 s runs, few repetitions, every part (a smoke test)")
     args = ap.parse_args()
@@ -106,12 +105,15 @@ def main() -> None:
     # Interleaved, qtra's repetitions spread between the numpy loops: this
     # VM's speed drifts by tens of percent over seconds, and both sides of a
     # ratio should sample the same moments.
-    q_times, n_times = [], []
+    q_times, n_times, r_times = [], [], []
     for i in range(nreps):
-        for _ in range(reps // nreps + (i < reps % nreps)):
+        block = reps // nreps + (i < reps % nreps)
+        for _ in range(block):
             t0 = time.perf_counter()
             res = qtra.simulate("smc_sat", "step", duration=duration)
             q_times.append(time.perf_counter() - t0)
+        if args.rust and not args.quick:
+            r_times.append(rust_time(max(block, 5)))
         t0 = time.perf_counter()
         states = numpy_loop(c, eta, phi, duration)
         n_times.append(time.perf_counter() - t0)
@@ -133,10 +135,10 @@ def main() -> None:
             per = m_best / (runs * len(res))
             print(f"  simulate_many : {law:8s} {runs} runs, best {per * 1e9:6.1f} ns/step  median "
                   f"{m_med / (runs * len(res)) * 1e9:6.1f} ns/step: {per_numpy / per:8.0f}x the numpy loop per step")
-    if args.rust:
-        r = rust_time(max(reps, 20))
-        if r is not None and not args.quick:
-            print(f"  python / rust : {q_best / r:8.3f}x  (qtra.simulate best over runner::run best)")
+    if r_times and None not in r_times:
+        r = min(r_times)
+        print(f"  rust runner   : best {r * 1e3:8.3f} ms  (examples/time_run, {len(r_times)} blocks between the above)")
+        print(f"  python / rust : {q_best / r:8.3f}x  (qtra.simulate best over runner::run best)")
     if err > 1e-9:
         raise SystemExit(f"numpy loop and qtra disagree by {err:.3e} rad")
 

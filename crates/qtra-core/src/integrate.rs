@@ -20,7 +20,9 @@ pub trait Dynamics<const N: usize, T: Real = f64> {
 }
 
 /// One RK4 step of length `h` from `(t, x)` with `u` held.
-#[inline]
+// Always inlined: left to the compiler, the wheel's closed loop called it
+// out of line, 15 % of a `qtra.simulate` (BENCHMARKS.md §4).
+#[inline(always)]
 pub fn rk4_step<const N: usize, T: Real, D: Dynamics<N, T>>(
     dynamics: &D,
     t: f64,

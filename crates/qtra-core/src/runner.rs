@@ -66,7 +66,7 @@ impl Trajectory {
     /// [`Trajectory::with_capacity`] with the f64 columns from `buffer(len)`
     /// (emptied here, then given room for `len` values): a caller that
     /// recycles the buffers of earlier runs records into memory already
-    /// mapped instead of faulting fresh pages in on every sample.
+    /// mapped instead of faulting fresh pages in on every run.
     pub fn with_buffers(n: usize, mut buffer: impl FnMut(usize) -> Vec<f64>) -> Self {
         let mut column = |len: usize| {
             let mut v = buffer(len);

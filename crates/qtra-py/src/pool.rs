@@ -3,11 +3,12 @@
 //! A 10 s run at 1 kHz records 2.7 MB of f64 columns. Handed to numpy and
 //! freed, they go back to the C allocator, which returns that much of the
 //! heap's top to the kernel — so the next run took ≈ 320 page faults, each
-//! zeroing a fresh page, ≈ 30 % of a `qtra.simulate("smc_sat", "step")`
-//! (BENCHMARKS.md §4). Here a result's column is owned by a [`Recycled`]
-//! base object instead: when numpy frees the last view, the buffer, its
-//! pages still mapped, waits in this pool for the next run's recording.
-//! At most [`KEEP_BYTES`] wait; the rest are freed as before.
+//! zeroing a fresh page: 27 % of the time of repeated
+//! `qtra.simulate("smc_sat", "step")` calls (BENCHMARKS.md §4). Here a
+//! result's column is owned by a [`ResultBuffer`] base object instead: when
+//! numpy frees the last view, the buffer, its pages still mapped, waits in
+//! this pool for the next run's recording. At most [`KEEP_BYTES`] wait; the
+//! rest are freed as before.
 
 use std::sync::Mutex;
 
@@ -63,10 +64,10 @@ fn give(v: Vec<f64>) {
 
 /// The base object of a result column: owns its buffer and, when numpy
 /// frees it, hands the buffer back to the pool.
-#[pyclass(frozen, module = "qtra", name = "ResultBuffer")]
-pub struct Recycled(Vec<f64>);
+#[pyclass(frozen, module = "qtra")]
+pub struct ResultBuffer(Vec<f64>);
 
-impl Drop for Recycled {
+impl Drop for ResultBuffer {
     fn drop(&mut self) {
         give(std::mem::take(&mut self.0));
     }
@@ -87,7 +88,7 @@ pub fn col(py: Python<'_>, v: Vec<f64>) -> Result<Py<PyArray1<f64>>, Error> {
 
 fn array<D: Dimension>(py: Python<'_>, v: Vec<f64>, shape: D) -> Result<Py<PyArray<f64, D>>, Error> {
     let internal = |e: &dyn std::fmt::Display| Error::Internal(format!("cannot hand a result column to numpy: {e}"));
-    let owner = Bound::new(py, Recycled(v)).map_err(|e| internal(&e))?;
+    let owner = Bound::new(py, ResultBuffer(v)).map_err(|e| internal(&e))?;
     let view = ArrayView::from_shape(shape, &owner.get().0[..]).map_err(|e| internal(&e))?;
     // SAFETY: `owner` becomes the array's base and is frozen: its buffer is
     // neither written nor moved until the base (and so the array) is freed.

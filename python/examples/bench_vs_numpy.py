@@ -20,7 +20,7 @@ against the numpy loop's per step (issue 15's bar: ≥ 5000× for smc_sat,
 Best-of-R wall times (the minimum is the least noisy estimate on a shared
 machine), qtra's repetitions interleaved with the numpy loops.
 
-    python python/examples/bench_vs_numpy.py [--reps 20] [--rust] [--many] [--quick]
+    python python/examples/bench_vs_numpy.py [--reps 20] [--rust] [--annsmc] [--many] [--quick]
 """
 
 import argparse
@@ -93,6 +93,7 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=20)
     ap.add_argument("--numpy-reps", type=int, default=2)
     ap.add_argument("--rust", action="store_true", help="also time runner::run inside Rust, interleaved (needs cargo)")
+    ap.add_argument("--annsmc", action="store_true", help="also one annsmc run, interleaved, against the same loop")
     ap.add_argument("--many", action="store_true", help="also simulate_many's per-step time (256 runs)")
     ap.add_argument("--quick", action="store_true", help="1 s runs, few repetitions, every part (a smoke test)")
     args = ap.parse_args()
@@ -105,13 +106,17 @@ def main() -> None:
     # Interleaved, qtra's repetitions spread between the numpy loops: this
     # VM's speed drifts by tens of percent over seconds, and both sides of a
     # ratio should sample the same moments.
-    q_times, n_times, r_times = [], [], []
+    q_times, n_times, r_times, a_times = [], [], [], []
     for i in range(nreps):
         block = reps // nreps + (i < reps % nreps)
         for _ in range(block):
             t0 = time.perf_counter()
             res = qtra.simulate("smc_sat", "step", duration=duration)
             q_times.append(time.perf_counter() - t0)
+        for _ in range(block if args.annsmc else 0):
+            t0 = time.perf_counter()
+            qtra.simulate("annsmc", "step", duration=duration)
+            a_times.append(time.perf_counter() - t0)
         if args.rust and not args.quick:
             r_times.append(rust_time(max(block, 5)))
         t0 = time.perf_counter()
@@ -123,6 +128,9 @@ def main() -> None:
     print(f"  qtra.simulate : best {q_best * 1e3:8.3f} ms  median {q_med * 1e3:8.3f} ms  ({reps} reps)")
     print(f"  numpy loop    : best {n_best * 1e3:8.1f} ms  median {n_med * 1e3:8.1f} ms  ({nreps} reps)")
     print(f"  speed-up      : {n_best / q_best:8.0f}x   (same trajectory: max |Δx| = {err:.2e})")
+    if a_times:
+        a_best = min(a_times)
+        print(f"  annsmc        : best {a_best * 1e3:8.3f} ms: {n_best / a_best:8.0f}x the smc_sat numpy loop")
     if args.many or args.quick:
         per_numpy = n_best / len(res)
         runs = 16 if args.quick else 256

@@ -19,32 +19,30 @@ use pyo3::prelude::*;
 use crate::error::Error;
 use crate::sim::read_only;
 
-/// The most the pool keeps (≈ 23 results of 10 s at 1 kHz).
+/// The most the pool keeps (≈ 24 results of 10 s at 1 kHz).
 const KEEP_BYTES: usize = 64 << 20;
 
 /// Smaller buffers come from the allocator's free lists without faults.
 const MIN_BYTES: usize = 64 << 10;
 
-/// Freed buffers and their total capacity in bytes.
-static FREE: Mutex<(Vec<Vec<f64>>, usize)> = Mutex::new((Vec::new(), 0));
+/// Freed buffers, each of at least [`MIN_BYTES`] (so at most 1024 of them).
+static FREE: Mutex<Vec<Vec<f64>>> = Mutex::new(Vec::new());
 
-fn free_list() -> std::sync::MutexGuard<'static, (Vec<Vec<f64>>, usize)> {
+fn free_list() -> std::sync::MutexGuard<'static, Vec<Vec<f64>>> {
     // A panic cannot leave the list inconsistent (each change is one push or remove).
     FREE.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// An empty buffer with room for `len` values: the smallest waiting one
-/// that holds `len` and is at most twice that, else a new one.
+/// A buffer with room for `len` values, its contents stale (the caller,
+/// `Trajectory::with_buffers`, empties it): the smallest waiting one that
+/// holds `len` and is at most twice that, else a new one.
 pub fn take(len: usize) -> Vec<f64> {
     if len * 8 >= MIN_BYTES {
         let mut free = free_list();
         let fits = |v: &Vec<f64>| v.capacity() >= len && v.capacity() <= 2 * len;
-        let best = free.0.iter().enumerate().filter(|(_, v)| fits(v)).min_by_key(|(_, v)| v.capacity()).map(|(i, _)| i);
+        let best = free.iter().enumerate().filter(|(_, v)| fits(v)).min_by_key(|(_, v)| v.capacity()).map(|(i, _)| i);
         if let Some(i) = best {
-            let mut v = free.0.swap_remove(i);
-            free.1 -= v.capacity() * 8;
-            v.clear();
-            return v;
+            return free.swap_remove(i);
         }
     }
     Vec::with_capacity(len)
@@ -56,9 +54,8 @@ fn give(v: Vec<f64>) {
         return;
     }
     let mut free = free_list();
-    if free.1 + bytes <= KEEP_BYTES {
-        free.1 += bytes;
-        free.0.push(v);
+    if free.iter().map(|w| w.capacity() * 8).sum::<usize>() + bytes <= KEEP_BYTES {
+        free.push(v);
     }
 }
 

@@ -478,11 +478,13 @@ impl<const L: usize> Neg for Lanes<L> {
 }
 
 /// [`crate::math::exp`] per lane: its branch-free kernel on every lane at
-/// once when all lie in its normal range, else lane by lane.
+/// once when each lies in its normal range or underflows to +0, else lane by
+/// lane.
 #[inline(always)]
 pub fn exp<const L: usize>(x: Lanes<L>) -> Lanes<L> {
-    if (x.gt(Lanes::splat(-708.39)) & x.lt(Lanes::splat(709.0))).all() {
-        crate::math::exp_normal(x)
+    let zero = x.lt(Lanes::splat(crate::math::EXP_UNDERFLOW));
+    if (zero | (x.gt(Lanes::splat(-708.39)) & x.lt(Lanes::splat(709.0)))).all() {
+        zero.select(Lanes::splat(0.0), crate::math::exp_normal(x))
     } else {
         x.map(crate::math::exp)
     }
@@ -842,6 +844,22 @@ mod tests {
         let edges = Lanes::<L>([0.0, 0.125, 0.375, 0.625]);
         let (s, _) = sincos_turn(edges);
         each(s, |l, v| assert_eq!(v.to_bits(), sincos_turn(edges.0[l]).0.to_bits()));
+    }
+
+    #[test]
+    fn exp_on_lanes_is_the_scalar_exp_lane_by_lane() {
+        // Every mix of the normal range, +0 underflow, the subnormal band
+        // (the lane-by-lane path) and the special values.
+        let u = crate::math::EXP_UNDERFLOW;
+        let values = [-3.0, -40.0, -1e5, f64::NEG_INFINITY, u, u.next_up(), -720.0, 709.5, f64::NAN, 0.0];
+        let mut rng = Rng::new(23);
+        for _ in 0..20_000 {
+            let x = Lanes::<L>(core::array::from_fn(|_| values[(rng.uniform() * values.len() as f64) as usize]));
+            each(exp(x), |l, v| {
+                let want = crate::math::exp(x.0[l]);
+                assert!(v.to_bits() == want.to_bits() || (v.is_nan() && want.is_nan()), "exp({})", x.0[l]);
+            });
+        }
     }
 
     #[test]

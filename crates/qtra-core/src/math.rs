@@ -29,15 +29,25 @@ const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 /// r¹³/13! (truncation ≤ 6e-18 relative) evaluated by Estrin's scheme (a
 /// short dependency chain: the units of a layer overlap), then scaled by 2ᵏ
 /// exactly. No branch on the way for results in the normal range; below
-/// e⁻⁷⁰⁸ (subnormal results), from e⁷⁰⁹ and for NaN it is `libm::exp`.
+/// [`EXP_UNDERFLOW`] +0, as `libm::exp` returns there; between it and e⁻⁷⁰⁸
+/// (subnormal results), from e⁷⁰⁹ and for NaN it is `libm::exp`.
 #[inline]
 pub fn exp(x: f64) -> f64 {
     // Outside (−708.39, 709) eˣ or 2ᵏ leaves the normal range; NaN fails both.
     if !(x > -708.39 && x < 709.0) {
+        // A Gaussian unit far from its centre lands here on most steps
+        // (tuned widths are narrow): its +0 needs no call.
+        if x < EXP_UNDERFLOW {
+            return 0.0;
+        }
         return libm::exp(x);
     }
     exp_normal(x)
 }
+
+/// Below this x, eˣ rounds to +0: the bound of `libm::exp`'s own test (fdlibm's
+/// −745.13321910194110842, the same double).
+pub const EXP_UNDERFLOW: f64 = -745.133_219_101_941_1;
 
 /// [`exp`] for −708.39 < x < 709 (results in the normal range), with no
 /// branch (`F`: `f64` or [`Lanes`](crate::lanes::Lanes)); for other x the
@@ -296,10 +306,15 @@ mod tests {
             }
         }
         assert!(worst > 0.0, "identical to libm everywhere: not the fast path");
-        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 710.0, -746.0, -708.5] {
+        // Below e⁻⁷⁰⁸: libm's subnormal results, and its +0 from the
+        // underflow bound down (the shortcut's side of it).
+        let u = EXP_UNDERFLOW;
+        let below = (0..100_000).map(|_| wide.range(-760.0, -708.4)).chain([u, u.next_up(), u.next_down(), -1e300]);
+        for x in below.chain([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 710.0, -746.0, -708.5]) {
             let (a, b) = (exp(x), libm::exp(x));
             assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "x = {x}");
         }
+        assert!(exp(-745.0) > 0.0 && exp(u.next_down()) == 0.0, "the bound is where libm's results reach +0");
         assert_eq!(exp(0.0), 1.0);
     }
 

@@ -24,7 +24,7 @@
 
 use crate::error::{finite_all, positive_all, Error};
 use crate::lanes::{self, Lanes};
-use crate::real::{exp, Real};
+use crate::real::{exp, exp_each, Real};
 
 /// Input dimension of the network (X = [s, ṡ]).
 pub const INPUTS: usize = 2;
@@ -32,9 +32,15 @@ pub const INPUTS: usize = 2;
 /// Gaussian activation of one unit, eq (27): exp(−½‖(x − c)/b‖²).
 #[inline]
 pub fn gaussian<T: Real>(x: &[T; INPUTS], c: &[T; INPUTS], b: T) -> T {
+    exp(exponent(x, c, b))
+}
+
+/// −½‖(x − c)/b‖², the exponent of [`gaussian`].
+#[inline(always)]
+fn exponent<T: Real>(x: &[T; INPUTS], c: &[T; INPUTS], b: T) -> T {
     let z0 = (x[0] - c[0]) / b;
     let z1 = (x[1] - c[1]) / b;
-    exp(T::of(-0.5) * (z0 * z0 + z1 * z1))
+    T::of(-0.5) * (z0 * z0 + z1 * z1)
 }
 
 /// An RBF network with `H` Gaussian hidden units and one linear output, in
@@ -94,14 +100,15 @@ impl<const H: usize> Rbf<H> {
 }
 
 impl<const H: usize, T: Real> Rbf<H, T> {
-    /// The hidden layer h(X) of eq (27); every entry in [0, 1].
+    /// The hidden layer h(X) of eq (27), [`gaussian`] of each unit; every
+    /// entry in [0, 1].
     #[inline]
     pub fn hidden(&self, x: &[T; INPUTS]) -> [T; H] {
-        let mut h = [T::zero(); H];
-        for (j, hj) in h.iter_mut().enumerate() {
-            *hj = gaussian(x, &self.centers[j], self.widths[j]);
+        let mut e = [T::zero(); H];
+        for (j, ej) in e.iter_mut().enumerate() {
+            *ej = exponent(x, &self.centers[j], self.widths[j]);
         }
-        h
+        exp_each(e)
     }
 
     /// Wᵀh for a hidden layer already computed.

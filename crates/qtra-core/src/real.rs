@@ -45,6 +45,12 @@ pub trait Real: RealField + Copy + Default + core::iter::Sum + 'static {
     fn core_exp(self) -> Self;
     /// √x by `libm`, correctly rounded (use [`sqrt`]).
     fn libm_sqrt(self) -> Self;
+    /// [`core_exp`](Real::core_exp) of each entry (use [`exp_each`]): a
+    /// network layer's units at once.
+    #[inline]
+    fn core_exp_each<const N: usize>(x: [Self; N]) -> [Self; N] {
+        x.map(Self::core_exp)
+    }
 }
 
 impl Real for f64 {
@@ -63,6 +69,13 @@ impl Real for f64 {
     #[inline]
     fn libm_sqrt(self) -> Self {
         libm::sqrt(self)
+    }
+    /// On lanes ([`lanes::exp`](crate::lanes::exp)): the same bits as one by
+    /// one, and the layer's exps share each instruction (two a register on
+    /// baseline x86-64).
+    #[inline]
+    fn core_exp_each<const N: usize>(x: [Self; N]) -> [Self; N] {
+        crate::lanes::exp(crate::lanes::Lanes(x)).0
     }
 }
 
@@ -89,6 +102,12 @@ impl Real for f32 {
 #[inline]
 pub fn exp<T: Real>(x: T) -> T {
     x.core_exp()
+}
+
+/// eˣ of each entry, the bits of [`exp`] on each.
+#[inline]
+pub fn exp_each<T: Real, const N: usize>(x: [T; N]) -> [T; N] {
+    T::core_exp_each(x)
 }
 
 /// √x (`libm`'s `sqrt` or `sqrtf`).

@@ -454,7 +454,8 @@ impl<const L: usize, const H: usize> LaneLaw<L> for AnnsmcLanes<L, H> {
         let (zero, one, hl) = (Lanes::splat(0.0), Lanes::splat(1.0), Lanes::splat(h));
         let sf = SurfaceLanes::new(&self.model, &c, y, r);
         let (mut next_s_dot, mut next_residual) = (s_dot, residual);
-        let mut weights = self.nets.map(|n| n.weights);
+        // Not `self.nets.map`: that copies the three whole networks (a memcpy a step).
+        let mut weights: [[Lanes<L>; H]; 3] = core::array::from_fn(|k| self.nets[k].weights);
         let mut switching = [zero; 3];
         let mut finite = LaneBits::splat(!0);
         let fresh = self.out.fresh();

@@ -226,6 +226,21 @@ mod tests {
     }
 
     #[test]
+    fn the_layer_at_once_is_each_unit_alone_bit_for_bit() {
+        // Near, far (the exp underflows to +0) and in the subnormal band.
+        let centers = [[0.0, 0.0], [0.5, -1.0], [3.0, 4.0], [0.0, 38.3]];
+        let net = Rbf::<4>::new(centers, [0.7, 0.1, 0.05, 1.0], [1.0; 4]).unwrap();
+        for x in [[0.0, 0.0], [0.2, -0.9], [-1.0, 2.0], [0.0, 0.0001], [f64::NAN, 0.0]] {
+            let h = net.hidden(&x);
+            for (j, hj) in h.iter().enumerate() {
+                let one = gaussian(&x, &centers[j], net.widths[j]);
+                assert!(hj.to_bits() == one.to_bits() || (hj.is_nan() && one.is_nan()), "unit {j} at {x:?}");
+            }
+        }
+        assert!(net.hidden(&[0.0, 0.0])[3] > 0.0 && net.hidden(&[0.0, 0.0])[3] < f64::MIN_POSITIVE);
+    }
+
+    #[test]
     fn tiny_width_never_produces_nan() {
         let net = Rbf::<2>::new([[0.0, 0.0], [1.0, 1.0]], [1e-300, 1e-300], [1.0, 2.0]).unwrap();
         for x in [[0.0, 0.0], [1.0, 1.0], [0.5, 0.5], [1e300, -1e300]] {

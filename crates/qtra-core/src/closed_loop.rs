@@ -160,8 +160,13 @@ impl StageCarry {
         StageCarry { carry: None, calm: disturbance.is_none() }
     }
 
+    /// No disturbance: every stage is ℜ = 0.
+    pub fn is_calm(&self) -> bool {
+        self.calm
+    }
+
     /// [`Disturbance::stages`] of step `k` (t = k·h): call once per step, in order.
-    #[inline]
+    #[inline(always)]
     pub fn next(&mut self, d: &Disturbance, k: usize, t: f64, h: f64) -> Stages {
         let stages = match self.carry {
             Some((at, first)) if at == t => d.stages_from(first, k, t, h),
@@ -211,6 +216,9 @@ pub struct Simulation<'a, C: Controller<T>, P: Plant<T>, T: Real = f64> {
     /// Steps 1–2 of step k, once observed and until acted on.
     pending: Option<Observation<T>>,
     stages: StageCarry,
+    /// ℜ = 0 at every stage, for a scenario without a disturbance: read in
+    /// place, not rebuilt each step (see [`Simulation::apply`]).
+    calm: Stages<T>,
 }
 
 impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
@@ -248,6 +256,7 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
             k: 0,
             pending: None,
             stages: StageCarry::new(&scenario.disturbance),
+            calm: [Vec3Of::zeros(); 3],
         })
     }
 
@@ -354,8 +363,17 @@ impl<'a, T: Real, C: Controller<T>, P: Plant<T>> Simulation<'a, C, P, T> {
         let saturated = [raw[0] != u[0], raw[1] != u[1], raw[2] != u[2]];
         let status = self.controller.status();
         // 5. integrate
-        let disturbance = self.stages.next(&self.scenario.disturbance, k, t, h).map(|d| d.cast());
-        self.plant.step(t, &u, h, &disturbance);
+        // Without a disturbance the plant reads zeros stored at start-up:
+        // zeros built each step and copied on in 16-byte pieces across their
+        // 8-byte stores stalled store forwarding (perf: 7 % of a step).
+        let stages;
+        let disturbance = if self.stages.is_calm() {
+            &self.calm
+        } else {
+            stages = self.stages.next(&self.scenario.disturbance, k, t, h).map(|d| d.cast());
+            &stages
+        };
+        self.plant.step(t, &u, h, disturbance);
         let actuators = self.plant.actuators();
         let (upper, lower) = saturation(actuators.as_ref());
         self.controller.set_saturation(upper, lower);

@@ -319,7 +319,7 @@ impl<const H: usize> Law for Annsmc<H> {
 }
 
 impl<const H: usize, T: Real> Controller<T> for Annsmc<H, T> {
-    #[inline]
+    #[inline(always)]
     fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
         let g = &self.k;
         let (zero, one) = (T::zero(), T::one());

@@ -192,7 +192,7 @@ impl<const H: usize> Law for Cnnsmc<H> {
 }
 
 impl<const H: usize, T: Real> Controller<T> for Cnnsmc<H, T> {
-    #[inline]
+    #[inline(always)]
     fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
         let g = &self.k;
         let zero = T::zero();

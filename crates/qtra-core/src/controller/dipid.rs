@@ -114,7 +114,7 @@ impl Law for Dipid {
 }
 
 impl<T: Real> Controller<T> for Dipid<T> {
-    #[inline]
+    #[inline(always)]
     fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
         let g = &self.k;
         let zero = T::zero();

@@ -652,7 +652,7 @@ macro_rules! controllers {
         }
 
         impl<T: $crate::Real> $crate::controller::Controller<T> for AnyController<T> {
-            #[inline]
+            #[inline(always)]
             fn update(
                 &mut self,
                 y: &$crate::StateOf<T>,

@@ -77,7 +77,7 @@ impl Law for Smc {
 }
 
 impl<T: Real> Controller<T> for Smc<T> {
-    #[inline]
+    #[inline(always)]
     fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
         let sf = Surface::new(&self.model, &self.c, y, r);
         let u = self.model.inertia_times(&(sf.v_eq - self.eta.component_mul(&sgn3(&sf.s))));

@@ -78,7 +78,7 @@ impl Law for SmcSat {
 }
 
 impl<T: Real> Controller<T> for SmcSat<T> {
-    #[inline]
+    #[inline(always)]
     fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
         let sf = Surface::new(&self.model, &self.c, y, r);
         let sat = sf.s.component_div(&self.phi).map(|z| z.clamp(-T::one(), T::one()));

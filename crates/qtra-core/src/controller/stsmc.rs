@@ -113,7 +113,7 @@ impl Law for Stsmc {
 }
 
 impl<T: Real> Controller<T> for Stsmc<T> {
-    #[inline]
+    #[inline(always)]
     fn update(&mut self, y: &StateOf<T>, r: &RefSample<T>, h: T) -> Vec3Of<T> {
         let zero = T::zero();
         let sf = Surface::new(&self.model, &self.c, y, r);

@@ -162,7 +162,7 @@ impl Reference<'_> {
     }
 
     /// r, ṙ, r̈ at `t` (a table: the sample nearest t on its grid).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, t: f64) -> RefSample {
         match *self {
             Reference::Step { target } => RefSample { r: target, rd: Vec3::zeros(), rdd: Vec3::zeros() },

@@ -652,6 +652,9 @@ macro_rules! controllers {
         }
 
         impl<T: $crate::Real> $crate::controller::Controller<T> for AnyController<T> {
+            // Always inlined, as each law's update: out of line (the wheel,
+            // with many callers) the observation crossed the call through
+            // memory stored in other widths, a store-forwarding stall.
             #[inline(always)]
             fn update(
                 &mut self,

@@ -177,11 +177,29 @@ impl MetricsAccumulator {
     #[inline]
     pub fn push(&mut self, k: usize, t: f64, ang: &Vec3, r: &Vec3, u: &Vec3, saturated: &[bool; 3]) {
         let e = ang - r;
+        let ae = e.abs();
+        let e2 = e.component_mul(&e);
         let late = t >= self.duration - 1.0 - 0.5 * self.h;
         let after_1s = t >= 1.0 - 0.5 * self.h;
+        // The sums channel-wise as vectors (two SSE2 lanes and one), each
+        // the same operation as a channel's own.
+        self.abs_sum += ae;
+        self.sq_sum += e2;
+        self.t_abs_sum += ae * t;
+        self.effort += u.component_mul(u);
+        if let Some(p) = self.u_prev {
+            self.variation += (u - p).abs();
+        }
+        if late {
+            self.sse_sum += ae;
+            self.sse_n += 1;
+        }
+        if after_1s {
+            self.sq_after_1s += e2;
+            self.n_after_1s += 1;
+        }
         for ch in 0..3 {
             let a = self.step[ch];
-            let ae = e[ch].abs();
             if a != 0.0 {
                 // Once z has reached 0.9 it has reached 0.1 too: both times known.
                 if self.t90[ch].is_nan() {
@@ -193,7 +211,7 @@ impl MetricsAccumulator {
                         self.t90[ch] = t;
                     }
                 }
-                let in_band = ae <= 0.02 * a.abs();
+                let in_band = ae[ch] <= 0.02 * a.abs();
                 if !in_band {
                     self.last_out[ch] = Some(k);
                 }
@@ -203,34 +221,13 @@ impl MetricsAccumulator {
                     self.max_lead[ch] = lead;
                 }
             }
-            if late {
-                self.sse_sum[ch] += ae;
-            }
-            self.abs_sum[ch] += ae;
-            self.sq_sum[ch] += e[ch] * e[ch];
-            self.t_abs_sum[ch] += t * ae;
-            if after_1s {
-                self.sq_after_1s[ch] += e[ch] * e[ch];
-                if ae > self.max_err_after_1s[ch] {
-                    self.max_err_after_1s[ch] = ae;
-                }
+            if after_1s && ae[ch] > self.max_err_after_1s[ch] {
+                self.max_err_after_1s[ch] = ae[ch];
             }
             let ar = r[ch].abs();
             if ar > self.max_ref[ch] {
                 self.max_ref[ch] = ar;
             }
-            self.effort[ch] += u[ch] * u[ch];
-            if let Some(p) = self.u_prev {
-                self.variation[ch] += (u[ch] - p[ch]).abs();
-            }
-        }
-        if late {
-            self.sse_n += 1;
-        }
-        if after_1s {
-            self.n_after_1s += 1;
-        }
-        for ch in 0..3 {
             if saturated[ch] {
                 self.saturated[ch] += 1.0;
             }

@@ -50,3 +50,23 @@ fn observe_then_act_is_step_bit_for_bit() {
         }
     }
 }
+
+/// A scenario without a disturbance flies on the zeros the simulation keeps
+/// from start-up; the same scenario with a disturbance that is zero goes
+/// through the stage carry each step. The two are one loop, bit for bit.
+#[test]
+fn a_calm_scenario_flies_as_a_zero_disturbance_does() {
+    use qtra_core::scenario::{Disturbance, DisturbancePart};
+    let calm = Scenario::new(ScenarioKind::Step);
+    assert!(calm.disturbance.is_none());
+    let zero = Scenario { disturbance: Disturbance::from(DisturbancePart::Constant(Vec3::zeros())), ..calm };
+    for kind in [PlantKind::Nominal, PlantKind::RigidBody] {
+        let (mut a, mut b) = (sim(kind, calm), sim(kind, zero));
+        let mut n = 0;
+        while let Some(s) = a.step() {
+            assert_eq!(bits(&s), bits(&b.step().unwrap()), "{kind:?} step {}", s.k);
+            n += 1;
+        }
+        assert!(b.step().is_none() && n == a.steps());
+    }
+}

@@ -57,7 +57,13 @@
 //!   MC elite and the CC exemplars carry it. It takes its turn while it has
 //!   spent less than `local_search` (default 0.5) of the evaluations spent so
 //!   far, or less than `local_search_max` (0.9) after a swarm window that did
-//!   not better the global best; `local_search = 0` is the swarm alone.
+//!   not better the global best; `local_search = 0` is the swarm alone. With
+//!   `local_search_final` = f > 0 (default 0) it takes every turn once 1 − f
+//!   of an evaluation budget is spent, if it has bettered the global best at
+//!   least once: the swarm explores first, the local search converges last
+//!   (the memetic rule; measured in `docs/optimizers.md`, not the default:
+//!   it wins on the test functions and the 1 200-evaluation tuning of
+//!   smc_sat, and loses most of the shipped tunings).
 //! - **Asynchronous parallel evolution.** Between synchronisations each
 //!   community evolves `sync_interval` iterations (K, default 5) as its own
 //!   rayon task, seeing no other community: communities communicate only at
@@ -153,6 +159,10 @@ pub struct McbdcsSettings {
     /// Extra doublings of the local search's λ at its first restart, 0–10
     /// (default 1; 0: IPOP's doubling alone).
     pub local_search_jump: u32,
+    /// The last share of an evaluation budget that goes to the local search
+    /// alone once it has bettered the global best, in [0, 1) (default 0: the
+    /// shares above to the end; 0.7 measured in `docs/optimizers.md`).
+    pub local_search_final: f64,
 }
 
 impl Default for McbdcsSettings {
@@ -173,6 +183,7 @@ impl Default for McbdcsSettings {
             local_search: 0.5,
             local_search_max: 0.9,
             local_search_jump: 1,
+            local_search_final: 0.0,
         }
     }
 }
@@ -214,6 +225,10 @@ impl McbdcsSettings {
         let lm = self.local_search_max;
         if !(lm.is_finite() && lm >= ls && lm < 1.0) {
             return Err(Error::invalid("local_search_max", "in [local_search, 1)", lm));
+        }
+        let lf = self.local_search_final;
+        if !(lf.is_finite() && (0.0..1.0).contains(&lf)) {
+            return Err(Error::invalid("local_search_final", "in [0, 1)", lf));
         }
         if self.local_search_jump > 10 {
             return Err(Error::OutOfRange {
@@ -321,11 +336,13 @@ pub struct Mcbdcs {
     communities: Vec<Community>,
     coordinator: Rng,
     /// The elite local search: its CMA-ES run, its stream, what it spent,
-    /// and how many runs it finished (run r ≥ 1 has λ = 2^(r + jump) λ_def).
+    /// how many runs it finished (run r ≥ 1 has λ = 2^(r + jump) λ_def), and
+    /// whether it ever bettered the global best.
     ls: Option<Run>,
     ls_rng: Rng,
     ls_spent: usize,
     ls_runs: u32,
+    ls_bettered: bool,
     /// The last swarm window did not better the global best.
     swarm_stalled: bool,
 }
@@ -341,6 +358,7 @@ impl Mcbdcs {
             ls_rng: Rng::new(0),
             ls_spent: 0,
             ls_runs: 0,
+            ls_bettered: false,
             swarm_stalled: false,
         }
     }
@@ -461,10 +479,21 @@ impl Mcbdcs {
 impl Mcbdcs {
     /// The local search runs while it is behind its share of the
     /// evaluations spent: `local_search`, or `local_search_max` after a swarm
-    /// window that did not better the global best.
+    /// window that did not better the global best, and all of them in the
+    /// last `local_search_final` of the evaluation budget once it has
+    /// bettered the global best at least once: a drive that never improved
+    /// on the swarm is not handed the swarm's turns.
     fn local_search_due(&self, state: &State) -> bool {
         let s = &self.settings;
-        let share = if self.swarm_stalled { s.local_search_max } else { s.local_search };
+        let budget = state.evaluations.saturating_add(state.remaining_evaluations());
+        let last = state.evaluations as f64 >= (1.0 - s.local_search_final) * budget as f64;
+        let share = if s.local_search_final > 0.0 && last && self.ls_bettered {
+            1.0
+        } else if self.swarm_stalled {
+            s.local_search_max
+        } else {
+            s.local_search
+        };
         // No elite yet (nothing finite seen): nothing to search around.
         s.local_search > 0.0 && !state.best_x.is_empty() && (self.ls_spent as f64) < share * state.evaluations as f64
     }
@@ -490,6 +519,7 @@ impl Mcbdcs {
         let run = self.ls.as_mut().expect("started above");
         let k = self.settings.sync_interval.min(state.remaining_iterations()).max(1);
         let mut ended = false;
+        let before = state.best_f;
         for _ in 0..k {
             if state.remaining_evaluations() == 0 {
                 break;
@@ -515,6 +545,7 @@ impl Mcbdcs {
                 }
             }
         }
+        self.ls_bettered |= better(state.best_f, before);
         if ended {
             self.ls_runs += 1;
             self.ls = None;
@@ -548,6 +579,7 @@ impl Solver for Mcbdcs {
         self.ls = None;
         self.ls_spent = 0;
         self.ls_runs = 0;
+        self.ls_bettered = false;
         self.swarm_stalled = false;
         // Step 2: int(n/q) each, the remainder to distinct random communities.
         let mut sizes = vec![s.particles / q; q];
@@ -649,6 +681,57 @@ mod tests {
                 }
             }
             assert_eq!(seen, [base, base << (1 + jump), base << (2 + jump)], "jump {jump}");
+        }
+    }
+
+    /// Once 1 − `local_search_final` of the evaluation budget is spent, the
+    /// swarm takes no more turns, if the local search ever bettered the
+    /// global best; with 0, or on a flat cost that nothing betters, the swarm
+    /// keeps its share (a fixed half here, so that it must take turns to the
+    /// end).
+    #[test]
+    fn the_last_share_of_the_budget_goes_to_the_local_search_alone() {
+        let rastrigin = TestFunction::Rastrigin.problem(10).unwrap();
+        let flat = crate::problem::FnProblem::new(Bounds::new(vec![-1.0; 10], vec![1.0; 10]).unwrap(), |_: &[f64]| 1.0);
+        let late_swarm_turns = |p: &dyn Fn(&mut Mcbdcs, &mut State), f: f64| {
+            let budget = 6_000;
+            let s = McbdcsSettings {
+                local_search: 0.5,
+                local_search_max: 0.5,
+                local_search_final: f,
+                ..Default::default()
+            };
+            let mut m = Mcbdcs::new(s);
+            let mut state = State::new(Budget::evaluations(budget), 5);
+            let mut turns = 0;
+            p(&mut m, &mut state);
+            while state.remaining_evaluations() > 0 {
+                let late = state.evaluations as f64 >= 0.3 * budget as f64;
+                let swarm_before = state.evaluations - m.ls_spent;
+                p(&mut m, &mut state);
+                if late && state.evaluations - m.ls_spent > swarm_before {
+                    turns += 1;
+                }
+            }
+            assert_eq!(state.evaluations, budget);
+            turns
+        };
+        let on_rastrigin = |m: &mut Mcbdcs, st: &mut State| step(m, &rastrigin, st);
+        let on_flat = |m: &mut Mcbdcs, st: &mut State| step(m, &flat, st);
+        assert_eq!(late_swarm_turns(&on_rastrigin, 0.7), 0, "the swarm took a turn in the final phase");
+        assert!(late_swarm_turns(&on_rastrigin, 0.0) > 0, "without a final phase the swarm keeps its turns");
+        assert!(
+            late_swarm_turns(&on_flat, 0.7) > 0,
+            "a local search that never bettered the best took the swarm's turns"
+        );
+    }
+
+    /// `init` on a fresh state, `next_iter` after.
+    fn step<P: Problem + ?Sized>(m: &mut Mcbdcs, p: &P, state: &mut State) {
+        if state.evaluations == 0 {
+            m.init(p, state).unwrap();
+        } else {
+            m.next_iter(p, state);
         }
     }
 }

@@ -235,6 +235,8 @@ fn bad_settings_are_typed_errors_naming_the_argument() {
     assert_eq!(e.arg(), "sync_interval");
     let e = run(Method::Mcbdcs(McbdcsSettings { local_search_jump: 11, ..Default::default() }), Budget::default());
     assert_eq!(e.to_string(), "local_search_jump must be <= 10, got 11");
+    let e = run(Method::Mcbdcs(McbdcsSettings { local_search_final: 1.0, ..Default::default() }), Budget::default());
+    assert_eq!(e.to_string(), "local_search_final must be in [0, 1), got 1");
     let e = minimize(&p, Method::default(), Budget::default(), 0, Some(0)).unwrap_err();
     assert_eq!(e.to_string(), "threads must be >= 1, got 0");
     assert!(matches!(Bounds::new(vec![1.0], vec![0.0]), Err(Error::Invalid { arg: "bounds.hi", .. })));

@@ -196,6 +196,7 @@ const SETTINGS: &[&str] = &[
     "local_search",
     "local_search_max",
     "local_search_jump",
+    "local_search_final",
 ];
 
 fn setting(kv: &str) -> std::result::Result<(String, f64), String> {
@@ -224,6 +225,7 @@ fn apply(settings: &mut McbdcsSettings, key: &str, x: f64) {
         "local_search" => settings.local_search = x,
         "local_search_max" => settings.local_search_max = x,
         "local_search_jump" => settings.local_search_jump = x as u32,
+        "local_search_final" => settings.local_search_final = x,
         _ => unreachable!("`setting` admits only the SETTINGS keys"),
     }
 }

@@ -59,11 +59,10 @@
 //!   far, or less than `local_search_max` (0.9) after a swarm window that did
 //!   not better the global best; `local_search = 0` is the swarm alone. With
 //!   `local_search_final` = f > 0 (default 0) it takes every turn once 1 − f
-//!   of an evaluation budget is spent, if it has bettered the global best at
-//!   least once: the swarm explores first, the local search converges last
-//!   (the memetic rule; measured in `docs/optimizers.md`, not the default:
-//!   it wins on the test functions and the 1 200-evaluation tuning of
-//!   smc_sat, and loses most of the shipped tunings).
+//!   of an evaluation budget is spent, while it has bettered the global best
+//!   in one of its last 6 turns: the swarm explores first, the local search
+//!   converges last, and a stalled local search hands the turns back (the
+//!   memetic rule; measured in `docs/optimizers.md`, not yet the default).
 //! - **Asynchronous parallel evolution.** Between synchronisations each
 //!   community evolves `sync_interval` iterations (K, default 5) as its own
 //!   rayon task, seeing no other community: communities communicate only at
@@ -160,8 +159,8 @@ pub struct McbdcsSettings {
     /// (default 1; 0: IPOP's doubling alone).
     pub local_search_jump: u32,
     /// The last share of an evaluation budget that goes to the local search
-    /// alone once it has bettered the global best, in [0, 1) (default 0: the
-    /// shares above to the end; 0.7 measured in `docs/optimizers.md`).
+    /// alone while it is still bettering the global best, in [0, 1) (default
+    /// 0: the shares above to the end; 0.7 measured in `docs/optimizers.md`).
     pub local_search_final: f64,
 }
 
@@ -337,12 +336,13 @@ pub struct Mcbdcs {
     coordinator: Rng,
     /// The elite local search: its CMA-ES run, its stream, what it spent,
     /// how many runs it finished (run r ≥ 1 has λ = 2^(r + jump) λ_def), and
-    /// whether it ever bettered the global best.
+    /// how many of its turns ago it last bettered the global best (`None`:
+    /// never).
     ls: Option<Run>,
     ls_rng: Rng,
     ls_spent: usize,
     ls_runs: u32,
-    ls_bettered: bool,
+    ls_since_better: Option<u32>,
     /// The last swarm window did not better the global best.
     swarm_stalled: bool,
 }
@@ -358,7 +358,7 @@ impl Mcbdcs {
             ls_rng: Rng::new(0),
             ls_spent: 0,
             ls_runs: 0,
-            ls_bettered: false,
+            ls_since_better: None,
             swarm_stalled: false,
         }
     }
@@ -476,18 +476,27 @@ impl Mcbdcs {
     }
 }
 
+/// Turns of the local search (K generations each) without bettering the
+/// global best after which the final phase hands the turns back to the
+/// swarm: 30 generations at K = 5, about CMA-ES's own TolFun window at 10-D
+/// (10 + ⌈30n/λ⌉ = 37 generations). Chosen from 1, 3 and 6 on the two
+/// tuning problems (`docs/optimizers.md`).
+const FINAL_PATIENCE: u32 = 6;
+
 impl Mcbdcs {
     /// The local search runs while it is behind its share of the
     /// evaluations spent: `local_search`, or `local_search_max` after a swarm
     /// window that did not better the global best, and all of them in the
-    /// last `local_search_final` of the evaluation budget once it has
-    /// bettered the global best at least once: a drive that never improved
-    /// on the swarm is not handed the swarm's turns.
+    /// last `local_search_final` of the evaluation budget while it is still
+    /// bettering the global best (in one of its last [`FINAL_PATIENCE`]
+    /// turns): a drive that stopped improving on the swarm's best hands the
+    /// turns back to the swarm.
     fn local_search_due(&self, state: &State) -> bool {
         let s = &self.settings;
         let budget = state.evaluations.saturating_add(state.remaining_evaluations());
         let last = state.evaluations as f64 >= (1.0 - s.local_search_final) * budget as f64;
-        let share = if s.local_search_final > 0.0 && last && self.ls_bettered {
+        let converging = self.ls_since_better.is_some_and(|t| t < FINAL_PATIENCE);
+        let share = if s.local_search_final > 0.0 && last && converging {
             1.0
         } else if self.swarm_stalled {
             s.local_search_max
@@ -545,7 +554,7 @@ impl Mcbdcs {
                 }
             }
         }
-        self.ls_bettered |= better(state.best_f, before);
+        self.ls_since_better = if better(state.best_f, before) { Some(0) } else { self.ls_since_better.map(|t| t + 1) };
         if ended {
             self.ls_runs += 1;
             self.ls = None;
@@ -579,7 +588,7 @@ impl Solver for Mcbdcs {
         self.ls = None;
         self.ls_spent = 0;
         self.ls_runs = 0;
-        self.ls_bettered = false;
+        self.ls_since_better = None;
         self.swarm_stalled = false;
         // Step 2: int(n/q) each, the remainder to distinct random communities.
         let mut sizes = vec![s.particles / q; q];
@@ -685,15 +694,17 @@ mod tests {
     }
 
     /// Once 1 − `local_search_final` of the evaluation budget is spent, the
-    /// swarm takes no more turns, if the local search ever bettered the
-    /// global best; with 0, or on a flat cost that nothing betters, the swarm
-    /// keeps its share (a fixed half here, so that it must take turns to the
-    /// end).
+    /// swarm takes no turn while the local search bettered the global best
+    /// in one of its last `FINAL_PATIENCE` turns; with 0, or on a flat cost
+    /// that nothing betters, the swarm keeps its share (a fixed half here,
+    /// so that it must take turns to the end).
     #[test]
-    fn the_last_share_of_the_budget_goes_to_the_local_search_alone() {
+    fn the_last_share_of_the_budget_goes_to_a_converging_local_search() {
         let rastrigin = TestFunction::Rastrigin.problem(10).unwrap();
         let flat = crate::problem::FnProblem::new(Bounds::new(vec![-1.0; 10], vec![1.0; 10]).unwrap(), |_: &[f64]| 1.0);
-        let late_swarm_turns = |p: &dyn Fn(&mut Mcbdcs, &mut State), f: f64| {
+        // (swarm turns in the final phase while the local search converged,
+        // all swarm turns there, the local search's share of its evaluations)
+        let final_phase = |p: &dyn Fn(&mut Mcbdcs, &mut State), f: f64| {
             let budget = 6_000;
             let s = McbdcsSettings {
                 local_search: 0.5,
@@ -703,27 +714,34 @@ mod tests {
             };
             let mut m = Mcbdcs::new(s);
             let mut state = State::new(Budget::evaluations(budget), 5);
-            let mut turns = 0;
+            let (mut while_converging, mut swarm_turns, mut ls_evals, mut evals) = (0, 0, 0, 0);
             p(&mut m, &mut state);
             while state.remaining_evaluations() > 0 {
                 let late = state.evaluations as f64 >= 0.3 * budget as f64;
-                let swarm_before = state.evaluations - m.ls_spent;
+                let converging = m.ls_since_better.is_some_and(|t| t < FINAL_PATIENCE);
+                let (e0, ls0) = (state.evaluations, m.ls_spent);
                 p(&mut m, &mut state);
-                if late && state.evaluations - m.ls_spent > swarm_before {
-                    turns += 1;
+                if late {
+                    evals += state.evaluations - e0;
+                    ls_evals += m.ls_spent - ls0;
+                    if m.ls_spent == ls0 {
+                        swarm_turns += 1;
+                        while_converging += usize::from(converging);
+                    }
                 }
             }
             assert_eq!(state.evaluations, budget);
-            turns
+            (while_converging, swarm_turns, ls_evals as f64 / evals as f64)
         };
         let on_rastrigin = |m: &mut Mcbdcs, st: &mut State| step(m, &rastrigin, st);
         let on_flat = |m: &mut Mcbdcs, st: &mut State| step(m, &flat, st);
-        assert_eq!(late_swarm_turns(&on_rastrigin, 0.7), 0, "the swarm took a turn in the final phase");
-        assert!(late_swarm_turns(&on_rastrigin, 0.0) > 0, "without a final phase the swarm keeps its turns");
-        assert!(
-            late_swarm_turns(&on_flat, 0.7) > 0,
-            "a local search that never bettered the best took the swarm's turns"
-        );
+        let (while_converging, _, share) = final_phase(&on_rastrigin, 0.7);
+        assert_eq!(while_converging, 0, "the swarm took a turn from a converging local search");
+        assert!(share > 0.7, "the final phase gave the local search {share} of its evaluations");
+        let (_, swarm_turns, share) = final_phase(&on_rastrigin, 0.0);
+        assert!(swarm_turns > 0 && share < 0.7, "without a final phase the swarm keeps its share ({share})");
+        let (_, swarm_turns, _) = final_phase(&on_flat, 0.7);
+        assert!(swarm_turns > 0, "a local search that never bettered the best took the swarm's turns");
     }
 
     /// `init` on a fresh state, `next_iter` after.

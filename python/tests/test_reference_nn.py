@@ -2,11 +2,14 @@
 against an independent numpy implementation of docs/MODEL.md §5
 (reference_nn.py), with the shipped gains and with the spec's defaults.
 
-annsmc's closed loops do not amplify rounding: whole trajectories agree to
-1e-9 rad. cnnsmc's do (the switching feeds a weight adaptation as fast as
-γ = 2000; a 1e-16 difference grows to 1e-3 rad over 10 s with the defaults),
-so it is judged step by step: fed the Rust run's measurements and references,
-the reference law gives the same torque to 1e-12 N·m at every step.
+Both are judged step by step: fed the Rust run's measurements and
+references, the reference law gives the same torque (and, for annsmc, the
+same μ_N) to 1e-12 at every step. Their closed loops can amplify rounding:
+cnnsmc's switching feeds a weight adaptation as fast as γ = 2000 (a 1e-16
+difference grows to 1e-3 rad over 10 s with the defaults), and the shipped
+annsmc's loop grows it by ~1e8 in 10 s (README, rounding growth), so whole
+free-running trajectories are compared only where they do not: annsmc with
+the spec's defaults, to 1e-9 rad.
 """
 
 import numpy as np
@@ -21,8 +24,22 @@ GAINS = {"shipped": lambda name: None, "defaults": lambda name: nn.DEFAULTS[name
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
 @pytest.mark.parametrize("gains", sorted(GAINS))
-def test_annsmc_trajectories_match_the_numpy_reimplementation(gains, scenario):
+def test_annsmc_torques_match_the_numpy_reimplementation_step_by_step(gains, scenario):
     res = qtra.simulate("annsmc", scenario, gains=GAINS[gains]("annsmc"))
+    law = nn.Annsmc(res.gains)
+    control, mu = np.empty_like(res.control), np.empty_like(res.mu)
+    for k in range(len(res.t)):
+        r, rd, rdd = ref.reference(scenario, k * res.dt)
+        control[k] = np.clip(law(res.measured[k], r, rd, rdd, res.dt), -ref.U_MAX, ref.U_MAX)
+        mu[k] = law.mu
+    np.testing.assert_allclose(res.control, control, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(res.mu, mu, rtol=0, atol=1e-12)
+    assert res.mu.min() >= 0.0  # eq (26) needs μ_N ≥ 0
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_annsmc_trajectories_with_the_spec_defaults_match_the_numpy_reimplementation(scenario):
+    res = qtra.simulate("annsmc", scenario, gains=nn.DEFAULTS["annsmc"]())
     noise = res.measured - res.state if scenario == "noise" else None
     law = nn.Annsmc(res.gains)
     mu = []
@@ -36,7 +53,6 @@ def test_annsmc_trajectories_match_the_numpy_reimplementation(gains, scenario):
     np.testing.assert_allclose(res.state, state, rtol=0, atol=1e-9)
     np.testing.assert_allclose(res.control, control, rtol=0, atol=1e-9)
     np.testing.assert_allclose(res.mu, np.array(mu), rtol=0, atol=1e-9)
-    assert res.mu.min() >= 0.0  # eq (26) needs μ_N ≥ 0
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)

@@ -57,12 +57,12 @@
 //!   MC elite and the CC exemplars carry it. It takes its turn while it has
 //!   spent less than `local_search` (default 0.5) of the evaluations spent so
 //!   far, or less than `local_search_max` (0.9) after a swarm window that did
-//!   not better the global best; `local_search = 0` is the swarm alone. With
-//!   `local_search_final` = f > 0 (default 0) it takes every turn once 1 − f
-//!   of an evaluation budget is spent, while it has bettered the global best
-//!   in one of its last 6 turns: the swarm explores first, the local search
-//!   converges last, and a stalled local search hands the turns back (the
-//!   memetic rule; measured in `docs/optimizers.md`, not yet the default).
+//!   not better the global best, and every turn once 1 − `local_search_final`
+//!   (default 0.7) of an evaluation budget is spent, while it has bettered
+//!   the global best in one of its last 6 turns: the swarm explores first,
+//!   the local search converges last, and a stalled local search hands the
+//!   turns back (the memetic rule; chosen by measurement,
+//!   `docs/optimizers.md`); `local_search = 0` is the swarm alone.
 //! - **Asynchronous parallel evolution.** Between synchronisations each
 //!   community evolves `sync_interval` iterations (K, default 5) as its own
 //!   rayon task, seeing no other community: communities communicate only at
@@ -160,7 +160,7 @@ pub struct McbdcsSettings {
     pub local_search_jump: u32,
     /// The last share of an evaluation budget that goes to the local search
     /// alone while it is still bettering the global best, in [0, 1) (default
-    /// 0: the shares above to the end; 0.7 measured in `docs/optimizers.md`).
+    /// 0.7; 0: the shares above to the end, the M-CBDCS of before).
     pub local_search_final: f64,
 }
 
@@ -182,7 +182,7 @@ impl Default for McbdcsSettings {
             local_search: 0.5,
             local_search_max: 0.9,
             local_search_jump: 1,
-            local_search_final: 0.0,
+            local_search_final: 0.7,
         }
     }
 }

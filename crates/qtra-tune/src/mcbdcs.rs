@@ -478,8 +478,8 @@ impl Mcbdcs {
 
 /// Turns of the local search (K generations each) without bettering the
 /// global best after which the final phase hands the turns back to the
-/// swarm: 30 generations at K = 5, about CMA-ES's own TolFun window at 10-D
-/// (10 + ⌈30n/λ⌉ = 37 generations). Chosen from 1, 3 and 6 on the two
+/// swarm: 30 generations at K = 5, about CMA-ES's own TolFun window at 9-D
+/// and 10-D (10 + ⌈30n/λ⌉ = 37 and 40 generations). Chosen from 1, 3 and 6 on the two
 /// tuning problems (`docs/optimizers.md`).
 const FINAL_PATIENCE: u32 = 6;
 

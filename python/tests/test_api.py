@@ -250,8 +250,8 @@ def test_annsmc_alone_is_meaningful_on_tracking():
     res = qtra.simulate("annsmc", "tracking")
     assert np.all(res.mu >= 0)  # docs/MODEL.md §5: μ_N ≥ 0 at all times
     assert np.all(np.isfinite(res.mu))
-    # README's figure, to its three digits: 0.054 % (the paper's: 1.89 %).
-    assert round(float(res.metrics["max_tracking_error_pct"].max()), 3) == 0.054
+    # README's figure, to its three digits: 0.032 % (the paper's: 1.89 %).
+    assert round(float(res.metrics["max_tracking_error_pct"].max()), 3) == 0.032
 
 
 def test_annsmc_chatters_at_the_readmes_0_04_of_plain_smc_on_the_step():

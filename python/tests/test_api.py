@@ -324,3 +324,16 @@ def test_gain_parameters_declare_every_default_key_with_its_shape_and_search(con
 def test_gain_parameters_of_an_unknown_controller_is_a_qtra_error():
     with pytest.raises(qtra.QtraError, match="controller"):
         qtra.gain_parameters("lqr")
+
+
+def test_the_readme_tours_case_3_figures():
+    # README's tour: after 2 s of Case 3 dipid still swings by up to 0.11°
+    # (roll), and smc_sat stays within 0.012° on every channel.
+    def worst_after_2_s(controller: str) -> np.ndarray:
+        res = qtra.simulate(controller, "disturbance")
+        late = res.t >= 2.0
+        return np.degrees(np.abs(res.reference[late, 0::2] - res.state[late, 0::2])).max(axis=0)
+
+    dipid = worst_after_2_s("dipid")
+    assert round(float(dipid[0]), 2) == 0.11 and dipid[0] == dipid.max()
+    assert round(float(worst_after_2_s("smc_sat").max()), 3) == 0.012

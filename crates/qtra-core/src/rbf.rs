@@ -102,25 +102,13 @@ impl<const H: usize> Rbf<H> {
 impl<const H: usize, T: Real> Rbf<H, T> {
     /// The hidden layer h(X) of eq (27), [`gaussian`] of each unit; every
     /// entry in [0, 1].
-    #[inline(always)]
+    #[inline]
     pub fn hidden(&self, x: &[T; INPUTS]) -> [T; H] {
-        Self::hidden_layers(core::array::from_ref(self), core::array::from_ref(x))[0]
-    }
-
-    /// [`Rbf::hidden`] of K networks, each at its own input (an annsmc
-    /// update's three channels), the same bits: the K layers issued before
-    /// any is used, so their exps overlap.
-    #[inline(always)]
-    pub fn hidden_layers<const K: usize>(nets: &[Self; K], x: &[[T; INPUTS]; K]) -> [[T; H]; K] {
-        let mut e = [[T::zero(); H]; K];
-        for ((ek, net), xk) in e.iter_mut().zip(nets).zip(x) {
-            for (j, ej) in ek.iter_mut().enumerate() {
-                *ej = exponent(xk, &net.centers[j], net.widths[j]);
-            }
+        let mut e = [T::zero(); H];
+        for (j, ej) in e.iter_mut().enumerate() {
+            *ej = exponent(x, &self.centers[j], self.widths[j]);
         }
-        // One exp_each a layer: one range test for all K·H units measured
-        // slower (twelve chains at once spill registers).
-        e.map(exp_each)
+        exp_each(e)
     }
 
     /// Wᵀh for a hidden layer already computed.

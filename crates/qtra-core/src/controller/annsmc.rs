@@ -334,23 +334,17 @@ impl<const H: usize, T: Real> Controller<T> for Annsmc<H, T> {
         // difference rather than feed the filters a bogus slope.
         let fresh = self.out.faulty_steps == 0;
         for k in 0..3 {
+            let s = sf.s[k];
+            let eta = g.eta[k];
             // ṡ̂ and ℜ̃ through one first-order filter (module docs).
             if fresh && m.s_prev[k].is_finite() {
                 let alpha = h / (g.tau_s[k] + h);
-                let ds = (sf.s[k] - m.s_prev[k]) / h;
+                let ds = (s - m.s_prev[k]) / h;
                 next.s_dot[k] = m.s_dot[k] + alpha * (ds - m.s_dot[k]);
                 next.residual[k] = m.residual[k] + alpha * (ds + m.switching_prev[k] - m.residual[k]);
             }
-        }
-        // The three layers before any channel's adaptation: their exps are
-        // independent, and issued together they overlap.
-        let x = [[sf.s[0], next.s_dot[0]], [sf.s[1], next.s_dot[1]], [sf.s[2], next.s_dot[2]]];
-        let hidden = Rbf::hidden_layers(&self.nets, &x);
-        for k in 0..3 {
-            let s = sf.s[k];
-            let eta = g.eta[k];
             let net = &self.nets[k];
-            let hid = hidden[k];
+            let hid = net.hidden(&[s, next.s_dot[k]]);
             let raw = net.output_of(&hid);
             let mu_max = g.mu_max[k];
             mu[k] = raw.clamp(zero, mu_max);

@@ -199,11 +199,9 @@ impl<const H: usize, T: Real> Controller<T> for Cnnsmc<H, T> {
         let sf = Surface::new(&self.model, &g.c, y, r);
         let mut estimate = Vec3Of::zeros();
         let mut next = [[zero; H]; 3];
-        let x = [[sf.e[0], sf.e_dot[0]], [sf.e[1], sf.e_dot[1]], [sf.e[2], sf.e_dot[2]]];
-        let hidden = Rbf::hidden_layers(&self.nets, &x);
         for k in 0..3 {
             let net = &self.nets[k];
-            let hid = hidden[k];
+            let hid = net.hidden(&[sf.e[k], sf.e_dot[k]]);
             estimate[k] = net.output_of(&hid);
             let (upper, lower) = (self.saturation.0[k], self.saturation.1[k]);
             let into_limit = (upper && sf.s[k] < zero) || (lower && sf.s[k] > zero);

@@ -327,13 +327,24 @@ def test_gain_parameters_of_an_unknown_controller_is_a_qtra_error():
 
 
 def test_the_readme_tours_case_3_figures():
-    # README's tour: after 2 s of Case 3 dipid still swings by up to 0.11°
-    # (roll), and smc_sat stays within 0.012° on every channel.
+    # README's tour: after 2 s of Case 3 dipid still swings by up to X° on
+    # roll, its worst channel, and smc_sat stays within Y° on every channel;
+    # both figures are checked to the digits README prints.
+    tour = re.search(
+        r"by up to ([0-9.]+)° \(roll\), the boundary-layer SMC stays within\s+([0-9.]+)°",
+        (ROOT / "README.md").read_text(encoding="utf-8"),
+    )
+    assert tour, "README's tour no longer states the Case 3 figures"
+
     def worst_after_2_s(controller: str) -> np.ndarray:
         res = qtra.simulate(controller, "disturbance")
         late = res.t >= 2.0
         return np.degrees(np.abs(res.reference[late, 0::2] - res.state[late, 0::2])).max(axis=0)
 
+    def as_printed(value: float, printed: str) -> bool:
+        return f"{value:.{len(printed.split('.')[1])}f}" == printed
+
     dipid = worst_after_2_s("dipid")
-    assert round(float(dipid[0]), 2) == 0.11 and dipid[0] == dipid.max()
-    assert round(float(worst_after_2_s("smc_sat").max()), 3) == 0.012
+    assert as_printed(float(dipid[0]), tour[1]) and dipid[0] == dipid.max(), dipid
+    smc_sat = worst_after_2_s("smc_sat")
+    assert as_printed(float(smc_sat.max()), tour[2]), smc_sat

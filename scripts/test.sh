@@ -24,6 +24,8 @@ echo "== mypy python/qtra (strict)"
 
 echo "== pytest"
 # From another directory, so that `import qtra` is the installed wheel, not
-# the source tree.
+# the source tree. One worker per core, a file's tests on one worker (its
+# module fixtures are built once): most of the suite's time is the pure-Python
+# reference implementations, which one process runs on one core.
 cd python/tests
-"$PY" -m pytest -q -p no:cacheprovider .
+"$PY" -m pytest -q -p no:cacheprovider -n auto --dist loadfile .

@@ -246,9 +246,9 @@ macro_rules! lane_kernels {
         }
 
         /// Each law's [`fly`] in a module of its own. rustc assigns code to
-        /// codegen units by module, so in one module the kernels (every
-        /// step loop inlined whole, once per instruction set) were one unit,
-        /// which LLVM optimised on one core for four minutes of every build;
+        /// codegen units by module: in one module the kernels (each step
+        /// loop inlined whole, once per instruction set) made one unit,
+        /// which LLVM optimised on one core (four minutes on a 2-core VM);
         /// apart, they are optimised in parallel.
         mod kernel {
             $(#[allow(non_snake_case)]

@@ -81,8 +81,7 @@ impl Isa {
     }
 }
 
-/// [`Isa::run`]'s AVX2 + FMA body (`#[inline]`: instantiated in the module
-/// of the kernel it runs, see `kernel`).
+/// [`Isa::run`]'s AVX2 + FMA body (`#[inline]`: see `kernel`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
@@ -249,7 +248,9 @@ macro_rules! lane_kernels {
         /// codegen units by module: in one module the kernels (each step
         /// loop inlined whole, once per instruction set) made one unit,
         /// which LLVM optimised on one core (four minutes on a 2-core VM);
-        /// apart, they are optimised in parallel.
+        /// apart, they are optimised in parallel. `fly` and `avx2` are
+        /// `#[inline]` so that their instances are compiled here, in each
+        /// law's module, not in this one's.
         mod kernel {
             $(#[allow(non_snake_case)]
             pub(super) mod $variant {
@@ -290,8 +291,7 @@ lane_kernels!(
 
 /// One lane group: validated run by run exactly as [`run_one`] validates
 /// (a [`Simulation`] is built for each, and read from), then flown on
-/// lanes, or alone when the runs' grids differ. (`#[inline]`: instantiated
-/// in its caller's module, `kernel::*`, not in this one.)
+/// lanes, or alone when the runs' grids differ (`#[inline]`: see `kernel`).
 #[inline]
 fn fly<'a, K>(
     isa: Isa,

@@ -410,7 +410,8 @@ def minimize(
             a BenchmarkFunction (which refuses any other).
         evaluations: the evaluation budget.
         method: "mcbdcs", "pso" (the standard global-best PSO), "cmaes"
-            (IPOP-CMA-ES) or "bipop-cmaes".
+            (IPOP-CMA-ES), "bipop-cmaes", or either with the active
+            covariance update (pycma's default), "acmaes" and "bipop-acmaes".
         seed: the same seed gives the same result for any ``threads``.
         threads: worker threads; None uses all cores.
 

@@ -7,7 +7,7 @@ import qtra
 FUNCTIONS = ("sphere", "rosenbrock", "rastrigin", "ackley", "griewank")
 
 
-METHODS = ("mcbdcs", "pso", "cmaes", "bipop-cmaes")
+METHODS = ("mcbdcs", "pso", "cmaes", "bipop-cmaes", "acmaes", "bipop-acmaes")
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -107,6 +107,41 @@ def test_cmaes_converges_on_the_sphere_as_fast_as_pycma():
         ours.append(int(e[np.argmax(h < 1e-10)]))
         assert h[-1] < 1e-10
     assert np.median(ours) == pytest.approx(np.median(theirs), rel=0.15), (ours, theirs)
+
+
+def test_acmaes_learns_the_ellipsoid_about_as_fast_as_pycmas_active_cma():
+    """The active covariance update: on the 10-D ellipsoid (condition 1e6)
+    "acmaes" needs fewer evaluations to f < 1e-10 than "cmaes", and its
+    median over 11 seeds is within 15 % of pycma's (whose default is active;
+    measured 4 740 against 4 190, docs/optimizers.md)."""
+    cma = pytest.importorskip("cma")
+    lo, hi, n = -5.0, 5.0, 10
+    scale = 10.0 ** (6.0 * np.arange(n) / (n - 1))
+
+    def ellipsoid(x):
+        return float(np.sum(scale * np.asarray(x) ** 2))
+
+    theirs = []
+    for seed in range(11):
+        x0 = np.random.default_rng(seed).uniform(lo, hi, n)
+        opts = {"bounds": [lo, hi], "seed": seed + 1, "ftarget": 1e-10, "verbose": -9, "maxfevals": 40000}
+        es = cma.CMAEvolutionStrategy(x0, 0.3 * (hi - lo), opts)
+        es.optimize(ellipsoid)
+        assert es.result.fbest < 1e-10
+        theirs.append(es.result.evaluations)
+
+    def needed(method):
+        out = []
+        for seed in range(11):
+            r = qtra.minimize(ellipsoid, n, bounds=(lo, hi), evaluations=8000, method=method, seed=seed)
+            h, e = r.history, r.history_evaluations
+            assert h[-1] < 1e-10
+            out.append(int(e[np.argmax(h < 1e-10)]))
+        return np.median(out)
+
+    active, passive = needed("acmaes"), needed("cmaes")
+    assert active < 0.85 * passive, (active, passive)
+    assert active == pytest.approx(np.median(theirs), rel=0.15), (active, theirs)
 
 
 def test_a_python_callable_agrees_with_the_builtin_of_the_same_function():

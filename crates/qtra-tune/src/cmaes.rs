@@ -14,6 +14,18 @@
 //! h_σ = [‖p_σ‖/√(1 − (1−c_σ)^{2(g+1)}) < (1.4 + 2/(n+1)) E‖N(0,I)‖]
 //! ```
 //!
+//! **Active update** (`active`; Jastrebski & Arnold, CEC 2006, in the
+//! tutorial's Table 1 form, as pycma's default `CMA_active`): the λ − μ worst
+//! samples get negative weights w_i ∝ ln((λ+1)/2) − ln i in the rank-μ
+//! update, so C shrinks along directions that did badly. Their sum is
+//! −min(1 + c_1/c_μ, 1 + 2μ⁻_eff/(μ_eff + 2), (1 − c_1 − c_μ)/(n c_μ)) —
+//! zero decay of C, bounded by the negative samples' μ_eff and by positive
+//! definiteness — and each is scaled by n/‖C^{−1/2} y_i‖² (the tutorial's
+//! w°), which bounds what one long bad step can take away. Mean and σ
+//! still see only the μ best. Off by default: the positive-weight update is
+//! the one `docs/optimizers.md`'s tables and the shipped gains were measured
+//! with.
+//!
 //! B and D (C = B D² Bᵀ) are refreshed from C every
 //! max(1, ⌊1/(10 n (c_1 + c_μ))⌋) generations (the tutorial's lazy update).
 //!
@@ -95,11 +107,21 @@ pub struct CmaesSettings {
     pub tol_fun: f64,
     /// TolX relative to σ₀ (default 1e-12).
     pub tol_x: f64,
+    /// The active covariance update, negative weights for the λ − μ worst
+    /// samples (default `false`).
+    pub active: bool,
 }
 
 impl Default for CmaesSettings {
     fn default() -> Self {
-        CmaesSettings { population: None, sigma0: 0.3, restarts: Restarts::Ipop, tol_fun: 1e-12, tol_x: 1e-12 }
+        CmaesSettings {
+            population: None,
+            sigma0: 0.3,
+            restarts: Restarts::Ipop,
+            tol_fun: 1e-12,
+            tol_x: 1e-12,
+            active: false,
+        }
     }
 }
 
@@ -171,6 +193,9 @@ pub(crate) struct Run {
     lambda: usize,
     mu: usize,
     weights: Vec<f64>,
+    /// The active update's weights of ranks μ+1 … λ (all ≤ 0; empty: the
+    /// positive-weight update).
+    negative: Vec<f64>,
     mueff: f64,
     cs: f64,
     ds: f64,
@@ -206,11 +231,11 @@ pub(crate) struct Run {
 }
 
 impl Run {
-    pub(crate) fn new(n: usize, lambda: usize, mean: DVector<f64>, sigma0: f64, max_evals: usize) -> Run {
+    pub(crate) fn new(n: usize, lambda: usize, mean: DVector<f64>, sigma0: f64, max_evals: usize, active: bool) -> Run {
         let mu = lambda / 2;
-        let raw: Vec<f64> = (1..=mu).map(|i| ((lambda as f64 + 1.0) / 2.0).ln() - (i as f64).ln()).collect();
-        let s: f64 = raw.iter().sum();
-        let weights: Vec<f64> = raw.iter().map(|w| w / s).collect();
+        let raw = |i: usize| ((lambda as f64 + 1.0) / 2.0).ln() - (i as f64).ln();
+        let s: f64 = (1..=mu).map(raw).sum();
+        let weights: Vec<f64> = (1..=mu).map(|i| raw(i) / s).collect();
         let mueff = 1.0 / weights.iter().map(|w| w * w).sum::<f64>();
         let nf = n as f64;
         let cs = (mueff + 2.0) / (nf + mueff + 5.0);
@@ -220,11 +245,21 @@ impl Run {
         let cmu = (1.0 - c1).min(2.0 * (mueff - 2.0 + 1.0 / mueff) / ((nf + 2.0).powi(2) + mueff));
         let chin = nf.sqrt() * (1.0 - 1.0 / (4.0 * nf) + 1.0 / (21.0 * nf * nf));
         let eigen_every = ((1.0 / (10.0 * nf * (c1 + cmu))).floor() as usize).max(1);
+        let mut negative: Vec<f64> = if active { (mu + 1..=lambda).map(raw).collect() } else { Vec::new() };
+        let total: f64 = negative.iter().map(|w| w.abs()).sum();
+        if total > 0.0 {
+            let mueff_neg = total * total / negative.iter().map(|w| w * w).sum::<f64>();
+            let sum = (1.0 + c1 / cmu).min(1.0 + 2.0 * mueff_neg / (mueff + 2.0)).min((1.0 - c1 - cmu) / (nf * cmu));
+            for w in &mut negative {
+                *w *= sum / total;
+            }
+        }
         Run {
             n,
             lambda,
             mu,
             weights,
+            negative,
             mueff,
             cs,
             ds,
@@ -337,13 +372,22 @@ impl Run {
         let h = if hsig { 1.0 } else { 0.0 };
         self.pc = (1.0 - self.cc) * &self.pc + h * (self.cc * (2.0 - self.cc) * self.mueff).sqrt() * &yw;
 
-        // Covariance: rank-one and rank-μ.
+        // Covariance: rank-one and rank-μ (Σw = 1 + the negative weights' sum).
         let dh = (1.0 - h) * self.cc * (2.0 - self.cc);
-        self.c *= 1.0 - self.c1 - self.cmu + self.c1 * dh;
+        let sum_w = 1.0 + self.negative.iter().sum::<f64>();
+        self.c *= 1.0 - self.c1 - self.cmu * sum_w + self.c1 * dh;
         self.c.ger(self.c1, &self.pc, &self.pc, 1.0);
         for (j, &k) in self.order.iter().take(self.mu).enumerate() {
             let yk = self.y[k].clone();
             self.c.ger(self.cmu * self.weights[j], &yk, &yk, 1.0);
+        }
+        for (j, &k) in self.order.iter().skip(self.mu).enumerate().take(self.negative.len()) {
+            // w° = w·n/‖C^{−1/2} y‖², and ‖C^{−1/2} y‖ = ‖D⁻¹ Bᵀ y‖ (B is orthogonal).
+            let m2: f64 = self.b.tr_mul(&self.y[k]).iter().zip(self.d.iter()).map(|(a, d)| (a / d).powi(2)).sum();
+            if m2 > 0.0 && m2.is_finite() {
+                let yk = self.y[k].clone();
+                self.c.ger(self.cmu * self.negative[j] * n as f64 / m2, &yk, &yk, 1.0);
+            }
         }
         // Step size (the exponent capped at 1, as pycma does, against a blow-up
         // on the first generations of a run started far from anything).
@@ -517,7 +561,7 @@ impl Cmaes {
             }
         };
         let mean = DVector::from_iterator(n, (0..n).map(|_| self.rng.uniform()));
-        self.run = Some(Run::new(n, lambda, mean, sigma0, cap));
+        self.run = Some(Run::new(n, lambda, mean, sigma0, cap, s.active));
         self.current_large = large;
         self.runs.push(RunRecord {
             population: lambda,
@@ -552,10 +596,7 @@ impl Default for Cmaes {
 
 impl Solver for Cmaes {
     fn name(&self) -> &'static str {
-        match self.settings.restarts {
-            Restarts::Bipop => "bipop-cmaes",
-            _ => "cmaes",
-        }
+        crate::Method::Cmaes(self.settings).name()
     }
 
     fn init<P: Problem + ?Sized>(&mut self, problem: &P, state: &mut State) -> Result<(), Error> {
@@ -602,12 +643,37 @@ mod tests {
         // n = 10: λ = 10, μ = 5 (Hansen's Table 1).
         assert_eq!(CmaesSettings::default_population(10), 10);
         assert_eq!(CmaesSettings::default_population(2), 6);
-        let r = Run::new(10, 10, DVector::zeros(10), 0.3, 0);
+        let r = Run::new(10, 10, DVector::zeros(10), 0.3, 0, false);
         assert_eq!(r.mu, 5);
         assert!((r.weights.iter().sum::<f64>() - 1.0).abs() < 1e-15);
         assert!(r.weights.windows(2).all(|w| w[0] > w[1]));
         // μ_eff for λ = 10 is 3.1672 (pycma prints mu_eff 3.2 for 10-D).
         assert!((r.mueff - 3.167_299).abs() < 1e-5, "{}", r.mueff);
         assert!(r.cmu + r.c1 < 1.0);
+        assert!(r.negative.is_empty());
+    }
+
+    #[test]
+    fn active_weights_are_the_tutorials() {
+        // Default λ = 10 in 10-D: the five worst ranks weigh in, decreasing,
+        // and their sum is −(1 + c_1/c_μ), so C does not decay (pycma: "the
+        // latter two conditions do not change the weights with default
+        // population size").
+        let r = Run::new(10, 10, DVector::zeros(10), 0.3, 0, true);
+        assert_eq!(r.negative.len(), 5);
+        assert!(r.negative.iter().all(|&w| w < 0.0));
+        assert!(r.negative.windows(2).all(|w| w[0] > w[1]));
+        let sum: f64 = r.negative.iter().sum();
+        assert!((r.c1 + r.cmu * (1.0 + sum)).abs() < 1e-15, "c1 + cmu·Σw = {}", r.c1 + r.cmu * (1.0 + sum));
+        // A large population in 2-D: c_μ → 1 − c_1, and the positive
+        // definiteness bound (1 − c_1 − c_μ)/(n c_μ) is the one that binds.
+        let r = Run::new(2, 200, DVector::zeros(2), 0.3, 0, true);
+        let posdef = (1.0 - r.c1 - r.cmu) / (2.0 * r.cmu);
+        assert!(posdef < 1.0 + r.c1 / r.cmu);
+        assert!((r.negative.iter().sum::<f64>() + posdef).abs() < 1e-15);
+        // λ = 3: μ = 1, rank 2's raw weight ln 2 − ln 2 is 0 and rank 3 alone is negative.
+        let r = Run::new(2, 3, DVector::zeros(2), 0.3, 0, true);
+        assert_eq!(r.negative[0], 0.0);
+        assert!(r.negative[1] < 0.0);
     }
 }

@@ -77,7 +77,9 @@ impl Default for Method {
 
 impl Method {
     /// `"mcbdcs"`, `"pso"`, `"pso-absorb"` (the clamping PSO of before),
-    /// `"cmaes"` (= `"ipop-cmaes"`) or `"bipop-cmaes"`, with default settings.
+    /// `"cmaes"` (= `"ipop-cmaes"`), `"bipop-cmaes"`, or either with the
+    /// active covariance update, `"acmaes"` (= `"ipop-acmaes"`) and
+    /// `"bipop-acmaes"`, with default settings.
     pub fn from_name(name: &str) -> Result<Self, Error> {
         match name {
             "mcbdcs" => Ok(Method::Mcbdcs(McbdcsSettings::default())),
@@ -85,7 +87,14 @@ impl Method {
             "pso-absorb" => Ok(Method::Pso(PsoSettings { boundary: Boundary::Absorb, ..PsoSettings::default() })),
             "cmaes" | "ipop-cmaes" => Ok(Method::Cmaes(CmaesSettings::default())),
             "bipop-cmaes" => Ok(Method::Cmaes(CmaesSettings { restarts: Restarts::Bipop, ..CmaesSettings::default() })),
-            _ => Err(Error::UnknownName { arg: "method", expected: "mcbdcs, pso, pso-absorb, cmaes, bipop-cmaes" }),
+            "acmaes" | "ipop-acmaes" => Ok(Method::Cmaes(CmaesSettings { active: true, ..CmaesSettings::default() })),
+            "bipop-acmaes" => {
+                Ok(Method::Cmaes(CmaesSettings { restarts: Restarts::Bipop, active: true, ..CmaesSettings::default() }))
+            }
+            _ => Err(Error::UnknownName {
+                arg: "method",
+                expected: "mcbdcs, pso, pso-absorb, cmaes, bipop-cmaes, acmaes, bipop-acmaes",
+            }),
         }
     }
 
@@ -95,8 +104,12 @@ impl Method {
             Method::Mcbdcs(_) => "mcbdcs",
             Method::Pso(s) if s.boundary == Boundary::Absorb => "pso-absorb",
             Method::Pso(_) => "pso",
-            Method::Cmaes(s) if s.restarts == Restarts::Bipop => "bipop-cmaes",
-            Method::Cmaes(_) => "cmaes",
+            Method::Cmaes(s) => match (s.restarts, s.active) {
+                (Restarts::Bipop, false) => "bipop-cmaes",
+                (Restarts::Bipop, true) => "bipop-acmaes",
+                (_, false) => "cmaes",
+                (_, true) => "acmaes",
+            },
         }
     }
 

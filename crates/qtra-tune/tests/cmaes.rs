@@ -1,5 +1,6 @@
 //! CMA-ES's promises: the restart rules of IPOP (Auger & Hansen 2005) and
-//! BIPOP (Hansen 2009), the box, and the convergence rate on the sphere.
+//! BIPOP (Hansen 2009), the box, the convergence rate on the sphere, and the
+//! active update's gain on an ill-conditioned ellipsoid.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -157,4 +158,46 @@ fn settings_are_checked_by_name() {
     )
     .unwrap_err();
     assert_eq!(e.arg(), "tol_fun");
+}
+
+/// Median evaluations to f < 1e-10 over seeds 0–10 (each run must get there).
+fn median_evaluations_to_1e_10<P: Problem>(p: &P, settings: CmaesSettings) -> (f64, Vec<usize>) {
+    let mut needed: Vec<usize> = (0..11)
+        .map(|seed| {
+            let r = minimize(
+                p,
+                Method::Cmaes(settings),
+                Budget { target: Some(1e-10), ..Budget::evaluations(40_000) },
+                seed,
+                None,
+            )
+            .unwrap();
+            assert!(r.fun <= 1e-10, "seed {seed}: {}", r.fun);
+            r.evaluations
+        })
+        .collect();
+    needed.sort();
+    (needed[needed.len() / 2] as f64, needed)
+}
+
+#[test]
+fn the_active_update_learns_an_ill_conditioned_ellipsoid_faster() {
+    // Jastrebski & Arnold (CEC 2006) and Hansen & Ros (BBOB 2010): the
+    // negative weights shrink the long axes' variance sooner, so on the
+    // ellipsoid f = Σ 10^{6(i−1)/(n−1)} x_i² (condition 1e6) the active
+    // update needs fewer evaluations (measured 4 740 against 6 080), and on
+    // the sphere no more (1 800 against 1 790).
+    let n = 10;
+    let ellipsoid = FnProblem::new(Bounds::uniform(n, -5.0, 5.0).unwrap(), move |x: &[f64]| {
+        x.iter().enumerate().map(|(i, v)| 10f64.powf(6.0 * i as f64 / (n - 1) as f64) * v * v).sum()
+    });
+    let (passive, p) = median_evaluations_to_1e_10(&ellipsoid, CmaesSettings::default());
+    let (active, a) = median_evaluations_to_1e_10(&ellipsoid, CmaesSettings { active: true, ..Default::default() });
+    eprintln!("ellipsoid: passive {passive} {p:?}, active {active} {a:?}");
+    assert!(active < 0.85 * passive, "active {active} {a:?} against passive {passive} {p:?}");
+    let sphere = FnProblem::new(Bounds::uniform(n, -5.0, 5.0).unwrap(), |x: &[f64]| x.iter().map(|v| v * v).sum());
+    let (passive, p) = median_evaluations_to_1e_10(&sphere, CmaesSettings::default());
+    let (active, a) = median_evaluations_to_1e_10(&sphere, CmaesSettings { active: true, ..Default::default() });
+    eprintln!("sphere: passive {passive} {p:?}, active {active} {a:?}");
+    assert!(active <= 1.05 * passive, "active {active} {a:?} against passive {passive} {p:?}");
 }

@@ -410,8 +410,9 @@ def minimize(
             a BenchmarkFunction (which refuses any other).
         evaluations: the evaluation budget.
         method: "mcbdcs", "pso" (the standard global-best PSO), "cmaes"
-            (IPOP-CMA-ES), "bipop-cmaes", or either with the active
-            covariance update (pycma's default), "acmaes" and "bipop-acmaes".
+            (IPOP-CMA-ES), "bipop-cmaes", or either with pycma's covariance
+            learning (the active update and its c_mu), "acmaes" and
+            "bipop-acmaes".
         seed: the same seed gives the same result for any ``threads``.
         threads: worker threads; None uses all cores.
 

@@ -110,10 +110,10 @@ def test_cmaes_converges_on_the_sphere_as_fast_as_pycma():
 
 
 def test_acmaes_learns_the_ellipsoid_about_as_fast_as_pycmas_active_cma():
-    """The active covariance update: on the 10-D ellipsoid (condition 1e6)
-    "acmaes" needs fewer evaluations to f < 1e-10 than "cmaes", and its
-    median over 11 seeds is within 15 % of pycma's (whose default is active;
-    measured 4 740 against 4 190, docs/optimizers.md)."""
+    """pycma's covariance learning (the active update, its c_mu): on the
+    10-D ellipsoid (condition 1e6) "acmaes" needs fewer evaluations to
+    f < 1e-10 than "cmaes", and its median over 11 seeds is within 15 % of
+    pycma's (measured 4 480 against 4 190, docs/optimizers.md)."""
     cma = pytest.importorskip("cma")
     lo, hi, n = -5.0, 5.0, 10
     scale = 10.0 ** (6.0 * np.arange(n) / (n - 1))

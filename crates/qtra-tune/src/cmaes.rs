@@ -22,9 +22,11 @@
 //! zero decay of C, bounded by the negative samples' μ_eff and by positive
 //! definiteness — and each is scaled by n/‖C^{−1/2} y_i‖² (the tutorial's
 //! w°), which bounds what one long bad step can take away. Mean and σ
-//! still see only the μ best. Off by default: the positive-weight update is
-//! the one `docs/optimizers.md`'s tables and the shipped gains were measured
-//! with.
+//! still see only the μ best. pycma also learns C faster: its c_μ has
+//! `rankmu_offset` = ¼ added to the numerator's μ_eff − 2 + 1/μ_eff. The
+//! `acmaes` methods take both ([`CmaesSettings::pycma_like`]). Both are off
+//! by default: `docs/optimizers.md`'s tables and the shipped gains were
+//! measured without them.
 //!
 //! B and D (C = B D² Bᵀ) are refreshed from C every
 //! max(1, ⌊1/(10 n (c_1 + c_μ))⌋) generations (the tutorial's lazy update).
@@ -110,6 +112,9 @@ pub struct CmaesSettings {
     /// The active covariance update, negative weights for the λ − μ worst
     /// samples (default `false`).
     pub active: bool,
+    /// o in c_μ's numerator o + μ_eff − 2 + 1/μ_eff, ≥ 0 (default 0, the
+    /// 2016 tutorial's; pycma's `rankmu_offset` is 0.25).
+    pub rankmu_offset: f64,
 }
 
 impl Default for CmaesSettings {
@@ -121,12 +126,14 @@ impl Default for CmaesSettings {
             tol_fun: 1e-12,
             tol_x: 1e-12,
             active: false,
+            rankmu_offset: 0.0,
         }
     }
 }
 
 impl CmaesSettings {
-    /// population ≥ 2 when set, sigma0 > 0 and finite, tolerances ≥ 0.
+    /// population ≥ 2 when set, sigma0 > 0 and finite, tolerances and
+    /// rankmu_offset ≥ 0.
     pub fn validate(&self) -> Result<(), Error> {
         if let Some(p) = self.population {
             if p < 2 {
@@ -135,7 +142,14 @@ impl CmaesSettings {
         }
         qtra_core::error::positive("sigma0", self.sigma0)?;
         qtra_core::error::non_negative("tol_fun", self.tol_fun)?;
-        qtra_core::error::non_negative("tol_x", self.tol_x)
+        qtra_core::error::non_negative("tol_x", self.tol_x)?;
+        qtra_core::error::non_negative("rankmu_offset", self.rankmu_offset)
+    }
+
+    /// The `acmaes` methods' settings: the active update and pycma's c_μ
+    /// (`restarts` as given).
+    pub fn pycma_like(restarts: Restarts) -> Self {
+        CmaesSettings { restarts, active: true, rankmu_offset: 0.25, ..CmaesSettings::default() }
     }
 
     /// The default λ in `dim` dimensions: 4 + ⌊3 ln n⌋.
@@ -231,21 +245,28 @@ pub(crate) struct Run {
 }
 
 impl Run {
-    pub(crate) fn new(n: usize, lambda: usize, mean: DVector<f64>, sigma0: f64, max_evals: usize, active: bool) -> Run {
+    pub(crate) fn new(
+        n: usize,
+        lambda: usize,
+        mean: DVector<f64>,
+        sigma0: f64,
+        max_evals: usize,
+        s: &CmaesSettings,
+    ) -> Run {
         let mu = lambda / 2;
         let raw = |i: usize| ((lambda as f64 + 1.0) / 2.0).ln() - (i as f64).ln();
-        let s: f64 = (1..=mu).map(raw).sum();
-        let weights: Vec<f64> = (1..=mu).map(|i| raw(i) / s).collect();
+        let total: f64 = (1..=mu).map(raw).sum();
+        let weights: Vec<f64> = (1..=mu).map(|i| raw(i) / total).collect();
         let mueff = 1.0 / weights.iter().map(|w| w * w).sum::<f64>();
         let nf = n as f64;
         let cs = (mueff + 2.0) / (nf + mueff + 5.0);
         let ds = 1.0 + 2.0 * (((mueff - 1.0) / (nf + 1.0)).sqrt() - 1.0).max(0.0) + cs;
         let cc = (4.0 + mueff / nf) / (nf + 4.0 + 2.0 * mueff / nf);
         let c1 = 2.0 / ((nf + 1.3).powi(2) + mueff);
-        let cmu = (1.0 - c1).min(2.0 * (mueff - 2.0 + 1.0 / mueff) / ((nf + 2.0).powi(2) + mueff));
+        let cmu = (1.0 - c1).min(2.0 * (s.rankmu_offset + mueff - 2.0 + 1.0 / mueff) / ((nf + 2.0).powi(2) + mueff));
         let chin = nf.sqrt() * (1.0 - 1.0 / (4.0 * nf) + 1.0 / (21.0 * nf * nf));
         let eigen_every = ((1.0 / (10.0 * nf * (c1 + cmu))).floor() as usize).max(1);
-        let mut negative: Vec<f64> = if active { (mu + 1..=lambda).map(raw).collect() } else { Vec::new() };
+        let mut negative: Vec<f64> = if s.active { (mu + 1..=lambda).map(raw).collect() } else { Vec::new() };
         let total: f64 = negative.iter().map(|w| w.abs()).sum();
         if total > 0.0 {
             let mueff_neg = total * total / negative.iter().map(|w| w * w).sum::<f64>();
@@ -561,7 +582,7 @@ impl Cmaes {
             }
         };
         let mean = DVector::from_iterator(n, (0..n).map(|_| self.rng.uniform()));
-        self.run = Some(Run::new(n, lambda, mean, sigma0, cap, s.active));
+        self.run = Some(Run::new(n, lambda, mean, sigma0, cap, &s));
         self.current_large = large;
         self.runs.push(RunRecord {
             population: lambda,
@@ -643,7 +664,7 @@ mod tests {
         // n = 10: λ = 10, μ = 5 (Hansen's Table 1).
         assert_eq!(CmaesSettings::default_population(10), 10);
         assert_eq!(CmaesSettings::default_population(2), 6);
-        let r = Run::new(10, 10, DVector::zeros(10), 0.3, 0, false);
+        let r = Run::new(10, 10, DVector::zeros(10), 0.3, 0, &CmaesSettings::default());
         assert_eq!(r.mu, 5);
         assert!((r.weights.iter().sum::<f64>() - 1.0).abs() < 1e-15);
         assert!(r.weights.windows(2).all(|w| w[0] > w[1]));
@@ -655,11 +676,12 @@ mod tests {
 
     #[test]
     fn active_weights_are_the_tutorials() {
+        let active = CmaesSettings { active: true, ..CmaesSettings::default() };
         // Default λ = 10 in 10-D: the five worst ranks weigh in, decreasing,
         // and their sum is −(1 + c_1/c_μ), so C does not decay (pycma: "the
         // latter two conditions do not change the weights with default
         // population size").
-        let r = Run::new(10, 10, DVector::zeros(10), 0.3, 0, true);
+        let r = Run::new(10, 10, DVector::zeros(10), 0.3, 0, &active);
         assert_eq!(r.negative.len(), 5);
         assert!(r.negative.iter().all(|&w| w < 0.0));
         assert!(r.negative.windows(2).all(|w| w[0] > w[1]));
@@ -667,12 +689,12 @@ mod tests {
         assert!((r.c1 + r.cmu * (1.0 + sum)).abs() < 1e-15, "c1 + cmu·Σw = {}", r.c1 + r.cmu * (1.0 + sum));
         // A large population in 2-D: c_μ → 1 − c_1, and the positive
         // definiteness bound (1 − c_1 − c_μ)/(n c_μ) is the one that binds.
-        let r = Run::new(2, 200, DVector::zeros(2), 0.3, 0, true);
+        let r = Run::new(2, 200, DVector::zeros(2), 0.3, 0, &active);
         let posdef = (1.0 - r.c1 - r.cmu) / (2.0 * r.cmu);
         assert!(posdef < 1.0 + r.c1 / r.cmu);
         assert!((r.negative.iter().sum::<f64>() + posdef).abs() < 1e-15);
         // λ = 3: μ = 1, rank 2's raw weight ln 2 − ln 2 is 0 and rank 3 alone is negative.
-        let r = Run::new(2, 3, DVector::zeros(2), 0.3, 0, true);
+        let r = Run::new(2, 3, DVector::zeros(2), 0.3, 0, &active);
         assert_eq!(r.negative[0], 0.0);
         assert!(r.negative[1] < 0.0);
     }

@@ -77,8 +77,9 @@ impl Default for Method {
 
 impl Method {
     /// `"mcbdcs"`, `"pso"`, `"pso-absorb"` (the clamping PSO of before),
-    /// `"cmaes"` (= `"ipop-cmaes"`), `"bipop-cmaes"`, or either with the
-    /// active covariance update, `"acmaes"` (= `"ipop-acmaes"`) and
+    /// `"cmaes"` (= `"ipop-cmaes"`), `"bipop-cmaes"`, or either with
+    /// pycma's covariance learning ([`CmaesSettings::pycma_like`]: the
+    /// active update and its c_μ), `"acmaes"` (= `"ipop-acmaes"`) and
     /// `"bipop-acmaes"`, with default settings.
     pub fn from_name(name: &str) -> Result<Self, Error> {
         match name {
@@ -87,10 +88,8 @@ impl Method {
             "pso-absorb" => Ok(Method::Pso(PsoSettings { boundary: Boundary::Absorb, ..PsoSettings::default() })),
             "cmaes" | "ipop-cmaes" => Ok(Method::Cmaes(CmaesSettings::default())),
             "bipop-cmaes" => Ok(Method::Cmaes(CmaesSettings { restarts: Restarts::Bipop, ..CmaesSettings::default() })),
-            "acmaes" | "ipop-acmaes" => Ok(Method::Cmaes(CmaesSettings { active: true, ..CmaesSettings::default() })),
-            "bipop-acmaes" => {
-                Ok(Method::Cmaes(CmaesSettings { restarts: Restarts::Bipop, active: true, ..CmaesSettings::default() }))
-            }
+            "acmaes" | "ipop-acmaes" => Ok(Method::Cmaes(CmaesSettings::pycma_like(Restarts::Ipop))),
+            "bipop-acmaes" => Ok(Method::Cmaes(CmaesSettings::pycma_like(Restarts::Bipop))),
             _ => Err(Error::UnknownName {
                 arg: "method",
                 expected: "mcbdcs, pso, pso-absorb, cmaes, bipop-cmaes, acmaes, bipop-acmaes",

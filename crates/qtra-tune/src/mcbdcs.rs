@@ -524,7 +524,7 @@ impl Mcbdcs {
             let doublings = self.ls_runs + if self.ls_runs > 0 { self.settings.local_search_jump } else { 0 };
             let lambda = CmaesSettings::default_population(n) << doublings.min(20);
             let cma = CmaesSettings::default();
-            self.ls = Some(Run::new(n, lambda, mean, cma.sigma0, 0, cma.active));
+            self.ls = Some(Run::new(n, lambda, mean, cma.sigma0, 0, &cma));
         }
         let run = self.ls.as_mut().expect("started above");
         let k = self.settings.sync_interval.min(state.remaining_iterations()).max(1);

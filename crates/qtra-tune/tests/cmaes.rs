@@ -158,6 +158,15 @@ fn settings_are_checked_by_name() {
     )
     .unwrap_err();
     assert_eq!(e.arg(), "tol_fun");
+    let e = minimize(
+        &p,
+        Method::Cmaes(CmaesSettings { rankmu_offset: -0.25, ..Default::default() }),
+        Budget::default(),
+        0,
+        None,
+    )
+    .unwrap_err();
+    assert_eq!(e.arg(), "rankmu_offset");
 }
 
 /// Median evaluations to f < 1e-10 over seeds 0–10 (each run must get there).
@@ -185,19 +194,20 @@ fn the_active_update_learns_an_ill_conditioned_ellipsoid_faster() {
     // Jastrebski & Arnold (CEC 2006) and Hansen & Ros (BBOB 2010): the
     // negative weights shrink the long axes' variance sooner, so on the
     // ellipsoid f = Σ 10^{6(i−1)/(n−1)} x_i² (condition 1e6) the active
-    // update needs fewer evaluations (measured 4 740 against 6 080), and on
-    // the sphere no more (1 800 against 1 790).
+    // update needs fewer evaluations, and on the sphere about as many. Here
+    // with pycma's c_μ too (`acmaes`): 4 480 against 6 080 on the
+    // ellipsoid, 1 820 against 1 790 on the sphere.
     let n = 10;
     let ellipsoid = FnProblem::new(Bounds::uniform(n, -5.0, 5.0).unwrap(), move |x: &[f64]| {
         x.iter().enumerate().map(|(i, v)| 10f64.powf(6.0 * i as f64 / (n - 1) as f64) * v * v).sum()
     });
     let (passive, p) = median_evaluations_to_1e_10(&ellipsoid, CmaesSettings::default());
-    let (active, a) = median_evaluations_to_1e_10(&ellipsoid, CmaesSettings { active: true, ..Default::default() });
+    let (active, a) = median_evaluations_to_1e_10(&ellipsoid, CmaesSettings::pycma_like(Restarts::Ipop));
     eprintln!("ellipsoid: passive {passive} {p:?}, active {active} {a:?}");
     assert!(active < 0.85 * passive, "active {active} {a:?} against passive {passive} {p:?}");
     let sphere = FnProblem::new(Bounds::uniform(n, -5.0, 5.0).unwrap(), |x: &[f64]| x.iter().map(|v| v * v).sum());
     let (passive, p) = median_evaluations_to_1e_10(&sphere, CmaesSettings::default());
-    let (active, a) = median_evaluations_to_1e_10(&sphere, CmaesSettings { active: true, ..Default::default() });
+    let (active, a) = median_evaluations_to_1e_10(&sphere, CmaesSettings::pycma_like(Restarts::Ipop));
     eprintln!("sphere: passive {passive} {p:?}, active {active} {a:?}");
     assert!(active <= 1.05 * passive, "active {active} {a:?} against passive {passive} {p:?}");
 }

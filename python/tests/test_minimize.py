@@ -109,7 +109,7 @@ def test_cmaes_converges_on_the_sphere_as_fast_as_pycma():
     assert np.median(ours) == pytest.approx(np.median(theirs), rel=0.15), (ours, theirs)
 
 
-def test_acmaes_learns_the_ellipsoid_about_as_fast_as_pycmas_active_cma():
+def test_acmaes_learns_the_ellipsoid_about_as_fast_as_pycma():
     """pycma's covariance learning (the active update, its c_mu): on the
     10-D ellipsoid (condition 1e6) "acmaes" needs fewer evaluations to
     f < 1e-10 than "cmaes", and its median over 11 seeds is within 15 % of

@@ -97,7 +97,9 @@ impl Method {
         }
     }
 
-    /// The method's name.
+    /// The method's name (`acmaes` / `bipop-acmaes` for any active CMA-ES,
+    /// whatever its `rankmu_offset`: the names built by [`Method::from_name`]
+    /// are the [`CmaesSettings::pycma_like`] ones).
     pub fn name(&self) -> &'static str {
         match self {
             Method::Mcbdcs(_) => "mcbdcs",

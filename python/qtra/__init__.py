@@ -412,7 +412,9 @@ def minimize(
         method: "mcbdcs", "pso" (the standard global-best PSO), "cmaes"
             (IPOP-CMA-ES), "bipop-cmaes", or either with pycma's covariance
             learning (the active update and its c_mu), "acmaes" and
-            "bipop-acmaes".
+            "bipop-acmaes"; "acmaes-transform" is "acmaes" with pycma's
+            bound transformation too (pycma's defaults; for an optimum on
+            the box's bounds).
         seed: the same seed gives the same result for any ``threads``.
         threads: worker threads; None uses all cores.
 

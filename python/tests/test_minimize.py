@@ -7,7 +7,7 @@ import qtra
 FUNCTIONS = ("sphere", "rosenbrock", "rastrigin", "ackley", "griewank")
 
 
-METHODS = ("mcbdcs", "pso", "cmaes", "bipop-cmaes", "acmaes", "bipop-acmaes")
+METHODS = ("mcbdcs", "pso", "cmaes", "bipop-cmaes", "acmaes", "bipop-acmaes", "acmaes-transform")
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -142,6 +142,42 @@ def test_acmaes_learns_the_ellipsoid_about_as_fast_as_pycma():
     active, passive = needed("acmaes"), needed("cmaes")
     assert active < 0.85 * passive, (active, passive)
     assert active == pytest.approx(np.median(theirs), rel=0.15), (active, theirs)
+
+
+def test_acmaes_transform_converges_onto_the_bounds_about_as_fast_as_pycma():
+    # An optimum with five of ten coordinates on the upper bound (like
+    # dipid's tuning optimum): pycma's default bound transformation maps an
+    # interior point of its search space there, where the penalty of
+    # "acmaes" keeps the samples inside and converges slowly: median
+    # evaluations to 1e-10 2 010 against 3 880, pycma 2 040.
+    cma = pytest.importorskip("cma")
+    n, lo, hi = 10, -5.0, 5.0
+
+    def f(x):
+        x = np.asarray(x)
+        return float(np.sum((x[:5] - 7.0) ** 2 - 4.0) + np.sum((x[5:] - 1.0) ** 2))
+
+    theirs = []
+    for seed in range(11):
+        x0 = np.random.default_rng(seed).uniform(lo, hi, n)
+        opts = {"bounds": [lo, hi], "seed": seed + 1, "ftarget": 1e-10, "verbose": -9, "maxfevals": 40000}
+        es = cma.CMAEvolutionStrategy(x0, 0.3 * (hi - lo), opts)
+        es.optimize(f)
+        assert es.result.fbest < 1e-10
+        theirs.append(es.result.evaluations)
+
+    def needed(method):
+        out = []
+        for seed in range(11):
+            r = qtra.minimize(f, n, bounds=(lo, hi), evaluations=20000, method=method, seed=seed)
+            h, e = r.history, r.history_evaluations
+            assert h[-1] < 1e-10, (method, seed, h[-1])
+            out.append(int(e[np.argmax(h < 1e-10)]))
+        return np.median(out)
+
+    transform, penalty = needed("acmaes-transform"), needed("acmaes")
+    assert transform < 0.6 * penalty, (transform, penalty)
+    assert transform == pytest.approx(np.median(theirs), rel=0.15), (transform, theirs)
 
 
 def test_a_python_callable_agrees_with_the_builtin_of_the_same_function():

@@ -208,7 +208,7 @@ pub fn minimize<'py>(
 type Vector<'py> = Bound<'py, PyArray<f64, numpy::Ix1>>;
 
 /// The methods `minimize` accepts.
-pub const METHODS: [&str; 6] = ["mcbdcs", "pso", "cmaes", "bipop-cmaes", "acmaes", "bipop-acmaes"];
+pub const METHODS: [&str; 7] = ["mcbdcs", "pso", "cmaes", "bipop-cmaes", "acmaes", "bipop-acmaes", "acmaes-transform"];
 
 #[derive(Clone)]
 enum Bench {
@@ -342,7 +342,7 @@ pub struct MinimizeResult {
     /// Why the run ended: "iterations", "evaluations", "stagnation", "target", "stopped".
     #[pyo3(get)]
     termination: &'static str,
-    /// "mcbdcs", "pso", "cmaes", "bipop-cmaes", "acmaes" or "bipop-acmaes".
+    /// "mcbdcs", "pso", "cmaes", "bipop-cmaes", "acmaes", "bipop-acmaes" or "acmaes-transform".
     #[pyo3(get)]
     method: &'static str,
     /// Wall time, s.

@@ -24,7 +24,8 @@
 //! w°), which bounds what one long bad step can take away. Mean and σ
 //! still see only the μ best. pycma also learns C faster: its c_μ has
 //! `rankmu_offset` = ¼ added to the numerator's μ_eff − 2 + 1/μ_eff. The
-//! `acmaes` methods take both ([`CmaesSettings::pycma_like`]). Both are off
+//! `acmaes` methods take both ([`CmaesSettings::pycma_like`]), and
+//! `acmaes-transform` pycma's bound handling too (below). All three are off
 //! by default: `docs/optimizers.md`'s tables and the shipped gains were
 //! measured without them.
 //!
@@ -44,6 +45,17 @@
 //! penalise, the tutorial's §B.3 remedy; the unrepaired sample drives the
 //! update, so the distribution learns to stay inside). A non-finite cost
 //! ranks last.
+//!
+//! [`BoundHandling::Transform`] is pycma's default instead (`BoundTransform`,
+//! its `BoxConstraintsLinQuadTransformation`): every sample is mapped into
+//! the box by a function that is the identity on [a, 1 − a], quadratic on
+//! the margins, and mirrored and periodic beyond, with pycma's margin
+//! a = max(1, |bound|)/20 = 1/20 for the unit cube's bounds 0 and 1; the
+//! mapped point is evaluated and ranked by its cost alone. A bound is then
+//! the image of an interior point (u = −a maps to 0), where the cost is
+//! smooth in u, so a run converges onto an optimum that lies on a bound as
+//! onto any other (the penalty pushes the samples inside, away from it:
+//! dipid's tuning optimum has five of its nine gains on an upper bound).
 //!
 //! **Termination of one run** (the criteria of Hansen 2009 and of pycma,
 //! whichever fires first): TolFun — the range of the best costs of the last
@@ -115,6 +127,20 @@ pub struct CmaesSettings {
     /// o in c_μ's numerator o + μ_eff − 2 + 1/μ_eff, ≥ 0 (default 0, the
     /// 2016 tutorial's; pycma's `rankmu_offset` is 0.25).
     pub rankmu_offset: f64,
+    /// How samples outside the box are treated (default
+    /// [`BoundHandling::Penalty`]).
+    pub bounds: BoundHandling,
+}
+
+/// How [`Cmaes`] keeps its samples inside the box (module docs:
+/// *Coordinates and bounds*).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BoundHandling {
+    /// Projection onto the box, ranked with a penalty for the distance
+    /// (the tutorial's §B.3).
+    Penalty,
+    /// pycma's linear-quadratic transformation of the unit cube, margin 1/20.
+    Transform,
 }
 
 impl Default for CmaesSettings {
@@ -127,6 +153,7 @@ impl Default for CmaesSettings {
             tol_x: 1e-12,
             active: false,
             rankmu_offset: 0.0,
+            bounds: BoundHandling::Penalty,
         }
     }
 }
@@ -146,8 +173,9 @@ impl CmaesSettings {
         qtra_core::error::non_negative("rankmu_offset", self.rankmu_offset)
     }
 
-    /// The `acmaes` methods' settings: the active update and pycma's c_μ
-    /// (`restarts` as given).
+    /// The `acmaes` methods' settings: pycma's covariance learning, the
+    /// active update and its c_μ (`restarts` as given; the bounds as by
+    /// default).
     pub fn pycma_like(restarts: Restarts) -> Self {
         CmaesSettings { restarts, active: true, rankmu_offset: 0.25, ..CmaesSettings::default() }
     }
@@ -200,6 +228,39 @@ pub struct RunRecord {
     pub end: RunEnd,
 }
 
+/// pycma's margin for the unit cube's bounds: max(1, |bound|)/20.
+const LINQUAD_MARGIN: f64 = 0.05;
+
+/// pycma's `BoxConstraintsLinQuadTransformation` of the unit cube, one
+/// coordinate: shifted by its period 2(1 + 2a) and mirrored at −a and 1 + a
+/// into [−a, 1 + a], then (u + a)²/4a on [−a, a], u on [a, 1 − a] and
+/// 1 − (u − 1 − a)²/4a on [1 − a, 1 + a]: continuous with its first
+/// derivative, and inside [0, 1].
+pub(crate) fn linquad(u: f64) -> f64 {
+    let a = LINQUAD_MARGIN;
+    let mut u = u;
+    // pycma shifts only points far outside; the mirrors below handle the rest.
+    if !(-2.0 * a - 0.5..=1.5 + 2.0 * a).contains(&u) {
+        let period = 2.0 * (1.0 + 2.0 * a);
+        let start = -2.0 * a - 0.5;
+        u -= period * ((u - start) / period).floor();
+    }
+    if u > 1.0 + a {
+        u -= 2.0 * (u - 1.0 - a);
+    }
+    if u < -a {
+        u += 2.0 * (-a - u);
+    }
+    // pycma's operations in pycma's order, for its bits.
+    if u < a {
+        (u + a).powi(2) / 4.0 / a
+    } else if u < 1.0 - a {
+        u
+    } else {
+        1.0 - (u - (1.0 + a)).powi(2) / 4.0 / a
+    }
+}
+
 /// The state of one CMA-ES run, in unit-cube coordinates.
 #[derive(Debug, Clone)]
 pub(crate) struct Run {
@@ -218,6 +279,7 @@ pub(crate) struct Run {
     cmu: f64,
     chin: f64,
     eigen_every: usize,
+    bounds: BoundHandling,
     sigma0: f64,
     max_evals: usize,
     mean: DVector<f64>,
@@ -289,6 +351,7 @@ impl Run {
             cmu,
             chin,
             eigen_every,
+            bounds: s.bounds,
             sigma0,
             max_evals,
             mean,
@@ -330,8 +393,15 @@ impl Run {
             for i in 0..n {
                 let u = self.mean[i] + self.sigma * self.y[k][i];
                 self.u[k][i] = u;
-                let r = u.clamp(0.0, 1.0);
-                d2 += (u - r) * (u - r);
+                // The penalty's squared distance outside; a transformed sample is ranked by its cost alone.
+                let (r, outside) = match self.bounds {
+                    BoundHandling::Penalty => {
+                        let r = u.clamp(0.0, 1.0);
+                        (r, (u - r) * (u - r))
+                    }
+                    BoundHandling::Transform => (linquad(u), 0.0),
+                };
+                d2 += outside;
                 // The repaired point, in problem coordinates (and inside the box for sure).
                 self.xs[k][i] = (lo[i] + r * (hi[i] - lo[i])).clamp(lo[i], hi[i]);
             }
@@ -672,6 +742,56 @@ mod tests {
         assert!((r.mueff - 3.167_299).abs() < 1e-5, "{}", r.mueff);
         assert!(r.cmu + r.c1 < 1.0);
         assert!(r.negative.is_empty());
+    }
+
+    #[test]
+    fn linquad_is_pycmas_transformation() {
+        // pycma 4.6.0: cma.transformations.BoxConstraintsLinQuadTransformation([[0, 1]]) at these points.
+        let pycma = [
+            (-7.3, 0.5999999999999991),
+            (-1.2, 0.9875),
+            (-0.6, 0.4999999999999999),
+            (-0.05, 0.0),
+            (-0.03, 0.002000000000000001),
+            (0.0, 0.012500000000000002),
+            (0.02, 0.0245),
+            (0.05, 0.05),
+            (0.3, 0.3),
+            (0.97, 0.968),
+            (1.0, 0.9874999999999999),
+            (1.04, 0.9994999999999999),
+            (1.08, 0.9954999999999999),
+            (1.6, 0.5),
+            (2.35, 0.1499999999999999),
+            (9.81, 0.9919999999999999),
+        ];
+        for (u, x) in pycma {
+            assert_eq!(linquad(u), x, "linquad({u}) against pycma's");
+        }
+    }
+
+    #[test]
+    fn linquad_maps_into_the_box_continuously_and_reaches_the_bounds() {
+        let a = LINQUAD_MARGIN;
+        let mut last = linquad(-3.0);
+        for k in 1..=600_000 {
+            let u = -3.0 + k as f64 * 1e-5;
+            let x = linquad(u);
+            assert!((0.0..=1.0).contains(&x), "linquad({u}) = {x}");
+            // Slope at most 1: no jump anywhere, at the junctions, mirrors and period shifts included.
+            assert!((x - last).abs() <= 1e-5 * (1.0 + 1e-9), "a jump at {u}: {last} -> {x}");
+            last = x;
+        }
+        for u in [0.05, 0.3, 0.5, 0.95] {
+            assert_eq!(linquad(u), u, "the identity inside [a, 1 - a]");
+        }
+        assert_eq!(linquad(-a), 0.0);
+        assert_eq!(linquad(1.0 + a), 1.0);
+        // C¹ at the junction a: the quadratic's slope (u + a)/2a is 1 there.
+        let h = 1e-7;
+        let slope = (linquad(a) - linquad(a - h)) / h;
+        assert!((slope - 1.0).abs() < 1e-5, "slope {slope} below a");
+        assert!(linquad(f64::NAN).is_nan());
     }
 
     #[test]

@@ -45,7 +45,7 @@ pub mod supervised;
 pub mod swarm;
 pub mod tuning;
 
-pub use cmaes::{Cmaes, CmaesSettings, Restarts};
+pub use cmaes::{BoundHandling, Cmaes, CmaesSettings, Restarts};
 pub use mcbdcs::{Mcbdcs, McbdcsSettings};
 pub use problem::{Bounds, FnProblem, Problem};
 pub use pso::{Pso, PsoSettings};
@@ -80,7 +80,9 @@ impl Method {
     /// `"cmaes"` (= `"ipop-cmaes"`), `"bipop-cmaes"`, or either with
     /// pycma's covariance learning ([`CmaesSettings::pycma_like`]: the
     /// active update and its c_μ), `"acmaes"` (= `"ipop-acmaes"`) and
-    /// `"bipop-acmaes"`, with default settings.
+    /// `"bipop-acmaes"`, and `"acmaes-transform"`: `"acmaes"` with pycma's
+    /// bound transformation ([`BoundHandling::Transform`]), pycma's
+    /// defaults; each with default settings otherwise.
     pub fn from_name(name: &str) -> Result<Self, Error> {
         match name {
             "mcbdcs" => Ok(Method::Mcbdcs(McbdcsSettings::default())),
@@ -90,26 +92,32 @@ impl Method {
             "bipop-cmaes" => Ok(Method::Cmaes(CmaesSettings { restarts: Restarts::Bipop, ..CmaesSettings::default() })),
             "acmaes" | "ipop-acmaes" => Ok(Method::Cmaes(CmaesSettings::pycma_like(Restarts::Ipop))),
             "bipop-acmaes" => Ok(Method::Cmaes(CmaesSettings::pycma_like(Restarts::Bipop))),
+            "acmaes-transform" => Ok(Method::Cmaes(CmaesSettings {
+                bounds: BoundHandling::Transform,
+                ..CmaesSettings::pycma_like(Restarts::Ipop)
+            })),
             _ => Err(Error::UnknownName {
                 arg: "method",
-                expected: "mcbdcs, pso, pso-absorb, cmaes, bipop-cmaes, acmaes, bipop-acmaes",
+                expected: "mcbdcs, pso, pso-absorb, cmaes, bipop-cmaes, acmaes, bipop-acmaes, acmaes-transform",
             }),
         }
     }
 
-    /// The method's name (`acmaes` / `bipop-acmaes` for any active CMA-ES,
-    /// whatever its `rankmu_offset`: the names built by [`Method::from_name`]
-    /// are the [`CmaesSettings::pycma_like`] ones).
+    /// The method's name: for CMA-ES the [`Method::from_name`] name of its
+    /// restarts, `active` and `bounds` (`acmaes` for any active IPOP run with
+    /// the penalty, whatever its `rankmu_offset`; a BIPOP run is named for
+    /// its restarts and `active` alone).
     pub fn name(&self) -> &'static str {
         match self {
             Method::Mcbdcs(_) => "mcbdcs",
             Method::Pso(s) if s.boundary == Boundary::Absorb => "pso-absorb",
             Method::Pso(_) => "pso",
-            Method::Cmaes(s) => match (s.restarts, s.active) {
-                (Restarts::Bipop, false) => "bipop-cmaes",
-                (Restarts::Bipop, true) => "bipop-acmaes",
-                (_, false) => "cmaes",
-                (_, true) => "acmaes",
+            Method::Cmaes(s) => match (s.restarts, s.active, s.bounds) {
+                (Restarts::Bipop, false, _) => "bipop-cmaes",
+                (Restarts::Bipop, true, _) => "bipop-acmaes",
+                (_, false, _) => "cmaes",
+                (_, true, BoundHandling::Penalty) => "acmaes",
+                (_, true, BoundHandling::Transform) => "acmaes-transform",
             },
         }
     }

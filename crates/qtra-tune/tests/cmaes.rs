@@ -6,7 +6,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use qtra_tune::cmaes::{RunEnd, RunRecord};
 use qtra_tune::functions::{ShiftedRotated, TestFunction};
-use qtra_tune::{minimize, Bounds, Budget, Cmaes, CmaesSettings, FnProblem, Method, Problem, Restarts, Solver, State};
+use qtra_tune::{
+    minimize, BoundHandling, Bounds, Budget, Cmaes, CmaesSettings, FnProblem, Method, Problem, Restarts, Solver, State,
+};
 
 /// Runs `solver` by hand (the executor would consume it) and returns its runs.
 fn runs_of<P: Problem>(p: &P, settings: CmaesSettings, evals: usize, seed: u64) -> (Vec<RunRecord>, State) {
@@ -210,4 +212,33 @@ fn the_active_update_learns_an_ill_conditioned_ellipsoid_faster() {
     let (active, a) = median_evaluations_to_1e_10(&sphere, CmaesSettings::pycma_like(Restarts::Ipop));
     eprintln!("sphere: passive {passive} {p:?}, active {active} {a:?}");
     assert!(active <= 1.05 * passive, "active {active} {a:?} against passive {passive} {p:?}");
+}
+
+#[test]
+fn the_bound_transformation_converges_onto_an_optimum_on_the_bounds_faster() {
+    // Like dipid's tuning optimum (five of nine gains on an upper bound): the
+    // unconstrained minimum of the first five coordinates lies outside the
+    // box, so the box's minimum has them on the bound x = 5, where the
+    // penalty pushes the samples inside and pycma's transformation maps an
+    // interior point of the search space (module docs).
+    let n = 10;
+    let p = FnProblem::new(Bounds::uniform(n, -5.0, 5.0).unwrap(), |x: &[f64]| {
+        let on: f64 = x[..5].iter().map(|v| (v - 7.0) * (v - 7.0) - 4.0).sum();
+        let inside: f64 = x[5..].iter().map(|v| (v - 1.0) * (v - 1.0)).sum();
+        on + inside
+    });
+    let (penalty, a) = median_evaluations_to_1e_10(&p, CmaesSettings::default());
+    let (transform, b) =
+        median_evaluations_to_1e_10(&p, CmaesSettings { bounds: BoundHandling::Transform, ..CmaesSettings::default() });
+    eprintln!("on the bounds: penalty {penalty} {a:?}, transform {transform} {b:?}");
+    assert!(transform < 0.5 * penalty, "transform {transform} {b:?} against penalty {penalty} {a:?}");
+    // Inside the box the two are the same search but near the faces.
+    let sphere = FnProblem::new(Bounds::uniform(n, -5.0, 5.0).unwrap(), |x: &[f64]| x.iter().map(|v| v * v).sum());
+    let (penalty, a) = median_evaluations_to_1e_10(&sphere, CmaesSettings::default());
+    let (transform, b) = median_evaluations_to_1e_10(
+        &sphere,
+        CmaesSettings { bounds: BoundHandling::Transform, ..CmaesSettings::default() },
+    );
+    eprintln!("sphere: penalty {penalty} {a:?}, transform {transform} {b:?}");
+    assert!(transform <= 1.05 * penalty, "transform {transform} {b:?} against penalty {penalty} {a:?}");
 }

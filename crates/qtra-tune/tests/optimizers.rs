@@ -242,6 +242,9 @@ fn bad_settings_are_typed_errors_naming_the_argument() {
     assert!(matches!(Bounds::new(vec![1.0], vec![0.0]), Err(Error::Invalid { arg: "bounds.hi", .. })));
     assert!(matches!(Bounds::new(vec![f64::NEG_INFINITY], vec![0.0]), Err(Error::Invalid { arg: "bounds.lo", .. })));
     assert_eq!(Method::from_name("de").unwrap_err().arg(), "method");
+    for name in ["mcbdcs", "pso", "pso-absorb", "cmaes", "bipop-cmaes", "acmaes", "bipop-acmaes", "acmaes-transform"] {
+        assert_eq!(Method::from_name(name).unwrap().name(), name);
+    }
 }
 
 struct StopAfter(usize);

@@ -117,7 +117,7 @@ struct CompareArgs {
     /// M-CBDCS settings to override, as key=value, comma-separated.
     #[arg(long, value_delimiter = ',', value_parser = setting)]
     set: Vec<(String, f64)>,
-    /// Methods, comma-separated (mcbdcs, pso, cmaes, bipop-cmaes, acmaes, bipop-acmaes).
+    /// Methods, comma-separated (mcbdcs, pso, cmaes, bipop-cmaes, acmaes, bipop-acmaes, acmaes-transform).
     #[arg(long, value_delimiter = ',', value_parser = method_name, default_value = "mcbdcs,pso,cmaes,bipop-cmaes")]
     methods: Vec<String>,
     /// plain: the functions as they are; shifted: CEC-style shifted and rotated instances.

@@ -82,31 +82,39 @@ def test_benchmark_function_misuse_is_refused_by_name():
         qtra.minimize(f, 4, evaluations=100)
 
 
+def _pycma_median_evaluations(cma, f, n, lo, hi):
+    """pycma's defaults from x0 uniform in the box (seeds 0-10; pycma's own
+    1-11), sigma0 = 0.3 of the box: the median evaluations to f < 1e-10."""
+    needed = []
+    for seed in range(11):
+        x0 = np.random.default_rng(seed).uniform(lo, hi, n)
+        opts = {"bounds": [lo, hi], "seed": seed + 1, "ftarget": 1e-10, "verbose": -9, "maxfevals": 40000}
+        es = cma.CMAEvolutionStrategy(x0, 0.3 * (hi - lo), opts)
+        es.optimize(f)
+        assert es.result.fbest < 1e-10
+        needed.append(es.result.evaluations)
+    return np.median(needed)
+
+
+def _median_evaluations(function, n, lo, hi, method, evaluations):
+    """qtra.minimize's median over seeds 0-10 of the evaluations to f < 1e-10."""
+    needed = []
+    for seed in range(11):
+        r = qtra.minimize(function, n, bounds=(lo, hi), evaluations=evaluations, method=method, seed=seed)
+        h, e = r.history, r.history_evaluations
+        assert h[-1] < 1e-10, (method, seed, h[-1])
+        needed.append(int(e[np.argmax(h < 1e-10)]))
+    return np.median(needed)
+
+
 def test_cmaes_converges_on_the_sphere_as_fast_as_pycma():
     """The step-size and covariance adaptation of Hansen's CMA-ES: on the
     10-D sphere from a uniform point with sigma0 = 0.3 of the box, the median
     number of evaluations to f < 1e-10 over 11 seeds is pycma's within 15 %."""
     cma = pytest.importorskip("cma")
-    lo, hi = -5.0, 5.0
-
-    def sphere(x):
-        return float(np.sum(np.asarray(x) ** 2))
-
-    theirs = []
-    for seed in range(11):
-        x0 = np.random.default_rng(seed).uniform(lo, hi, 10)
-        opts = {"bounds": [lo, hi], "seed": seed + 1, "ftarget": 1e-10, "verbose": -9, "maxfevals": 20000}
-        es = cma.CMAEvolutionStrategy(x0, 0.3 * (hi - lo), opts)
-        es.optimize(sphere)
-        assert es.result.fbest < 1e-10
-        theirs.append(es.result.evaluations)
-    ours = []
-    for seed in range(11):
-        r = qtra.minimize("sphere", 10, bounds=(lo, hi), evaluations=20000, method="cmaes", seed=seed)
-        h, e = r.history, r.history_evaluations
-        ours.append(int(e[np.argmax(h < 1e-10)]))
-        assert h[-1] < 1e-10
-    assert np.median(ours) == pytest.approx(np.median(theirs), rel=0.15), (ours, theirs)
+    theirs = _pycma_median_evaluations(cma, lambda x: float(np.sum(np.asarray(x) ** 2)), 10, -5.0, 5.0)
+    ours = _median_evaluations("sphere", 10, -5.0, 5.0, "cmaes", 20000)
+    assert ours == pytest.approx(theirs, rel=0.15), (ours, theirs)
 
 
 def test_acmaes_learns_the_ellipsoid_about_as_fast_as_pycma():
@@ -115,69 +123,36 @@ def test_acmaes_learns_the_ellipsoid_about_as_fast_as_pycma():
     f < 1e-10 than "cmaes", and its median over 11 seeds is within 15 % of
     pycma's (measured 4 480 against 4 190, docs/optimizers.md)."""
     cma = pytest.importorskip("cma")
-    lo, hi, n = -5.0, 5.0, 10
+    n = 10
     scale = 10.0 ** (6.0 * np.arange(n) / (n - 1))
 
     def ellipsoid(x):
         return float(np.sum(scale * np.asarray(x) ** 2))
 
-    theirs = []
-    for seed in range(11):
-        x0 = np.random.default_rng(seed).uniform(lo, hi, n)
-        opts = {"bounds": [lo, hi], "seed": seed + 1, "ftarget": 1e-10, "verbose": -9, "maxfevals": 40000}
-        es = cma.CMAEvolutionStrategy(x0, 0.3 * (hi - lo), opts)
-        es.optimize(ellipsoid)
-        assert es.result.fbest < 1e-10
-        theirs.append(es.result.evaluations)
-
-    def needed(method):
-        out = []
-        for seed in range(11):
-            r = qtra.minimize(ellipsoid, n, bounds=(lo, hi), evaluations=8000, method=method, seed=seed)
-            h, e = r.history, r.history_evaluations
-            assert h[-1] < 1e-10
-            out.append(int(e[np.argmax(h < 1e-10)]))
-        return np.median(out)
-
-    active, passive = needed("acmaes"), needed("cmaes")
+    theirs = _pycma_median_evaluations(cma, ellipsoid, n, -5.0, 5.0)
+    active = _median_evaluations(ellipsoid, n, -5.0, 5.0, "acmaes", 8000)
+    passive = _median_evaluations(ellipsoid, n, -5.0, 5.0, "cmaes", 8000)
     assert active < 0.85 * passive, (active, passive)
-    assert active == pytest.approx(np.median(theirs), rel=0.15), (active, theirs)
+    assert active == pytest.approx(theirs, rel=0.15), (active, theirs)
 
 
 def test_acmaes_transform_converges_onto_the_bounds_about_as_fast_as_pycma():
-    # An optimum with five of ten coordinates on the upper bound (like
-    # dipid's tuning optimum): pycma's default bound transformation maps an
-    # interior point of its search space there, where the penalty of
-    # "acmaes" keeps the samples inside and converges slowly: median
-    # evaluations to 1e-10 2 010 against 3 880, pycma 2 040.
+    """An optimum with five of ten coordinates on the upper bound (like
+    dipid's tuning optimum): pycma's default bound transformation maps an
+    interior point of its search space there, where the penalty of "acmaes"
+    keeps the samples inside and converges slowly (median evaluations to
+    f < 1e-10: 2 010 against 3 880, pycma 2 040)."""
     cma = pytest.importorskip("cma")
-    n, lo, hi = 10, -5.0, 5.0
 
     def f(x):
         x = np.asarray(x)
         return float(np.sum((x[:5] - 7.0) ** 2 - 4.0) + np.sum((x[5:] - 1.0) ** 2))
 
-    theirs = []
-    for seed in range(11):
-        x0 = np.random.default_rng(seed).uniform(lo, hi, n)
-        opts = {"bounds": [lo, hi], "seed": seed + 1, "ftarget": 1e-10, "verbose": -9, "maxfevals": 40000}
-        es = cma.CMAEvolutionStrategy(x0, 0.3 * (hi - lo), opts)
-        es.optimize(f)
-        assert es.result.fbest < 1e-10
-        theirs.append(es.result.evaluations)
-
-    def needed(method):
-        out = []
-        for seed in range(11):
-            r = qtra.minimize(f, n, bounds=(lo, hi), evaluations=20000, method=method, seed=seed)
-            h, e = r.history, r.history_evaluations
-            assert h[-1] < 1e-10, (method, seed, h[-1])
-            out.append(int(e[np.argmax(h < 1e-10)]))
-        return np.median(out)
-
-    transform, penalty = needed("acmaes-transform"), needed("acmaes")
+    theirs = _pycma_median_evaluations(cma, f, 10, -5.0, 5.0)
+    transform = _median_evaluations(f, 10, -5.0, 5.0, "acmaes-transform", 20000)
+    penalty = _median_evaluations(f, 10, -5.0, 5.0, "acmaes", 20000)
     assert transform < 0.6 * penalty, (transform, penalty)
-    assert transform == pytest.approx(np.median(theirs), rel=0.15), (transform, theirs)
+    assert transform == pytest.approx(theirs, rel=0.15), (transform, theirs)
 
 
 def test_a_python_callable_agrees_with_the_builtin_of_the_same_function():

@@ -227,18 +227,15 @@ fn the_bound_transformation_converges_onto_an_optimum_on_the_bounds_faster() {
         let inside: f64 = x[5..].iter().map(|v| (v - 1.0) * (v - 1.0)).sum();
         on + inside
     });
+    let transformed = CmaesSettings { bounds: BoundHandling::Transform, ..CmaesSettings::default() };
     let (penalty, a) = median_evaluations_to_1e_10(&p, CmaesSettings::default());
-    let (transform, b) =
-        median_evaluations_to_1e_10(&p, CmaesSettings { bounds: BoundHandling::Transform, ..CmaesSettings::default() });
+    let (transform, b) = median_evaluations_to_1e_10(&p, transformed);
     eprintln!("on the bounds: penalty {penalty} {a:?}, transform {transform} {b:?}");
     assert!(transform < 0.5 * penalty, "transform {transform} {b:?} against penalty {penalty} {a:?}");
     // Inside the box the two are the same search but near the faces.
     let sphere = FnProblem::new(Bounds::uniform(n, -5.0, 5.0).unwrap(), |x: &[f64]| x.iter().map(|v| v * v).sum());
     let (penalty, a) = median_evaluations_to_1e_10(&sphere, CmaesSettings::default());
-    let (transform, b) = median_evaluations_to_1e_10(
-        &sphere,
-        CmaesSettings { bounds: BoundHandling::Transform, ..CmaesSettings::default() },
-    );
+    let (transform, b) = median_evaluations_to_1e_10(&sphere, transformed);
     eprintln!("sphere: penalty {penalty} {a:?}, transform {transform} {b:?}");
     assert!(transform <= 1.05 * penalty, "transform {transform} {b:?} against penalty {penalty} {a:?}");
 }

@@ -2,6 +2,7 @@
 their markers, and the tuning convergence plot.
 
     python scripts/optimizers.py [--part bench|tuning|all] [--quick] [--seeds N] [--tuning-seeds N]
+                                 [--tuning-first-seed K]
 
 bench: medians over seeds 0..N-1 (default 21) at 20 000 evaluations of
 M-CBDCS, the standard PSO, IPOP- and BIPOP-CMA-ES (``qtra.minimize``) and
@@ -15,7 +16,9 @@ tuning: on ``TuningProblem(c, ["step", "disturbance"])`` for smc_sat and
 annsmc at 1 200 evaluations, ``qtra.tune`` (M-CBDCS, 40 particles x 30
 iterations), qtra's IPOP-CMA-ES and pycma with IPOP restarts, best cost per
 seed and medians; plus docs/optimizers_convergence.png (median best cost
-against evaluations).
+against evaluations). With ``--tuning-first-seed K`` the seeds are K..K+N-1
+(a set the comparison was not chosen on) and the table is printed, not
+written: the document's table is the one of seeds 0..N-1.
 
 pycma is run by the same rules as qtra's CMA-ES: x0 uniform in the box
 (seeded), sigma0 = 0.3 of each side (``CMA_stds``), pycma's own bound
@@ -132,7 +135,7 @@ def bench(seeds: int, dims: list[int], evals: int) -> str:
 Curves = dict[str, dict[str, list[list[tuple[int, float]]]]]
 
 
-def tuning(seeds: int, evals: int, controllers: list[str]) -> tuple[str, Curves]:
+def tuning(seeds: range, evals: int, controllers: list[str]) -> tuple[str, Curves]:
     rows = [
         "| controller | dim | shipped gains' cost | M-CBDCS (`qtra.tune`) median | best "
         "| IPOP-CMA-ES (qtra) median | pycma IPOP median | best | M-CBDCS ≤ pycma median |",
@@ -144,7 +147,7 @@ def tuning(seeds: int, evals: int, controllers: list[str]) -> tuple[str, Curves]
         lo, hi = p.bounds
         curves[c] = {"M-CBDCS": [], "IPOP-CMA-ES (qtra)": [], "pycma IPOP": []}
         ours, ours_cma, theirs = [], [], []
-        for s in range(seeds):
+        for s in seeds:
             tr = qtra.tune(p, particles=40, iterations=evals // 40, seed=s)
             assert tr.evaluations == evals, tr.evaluations
             ours.append(tr.best_fitness)
@@ -229,6 +232,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="tiny sizes; prints, writes nothing")
     ap.add_argument("--seeds", type=int, default=21)
     ap.add_argument("--tuning-seeds", type=int, default=5)
+    ap.add_argument("--tuning-first-seed", type=int, default=0, help="K > 0: seeds K.., the table printed only")
     ap.add_argument("--controllers", nargs="+", default=["smc_sat", "annsmc"])
     a = ap.parse_args()
     command = "python scripts/optimizers.py " + " ".join(
@@ -237,6 +241,7 @@ def main() -> None:
             f"--part {a.part}",
             f"--seeds {a.seeds}" if a.part != "tuning" else "",
             f"--tuning-seeds {a.tuning_seeds}" if a.part != "bench" else "",
+            f"--tuning-first-seed {a.tuning_first_seed}" if a.part != "bench" and a.tuning_first_seed else "",
             "--controllers " + " ".join(a.controllers) if a.part != "bench" else "",
         ]
         if x
@@ -248,10 +253,15 @@ def main() -> None:
         parts["bench"] = body + stamp(command)
     if a.part in ("tuning", "all"):
         evals = 80 if a.quick else 1200
-        body, curves = tuning(1 if a.quick else a.tuning_seeds, evals, ["smc_sat"] if a.quick else a.controllers)
-        parts["tuning"] = body + stamp(command)
-        if not a.quick:
-            plot(curves, evals)
+        first = a.tuning_first_seed
+        seeds = range(first, first + (1 if a.quick else a.tuning_seeds))
+        body, curves = tuning(seeds, evals, ["smc_sat"] if a.quick else a.controllers)
+        if first:
+            print(body + stamp(command))
+        else:
+            parts["tuning"] = body + stamp(command)
+            if not a.quick:
+                plot(curves, evals)
     if not a.quick:
         # Read at the end, so that runs of the two parts side by side keep each other's tables.
         text = DOC.read_text()

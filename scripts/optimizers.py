@@ -235,6 +235,8 @@ def main() -> None:
     ap.add_argument("--tuning-first-seed", type=int, default=0, help="K > 0: seeds K.., the table printed only")
     ap.add_argument("--controllers", nargs="+", default=["smc_sat", "annsmc"])
     a = ap.parse_args()
+    if a.tuning_first_seed < 0:
+        ap.error(f"--tuning-first-seed must be >= 0, got {a.tuning_first_seed}")
     command = "python scripts/optimizers.py " + " ".join(
         x
         for x in [
